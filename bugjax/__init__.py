@@ -1,0 +1,3 @@
+"""bugjax: bug algorithms for robot navigation on MuJoCo physics, vmapped in JAX."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,5 @@
+import sys
+
+from bugjax.cli import main
+
+sys.exit(main())

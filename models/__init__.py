@@ -1,0 +1,1 @@
+"""MJCF assets, installed as ``bugjax.models``; read them with ``importlib.resources``."""
