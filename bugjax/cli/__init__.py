@@ -27,7 +27,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="bugjax", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="bugjax",
+        description="Bug algorithms for robot navigation on MuJoCo/MJX physics, vmapped in JAX.",
+    )
     parser.add_argument("--version", action="version", version=f"bugjax {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
