@@ -1,0 +1,60 @@
+"""Shortest collision-free paths for a disc robot on an occupancy grid (scikit-image MCP).
+
+The disc's centre may occupy a cell when the disc of ``radius`` around the cell centre overlaps
+no wall cell; ``pad`` marks the others. The optimal length is the 8-connected geometric shortest
+path (``skimage.graph.MCP_Geometric``) between the cells holding the start and the target on
+the padded grid, plus the straight offsets from the two points to their cell centres, so it is
+never below the straight-line distance. It is the normaliser of path lengths in the metrics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+from skimage.graph import MCP_Geometric
+
+
+def footprint(radius: float, resolution: float) -> np.ndarray:
+    """Cell offsets whose square is closer than ``radius`` to a cell centre, as a bool stencil."""
+    k = int(np.ceil(radius / resolution + 0.5))
+    offs = np.abs(np.arange(-k, k + 1, dtype=np.float64))
+    gap = np.maximum(offs - 0.5, 0.0) * resolution
+    return np.hypot(gap[:, None], gap[None, :]) < radius
+
+
+def pad(grid: np.ndarray, radius: float, resolution: float) -> np.ndarray:
+    """Cells the disc's centre may not occupy: walls dilated by the disc (True = blocked)."""
+    return ndimage.binary_dilation(grid, structure=footprint(radius, resolution))
+
+
+def cell_of(point, origin, resolution: float, shape) -> tuple[int, int] | None:
+    """(row, col) of the cell holding a world point, or None outside the grid."""
+    col = int(np.floor((float(point[0]) - float(origin[0])) / resolution))
+    row = int(np.floor((float(point[1]) - float(origin[1])) / resolution))
+    if 0 <= row < shape[0] and 0 <= col < shape[1]:
+        return row, col
+    return None
+
+
+def cell_centre(cell, origin, resolution: float) -> np.ndarray:
+    """World xy of a cell's centre."""
+    row, col = cell
+    return np.array([origin[0] + (col + 0.5) * resolution, origin[1] + (row + 0.5) * resolution])
+
+
+def optimal_length(grid: np.ndarray, origin, resolution: float, start, target, radius: float) -> float:
+    """Shortest start-target path length (m) for a disc of ``radius``; inf when there is none."""
+    blocked = pad(grid, radius, resolution)
+    a = cell_of(start, origin, resolution, grid.shape)
+    b = cell_of(target, origin, resolution, grid.shape)
+    if a is None or b is None or blocked[a] or blocked[b]:
+        return float("inf")
+    costs = np.where(blocked, np.inf, 1.0)
+    mcp = MCP_Geometric(costs, fully_connected=True)
+    cumulative, _ = mcp.find_costs([a], [b])
+    steps = float(cumulative[b])
+    if not np.isfinite(steps):
+        return float("inf")
+    offsets = (np.linalg.norm(np.asarray(start, float) - cell_centre(a, origin, resolution))
+               + np.linalg.norm(np.asarray(target, float) - cell_centre(b, origin, resolution)))
+    return steps * resolution + float(offsets)
