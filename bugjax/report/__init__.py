@@ -1,0 +1,1 @@
+"""Report: statistics, figures, paper values and report.md from sweep results."""

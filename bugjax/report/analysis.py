@@ -1,0 +1,113 @@
+"""From episode rows to the study's numbers: success rates, length summaries, regressions.
+
+A sweep (one config hash) holds a *study* of a noise axis when that axis takes two or more
+values among the rows whose other noise axes are all zero (the paper varies one noise source
+at a time; fig13's union of grids yields two studies, p_FP at p_FN = 0 and p_FN at p_FP = 0).
+Studies are found per sweep, never across sweeps, so arenas shared by two sweeps are not
+counted twice.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from bugjax.report import paper, stats
+
+
+@dataclass
+class StudyResult:
+    """One noise axis of one sweep, with everything the report prints about it."""
+
+    sweep: str
+    config_hash: str
+    study: paper.Study
+    rows: pd.DataFrame  # the episodes of this study
+    levels: list[float]
+    algorithms: list[str]
+    success: pd.DataFrame  # algorithm x level: success fraction
+    counts: pd.DataFrame  # algorithm x level: episodes
+    length: pd.DataFrame  # (algorithm, level) x {mean, median, q1, q3, std}
+    linear: dict[str, stats.Regression] = field(default_factory=dict)
+    logistic: dict[str, stats.Regression] = field(default_factory=dict)
+    bootstrap: dict[str, tuple[pd.DataFrame, pd.DataFrame]] = field(default_factory=dict)
+
+    @property
+    def n_arenas(self) -> int:
+        return int(self.rows["arena_index"].nunique())
+
+    def rate(self, algorithm: str, level: float) -> float:
+        try:
+            return float(self.success.loc[algorithm, level])
+        except KeyError:
+            return float("nan")
+
+
+def _ordered(algorithms) -> list[str]:
+    order = list(paper.NAMES)
+    return sorted(set(algorithms), key=lambda a: (order.index(a) if a in order else len(order), a))
+
+
+def study_rows(df: pd.DataFrame, axis: str) -> pd.DataFrame:
+    """Rows whose noise axes other than ``axis`` are all zero."""
+    keep = np.ones(len(df), dtype=bool)
+    for other in paper.NOISE_AXES:
+        if other != axis:
+            keep &= df[other].to_numpy() == 0.0
+    return df[keep]
+
+
+def analyse_study(
+    df: pd.DataFrame, study: paper.Study, n_resamples: int = stats.N_RESAMPLES, seed: int = 0
+) -> StudyResult | None:
+    """The study of ``study.axis`` in one sweep's rows, or None when that axis is not varied."""
+    rows = study_rows(df, study.axis)
+    levels = sorted(rows[study.axis].unique().tolist())
+    if len(levels) < 2:
+        return None
+    algorithms = _ordered(rows["algorithm"].unique())
+    grouped = rows.groupby(["algorithm", study.axis])
+    success = grouped["success"].mean().unstack(study.axis).reindex(index=algorithms, columns=levels)
+    counts = grouped.size().unstack(study.axis).reindex(index=algorithms, columns=levels).fillna(0).astype(int)
+    length = grouped["normalised_length"].agg(
+        mean="mean", median="median", q1=lambda v: v.quantile(0.25), q3=lambda v: v.quantile(0.75), std="std"
+    )
+    result = StudyResult(
+        sweep=str(df["sweep"].iloc[0]), config_hash=str(df["config_hash"].iloc[0]), study=study, rows=rows,
+        levels=levels, algorithms=algorithms, success=success, counts=counts, length=length,
+    )
+    for a in algorithms:
+        sub = rows[rows["algorithm"] == a]
+        x = sub[study.axis].to_numpy() * study.regression_scale
+        result.linear[a] = stats.linear_regression(x, sub["normalised_length"].to_numpy())
+        result.logistic[a] = stats.logistic_regression(x, sub["success"].to_numpy())
+    if study.key == "odometry":
+        zero = rows[rows[study.axis] == 0.0]
+        present = [a for a in paper.BOOTSTRAP_ORDER if a in set(zero["algorithm"])]
+        if len(present) >= 2:
+            for table, metric in paper.BOOTSTRAP_METRIC.items():
+                samples = {a: zero.loc[zero["algorithm"] == a, metric].to_numpy(dtype=np.float64) for a in present}
+                result.bootstrap[table] = stats.bootstrap_similarity(samples, n_resamples=n_resamples, seed=seed)
+    return result
+
+
+def analyse(df: pd.DataFrame, n_resamples: int = stats.N_RESAMPLES, seed: int = 0) -> list[StudyResult]:
+    """Every study in every sweep of ``df`` (rows from one or more sweeps), sweep by sweep."""
+    results = []
+    for _, sweep_rows in df.groupby("config_hash", sort=False):
+        for study in paper.STUDIES.values():
+            found = analyse_study(sweep_rows, study, n_resamples=n_resamples, seed=seed)
+            if found is not None:
+                results.append(found)
+    return results
+
+
+def best_by_study(results: list[StudyResult]) -> dict[str, StudyResult]:
+    """For each study key, the result with the most episodes (the full study over a quick one)."""
+    best: dict[str, StudyResult] = {}
+    for r in results:
+        if r.study.key not in best or len(r.rows) > len(best[r.study.key].rows):
+            best[r.study.key] = r
+    return best

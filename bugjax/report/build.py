@@ -1,0 +1,100 @@
+"""``bugjax report``: sweep folders -> figures (PNG, PDF) and ``report.md``.
+
+A report folder is assembled in a temporary sibling and renamed into place, so an existing
+report is replaced only whole and only with ``force``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from bugjax import __version__
+from bugjax.errors import BugjaxError
+from bugjax.report import analysis, figures, findings, markdown, stats
+from bugjax.sweep import storage
+
+
+def find_sweeps(folder: Path) -> list[Path]:
+    """``folder`` if it is a sweep, else its sub-folders that are, sorted by name."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise BugjaxError(f"{folder}: no such folder; give a sweep folder written by `bugjax sweep`")
+    if (folder / storage.MANIFEST).exists():
+        return [folder]
+    found = sorted(p for p in folder.iterdir() if (p / storage.MANIFEST).exists())
+    if not found:
+        raise BugjaxError(f"{folder}: holds no sweep (no {storage.MANIFEST} in it or its sub-folders)")
+    return found
+
+
+def _sweep_summary(root: Path, manifest: dict, df: pd.DataFrame) -> dict:
+    infos = storage.chunk_info(root)
+    wall = sum(float(i.get("wall_s", "nan")) for i in infos)
+    devices = sorted({i.get("device", "") for i in infos} - {""})
+    return {
+        "name": manifest["name"],
+        "config_hash": manifest["config_hash"],
+        "backend": ", ".join(sorted(df["backend"].unique())),
+        "episodes": f"{len(df)} of {manifest['n_episodes']}",
+        "arenas": int(df["arena_index"].nunique()),
+        "algorithms": list(dict.fromkeys(df["algorithm"])),
+        "wall_time": f"{wall:.0f} s" if wall == wall else "n/a",
+        "device": "; ".join(devices) or "n/a",
+    }
+
+
+def load(folders: list[Path]) -> tuple[pd.DataFrame, list[dict]]:
+    """All episode rows of the sweeps under ``folders`` and one summary per sweep."""
+    frames, summaries = [], []
+    for folder in folders:
+        for root in find_sweeps(folder):
+            manifest = storage.read_manifest(root)
+            df = storage.read_episodes(root)
+            frames.append(df)
+            summaries.append(_sweep_summary(root, manifest, df))
+    return pd.concat(frames, ignore_index=True), summaries
+
+
+def _ours(verdicts) -> dict:
+    return {v.key: {"status": v.status, "evidence": v.evidence} for v in verdicts}
+
+
+def build_report(
+    folders: list[Path], out: Path, force: bool = False, n_resamples: int = stats.N_RESAMPLES, seed: int = 0
+) -> Path:
+    """Write ``out/report.md``, ``out/findings.json`` and ``out/figures/*`` from the sweeps; return ``out``."""
+    out = Path(out)
+    if out.exists() and not force:
+        raise BugjaxError(f"{out} exists; pass --force to replace the report or choose another --out")
+    df, summaries = load(folders)
+    results = analysis.analyse(df, n_resamples=n_resamples, seed=seed)
+    if not results:
+        raise BugjaxError("the sweeps vary no noise axis with the others at zero, so there is no study to report")
+    verdicts = findings.evaluate(analysis.best_by_study(results))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        sections = []
+        for r in results:
+            paths = figures.write_study_figure(r, tmp / "figures")
+            sections.append(markdown.study_section(r, [f"figures/{p.name}" for p in paths]))
+        (tmp / "report.md").write_text(markdown.document(__version__, summaries, verdicts, sections))
+        (tmp / "findings.json").write_text(json.dumps(_ours(verdicts), indent=2) + "\n")
+        if out.exists():
+            old = out.with_name(f".{out.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(out, old)
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out

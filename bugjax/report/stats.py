@@ -1,0 +1,160 @@
+"""Statistics of the study's Appendix D: bootstrap similarity and noise regressions.
+
+* :func:`bootstrap_similarity` (Tables D.2/D.3): for every pair of algorithms, a two-sided
+  bootstrap test of "both samples come from the same distribution" on the difference of means,
+  resampling with replacement from the pooled sample (the null), 10,000 resamples, seeded.
+  Vectorised over resamples with numpy; resamples are drawn in blocks to bound memory.
+* :func:`linear_regression` (Tables D.4, D.6, D.8, D.10): ordinary least squares of the
+  normalised path length on the noise level (statsmodels OLS).
+* :func:`logistic_regression` (Tables D.5, D.7, D.9, D.11): logistic regression of per-episode
+  success on the noise level (statsmodels Logit) with McFadden's pseudo-R2. Beside the logit
+  coefficients it reports the success probability at zero noise and the average marginal
+  effect dP/dx, which are on the probability scale the paper's tables appear to use.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+N_RESAMPLES = 10_000
+ALPHA = 0.05
+
+
+def _clean(values) -> np.ndarray:
+    a = np.asarray(values, dtype=np.float64).ravel()
+    return a[np.isfinite(a)]
+
+
+def bootstrap_pvalue(a, b, n_resamples: int = N_RESAMPLES, seed: int = 0, block: int = 1000) -> float:
+    """Two-sided bootstrap p-value of H0 "a and b come from one distribution" (difference of means).
+
+    Both samples are pooled (the null); each resample draws ``len(a)`` and ``len(b)`` values with
+    replacement from the pool. p = (1 + #{|d*| >= |d|}) / (1 + n_resamples), never 0.
+    Non-finite values are dropped first.
+    """
+    a, b = _clean(a), _clean(b)
+    if len(a) == 0 or len(b) == 0:
+        return float("nan")
+    pooled = np.concatenate([a, b])
+    observed = abs(a.mean() - b.mean())
+    # A tolerance keeps ties (e.g. identical samples, d = 0) counted as "at least as extreme"
+    # despite rounding in the resampled means.
+    tol = 1e-12 * max(1.0, float(np.abs(pooled).max()))
+    rng = np.random.default_rng(seed)
+    extreme = 0
+    done = 0
+    while done < n_resamples:
+        m = min(block, n_resamples - done)
+        idx = rng.integers(0, len(pooled), size=(m, len(a) + len(b)))
+        draws = pooled[idx]
+        diff = draws[:, : len(a)].mean(axis=1) - draws[:, len(a) :].mean(axis=1)
+        extreme += int(np.count_nonzero(np.abs(diff) >= observed - tol))
+        done += m
+    return (1 + extreme) / (1 + n_resamples)
+
+
+def bootstrap_similarity(
+    samples: dict[str, np.ndarray], n_resamples: int = N_RESAMPLES, alpha: float = ALPHA, seed: int = 0
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(similar, pvalues): symmetric matrices over ``samples``' keys, in their order.
+
+    ``similar`` holds 1 where the null hypothesis (same distribution) is kept at level
+    ``alpha`` and 0 where it is rejected, as the paper's Tables D.2/D.3; the diagonal is 1.
+    Each pair gets its own seed derived from ``seed`` and the pair's position, so a matrix
+    is reproducible and a pair's value does not depend on which other pairs are tested.
+    """
+    names = list(samples)
+    p = pd.DataFrame(1.0, index=names, columns=names)
+    for i, a in enumerate(names):
+        for j in range(i + 1, len(names)):
+            b = names[j]
+            pair_seed = np.random.SeedSequence([seed, i, j]).generate_state(1)[0]
+            p.loc[a, b] = p.loc[b, a] = bootstrap_pvalue(samples[a], samples[b], n_resamples, int(pair_seed))
+    similar = (p >= alpha).astype(int)
+    similar[p.isna()] = -1
+    return similar, p
+
+
+@dataclass(frozen=True)
+class Regression:
+    """One fitted regression of a metric on a noise level.
+
+    ``slope``/``intercept`` are the model's own coefficients (logit scale for logistic fits);
+    ``r2`` is R2 (linear) or McFadden's pseudo-R2 (logistic); ``p_value`` is the slope's
+    two-sided p-value; ``ci_low``/``ci_high`` its 95 % confidence interval. For logistic fits
+    ``p0`` is the fitted success probability at zero noise and ``ame`` the average marginal
+    effect dP/dx; both NaN for linear fits. ``note`` explains a fit that could not be made.
+    """
+
+    kind: str
+    n: int
+    slope: float
+    intercept: float
+    r2: float
+    p_value: float
+    ci_low: float
+    ci_high: float
+    p0: float = float("nan")
+    ame: float = float("nan")
+    note: str = ""
+
+    @classmethod
+    def failed(cls, kind: str, n: int, note: str) -> "Regression":
+        nan = float("nan")
+        return cls(kind, n, nan, nan, nan, nan, nan, nan, note=note)
+
+
+def _xy(x, y):
+    x = np.asarray(x, dtype=np.float64).ravel()
+    y = np.asarray(y, dtype=np.float64).ravel()
+    keep = np.isfinite(x) & np.isfinite(y)
+    return x[keep], y[keep]
+
+
+def linear_regression(x, y) -> Regression:
+    """OLS fit ``y = intercept + slope * x`` (non-finite pairs dropped)."""
+    import statsmodels.api as sm
+
+    x, y = _xy(x, y)
+    if len(x) < 3 or np.ptp(x) == 0:
+        return Regression.failed("linear", len(x), "needs at least two noise levels")
+    res = sm.OLS(y, sm.add_constant(x, has_constant="add")).fit()
+    lo, hi = res.conf_int()[1]
+    return Regression(
+        "linear", len(x), float(res.params[1]), float(res.params[0]), float(res.rsquared),
+        float(res.pvalues[1]), float(lo), float(hi),
+    )
+
+
+def logistic_regression(x, success) -> Regression:
+    """Logit fit ``P(success) = expit(intercept + slope * x)`` with McFadden's pseudo-R2.
+
+    Constant outcomes (an algorithm that always or never succeeds) and perfectly separated
+    data have no finite maximum-likelihood fit; those return NaNs with a note.
+    """
+    import statsmodels.api as sm
+    from scipy.special import expit
+    from statsmodels.tools.sm_exceptions import PerfectSeparationError, PerfectSeparationWarning
+
+    x, y = _xy(x, success)
+    if len(x) < 3 or np.ptp(x) == 0:
+        return Regression.failed("logistic", len(x), "needs at least two noise levels")
+    if y.min() == y.max():
+        return Regression.failed("logistic", len(x), f"every episode {'succeeded' if y[0] else 'failed'}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PerfectSeparationWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            res = sm.Logit(y, sm.add_constant(x, has_constant="add")).fit(disp=0, maxiter=200)
+        except (PerfectSeparationError, PerfectSeparationWarning, np.linalg.LinAlgError) as exc:
+            return Regression.failed("logistic", len(x), f"no finite fit ({type(exc).__name__})")
+    lo, hi = res.conf_int()[1]
+    ame = float(np.asarray(res.get_margeff(at="overall").margeff).ravel()[0])
+    return Regression(
+        "logistic", len(x), float(res.params[1]), float(res.params[0]), float(res.prsquared),
+        float(res.pvalues[1]), float(lo), float(hi), p0=float(expit(res.params[0])), ame=ame,
+    )

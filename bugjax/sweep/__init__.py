@@ -1,0 +1,1 @@
+"""Sweep engine: config, flattening, sharded chunked execution, Parquet storage."""

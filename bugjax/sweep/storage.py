@@ -1,0 +1,174 @@
+"""Sweep results on disk: a manifest and a Parquet dataset written chunk by chunk.
+
+Layout of a sweep folder ``DIR``::
+
+    DIR/manifest.json                       the validated config, its hash, sizes, package version
+    DIR/episodes.parquet/part-00000.parquet one file per chunk, one row per episode
+    DIR/trajectories/part-00000.npz         optional trajectories of the chosen subset
+
+``DIR/episodes.parquet`` is a Parquet dataset directory: ``pandas.read_parquet`` and
+``pyarrow.parquet.read_table`` read it as one table. Every file is written to a hidden
+temporary name in the same folder and renamed into place (atomic on POSIX), so an
+interrupted run leaves only whole chunks; hidden names are ignored by Parquet readers.
+A chunk counts as done when its file exists, carries the current config hash and has the
+expected number of rows; resuming skips done chunks. A folder holding another config's
+results is refused unless ``force``, which clears them first.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from bugjax.errors import BugjaxError
+
+FORMAT = 1
+MANIFEST = "manifest.json"
+EPISODES = "episodes.parquet"
+TRAJECTORIES = "trajectories"
+
+NOISE_COLUMNS = ("odometry_sigma", "p_fp", "p_fn", "distance_sigma")
+METRIC_COLUMNS = (
+    ("success", pa.bool_()),
+    ("time_to_goal", pa.float64()),  # s; NaN when the goal was not reached
+    ("path_length", pa.float64()),  # m, ground truth, until success or timeout
+    ("optimal_length", pa.float64()),  # m, 8-connected grid shortest path
+    ("normalised_length", pa.float64()),
+    ("hit_count", pa.int32()),
+    ("collision_count", pa.int32()),
+    ("final_distance", pa.float64()),  # m to the target at the end of the episode
+    ("unstable", pa.bool_()),  # NaN state or physics instability seen
+)
+SCHEMA = pa.schema(
+    [
+        ("config_hash", pa.string()),
+        ("package_version", pa.string()),
+        ("sweep", pa.string()),
+        ("backend", pa.string()),
+        ("chunk", pa.int32()),
+        ("episode", pa.int64()),  # position in the flattened sweep
+        ("arena_index", pa.int32()),  # position in the config's arena list
+        ("arena_seed", pa.int64()),  # null for arenas read from files
+        ("arena_file", pa.string()),  # "" for generated arenas
+        ("algorithm", pa.string()),
+        ("odometry_model", pa.string()),
+        *[(c, pa.float64()) for c in NOISE_COLUMNS],
+        ("seed", pa.int64()),  # episode seed
+        *METRIC_COLUMNS,
+    ]
+)
+
+
+def _atomic_write(path: Path, write) -> None:
+    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: Path, obj) -> None:
+    _atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n"))
+
+
+def read_manifest(root: Path) -> dict:
+    path = Path(root) / MANIFEST
+    try:
+        manifest = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise BugjaxError(f"{root}: no {MANIFEST}; run `bugjax sweep CONFIG --out {root}` first") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise BugjaxError(f"{path}: unreadable manifest ({exc}); remove it or use --force") from None
+    if manifest.get("format") != FORMAT or "config_hash" not in manifest:
+        raise BugjaxError(f"{path}: not a bugjax sweep manifest; choose another --out or use --force")
+    return manifest
+
+
+def chunk_path(root: Path, index: int) -> Path:
+    return Path(root) / EPISODES / f"part-{index:05d}.parquet"
+
+
+def prepare(root: Path, manifest: dict, force: bool = False) -> None:
+    """Make ``root`` ready for ``manifest``'s sweep: create it, or check it holds the same config.
+
+    A different config hash, or a folder that is not a sweep but holds the files a sweep
+    writes, is refused unless ``force``, which removes the old results first.
+    """
+    root = Path(root)
+    ours = [root / MANIFEST, root / EPISODES, root / TRAJECTORIES]
+    if any(p.exists() for p in ours):
+        try:
+            old = read_manifest(root)
+            same = old["config_hash"] == manifest["config_hash"]
+            why = f"holds results of another config (hash {old['config_hash']}, this one {manifest['config_hash']})"
+        except BugjaxError as exc:
+            same, why = False, f"is not a resumable sweep ({exc})"
+        if same:
+            return
+        if not force:
+            raise BugjaxError(f"{root} {why}; choose another --out or pass --force to replace them")
+        for p in ours:
+            if p.is_dir():
+                shutil.rmtree(p)
+            elif p.exists():
+                p.unlink()
+    (root / EPISODES).mkdir(parents=True, exist_ok=True)
+    write_json(root / MANIFEST, manifest)
+
+
+def chunk_done(root: Path, index: int, config_hash: str, n_rows: int) -> bool:
+    """Whether chunk ``index`` is on disk, whole, and from this config."""
+    path = chunk_path(root, index)
+    if not path.exists():
+        return False
+    try:
+        meta = pq.read_metadata(path)
+    except (OSError, pa.ArrowException):
+        return False
+    kv = meta.metadata or {}
+    return meta.num_rows == n_rows and kv.get(b"config_hash", b"").decode() == config_hash
+
+
+def write_chunk(root: Path, index: int, columns: dict[str, np.ndarray], info: dict) -> Path:
+    """Write one chunk's rows (``columns`` as in :data:`SCHEMA`) atomically; ``info`` goes in its metadata."""
+    missing = [f.name for f in SCHEMA if f.name not in columns]
+    if missing:
+        raise ValueError(f"chunk {index} lacks columns {missing}")
+    arrays = [pa.array(columns[f.name], type=f.type, from_pandas=True) for f in SCHEMA]
+    meta = {k: (v if isinstance(v, str) else json.dumps(v)) for k, v in info.items()}
+    table = pa.Table.from_arrays(arrays, schema=SCHEMA.with_metadata(meta))
+    path = chunk_path(root, index)
+    _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
+    return path
+
+
+def chunk_info(root: Path) -> list[dict]:
+    """The ``info`` metadata of every chunk on disk, in chunk order."""
+    out = []
+    for path in sorted((Path(root) / EPISODES).glob("part-*.parquet")):
+        kv = pq.read_metadata(path).metadata or {}
+        out.append({k.decode(): v.decode() for k, v in kv.items() if not k.startswith(b"ARROW")})
+    return out
+
+
+def read_episodes(root: Path):
+    """All episode rows of the sweep in ``root`` as a pandas DataFrame, ordered by episode."""
+    folder = Path(root) / EPISODES
+    if not folder.is_dir() or not any(folder.glob("part-*.parquet")):
+        raise BugjaxError(f"{root}: no episode results yet; run `bugjax sweep CONFIG --out {root}`")
+    table = pq.read_table(folder, schema=SCHEMA)
+    return table.to_pandas().sort_values("episode", kind="stable").reset_index(drop=True)

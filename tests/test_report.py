@@ -1,0 +1,161 @@
+"""The report on synthetic sweeps whose answers are known: studies, regressions, verdicts, files."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.stats import norm
+
+from bugjax.errors import BugjaxError
+from bugjax.report import analysis, build
+from bugjax.sweep import storage
+
+LEVELS = [0.0, 0.05, 0.10, 0.15, 0.20]
+# Success fractions per algorithm and odometry level, chosen so that some findings hold and
+# some do not (Alg2 beats Com1 at 0.2; Alg2 and Com1 differ by only 2 points at 0).
+ODO_SUCCESS = {
+    "wf": [0.0, 0.0, 0.0, 0.0, 0.0],
+    "com": [0.60, 0.55, 0.50, 0.45, 0.40],
+    "com1": [0.90, 0.60, 0.40, 0.30, 0.20],
+    "bug2": [0.90, 0.50, 0.30, 0.20, 0.15],
+    "alg1": [0.88, 0.65, 0.40, 0.25, 0.27],
+    "alg2": [0.92, 0.55, 0.35, 0.28, 0.30],
+}
+LENGTH_SLOPE = {"wf": 0.0, "com": 8.0, "com1": 12.0, "bug2": 14.0, "alg1": 13.0, "alg2": 10.0}
+LENGTH_BASE = {"wf": 9.0, "com": 2.0, "com1": 2.0, "bug2": 3.2, "alg1": 3.2, "alg2": 2.0}
+N_ARENAS = 200
+
+
+def _outcomes(rng, p, n):
+    """Exactly round(p n) successes out of n, in a seeded random order."""
+    k = int(round(p * n))
+    return rng.permutation(np.r_[np.ones(k, bool), np.zeros(n - k, bool)])
+
+
+def _spread(rng, sd, n):
+    """n normal quantiles of spread ``sd``, in a seeded random order: exact mean 0 and spread sd."""
+    return rng.permutation(norm.ppf((np.arange(n) + 0.5) / n) * sd)
+
+
+def _rows(name, chash, algorithm, noise, success, length, arenas):
+    n = len(success)
+    zeros = np.zeros(n)
+    cols = {
+        "config_hash": [chash] * n, "package_version": ["test"] * n, "sweep": [name] * n, "backend": ["mjx"] * n,
+        "arena_index": arenas, "arena_seed": arenas.astype(np.int64), "arena_file": [""] * n,
+        "algorithm": [algorithm] * n, "odometry_model": ["heading"] * n, "seed": np.zeros(n, np.int64),
+        "success": success, "time_to_goal": np.where(success, 100.0, np.nan), "path_length": length * 12.0,
+        "optimal_length": np.full(n, 12.0), "normalised_length": length, "hit_count": np.full(n, 3),
+        "collision_count": np.zeros(n, int), "final_distance": np.where(success, 0.9, 5.0),
+        "unstable": np.zeros(n, bool),
+    }
+    for axis in storage.NOISE_COLUMNS:
+        cols[axis] = zeros + noise.get(axis, 0.0)
+    return pd.DataFrame(cols)
+
+
+def _write_sweep(root, name, frames):
+    df = pd.concat(frames, ignore_index=True)
+    df["episode"] = np.arange(len(df))
+    chash = df["config_hash"].iloc[0]
+    manifest = {"format": storage.FORMAT, "config_hash": chash, "name": name, "n_episodes": len(df), "config": {}}
+    storage.prepare(root, manifest)
+    for c, start in enumerate(range(0, len(df), 1000)):
+        part = df.iloc[start : start + 1000].copy()
+        part["chunk"] = c
+        storage.write_chunk(root, c, {k: part[k].to_numpy() for k in part}, {"config_hash": chash, "wall_s": 1.5,
+                                                                            "device": "cpu test"})
+
+
+@pytest.fixture(scope="module")
+def sweeps(tmp_path_factory):
+    rng = np.random.default_rng(0)
+    root = tmp_path_factory.mktemp("sweeps")
+    arenas = np.arange(N_ARENAS, dtype=np.int32)
+    frames = []
+    for a, rates in ODO_SUCCESS.items():
+        for lv, p in zip(LEVELS, rates):
+            length = LENGTH_BASE[a] + LENGTH_SLOPE[a] * lv + _spread(rng, 0.6, N_ARENAS)
+            frames.append(_rows("fig11", "hash11", a, {"odometry_sigma": lv}, _outcomes(rng, p, N_ARENAS), length, arenas))
+    _write_sweep(root / "fig11", "fig11", frames)
+
+    frames, arenas = [], np.arange(100, dtype=np.int32)
+    fp = {"alg1": [0.9, 0.85, 0.8, 0.75, 0.7, 0.6], "alg2": [0.93, 0.93, 0.92, 0.93, 0.92, 0.91]}
+    for a in ("alg1", "alg2"):
+        for lv, p in zip([0.0, 0.005, 0.01, 0.015, 0.02, 0.025], fp[a]):
+            frames.append(_rows("fig13", "hash13", a, {"p_fp": lv}, _outcomes(rng, p, 100), rng.lognormal(1, .3, 100), arenas))
+        for lv in [0.2, 0.4, 0.6, 0.8, 1.0]:  # p_FN = 0 is the p_FP = 0 point above
+            spread = 0.3 + 0.4 * lv * (a == "alg2")
+            frames.append(_rows("fig13", "hash13", a, {"p_fn": lv}, _outcomes(rng, fp[a][0], 100),
+                                rng.lognormal(1, spread, 100), arenas))
+    _write_sweep(root / "fig13", "fig13", frames)
+    return root
+
+
+@pytest.fixture(scope="module")
+def report(sweeps):
+    out = build.build_report([sweeps], sweeps / "report", n_resamples=2000)
+    return out, json.loads((out / "findings.json").read_text())
+
+
+def test_studies_are_found_per_sweep(sweeps):
+    df, _ = build.load([sweeps])
+    results = analysis.analyse(df, n_resamples=200)
+    found = sorted((r.sweep, r.study.key, len(r.rows)) for r in results)
+    assert found == [("fig11", "odometry", 6 * 5 * 200), ("fig13", "false_negative", 2 * 6 * 100),
+                     ("fig13", "false_positive", 2 * 6 * 100)]
+    odo = next(r for r in results if r.study.key == "odometry")
+    assert odo.rate("com", 0.2) == pytest.approx(0.40) and odo.rate("bug2", 0.05) == pytest.approx(0.50)
+    se = 0.6 / (np.std(LEVELS) * np.sqrt(N_ARENAS * 5))
+    for a in ("com", "com1", "bug2"):
+        assert odo.linear[a].slope == pytest.approx(LENGTH_SLOPE[a], abs=4 * se)
+    assert odo.logistic["com"].slope < 0 and odo.logistic["com"].p_value < 0.05
+    assert odo.logistic["com"].p0 == pytest.approx(0.60, abs=0.03)
+    assert np.isnan(odo.logistic["wf"].slope)  # never succeeds: reported, not fitted
+
+
+def test_verdicts_follow_the_data(report):
+    _, verdicts = report
+    status = {k: v["status"] for k, v in verdicts.items()}
+    for key in ("wf-never", "com-60", "others-90", "angle-shorter", "odo-success-drop", "odo-length-grows",
+                "angle-degrade-less", "deepest-dive", "com-gradual", "com-best", "worst-to-best", "stagnate", "com-40",
+                "fp-alg1-more", "fn-hardly", "fn-alg2-variance", "alg2-resilient", "table-d2"):
+        assert status[key] == "reproduced", (key, verdicts[key])
+    # Alg2 30 % vs Com1 20 % at sigma 0.2; Alg2 92 % is "similar" to Com1 90 %, unlike Table D.3
+    assert status["alg2-vs-com1"] == "not reproduced"
+    assert status["table-d3"] == "not reproduced"
+    assert verdicts["table-d3"]["evidence"] == "7 of 10 pairs agree; differ: Com1-Alg2, Bug2-Alg2, Alg1-Alg2"
+    # No distance study was run: never passed by default
+    assert status["dist-com1-more"] == status["com1-60-at-6"] == "not tested"
+    # "all worse" fails: the synthetic FN study keeps the same success at every level
+    assert status["all-worse"] == "not reproduced"
+
+
+def test_report_files(report):
+    out, _ = report
+    text = (out / "report.md").read_text()
+    for png in ("fig11_odometry.png", "fig13_false_positive.png", "fig13_false_negative.png"):
+        assert f"(figures/{png})" in text
+        assert (out / "figures" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (out / "figures" / png.replace(".png", ".pdf")).read_bytes()[:5] == b"%PDF-"
+    assert "| Com | 60.0 (n=200) · paper ~60 |" in text
+    assert "### Table D.4: linear regression" in text and "| 8.081 |" in text
+    assert "**0 (1), p=" not in text.split("Table D.2")[1].split("###")[0]  # D.2 agrees everywhere
+
+
+def test_existing_report_is_kept_unless_forced(sweeps, report):
+    out, _ = report
+    before = (out / "report.md").read_text()
+    with pytest.raises(BugjaxError, match="--force"):
+        build.build_report([sweeps], out)
+    assert (out / "report.md").read_text() == before
+    build.build_report([sweeps], out, force=True, n_resamples=2000)
+    assert (out / "report.md").read_text() == before  # seeded: the same report again
+
+
+def test_bad_report_inputs(tmp_path):
+    with pytest.raises(BugjaxError, match="no such folder"):
+        build.build_report([tmp_path / "missing"], tmp_path / "r")
+    with pytest.raises(BugjaxError, match="holds no sweep"):
+        build.build_report([tmp_path], tmp_path / "r")
