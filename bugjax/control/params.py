@@ -1,0 +1,74 @@
+"""Controller tunables as one PyTree, so every number can be swept with ``vmap``.
+
+Defaults are the study code's (DESIGN.md section 4) where it had them; the rest are ours and say
+so. Every field is a float leaf (a scalar per episode, or a batch axis when swept).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax
+
+from bugjax import robot
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class ControlParams:
+    """Tunables of wall following and the bug algorithms (SI units, angles in radians).
+
+    Wall following (paper Appendix C):
+      d_ref          preferred distance from the robot's centre to the wall (0.4, study code)
+      t_d            half width of the distance band around ``d_ref`` (0.1, study code)
+      beta           angle between the side ray and the wall-side front ray (60 deg, study code)
+      c_v            forward speed (0.35 m/s, study code)
+      c_omega        in-place turn rate (0.86 rad/s, study code)
+      omega_follow   small steering rate while following (ours; study: a small constant)
+      align_tol      ``|r_s - r_f cos(beta)|`` below which the robot counts as aligned (0.1, study)
+      corner_radius  radius of the wide arc around outer corners (d_ref + 0.3)
+      corner_forward fraction of the estimated distance to the lost wall's end driven straight
+                     before the arc (the study drives straight first; 0 arcs at once)
+      corner_margin  inner-corner test: nearest front reading below ``d_ref + corner_margin``
+      ray_offset     added to every range: rays start on the perimeter, geometry uses the centre
+    Bug algorithms (paper Appendix A, study code):
+      hit_margin     hit when the nearest front-wedge reading is below ``d_ref + hit_margin`` (0.1)
+      bearing_tol    rotate to target until ``|bearing|`` is below this (0.05 rad, study)
+      mline_tol      on the M-line when the estimate is this close to it, or crossed it this tick
+      match_box      a stored hit point is met when ``|dx|`` and ``|dy|`` are both below this (0.5)
+      leave_min_dist bug2/alg1 leave only this far (box) from the current hit point (0.5, study)
+      releave_dist   after a failed leave, leave again only this far (box) from where it was tried
+                     (ours: stops a leave/hit ping-pong at one spot)
+      reverse_angle  a 180-degree reversal ends after turning this much (3.04 rad, study)
+    Recognition noise (paper section 5.3, set per episode by the rollout from ``NoiseParams``):
+      p_fp           false-positive recognition of a stored hit point, fresh draw per
+                     wall-following tick
+      p_fn           false-negative recognition, one draw per obstacle encounter
+    """
+
+    d_ref: float = 0.4
+    t_d: float = 0.1
+    beta: float = math.radians(60.0)
+    c_v: float = robot.FORWARD_SPEED
+    c_omega: float = robot.TURN_RATE
+    omega_follow: float = 0.3
+    align_tol: float = 0.1
+    corner_radius: float = 0.7
+    corner_forward: float = 1.0
+    corner_margin: float = 0.1
+    ray_offset: float = robot.BODY_RADIUS
+    hit_margin: float = 0.1
+    bearing_tol: float = 0.05
+    mline_tol: float = 0.1
+    match_box: float = 0.5
+    leave_min_dist: float = 0.5
+    releave_dist: float = 0.5
+    reverse_angle: float = 3.04
+    p_fp: float = 0.0
+    p_fn: float = 0.0
+
+
+def default_params() -> ControlParams:
+    """The study's defaults."""
+    return ControlParams()

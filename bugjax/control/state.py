@@ -1,0 +1,150 @@
+"""The one controller state shared by every bug algorithm, its mode codes and event codes.
+
+Direction convention: ``side`` is the paper's ``s_WF``: +1 right-sided (wall on the robot's
+right), -1 left-sided. Commands are bugjax's (``omega`` counter-clockwise positive), so the
+paper's ``omega = -s_WF c_omega`` ("turn away from the wall", clockwise-positive) is
+``omega = +side * c_omega`` here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+# Bug-level modes (paper Appendix A; ROTATE_180 is Alg1/Alg2's reversal, study code).
+FORWARD, WALL_FOLLOWING, ROTATE_TO_TARGET, ROTATE_180 = 0, 1, 2, 3
+MODE_NAMES = ("forward", "wall_following", "rotate_to_target", "rotate_180")
+
+# Wall-following sub-modes (paper Appendix C, Algorithm C.1).
+WF_ALIGN, WF_FOLLOW, WF_CORNER = 0, 1, 2
+WF_NAMES = ("rotate_to_align_wall", "wall_following_and_aligning", "rotate_around_corner")
+
+# Why the mode changed this tick (the transition log's reason column); NONE when it did not.
+EVENTS = (
+    "none",
+    "obstacle hit",
+    "obstacle hit at a stored hit point: direction reversed",
+    "way toward target free",
+    "on the M-line, closer than the hit point",
+    "stored hit point met: reversing",
+    "false-positive recognition: reversing",
+    "heading toward target",
+    "obstacle seen while turning to target",
+    "reversal turn done",
+    "aligned with the wall",
+    "wall ahead (inner corner)",
+    "wall lost by the front ray (outer corner)",
+)
+(
+    EV_NONE,
+    EV_HIT,
+    EV_HIT_KNOWN,
+    EV_LEAVE_FREE,
+    EV_LEAVE_MLINE,
+    EV_REVERSE_KNOWN,
+    EV_REVERSE_FP,
+    EV_FACING,
+    EV_BLOCKED,
+    EV_REVERSED,
+    EV_ALIGNED,
+    EV_INNER_CORNER,
+    EV_OUTER_CORNER,
+) = range(len(EVENTS))
+
+HIT_CAPACITY = 32  # default number of stored hit points (static array size)
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class ControlState:
+    """Controller memory; every field is an array (shapes for one episode, K = hit capacity).
+
+    algorithm   () int32    id from ``ALGORITHMS``
+    mode        () int32    FORWARD / WALL_FOLLOWING / ROTATE_TO_TARGET / ROTATE_180
+    wf_mode     () int32    WF_ALIGN / WF_FOLLOW / WF_CORNER while wall following
+    side        () int32    wall-following direction s_WF (+1 wall right, -1 wall left)
+    init_side   () int32    s_WF restored on every leave (study code)
+    timer       () int32    ticks since the current sub-behaviour began
+    fwd_ticks   () int32    straight ticks before an arc around a corner (corner or leave)
+    arc         () bool     rotate-to-target goes around the corner instead of turning in place
+    yaw_ref     () float32  heading when the reversal turn began
+    last_rf     () float32  last in-range wall-side front reading (from the centre)
+    hit_xy      (2,) float32  current hit point H (estimated position at the hit)
+    d_hit       () float32  d(H, T): measured distance to target at the hit
+    leave_xy    (2,) float32  where the last leave was started
+    hits        (K, 2) float32  stored hit points (filled in order)
+    n_hits      () int32    number of valid rows in ``hits``
+    overflow    () bool     a hit point was dropped because ``hits`` was full
+    reversed    () bool     the direction was already reversed on this obstacle
+    fn          () bool     false negative drawn for this obstacle encounter
+    start_xy    (2,) float32  M-line start (start position)
+    target_xy   (2,) float32  target position (known at t = 0)
+    mline_prev  () float32  signed distance to the M-line at the previous tick
+    event       () int32    EV_* code of this tick's mode change (EV_NONE if none)
+    """
+
+    algorithm: jax.Array
+    mode: jax.Array
+    wf_mode: jax.Array
+    side: jax.Array
+    init_side: jax.Array
+    timer: jax.Array
+    fwd_ticks: jax.Array
+    arc: jax.Array
+    yaw_ref: jax.Array
+    last_rf: jax.Array
+    hit_xy: jax.Array
+    d_hit: jax.Array
+    leave_xy: jax.Array
+    hits: jax.Array
+    n_hits: jax.Array
+    overflow: jax.Array
+    reversed: jax.Array
+    fn: jax.Array
+    start_xy: jax.Array
+    target_xy: jax.Array
+    mline_prev: jax.Array
+    event: jax.Array
+
+
+def mline_signed(start_xy, target_xy, xy):
+    """Signed perpendicular distance of ``xy`` from the start-target line (left positive)."""
+    d = target_xy - start_xy
+    n = jnp.sqrt(jnp.maximum(d @ d, 1e-12))
+    rel = xy - start_xy
+    return (d[0] * rel[1] - d[1] * rel[0]) / n
+
+
+def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPACITY) -> ControlState:
+    """Fresh state at t = 0: turning toward the target (the study code starts there)."""
+    f32 = jnp.float32
+    start = jnp.asarray(start_xy, f32)
+    target = jnp.asarray(target_xy, f32)
+    side = jnp.asarray(side, jnp.int32)
+    zero2 = jnp.zeros(2, f32)
+    return ControlState(
+        algorithm=jnp.asarray(algorithm, jnp.int32),
+        mode=jnp.asarray(ROTATE_TO_TARGET, jnp.int32),
+        wf_mode=jnp.asarray(WF_ALIGN, jnp.int32),
+        side=side,
+        init_side=side,
+        timer=jnp.asarray(0, jnp.int32),
+        fwd_ticks=jnp.asarray(0, jnp.int32),
+        arc=jnp.asarray(False),
+        yaw_ref=jnp.asarray(0.0, f32),
+        last_rf=jnp.asarray(0.0, f32),
+        hit_xy=start,
+        d_hit=jnp.asarray(jnp.inf, f32),
+        leave_xy=start + 1e3,
+        hits=jnp.zeros((capacity, 2), f32),
+        n_hits=jnp.asarray(0, jnp.int32),
+        overflow=jnp.asarray(False),
+        reversed=jnp.asarray(False),
+        fn=jnp.asarray(False),
+        start_xy=start,
+        target_xy=target,
+        mline_prev=mline_signed(start, target, start),
+        event=jnp.asarray(EV_NONE, jnp.int32),
+    )
