@@ -1,0 +1,1 @@
+"""The study's sweep configs, installed as package data ``bugjax.experiments`` (``*.toml``)."""
