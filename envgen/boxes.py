@@ -12,6 +12,7 @@ import numpy as np
 # Box edges closer than this (in cells) to a grid line count as on it: boxes built from cells
 # land exactly on grid lines up to float rounding, and must rasterise back to the same cells.
 _SNAP = 1e-6
+_DECIMALS = 10
 
 
 def rasterise(walls: np.ndarray, shape: tuple[int, int], origin, resolution: float) -> np.ndarray:
@@ -59,8 +60,10 @@ def merge_cells(grid: np.ndarray, origin, resolution: float) -> np.ndarray:
     rects = np.array(rects, dtype=np.float64).reshape(-1, 4)
     ox, oy = float(origin[0]), float(origin[1])
     r0, r1, c0, c1 = rects.T
-    return np.stack([ox + (c0 + c1) * resolution / 2, oy + (r0 + r1) * resolution / 2,
-                     (c1 - c0) * resolution / 2, (r1 - r0) * resolution / 2], axis=1)
+    merged = np.stack([ox + (c0 + c1) * resolution / 2, oy + (r0 + r1) * resolution / 2,
+                       (c1 - c0) * resolution / 2, (r1 - r0) * resolution / 2], axis=1)
+    # Rounding strips float noise (-0.5499999999999998 -> -0.55) far below the snap tolerance.
+    return np.round(merged, _DECIMALS)
 
 
 def _run(line: np.ndarray, i: int) -> tuple[int, int]:

@@ -36,25 +36,31 @@ def cell_of(point, origin, resolution: float, shape) -> tuple[int, int] | None:
     return None
 
 
-def cell_centre(cell, origin, resolution: float) -> np.ndarray:
-    """World xy of a cell's centre."""
-    row, col = cell
-    return np.array([origin[0] + (col + 0.5) * resolution, origin[1] + (row + 0.5) * resolution])
+def shortest_path(grid: np.ndarray, origin, resolution: float, start, target,
+                  radius: float) -> tuple[float, np.ndarray]:
+    """(length in m, (K, 2) world points from start to target) of the shortest disc path.
 
-
-def optimal_length(grid: np.ndarray, origin, resolution: float, start, target, radius: float) -> float:
-    """Shortest start-target path length (m) for a disc of ``radius``; inf when there is none."""
+    The points are the start, the centres of the path's cells and the target; with no path the
+    length is inf and the points are empty.
+    """
+    none = (float("inf"), np.zeros((0, 2)))
     blocked = pad(grid, radius, resolution)
     a = cell_of(start, origin, resolution, grid.shape)
     b = cell_of(target, origin, resolution, grid.shape)
     if a is None or b is None or blocked[a] or blocked[b]:
-        return float("inf")
-    costs = np.where(blocked, np.inf, 1.0)
-    mcp = MCP_Geometric(costs, fully_connected=True)
+        return none
+    mcp = MCP_Geometric(np.where(blocked, np.inf, 1.0), fully_connected=True)
     cumulative, _ = mcp.find_costs([a], [b])
     steps = float(cumulative[b])
     if not np.isfinite(steps):
-        return float("inf")
-    offsets = (np.linalg.norm(np.asarray(start, float) - cell_centre(a, origin, resolution))
-               + np.linalg.norm(np.asarray(target, float) - cell_centre(b, origin, resolution)))
-    return steps * resolution + float(offsets)
+        return none
+    cells = np.array(mcp.traceback(b), dtype=np.float64)
+    centres = np.asarray(origin, float) + (cells[:, ::-1] + 0.5) * resolution
+    points = np.vstack([np.asarray(start, float), centres, np.asarray(target, float)])
+    offsets = np.linalg.norm(points[1] - points[0]) + np.linalg.norm(points[-1] - points[-2])
+    return steps * resolution + float(offsets), points
+
+
+def optimal_length(grid: np.ndarray, origin, resolution: float, start, target, radius: float) -> float:
+    """Shortest start-target path length (m) for a disc of ``radius``; inf when there is none."""
+    return shortest_path(grid, origin, resolution, start, target, radius)[0]

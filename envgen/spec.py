@@ -39,7 +39,8 @@ class ArenaSpec:
         room_max: blocks between corridors are halved (with an interior wall) while wider or
             taller than this (m).
         door_fraction: probability that a corridor-outline wall cell becomes a door centre.
-        door_width: side of the square opening cut around a door centre (m); the border stays.
+        door_width: width of the opening cut along the corridor wall at a door centre (m);
+            the border wall stays closed.
         wall_height: height of every wall box (m).
     Episode and checks
         start, target: world xy of the robot's start and of the target (m).
@@ -115,7 +116,8 @@ class ArenaSpec:
     def check_generator(self):
         """Raise ArenaError unless the generator can lay out this spec (grids nest, points fit)."""
         if not _divides(self.cell_size, self.size):
-            raise ArenaError(f"spec size {self.size:g} must be a whole number of cell_size {self.cell_size:g}")
+            raise ArenaError(f"spec size {self.size:g} must be a whole number of cell_size {self.cell_size:g}; "
+                             f"use a multiple such as {max(1, round(self.size / self.cell_size)) * self.cell_size:g}")
         if not _divides(self.resolution, self.cell_size):
             raise ArenaError(f"spec cell_size {self.cell_size:g} must be a whole number of "
                              f"resolution {self.resolution:g}")

@@ -1,6 +1,128 @@
-"""`bugjax arena`: generate or import arenas and write MJCF/PNG/JSON/mesh."""
+"""`bugjax arena`: generate arenas (or import a ROS map) and write MJCF, PNG, JSON and a mesh.
+
+For each seed S..S+N-1 (or for the imported map) it writes ``DIR/arena-<name>.xml`` (MuJoCo
+model with the robot at the start), ``.png`` (top-down grid with start and target), ``.json``
+(the arena, reloadable with ``envgen.io_json.load``) and, with ``--mesh``, the walls as
+``.obj``/``.stl``/``.glb``. Existing files are never overwritten without ``--force``; if any
+output exists, nothing is written.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+PROGRESS_MIN = 20  # show a progress bar from this many arenas on
 
 
 def register(sub):
-    p = sub.add_parser("arena", help="generate arenas (or import a ROS map) and write MJCF, PNG, JSON, mesh")
-    p.set_defaults(func=lambda args: 0)
+    p = sub.add_parser(
+        "arena", help="generate arenas (or import a ROS map) and write MJCF, PNG, JSON, mesh",
+        description="Generate indoor arenas (McGuire et al. 2019, Appendix B) or import a ROS "
+                    "map_server map, and write arena-<name>.xml/.png/.json (and a wall mesh).")
+    p.add_argument("--seed", type=int, help="first generator seed (non-negative)")
+    p.add_argument("--count", type=int, default=1, help="number of arenas, seeds S..S+N-1 (default 1)")
+    p.add_argument("--size", type=float, default=None,
+                   help="arena side in metres (default 14; start and target scale with it)")
+    p.add_argument("--from-map", metavar="MAP.yaml", help="import a ROS map_server map instead")
+    p.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="robot start (m)")
+    p.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"), help="target (m)")
+    p.add_argument("--heading", type=float, help="start heading (rad, counter-clockwise from +x)")
+    p.add_argument("--max-walls", type=int, help="most wall boxes allowed (default 96)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    p.add_argument("--mesh", choices=("obj", "stl", "glb"), help="also write the walls as a mesh")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from bugjax.errors import BugjaxError
+    from envgen.errors import ArenaError
+
+    try:
+        return _run(args)
+    except ArenaError as exc:
+        raise BugjaxError(str(exc)) from None
+
+
+def _jobs(args):
+    """(name, make_arena) pairs for the requested arenas, after checking the arguments."""
+    import dataclasses
+
+    from bugjax.errors import BugjaxError
+    from envgen.generate import generate
+    from envgen.rosmap import load_map
+    from envgen.spec import ArenaSpec
+
+    if (args.seed is None) == (args.from_map is None):
+        raise BugjaxError("give either --seed S (generate) or --from-map MAP.yaml (import), not both or neither")
+    if args.max_walls is not None and args.max_walls < 1:
+        raise BugjaxError(f"--max-walls must be >= 1, got {args.max_walls}")
+    if args.from_map is not None:
+        if args.count != 1 or args.size is not None:
+            raise BugjaxError("--count and --size apply to generated arenas, not to --from-map")
+        path = Path(args.from_map)
+        return [(f"arena-{path.stem}", lambda: load_map(path, args.start, args.target, args.heading,
+                                                         max_walls=args.max_walls))]
+    if args.seed < 0:
+        raise BugjaxError(f"--seed must be >= 0, got {args.seed}")
+    if args.count < 1:
+        raise BugjaxError(f"--count must be >= 1, got {args.count}")
+    spec = ArenaSpec()
+    if args.size is not None:
+        if args.size <= 0:
+            raise BugjaxError(f"--size must be > 0, got {args.size:g}")
+        spec = spec.with_size(args.size)
+    changes = {k: v for k, v in (("start", args.start), ("target", args.target),
+                                 ("heading", args.heading), ("max_walls", args.max_walls)) if v is not None}
+    spec = dataclasses.replace(spec, **changes)
+    spec.check_generator()
+    return [(f"arena-{s}", lambda s=s: generate(spec, s)) for s in range(args.seed, args.seed + args.count)]
+
+
+def _run(args) -> int:
+    from bugjax.errors import BugjaxError
+
+    jobs = _jobs(args)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise BugjaxError(f"--out {out} exists and is not a folder; choose another path")
+    suffixes = [".xml", ".png", ".json"] + ([f".{args.mesh}"] if args.mesh else [])
+    if not args.force and out.is_dir():
+        existing = [out / (name + suf) for name, _ in jobs for suf in suffixes if (out / (name + suf)).exists()]
+        if existing:
+            more = f" and {len(existing) - 1} more" if len(existing) > 1 else ""
+            raise BugjaxError(f"{existing[0]}{more} already exist; pass --force to overwrite "
+                              "or choose another --out (nothing was written)")
+
+    import mujoco
+    from tqdm import tqdm
+
+    from envgen import io_json, mesh, mjcf, png
+
+    out.mkdir(parents=True, exist_ok=True)
+    walls = []
+    bar = tqdm(jobs, desc="arenas", unit="arena", disable=len(jobs) < PROGRESS_MIN, file=sys.stderr)
+    for name, make in bar:
+        arena = make()
+        xml = mjcf.arena_to_mjcf(arena)
+        try:
+            mujoco.MjModel.from_xml_string(xml)
+        except ValueError as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else "unknown error"
+            raise BugjaxError(f"{name}: MJCF does not load in MuJoCo: {first}") from None
+        files = {".xml": xml.encode("utf-8"), ".png": png.png_bytes(arena)}
+        if args.mesh:
+            files[f".{args.mesh}"] = mesh.mesh_bytes(arena, args.mesh)
+        files[".json"] = io_json.dumps(arena).encode("utf-8")
+        for suffix, data in files.items():
+            io_json.write_bytes_atomic(out / (name + suffix), data)
+        walls.append(len(arena.walls))
+    kinds = " ".join(suffixes)
+    if len(jobs) == 1:
+        print(f"wrote {out / jobs[0][0]}{{{','.join(suffixes)}}} ({walls[0]} wall boxes, "
+              f"optimal path {arena.optimal_length:.2f} m)")
+    else:
+        print(f"wrote {len(jobs)} arenas to {out}/ ({jobs[0][0]} .. {jobs[-1][0]}, {kinds}); "
+              f"wall boxes mean {sum(walls) / len(walls):.1f}, max {max(walls)}")
+    return 0
