@@ -1,0 +1,383 @@
+"""Sweep configs: TOML in, a validated frozen :class:`SweepConfig` out, before any compute.
+
+Format (every key optional unless marked; units SI)::
+
+    name = "fig11_odometry"                 # default: the file's stem
+    description = "..."
+    algorithms = ["com", "com1", "bug2"]    # required; names of bugjax.control.ALGORITHMS
+    time_limit = 300.0                      # s per episode (control ticks of 0.1 s)
+    backend = "mjx"                         # "mjx" (batched JAX) or "mujoco" (MuJoCo C, a process pool)
+    chunk_size = 1024                       # episodes per compiled batch and per Parquet file
+
+    [arenas]                                # required: generated seeds and/or arena JSON files
+    seeds = { start = 0, count = 200 }      # or a list: [3, 7, 11]
+    files = ["my_arena.json"]               # relative to the config file
+    spec = { size = 14.0 }                  # envgen.ArenaSpec overrides for generated arenas
+
+    [noise]                                 # each axis a number or a list; the axes form a grid
+    odometry_sigma = [0.0, 0.05, 0.1]       # m per tick, >= 0
+    odometry_model = "heading"              # or "isotropic", or a list of both
+    p_fp = 0.0                              # per tick while wall following, in [0, 1]
+    p_fn = 0.0                              # per obstacle encounter, in [0, 1]
+    distance_sigma = 0.0                    # m, >= 0
+    [[noise.grid]]                          # more grids: the sweep is the union of all grids
+    p_fp = [0.0, 0.005]                     #   (axes not named are 0, model "heading")
+    [[noise.points]]                        # explicit combinations (one value per axis)
+    odometry_sigma = 0.1
+    p_fn = 0.2
+
+    [episodes]
+    seeds = [0]                             # episode seeds (noise streams); same forms as arena seeds
+
+    [trajectories]                          # optional: record trajectories for a subset
+    arenas = [0, 1]                         # arena indices (positions in the arena list)
+    algorithms = ["com1"]                   # default: all of the sweep's
+    every = 5                               # keep every 5th tick
+
+Identical noise points from several grids are kept once, in first-seen order. The config
+hash is the SHA-256 of the canonical JSON of everything that changes results (not name or
+description; arena files by content), and goes into every result row.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from bugjax.errors import BugjaxError, closest
+
+BACKENDS = ("mjx", "mujoco")
+NOISE_AXES = ("odometry_sigma", "p_fp", "p_fn", "distance_sigma")
+PROBABILITY_AXES = ("p_fp", "p_fn")
+DEFAULT_ODOMETRY_MODEL = "heading"
+SEED_MAX = 2**31 - 1
+MAX_EPISODES = 50_000_000
+
+_TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
+        "episodes", "trajectories")
+_ARENAS = ("seeds", "files", "spec")
+_NOISE = (*NOISE_AXES, "odometry_model", "grid", "points")
+_GRID = (*NOISE_AXES, "odometry_model")
+_EPISODES = ("seeds",)
+_TRAJECTORIES = ("arenas", "algorithms", "every")
+
+
+@dataclass(frozen=True)
+class NoisePoint:
+    """One combination of the noise parameters, as the rollout's per-episode noise PyTree takes."""
+
+    odometry_sigma: float = 0.0
+    odometry_model: str = DEFAULT_ODOMETRY_MODEL
+    p_fp: float = 0.0
+    p_fn: float = 0.0
+    distance_sigma: float = 0.0
+
+
+@dataclass(frozen=True)
+class ArenaRef:
+    """One arena of the sweep: generated from ``seed`` with the spec overrides, or read from ``file``."""
+
+    seed: int | None = None
+    file: str = ""  # absolute path
+    file_sha256: str = ""
+
+
+@dataclass(frozen=True)
+class Trajectories:
+    arenas: tuple[int, ...] = ()  # arena indices; empty = none recorded
+    algorithms: tuple[str, ...] = ()
+    every: int = 1
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """A validated sweep. ``noise`` is the expanded, de-duplicated list of noise points."""
+
+    name: str
+    description: str
+    algorithms: tuple[str, ...]
+    arenas: tuple[ArenaRef, ...]
+    spec: tuple[tuple[str, object], ...]  # ArenaSpec overrides, sorted by key
+    noise: tuple[NoisePoint, ...]
+    seeds: tuple[int, ...]
+    time_limit: float
+    backend: str
+    chunk_size: int
+    trajectories: Trajectories = field(default_factory=Trajectories)
+    source: str = ""
+
+    @property
+    def ticks(self) -> int:
+        """Control ticks per episode (0.1 s each)."""
+        from bugjax.robot import CONTROL_DT
+
+        return int(math.ceil(self.time_limit / CONTROL_DT - 1e-9))
+
+    @property
+    def n_episodes(self) -> int:
+        return len(self.arenas) * len(self.algorithms) * len(self.noise) * len(self.seeds)
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.n_episodes // self.chunk_size)
+
+    def canonical(self) -> dict:
+        """Everything that changes results, as plain JSON (the hashed form)."""
+        return {
+            "algorithms": list(self.algorithms),
+            "arenas": [{"seed": a.seed} if a.file == "" else {"file_sha256": a.file_sha256} for a in self.arenas],
+            "spec": {k: v for k, v in self.spec},
+            "noise": [vars(p) for p in self.noise],
+            "seeds": list(self.seeds),
+            "time_limit": self.time_limit,
+            "backend": self.backend,
+            "chunk_size": self.chunk_size,
+            "trajectories": {"arenas": list(self.trajectories.arenas),
+                             "algorithms": list(self.trajectories.algorithms), "every": self.trajectories.every},
+        }
+
+    @property
+    def hash(self) -> str:
+        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def to_dict(self) -> dict:
+        """The canonical form plus name, description, source and arena file paths (for manifests)."""
+        out = self.canonical()
+        out["arenas"] = [{"seed": a.seed} if a.file == "" else {"file": a.file, "file_sha256": a.file_sha256}
+                         for a in self.arenas]
+        out.update(name=self.name, description=self.description, source=self.source)
+        return out
+
+
+def _fail(where: str, message: str):
+    raise BugjaxError(f"{where}: {message}")
+
+
+def _keys(table, known, where: str) -> dict:
+    if not isinstance(table, dict):
+        _fail(where, f"must be a table, got {type(table).__name__}")
+    for key in table:
+        if key not in known:
+            _fail(where, f"unknown key {key!r}{closest(key, known)}; known: {', '.join(known)}")
+    return table
+
+
+def _number(value, where: str, lo=None, hi=None, positive=False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        _fail(where, f"must be a finite number, got {value!r}")
+    value = float(value)
+    if positive and value <= 0:
+        _fail(where, f"must be > 0, got {value:g}")
+    if lo is not None and value < lo:
+        _fail(where, f"must be >= {lo:g}, got {value:g}" + (" (noise cannot be negative)" if lo == 0 else ""))
+    if hi is not None and value > hi:
+        _fail(where, f"must be <= {hi:g}, got {value:g} (a probability is in [0, 1])")
+    return value
+
+
+def _int(value, where: str, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        _fail(where, f"must be an integer, got {value!r}")
+    if not lo <= value <= hi:
+        _fail(where, f"must be in [{lo}, {hi}], got {value}")
+    return value
+
+
+def _list(value, where: str) -> list:
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        _fail(where, "must not be empty")
+    return items
+
+
+def _seeds(value, where: str) -> tuple[int, ...]:
+    if isinstance(value, dict):
+        _keys(value, ("start", "count"), where)
+        start = _int(value.get("start", 0), f"{where}.start", 0, SEED_MAX)
+        count = _int(value.get("count", 1), f"{where}.count", 1, SEED_MAX)
+        if start + count - 1 > SEED_MAX:
+            _fail(where, f"seeds {start}..{start + count - 1} pass the largest seed {SEED_MAX}")
+        return tuple(range(start, start + count))
+    seeds = tuple(_int(s, f"{where}[{i}]", 0, SEED_MAX) for i, s in enumerate(_list(value, where)))
+    if len(set(seeds)) != len(seeds):
+        dup = next(s for s in seeds if seeds.count(s) > 1)
+        _fail(where, f"seed {dup} is listed twice")
+    return seeds
+
+
+def _algorithms(value, where: str) -> tuple[str, ...]:
+    from bugjax.control import ALGORITHMS
+    from bugjax.errors import lookup
+
+    names = []
+    for i, a in enumerate(_list(value, where)):
+        if not isinstance(a, str):
+            _fail(f"{where}[{i}]", f"must be an algorithm name, got {a!r}")
+        try:
+            lookup(ALGORITHMS, a, "algorithm")
+        except BugjaxError as exc:
+            _fail(f"{where}[{i}]", str(exc))
+        if a in names:
+            _fail(where, f"algorithm {a!r} is listed twice")
+        names.append(a)
+    return tuple(names)
+
+
+def _odometry_models(value, where: str) -> list[str]:
+    from bugjax.noise import ODOMETRY_MODELS
+    from bugjax.errors import lookup
+
+    out = []
+    for i, m in enumerate(_list(value, where)):
+        if not isinstance(m, str):
+            _fail(f"{where}[{i}]", f"must be an odometry model name, got {m!r}")
+        try:
+            lookup(ODOMETRY_MODELS, m, "odometry model")
+        except BugjaxError as exc:
+            _fail(where, str(exc))
+        out.append(m)
+    return out
+
+
+def _axis(table: dict, axis: str, where: str, as_list: bool) -> list[float]:
+    value = table.get(axis, 0.0)
+    items = _list(value, f"{where}.{axis}") if as_list else [value]
+    if not as_list and isinstance(value, list):
+        _fail(f"{where}.{axis}", "a point takes one value per axis; use [[noise.grid]] for lists")
+    hi = 1.0 if axis in PROBABILITY_AXES else None
+    values = [_number(v, f"{where}.{axis}" + (f"[{i}]" if isinstance(value, list) else ""), lo=0.0, hi=hi)
+              for i, v in enumerate(items)]
+    if len(set(values)) != len(values):
+        _fail(f"{where}.{axis}", "lists a value twice")
+    return values
+
+
+def _grid(table: dict, where: str, as_list: bool = True) -> list[NoisePoint]:
+    _keys(table, _GRID, where)
+    axes = {a: _axis(table, a, where, as_list) for a in NOISE_AXES}
+    raw = table.get("odometry_model", DEFAULT_ODOMETRY_MODEL)
+    if not as_list and isinstance(raw, list):
+        _fail(f"{where}.odometry_model", "a point takes one model; use [[noise.grid]] for lists")
+    models = _odometry_models(raw, f"{where}.odometry_model")
+    points = []
+    for model in models:
+        for o in axes["odometry_sigma"]:
+            for fp in axes["p_fp"]:
+                for fn in axes["p_fn"]:
+                    for d in axes["distance_sigma"]:
+                        points.append(NoisePoint(o, model, fp, fn, d))
+    return points
+
+
+def _noise(table, where: str = "noise") -> tuple[NoisePoint, ...]:
+    table = _keys(table, _NOISE, where)
+    points: list[NoisePoint] = []
+    direct = {k: v for k, v in table.items() if k in _GRID}
+    grids = table.get("grid", [])
+    explicit = table.get("points", [])
+    for key, value in (("grid", grids), ("points", explicit)):
+        if not isinstance(value, list) or not all(isinstance(t, dict) for t in value):
+            _fail(f"{where}.{key}", "must be an array of tables ([[noise.grid]] / [[noise.points]])")
+    if direct or not (grids or explicit):
+        points += _grid(direct, where)
+    for i, g in enumerate(grids):
+        points += _grid(g, f"{where}.grid[{i}]")
+    for i, p in enumerate(explicit):
+        points += _grid(p, f"{where}.points[{i}]", as_list=False)
+    return tuple(dict.fromkeys(points))
+
+
+def _arenas(table, base: Path, where: str = "arenas") -> tuple[tuple[ArenaRef, ...], tuple]:
+    from envgen import ArenaError, ArenaSpec
+
+    table = _keys(table, _ARENAS, where)
+    if "seeds" not in table and "files" not in table:
+        _fail(where, "needs seeds (e.g. seeds = { start = 0, count = 20 }) or files = [...]")
+    refs = [ArenaRef(seed=s) for s in (_seeds(table["seeds"], f"{where}.seeds") if "seeds" in table else ())]
+    spec = table.get("spec", {})
+    try:
+        ArenaSpec.from_dict(spec, where=f"{where}.spec").check_generator()
+    except ArenaError as exc:
+        raise BugjaxError(str(exc)) from None
+    for i, f in enumerate(_list(table.get("files", []), f"{where}.files") if "files" in table else []):
+        if not isinstance(f, str):
+            _fail(f"{where}.files[{i}]", f"must be a path, got {f!r}")
+        path = (base / f).resolve()
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            _fail(f"{where}.files[{i}]", f"cannot read arena file {str(path)!r} ({exc.strerror or exc})")
+        refs.append(ArenaRef(file=str(path), file_sha256=hashlib.sha256(data).hexdigest()))
+    if len(set(refs)) != len(refs):
+        _fail(where, "lists the same arena twice")
+    return tuple(refs), tuple(sorted((k, v) for k, v in spec.items()))
+
+
+def _trajectories(table, n_arenas: int, algorithms, where: str = "trajectories") -> Trajectories:
+    table = _keys(table, _TRAJECTORIES, where)
+    if not table:
+        return Trajectories()
+    raw = table.get("arenas", [0])
+    arenas = tuple(_int(a, f"{where}.arenas[{i}]", 0, n_arenas - 1) for i, a in enumerate(_list(raw, f"{where}.arenas")))
+    algos = _algorithms(table["algorithms"], f"{where}.algorithms") if "algorithms" in table else tuple(algorithms)
+    for a in algos:
+        if a not in algorithms:
+            _fail(f"{where}.algorithms", f"{a!r} is not one of the sweep's algorithms {list(algorithms)}")
+    every = _int(table.get("every", 1), f"{where}.every", 1, 10_000)
+    return Trajectories(tuple(sorted(set(arenas))), algos, every)
+
+
+def parse(data: dict, source: str = "<config>", base: Path | None = None, backend: str | None = None) -> SweepConfig:
+    """Validate a parsed TOML table; ``backend`` overrides the config's (the CLI's ``--backend``)."""
+    base = Path(base) if base is not None else Path.cwd()
+    _keys(data, _TOP, source)
+    name = data.get("name", Path(source).stem)
+    description = data.get("description", "")
+    for key, value in (("name", name), ("description", description)):
+        if not isinstance(value, str):
+            _fail(f"{source}: {key}", f"must be a string, got {value!r}")
+    if not name or any(c in name for c in "/\\\0"):
+        _fail(f"{source}: name", f"must be a plain file name, got {name!r}")
+    if "algorithms" not in data:
+        _fail(source, 'needs algorithms = [...] (e.g. ["com", "com1", "bug2", "alg1", "alg2", "wf"])')
+    if "arenas" not in data:
+        _fail(source, "needs an [arenas] table with seeds or files")
+    algorithms = _algorithms(data["algorithms"], f"{source}: algorithms")
+    arenas, spec = _arenas(data["arenas"], base, f"{source}: arenas")
+    noise = _noise(data.get("noise", {}), f"{source}: noise")
+    seeds = _seeds(_keys(data.get("episodes", {}), _EPISODES, f"{source}: episodes").get("seeds", [0]),
+                   f"{source}: episodes.seeds")
+    time_limit = _number(data.get("time_limit", 300.0), f"{source}: time_limit", positive=True)
+    chosen = backend if backend is not None else data.get("backend", "mjx")
+    if chosen not in BACKENDS:
+        _fail(f"{source}: backend", f"unknown backend {chosen!r}{closest(str(chosen), BACKENDS)}; known: {', '.join(BACKENDS)}")
+    chunk = _int(data.get("chunk_size", 1024), f"{source}: chunk_size", 1, 10_000_000)
+    traj = _trajectories(data.get("trajectories", {}), len(arenas), algorithms, f"{source}: trajectories")
+    config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
+                         traj, source)
+    if config.n_episodes > MAX_EPISODES:
+        _fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
+    return config
+
+
+def load(path, backend: str | None = None) -> SweepConfig:
+    """Read and validate the TOML config at ``path``, or a built-in one by name (``quick``)."""
+    from bugjax.sweep import builtin
+
+    text, source, base = builtin.resolve(path)
+    if text is None:
+        try:
+            text = Path(source).read_text()
+        except OSError as exc:
+            raise BugjaxError(f"cannot read config {source!r} ({exc.strerror or exc}); "
+                              f"give a TOML file or a built-in name: {', '.join(builtin.names())}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise BugjaxError(f"{source}: not valid TOML ({exc})") from None
+    return parse(data, source=source, base=base, backend=backend)

@@ -1,0 +1,112 @@
+"""Sweep configs: the study's grids expand as the paper's, bad input fails with one clear line."""
+
+import textwrap
+
+import pytest
+
+from bugjax.errors import BugjaxError
+from bugjax.sweep import builtin, config
+
+BASE = """
+algorithms = ["com", "alg2"]
+[arenas]
+seeds = { start = 3, count = 4 }
+"""
+
+
+def _parse(text, **kw):
+    import tomllib
+
+    return config.parse(tomllib.loads(textwrap.dedent(text)), source="t.toml", **kw)
+
+
+def test_study_configs_expand_to_the_papers_grids():
+    fig11 = config.load("fig11_odometry")
+    assert fig11.n_episodes == 200 * 6 * 5
+    assert [p.odometry_sigma for p in fig11.noise] == [0.0, 0.05, 0.10, 0.15, 0.20]
+    fig13 = config.load("fig13_recognition.toml")
+    pts = [(p.p_fp, p.p_fn) for p in fig13.noise]
+    # union of the p_FP sweep at p_FN = 0 and the p_FN sweep at p_FP = 0; (0, 0) once
+    assert pts == [(fp, 0.0) for fp in (0.0, 0.005, 0.01, 0.015, 0.02, 0.025)] + [
+        (0.0, fn) for fn in (0.2, 0.4, 0.6, 0.8, 1.0)]
+    assert fig13.n_episodes == 100 * 2 * 11
+    fig14 = config.load("fig14_distance")
+    assert [p.distance_sigma for p in fig14.noise] == [0, 1, 2, 3, 4, 5, 6] and fig14.algorithms == ("com1", "alg2")
+    quick = config.load("quick")
+    assert set(quick.algorithms) == {"wf", "com", "com1", "bug2", "alg1", "alg2"} and quick.ticks == 3000
+    assert builtin.names() == ["fig11_odometry", "fig13_recognition", "fig14_distance", "quick"]
+
+
+def test_grid_points_and_seeds():
+    c = _parse(BASE + """
+        [noise]
+        odometry_sigma = [0.0, 0.1]
+        p_fn = [0.0, 0.5]
+        [[noise.points]]
+        distance_sigma = 2.0
+        [[noise.points]]
+        odometry_sigma = 0.1
+        p_fn = 0.5
+        [episodes]
+        seeds = [5, 9]
+    """)
+    assert [(p.odometry_sigma, p.p_fn, p.distance_sigma) for p in c.noise] == [
+        (0.0, 0.0, 0.0), (0.0, 0.5, 0.0), (0.1, 0.0, 0.0), (0.1, 0.5, 0.0), (0.0, 0.0, 2.0)]
+    assert [a.seed for a in c.arenas] == [3, 4, 5, 6] and c.seeds == (5, 9)
+    assert c.n_episodes == 4 * 2 * 5 * 2 and c.n_chunks == 1
+
+
+def test_hash_tracks_results_not_cosmetics(tmp_path):
+    a = _parse(BASE)
+    assert _parse('name = "x"\ndescription = "y"\n' + BASE).hash == a.hash
+    assert _parse(BASE.replace("count = 4", "count = 5")).hash != a.hash
+    assert _parse("time_limit = 100.0\n" + BASE).hash != a.hash
+    assert _parse(BASE, backend="mujoco").hash != a.hash
+    f = tmp_path / "a.json"
+    f.write_text("{}")
+    text = 'algorithms = ["com"]\n[arenas]\nfiles = ["a.json"]\n'
+    h1 = _parse(text, base=tmp_path).hash
+    f.write_text('{"changed": 1}')
+    assert _parse(text, base=tmp_path).hash != h1  # arena files count by content
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('algorithm = ["com"]\n[arenas]\nseeds = [1]\n', "unknown key 'algorithm' (did you mean 'algorithms'?)"),
+        ('algorithms = ["comm"]\n[arenas]\nseeds = [1]\n', "algorithms[0]: unknown algorithm 'comm' (did you mean 'com'"),
+        (BASE + "[noise]\nodometry_sigma = [0.1, -0.05]\n", "noise.odometry_sigma[1]: must be >= 0, got -0.05"),
+        (BASE + "[noise]\np_fn = [1.5]\n", "noise.p_fn[0]: must be <= 1, got 1.5"),
+        (BASE + "[[noise.grid]]\np_fpp = [0.1]\n", "noise.grid[0]: unknown key 'p_fpp' (did you mean 'p_fp'?)"),
+        (BASE + "[[noise.points]]\np_fp = [0.1, 0.2]\n", "noise.points[0].p_fp: a point takes one value"),
+        (BASE + '[noise]\nodometry_model = "isotropc"\n', "unknown odometry model 'isotropc' (did you mean 'isotropic'?)"),
+        (BASE + "[episodes]\nseeds = { start = -1, count = 3 }\n", "episodes.seeds.start: must be in [0, 2147483647], got -1"),
+        (BASE + "[episodes]\nseeds = { start = 0, count = 0 }\n", "episodes.seeds.count: must be in [1,"),
+        (BASE + "[episodes]\nseeds = [1, 2, 1]\n", "episodes.seeds: seed 1 is listed twice"),
+        ('algorithms = ["com"]\n[arenas]\nseeds = { begin = 0 }\n', "arenas.seeds: unknown key 'begin'"),
+        ('algorithms = ["com"]\n[arenas]\nspec = { sise = 10.0 }\nseeds = [0]\n', "unknown field 'sise' (did you mean 'size'?)"),
+        ('algorithms = ["com"]\n[arenas]\nfiles = ["nope.json"]\n', "arenas.files[0]: cannot read arena file"),
+        ('algorithms = ["com"]\n[arenas]\n', "arenas: needs seeds"),
+        (BASE + 'backend = "mjx"\n', "arenas: unknown key 'backend'"),  # TOML puts it in [arenas]
+        ('backend = "mjxx"\n' + BASE, "backend: unknown backend 'mjxx' (did you mean 'mjx'?)"),
+        ("time_limit = 0\n" + BASE, "time_limit: must be > 0"),
+        ("chunk_size = 2.5\n" + BASE, "chunk_size: must be an integer"),
+        (BASE + "[trajectories]\narenas = [7]\n", "trajectories.arenas[0]: must be in [0, 3], got 7"),
+        (BASE + '[trajectories]\nalgorithms = ["bug2"]\n', "'bug2' is not one of the sweep's algorithms"),
+    ],
+)
+def test_bad_config_names_the_key(text, message):
+    with pytest.raises(BugjaxError) as err:
+        _parse(text)
+    text_of = str(err.value)
+    assert "\n" not in text_of and text_of.startswith("t.toml")
+    assert message in text_of
+
+
+def test_unreadable_and_invalid_files(tmp_path):
+    with pytest.raises(BugjaxError, match="cannot read config .*missing.toml.*built-in name: fig11_odometry"):
+        config.load(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("algorithms = [\n")
+    with pytest.raises(BugjaxError, match="not valid TOML"):
+        config.load(bad)
