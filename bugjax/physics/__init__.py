@@ -1,0 +1,19 @@
+"""Physics backends of the robot: batched MJX (pure JAX) and MuJoCo C (one episode, CPU).
+
+- ``bugjax.physics.mjx_backend``: ``build(arenas)`` -> batched ``ArenaModel``;
+  ``select_arena(batch, idx)``, ``reset(model)``, ``observe(model, data)``,
+  ``tick(model, data, command)``, ``sense``, ``pose``, ``scripted`` (module docstring: the sweep
+  pattern of vmap over episodes and scan over ticks).
+- ``bugjax.physics.mujoco_backend``: ``Episode(mjcf)`` / ``Episode.from_arena(arena)`` with
+  ``tick(command)``, ``observe()``, ``model``, ``data``; pausable after every tick.
+- ``bugjax.physics.model``: the robot MJCF with wall slots, index layout, timing constants.
+- ``bugjax.physics.rays``: the hand-written 2-D ray cast (default rangefinder path).
+- ``bugjax.physics.walls``: arena walls as slot arrays, nearest-wall capacity check.
+- ``bugjax.physics.timing``: the timestep measurement; ``bugjax.physics.benchmark``: rates.
+
+Both backends share the tick structure: the command (v, omega) is clipped by
+``bugjax.robot.clip_command`` and held for one 0.1 s control tick of ``substeps`` physics steps
+(0.01 s x 10); ``observe`` returns the ground-truth pose (x, y, yaw) and the 22 rangefinder
+ranges (from the body perimeter, 2 m cap, no hit = 2 m) of the current state. Importing this
+package does not import jax or mujoco; import the submodule you need.
+"""

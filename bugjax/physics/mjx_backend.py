@@ -1,0 +1,260 @@
+"""Batched MJX backend: pure, jit/vmap-able physics of the robot in many arenas at once.
+
+API (all pure; ``model`` is one arena's :class:`ArenaModel`, ``data`` an ``mujoco.mjx.Data``)::
+
+    batch = build(arenas, wall_slots=128, active_walls=8, rays="cast")  # B arenas, host side
+    model = select_arena(batch, idx)          # one arena's geometry; idx may be traced (vmap)
+    data = reset(model)                       # robot at the arena's start pose, at rest
+    pose, ranges = observe(model, data)       # (3,) ground truth (x, y, yaw), (22,) ranges
+    data = tick(model, data, command)         # command (2,) = (v, omega), one 0.1 s tick
+
+A sweep does, inside one jit, ``vmap`` over episodes of a ``lax.scan`` over ticks::
+
+    def episode(idx):
+        model = select_arena(batch, idx)
+        def step(data, _):
+            pose, ranges = observe(model, data)
+            command = ...  # controller
+            return tick(model, data, command), pose
+        return lax.scan(step, reset(model), None, length=T)
+    jax.jit(jax.vmap(episode))(arena_index)   # arena_index (E,) int32
+
+``batch`` is closed over (or passed with ``in_axes=in_axes(batch)``). Arenas of one build share
+every static field, so a new set of arenas with the same slot counts never recompiles.
+
+Geometry. ``build`` packs each arena's walls into ``wall_slots`` box slots (``walls.pack``:
+per-arena ``geom_pos`` / ``geom_size``; unused slots parked below the floor). MJX steps a small
+robot model with ``active_walls`` wall slots: at the start of every tick, ``tick`` writes the
+arena's ``active_walls`` walls nearest to the robot (exact point-box distance, ``lax.top_k``) into
+that model's ``geom_pos``, ``geom_size``, ``geom_rbound`` and ``geom_aabb`` and runs the substeps
+with ``lax.scan``. Why not step all slots: MJX's ``max_geom_pairs`` culling ranks pairs by
+bounding spheres, and a long wall's sphere (radius ~ half its length) can outrank the short wall
+the robot is touching, silently dropping a contact; stepping all 128 slots without culling costs
+a contact row per slot every step. Nearest walls are exact whenever no point of the arena is
+within ``walls.REACH`` (the distance coverable in one tick plus the body radius) of more than
+``active_walls`` walls; ``build`` checks that per arena (``walls.check_capacity``).
+
+Sensing. ``rays="cast"`` (default) reads the 22 rangefinders with the 2-D ray cast of
+``bugjax.physics.rays`` over all wall slots; ``rays="mjx"`` reads MJX's own rangefinder sensors on
+a model holding all wall slots (kinematics + ``mjx.sensor_pos``). Both match MuJoCo C's
+rangefinder to 1e-4 m (tests/test_physics_parity.py); the cast is faster (``bugjax bench
+physics``). Ranges are from the body perimeter, capped at ``RANGE_MAX``; no hit reads
+``RANGE_MAX``. Sensing is a function of ``data.qpos`` only, so it is valid right after
+``reset`` or ``tick``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import mjx
+
+from bugjax import robot
+from bugjax.errors import BugjaxError, lookup
+from bugjax.physics import model as robot_model
+from bugjax.physics import rays as raycast
+from bugjax.physics import walls as wallslots
+
+RAY_METHODS = {"cast": "cast", "mjx": "mjx"}
+
+
+@dataclasses.dataclass(frozen=True)
+class ArenaModel:
+    """Physics of one arena, or of a batch of B arenas (leading axis on the per-arena fields).
+
+    Per arena: ``wall_pos``, ``wall_size`` (S, 3) box slots; ``start`` (3,) start pose
+    (x, y, heading). Shared: ``physics`` the MJX robot model with ``active`` wall slots, ``sensor``
+    the MJX model with all S slots (``rays="mjx"`` only, else None), ``ray_pos``/``ray_dir``
+    (22, 3) rangefinder sites in the robot frame. Static: ``rays``, ``substeps``, ``active_ids``
+    and ``slot_ids`` (geom ids of the wall slots in ``physics`` / ``sensor``), ``qpos_ids`` (x, y,
+    yaw), ``actuator_ids`` (forward, lateral, yaw), ``sensor_ids`` (22 sensordata addresses).
+    """
+
+    physics: mjx.Model
+    sensor: mjx.Model | None
+    wall_pos: jax.Array
+    wall_size: jax.Array
+    start: jax.Array
+    ray_pos: jax.Array
+    ray_dir: jax.Array
+    rays: str = dataclasses.field(metadata=dict(static=True))
+    substeps: int = dataclasses.field(metadata=dict(static=True))
+    active_ids: tuple = dataclasses.field(metadata=dict(static=True))
+    slot_ids: tuple = dataclasses.field(metadata=dict(static=True))
+    qpos_ids: tuple = dataclasses.field(metadata=dict(static=True))
+    actuator_ids: tuple = dataclasses.field(metadata=dict(static=True))
+    sensor_ids: tuple = dataclasses.field(metadata=dict(static=True))
+
+    @property
+    def num_arenas(self) -> int:
+        """B for a batch (per-arena fields of rank 3), 1 for a single arena."""
+        return self.wall_pos.shape[0] if self.wall_pos.ndim == 3 else 1
+
+    def replace(self, **changes) -> "ArenaModel":
+        return dataclasses.replace(self, **changes)
+
+
+jax.tree_util.register_dataclass(ArenaModel)
+
+_PER_ARENA = ("wall_pos", "wall_size", "start")
+
+
+def build(
+    arenas: Sequence,
+    *,
+    wall_slots: int = robot_model.WALL_SLOTS,
+    active_walls: int = robot_model.ACTIVE_WALLS,
+    rays: str = "cast",
+    robot_xml: str | None = None,
+) -> ArenaModel:
+    """Batched :class:`ArenaModel` of ``arenas`` (objects with ``walls`` (N, 4), ``wall_height``,
+    ``start`` (2,), ``heading``, e.g. ``envgen.arena.Arena``); host-side numpy work, no compile."""
+    rays = lookup(RAY_METHODS, rays, "ray method")
+    arenas = list(arenas)
+    if not arenas:
+        raise BugjaxError("no arenas given; pass at least one arena")
+    if not 1 <= active_walls <= wall_slots:
+        raise BugjaxError(f"active_walls must be in 1..wall_slots ({wall_slots}), got {active_walls}")
+    xml = robot_model.robot_xml() if robot_xml is None else robot_xml
+    physics_mj = robot_model.with_wall_slots(xml, active_walls)
+    lay = robot_model.layout(physics_mj)
+    pos, size, start = [], [], []
+    for i, arena in enumerate(arenas):
+        name = f"arena {i} (seed {getattr(arena, 'seed', None)})"
+        wallslots.check_capacity(arena.walls, active_walls, name)
+        p, s = wallslots.pack(arena.walls, float(arena.wall_height), wall_slots, name)
+        pos.append(p)
+        size.append(s)
+        start.append([arena.start[0], arena.start[1], float(arena.heading)])
+    sensor, slot_ids = None, ()
+    if rays == "mjx":
+        sensor_mj = robot_model.with_wall_slots(xml, wall_slots)
+        sensor = mjx.put_model(sensor_mj)
+        slot_ids = tuple(int(i) for i in robot_model.layout(sensor_mj).slots)
+    return ArenaModel(
+        physics=mjx.put_model(physics_mj),
+        sensor=sensor,
+        wall_pos=jnp.asarray(np.stack(pos)),
+        wall_size=jnp.asarray(np.stack(size)),
+        start=jnp.asarray(np.array(start)),
+        ray_pos=jnp.asarray(lay.ray_pos),
+        ray_dir=jnp.asarray(lay.ray_dir),
+        rays=rays,
+        substeps=robot_model.substeps(physics_mj),
+        active_ids=tuple(int(i) for i in lay.slots),
+        slot_ids=slot_ids,
+        qpos_ids=tuple(int(i) for i in lay.qpos),
+        actuator_ids=tuple(int(i) for i in lay.actuators),
+        sensor_ids=tuple(int(i) for i in lay.sensors),
+    )
+
+
+def select_arena(batch: ArenaModel, idx) -> ArenaModel:
+    """Arena ``idx`` of ``batch`` (``idx`` may be a traced int, e.g. under ``vmap``)."""
+    return batch.replace(**{f: getattr(batch, f)[idx] for f in _PER_ARENA})
+
+
+def in_axes(batch: ArenaModel) -> ArenaModel:
+    """``vmap`` in_axes tree mapping the per-arena fields of ``batch`` over axis 0."""
+    axes = {f.name: None for f in dataclasses.fields(ArenaModel) if not f.metadata.get("static")}
+    axes.update({f: 0 for f in _PER_ARENA})
+    return batch.replace(**axes)
+
+
+def reset(model: ArenaModel) -> mjx.Data:
+    """MJX data with the robot at rest at the arena's start pose."""
+    data = mjx.make_data(model.physics)
+    qpos = data.qpos.at[jnp.array(model.qpos_ids)].set(model.start.astype(data.qpos.dtype))
+    return data.replace(qpos=qpos)
+
+
+def pose(data: mjx.Data, model: ArenaModel | None = None) -> jax.Array:
+    """Ground-truth (x, y, yaw) (3,), yaw wrapped to [-pi, pi)."""
+    ids = jnp.array((0, 1, 2) if model is None else model.qpos_ids)
+    x, y, yaw = data.qpos[ids]
+    return jnp.stack([x, y, jnp.mod(yaw + jnp.pi, 2 * jnp.pi) - jnp.pi])
+
+
+def _wall_distance(model: ArenaModel, xy) -> jax.Array:
+    """(S,) distance from ``xy`` to each wall box in the plane; parked slots read inf."""
+    gap = jnp.maximum(jnp.abs(xy - model.wall_pos[:, :2]) - model.wall_size[:, :2], 0.0)
+    live = model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
+    return jnp.where(live, jnp.linalg.norm(gap, axis=-1), jnp.inf)
+
+
+def _with_walls(m: mjx.Model, ids: tuple, pos, size) -> mjx.Model:
+    """``m`` with the boxes ``pos``/``size`` (n, 3) written into geom slots ``ids`` (n,)."""
+    ids = np.array(ids)
+    aabb = jnp.concatenate([jnp.zeros_like(size), size], axis=-1)
+    return m.replace(
+        geom_pos=m.geom_pos.at[ids].set(pos),
+        geom_size=m.geom_size.at[ids].set(size),
+        geom_rbound=m.geom_rbound.at[ids].set(jnp.linalg.norm(size, axis=-1)),
+        geom_aabb=m.geom_aabb.at[ids].set(aabb),
+    )
+
+
+def local_physics(model: ArenaModel, data: mjx.Data) -> mjx.Model:
+    """The MJX robot model holding the arena's walls nearest to the robot's current position."""
+    xy = data.qpos[jnp.array(model.qpos_ids[:2])]
+    _, nearest = jax.lax.top_k(-_wall_distance(model, xy), len(model.active_ids))
+    return _with_walls(model.physics, model.active_ids, model.wall_pos[nearest], model.wall_size[nearest])
+
+
+def tick(model: ArenaModel, data: mjx.Data, command) -> mjx.Data:
+    """Advance one control tick: ``substeps`` MJX steps under the clipped command (v, omega)."""
+    command = jnp.asarray(command, dtype=data.qpos.dtype)
+    ctrl = robot_model.control(command[0], command[1], jnp)
+    data = data.replace(ctrl=data.ctrl.at[jnp.array(model.actuator_ids)].set(ctrl))
+    physics = local_physics(model, data)
+
+    def substep(d, _):
+        return mjx.step(physics, d), None
+
+    data, _ = jax.lax.scan(substep, data, None, length=model.substeps)
+    return data
+
+
+def _sense_cast(model: ArenaModel, data: mjx.Data) -> jax.Array:
+    x, y, yaw = data.qpos[jnp.array(model.qpos_ids)]
+    origin, direction = raycast.rays_world(x, y, yaw, model.ray_pos, model.ray_dir)
+    return raycast.cast(origin, direction, model.wall_pos, model.wall_size)
+
+
+def _sense_mjx(model: ArenaModel, data: mjx.Data) -> jax.Array:
+    m = _with_walls(model.sensor, model.slot_ids, model.wall_pos, model.wall_size)
+    d = mjx.make_data(m)
+    d = d.replace(qpos=d.qpos.at[jnp.array(model.qpos_ids)].set(data.qpos[jnp.array(model.qpos_ids)]))
+    d = mjx.sensor_pos(m, mjx.kinematics(m, d))
+    reading = d.sensordata[jnp.array(model.sensor_ids)]
+    return jnp.where(reading < 0, jnp.inf, reading)
+
+
+def sense(model: ArenaModel, data: mjx.Data) -> jax.Array:
+    """(22,) rangefinder distances from the body perimeter in ``bugjax.robot.RAY_ANGLES`` order,
+    capped at ``RANGE_MAX`` (no hit reads ``RANGE_MAX``)."""
+    raw = _sense_cast(model, data) if model.rays == "cast" else _sense_mjx(model, data)
+    return jnp.minimum(raw, robot.RANGE_MAX)
+
+
+def observe(model: ArenaModel, data: mjx.Data) -> tuple[jax.Array, jax.Array]:
+    """(pose (3,), ranges (22,)) of the current state."""
+    return pose(data, model), sense(model, data)
+
+
+def scripted(model: ArenaModel, commands) -> tuple[jax.Array, jax.Array]:
+    """Run a fixed command sequence (T, 2) from the start pose; (poses, ranges) of shape (T+1, 3)
+    and (T+1, 22), row t observed after t ticks. For tests, benchmarks and replays."""
+
+    def step(data, command):
+        obs = observe(model, data)
+        return tick(model, data, command), obs
+
+    data, (poses, ranges) = jax.lax.scan(step, reset(model), jnp.asarray(commands))
+    last_pose, last_ranges = observe(model, data)
+    return jnp.concatenate([poses, last_pose[None]]), jnp.concatenate([ranges, last_ranges[None]])

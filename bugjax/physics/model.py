@@ -1,0 +1,140 @@
+"""The robot MJCF as a MuJoCo model with wall slots, and the timing both backends share.
+
+``models/footbot.xml`` (package data ``bugjax.models``) is the one robot description. The MJX
+backend compiles it with a fixed number of box geoms of class ``wall`` (``wall_<i>``, parked far
+below the floor) through ``mujoco.MjSpec``; arenas then write their boxes into those slots. The
+MuJoCo C backend compiles the arena's own MJCF (``envgen.mjcf.arena_to_mjcf``), which uses the same
+``wall`` class, so both see the same physics.
+
+Timing: one control tick is ``bugjax.robot.CONTROL_DT`` = 0.1 s of ``substeps(model)`` physics steps
+of ``model.opt.timestep``: 0.01 s x 10, set in footbot.xml. ``bugjax.physics.timing`` holds the
+measurement (full-speed head-on hit of a 2 cm wall, scripted wall slide): 0.02 s x 5 lets the
+robot sink 12.9 mm into the wall (the contact time constant 0.02 s is clamped to 2 dt); 0.01 s x 10
+peaks at 3.6 mm, rests at 0.76 mm, never tunnels and ends the 300-tick script 1.8 mm from a 1 ms
+reference; 0.005 s x 20 is no better at the wall (5.3 mm peak) for twice the steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.resources
+
+import mujoco
+import numpy as np
+
+from bugjax import robot
+from bugjax.errors import BugjaxError
+
+ROBOT_BODY = "robot"
+WALL_CLASS = "wall"
+PARK_Z = -100.0  # m: z of unused wall slots, far below the floor and out of every ray's reach
+WALL_SLOTS = 128  # default wall slots per arena in a batch
+ACTIVE_WALLS = 8  # default wall slots of the physics model stepped by MJX (nearest walls)
+ACTUATORS = ("forward", "lateral", "yaw")
+
+
+def robot_xml(name: str = "footbot.xml") -> str:
+    """Text of a robot MJCF shipped in ``bugjax.models``."""
+    resource = importlib.resources.files("bugjax.models").joinpath(name)
+    if not resource.is_file():
+        raise BugjaxError(f"robot model {name!r} is not in bugjax.models; use 'footbot.xml'")
+    return resource.read_text()
+
+
+def with_wall_slots(xml: str, slots: int) -> mujoco.MjModel:
+    """Compile ``xml`` (a robot or arena MJCF) plus ``slots`` parked wall boxes named ``slot_<i>``.
+
+    The MJX custom numerics ``max_geom_pairs`` / ``max_contact_points`` are set to the slot count,
+    so MJX collides the collider with every slot (no culling by bounding spheres) and keeps one
+    contact per slot.
+    """
+    if slots < 1:
+        raise BugjaxError(f"wall slots must be >= 1, got {slots}")
+    spec = mujoco.MjSpec.from_string(xml)
+    wall = spec.find_default(WALL_CLASS)
+    if wall is None:
+        raise BugjaxError(f"the model has no <default class={WALL_CLASS!r}>; use models/footbot.xml")
+    for i in range(slots):
+        geom = spec.worldbody.add_geom(wall)
+        geom.name = f"slot_{i}"
+        geom.type = mujoco.mjtGeom.mjGEOM_BOX
+        geom.size = [0.05, 0.05, 0.05]
+        geom.pos = [0.0, 0.0, PARK_Z - i]
+    for name in ("max_geom_pairs", "max_contact_points"):
+        numeric = spec.numeric(name)
+        if numeric is None:
+            numeric = spec.add_numeric()
+            numeric.name = name
+        numeric.data = [float(slots)]
+    return spec.compile()
+
+
+def substeps(model: mujoco.MjModel) -> int:
+    """Physics steps per control tick; the timestep must divide ``CONTROL_DT``."""
+    n = int(round(robot.CONTROL_DT / model.opt.timestep))
+    if n < 1 or abs(n * model.opt.timestep - robot.CONTROL_DT) > 1e-9:
+        raise BugjaxError(
+            f"timestep {model.opt.timestep} s does not divide the {robot.CONTROL_DT} s control tick;"
+            " pick e.g. 0.01 or 0.005"
+        )
+    return n
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    """Indices into a compiled robot model that both backends read (all numpy, static).
+
+    ``qpos``: (3,) qpos addresses of slide x, slide y, hinge yaw; ``actuators``: (3,) ids of
+    forward, lateral, yaw; ``sensors``: (22,) sensordata addresses in ray order; ``ray_pos`` and
+    ``ray_dir``: (22, 3) site positions and z-axes in the robot frame; ``slots``: geom ids of the
+    ``slot_<i>`` wall slots (empty for an arena MJCF); ``body``: robot body id.
+    """
+
+    body: int
+    qpos: np.ndarray
+    actuators: np.ndarray
+    sensors: np.ndarray
+    ray_pos: np.ndarray
+    ray_dir: np.ndarray
+    slots: np.ndarray
+
+
+def layout(model: mujoco.MjModel) -> Layout:
+    """The :class:`Layout` of ``model``; a BugjaxError names what a non-robot model lacks."""
+
+    def ident(kind, name):
+        i = mujoco.mj_name2id(model, kind, name)
+        if i < 0:
+            raise BugjaxError(f"the model has no {kind.name[6:].lower()} {name!r}; build it from models/footbot.xml")
+        return i
+
+    body = ident(mujoco.mjtObj.mjOBJ_BODY, ROBOT_BODY)
+    joints = [ident(mujoco.mjtObj.mjOBJ_JOINT, n) for n in ("x", "y", "yaw")]
+    acts = [ident(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in ACTUATORS]
+    sensors = [ident(mujoco.mjtObj.mjOBJ_SENSOR, f"ray_{i:02d}") for i in range(robot.N_RAYS)]
+    sites = [ident(mujoco.mjtObj.mjOBJ_SITE, f"ray_{i:02d}") for i in range(robot.N_RAYS)]
+    if model.sensor_type[sensors].tolist() != [mujoco.mjtSensor.mjSENS_RANGEFINDER] * robot.N_RAYS:
+        raise BugjaxError("sensors ray_00..ray_21 must be rangefinders; use models/footbot.xml")
+    if any(model.site_bodyid[s] != body for s in sites):
+        raise BugjaxError("rangefinder sites must sit on the robot body; use models/footbot.xml")
+    ray_dir = np.empty((robot.N_RAYS, 3))
+    for k, s in enumerate(sites):
+        mat = np.empty(9)
+        mujoco.mju_quat2Mat(mat, model.site_quat[s])
+        ray_dir[k] = mat.reshape(3, 3)[:, 2]
+    slots = [i for i in range(model.ngeom) if (model.geom(i).name or "").startswith("slot_")]
+    return Layout(
+        body=body,
+        qpos=np.array([model.jnt_qposadr[j] for j in joints]),
+        actuators=np.array(acts),
+        sensors=np.array([model.sensor_adr[s] for s in sensors]),
+        ray_pos=model.site_pos[sites].copy(),
+        ray_dir=ray_dir,
+        slots=np.array(slots, dtype=int),
+    )
+
+
+def control(v, omega, xp=np):
+    """Actuator controls (forward, lateral, yaw) for the command ``(v, omega)`` after clipping."""
+    v, omega = robot.clip_command(v, omega, xp)
+    return xp.stack([v, xp.zeros_like(v), omega], axis=-1)

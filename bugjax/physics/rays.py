@@ -1,0 +1,57 @@
+"""Vectorised ray cast of horizontal rays against axis-aligned wall boxes, in JAX.
+
+Hand-written because it is the sweep's hot loop (DESIGN.md section 8) and the general path is
+much heavier: MJX's rangefinder sensor runs ``mjx.ray`` over every geom of a model holding all of
+the arena's wall slots, so each read needs that model's kinematics (a 3x3 frame per geom) and a
+6-face 3-D box test per ray and geom. Arena walls are axis-aligned boxes spanning the sensor
+height and the rays are horizontal, so the same answer is a 2-D slab test on the slot arrays:
+rays x walls x 2 axes of multiply-adds, no model, no kinematics. ``bugjax.physics.mjx`` keeps
+MJX's sensor selectable (``rays="mjx"``), and the tests check both against MuJoCo C's
+rangefinder to 1e-4 m; ``bugjax bench physics`` measures both.
+
+Semantics follow MuJoCo's box ray test: the distance is to the first face crossed at t >= 0, so a
+ray starting inside a box (robot pressed slightly into a wall) reads the distance to the face it
+leaves through. Boxes whose z-extent misses the ray height (parked slots) are never hit.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+_BIG = 1e30  # stands in for 1/0 so that slabs of axis-parallel rays stay finite (no NaN)
+
+
+def _slab(p, inv, half):
+    """Entry and exit parameter of the slab ``|p + t v| <= half`` given ``inv = 1 / v``."""
+    t1 = (-half - p) * inv
+    t2 = (half - p) * inv
+    return jnp.minimum(t1, t2), jnp.maximum(t1, t2)
+
+
+def cast(origin, direction, pos, size):
+    """Distance along each ray to the nearest box, ``inf`` where none is hit.
+
+    origin, direction: (R, 3) world ray origins and unit directions (direction z is ignored: rays
+    are horizontal). pos, size: (S, 3) box centres and half sizes. Returns (R,).
+    """
+    d = direction[:, None, :2]
+    inv = jnp.where(jnp.abs(d) > 1e-12, 1.0 / jnp.where(d == 0, 1.0, d), jnp.where(d >= 0, _BIG, -_BIG))
+    p = origin[:, None, :2] - pos[None, :, :2]  # (R, S, 2) ray origin in box coordinates
+    lo, hi = _slab(p, inv, size[None, :, :2])
+    t_near = jnp.max(lo, axis=-1)
+    t_far = jnp.min(hi, axis=-1)
+    level = jnp.abs(origin[:, None, 2] - pos[None, :, 2]) <= size[None, :, 2]
+    hit = level & (t_near <= t_far) & (t_far >= 0)
+    t = jnp.where(t_near >= 0, t_near, t_far)
+    return jnp.min(jnp.where(hit, t, jnp.inf), axis=-1)
+
+
+def rays_world(x, y, yaw, ray_pos, ray_dir):
+    """World origins and directions (R, 3) of robot-frame rays for the planar pose (x, y, yaw)."""
+    c, s = jnp.cos(yaw), jnp.sin(yaw)
+    ox = x + c * ray_pos[:, 0] - s * ray_pos[:, 1]
+    oy = y + s * ray_pos[:, 0] + c * ray_pos[:, 1]
+    dx = c * ray_dir[:, 0] - s * ray_dir[:, 1]
+    dy = s * ray_dir[:, 0] + c * ray_dir[:, 1]
+    origin = jnp.stack([ox, oy, jnp.broadcast_to(ray_pos[:, 2], ox.shape)], axis=-1)
+    return origin, jnp.stack([dx, dy, jnp.zeros_like(dx)], axis=-1)
