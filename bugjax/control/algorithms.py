@@ -176,7 +176,7 @@ def _act_rotate(params, st, obs, f, timer):
     s = st.side.astype(jnp.float32)
     arcing = timer >= st.fwd_ticks
     v_arc = jnp.asarray(params.c_v, jnp.float32)
-    w_arc = jnp.where(arcing, -s * params.c_v / params.corner_radius, 0.0)
+    w_arc = jnp.where(arcing, -s * params.c_v / params.leave_radius, 0.0)
     w_turn = jnp.sign(obs.bearing) * params.c_omega
     v = jnp.where(st.arc, v_arc, 0.0)
     w = jnp.where(st.arc, w_arc, w_turn)

@@ -27,7 +27,11 @@ class ControlParams:
       c_omega        in-place turn rate (0.86 rad/s, study code)
       omega_follow   small steering rate while following (ours; study: a small constant)
       align_tol      ``|r_s - r_f cos(beta)|`` below which the robot counts as aligned (0.1, study)
-      corner_radius  radius of the wide arc around outer corners (d_ref + 0.3)
+      corner_radius  radius of the arc around outer corners (d_ref, Algorithm C.1; DESIGN.md's
+                     d_ref + 0.3 ends the quarter turn 0.7 m off the next face: measured on a box,
+                     54 % of wall-following ticks in the band against 100 % with d_ref)
+      leave_radius   radius of the wide arc around the corner after a leave with the target on
+                     the wall side (d_ref + 0.3, the study code's rotate-to-goal arc)
       corner_forward fraction of the estimated distance to the lost wall's end driven straight
                      before the arc (the study drives straight first; 0 arcs at once)
       corner_margin  inner-corner test: nearest front reading below ``d_ref + corner_margin``
@@ -54,7 +58,8 @@ class ControlParams:
     c_omega: float = robot.TURN_RATE
     omega_follow: float = 0.3
     align_tol: float = 0.1
-    corner_radius: float = 0.7
+    corner_radius: float = 0.4
+    leave_radius: float = 0.7
     corner_forward: float = 1.0
     corner_margin: float = 0.1
     ray_offset: float = robot.BODY_RADIUS

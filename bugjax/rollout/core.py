@@ -1,0 +1,134 @@
+"""One control tick of an episode, shared by both backends: truth -> noisy obs -> controller.
+
+``advance(cparams, noise, es, pose, ranges, gap)`` takes the ground-truth pose and ranges the
+physics backend observed at this tick (and the collider's clearance, for the collision count),
+updates the odometry estimate and the distance measurement, runs the controller and the metrics,
+and returns the command for the next physics tick. Finished episodes freeze: once the target is
+reached the controller, estimate and metrics stop changing and the command is zero.
+
+Per-tick keys: ``noise.tick_keys(es.key, es.tick)`` -> odometry, distance, controller.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from bugjax import metrics as M
+from bugjax import noise as N
+from bugjax.control import ControlParams, ControlState, init_state, make_obs, step
+from bugjax.control import state as S
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class EpisodeState:
+    """Everything an episode carries between ticks.
+
+    ctrl     ControlState    the controller's memory
+    est_xy   (2,) float32    odometry position estimate
+    prev_xy  (2,) float32    true position at the previous tick (for the displacement)
+    key      (2,) uint32     the episode key (never consumed directly: ticks fold it in)
+    tick     () int32        ticks observed so far
+    metrics  Metrics         running per-episode metrics
+    """
+
+    ctrl: ControlState
+    est_xy: jax.Array
+    prev_xy: jax.Array
+    key: jax.Array
+    tick: jax.Array
+    metrics: M.Metrics
+
+    @property
+    def done(self):
+        return self.metrics.success
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class TickRecord:
+    """What one tick recorded (a trajectory is a TickRecord with a leading time axis).
+
+    tick () int32; pose (3,) true (x, y, yaw); est_xy (2,); ranges (22,); distance () measured;
+    mode, wf_mode, side, event () int32 after this tick's controller step; command (2,) sent;
+    hit_xy (2,) current hit point; n_hits () stored hit points; done () reached before this tick.
+    """
+
+    tick: jax.Array
+    pose: jax.Array
+    est_xy: jax.Array
+    ranges: jax.Array
+    distance: jax.Array
+    mode: jax.Array
+    wf_mode: jax.Array
+    side: jax.Array
+    event: jax.Array
+    command: jax.Array
+    hit_xy: jax.Array
+    n_hits: jax.Array
+    done: jax.Array
+
+
+def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAPACITY) -> EpisodeState:
+    """Episode state at t = 0 (start and target known exactly)."""
+    start = jnp.asarray(start_xy, jnp.float32)
+    return EpisodeState(
+        ctrl=init_state(algorithm, start, target_xy, side, capacity),
+        est_xy=start,
+        prev_xy=start,
+        key=key,
+        tick=jnp.asarray(0, jnp.int32),
+        metrics=M.empty(),
+    )
+
+
+def with_recognition(cparams: ControlParams, noise: N.NoiseParams) -> ControlParams:
+    """Controller params carrying the episode's hit-point recognition error rates."""
+    return dataclasses.replace(cparams, p_fp=noise.p_fp, p_fn=noise.p_fn)
+
+
+def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap):
+    """One tick: ``(next EpisodeState, command (2,), TickRecord)``."""
+    pose = jnp.asarray(pose, jnp.float32)
+    ranges = jnp.asarray(ranges, jnp.float32)
+    xy, yaw = pose[:2], pose[2]
+    k_odo, k_dist, k_ctrl = N.tick_keys(es.key, es.tick)
+    dxy = xy - es.prev_xy
+    est = jnp.where(es.tick == 0, xy, N.odometry_update(noise, k_odo, es.est_xy, dxy, yaw))
+    target = es.ctrl.target_xy
+    distance = N.measured_distance(noise, k_dist, est, target)
+    obs = make_obs(ranges, est, yaw, target, distance)
+    ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl)
+    hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)
+    metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow)
+    stop = metrics.success  # reached now or before: freeze
+    keep = lambda new, old: jax.tree.map(lambda a, b: jnp.where(stop, b, a), new, old)  # noqa: E731
+    ctrl = keep(ctrl, es.ctrl)
+    command = jnp.where(stop, 0.0, command)
+    nxt = EpisodeState(
+        ctrl=ctrl,
+        est_xy=jnp.where(es.done, es.est_xy, est),
+        prev_xy=jnp.where(es.done, es.prev_xy, xy),
+        key=es.key,
+        tick=es.tick + 1,
+        metrics=metrics,
+    )
+    record = TickRecord(
+        tick=es.tick,
+        pose=pose,
+        est_xy=est,
+        ranges=ranges,
+        distance=distance,
+        mode=ctrl.mode,
+        wf_mode=ctrl.wf_mode,
+        side=ctrl.side,
+        event=jnp.where(stop, S.EV_NONE, ctrl.event).astype(jnp.int32),
+        command=command,
+        hit_xy=ctrl.hit_xy,
+        n_hits=ctrl.n_hits,
+        done=es.done,
+    )
+    return nxt, command, record

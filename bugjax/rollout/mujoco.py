@@ -1,0 +1,73 @@
+"""Single-episode rollout on the MuJoCo C backend: the same jitted controller tick in a Python loop.
+
+    result = run_episode(arena, "alg2", noise=make_noise(odo_sigma=0.05), episode_seed=3)
+    result.summary          # dict of bugjax.metrics.summarise
+    result.records          # core.TickRecord of numpy arrays, (T, ...) per tick run
+    result.episode          # the live bugjax.physics.mujoco_backend.Episode (inspect, render)
+
+``core.advance`` is compiled once per process (``jax.jit``) and shared with every episode; the
+physics is ``mujoco_backend.Episode``. ``on_tick(record, episode)`` is called after every tick
+(for viewers and video). The loop stops at success or after ``ticks`` ticks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import numpy as np
+
+from bugjax import metrics as M
+from bugjax import robot
+from bugjax import noise as N
+from bugjax.control import ControlParams
+from bugjax.control import algorithm_id
+from bugjax.control import state as S
+from bugjax.physics import mujoco_backend as P
+from bugjax.rollout import core
+
+_advance = jax.jit(core.advance)
+
+
+@dataclasses.dataclass
+class EpisodeResult:
+    summary: dict
+    metrics: M.Metrics
+    records: core.TickRecord
+    episode: P.Episode
+
+
+def _gap(walls: np.ndarray, xy) -> float:
+    if len(walls) == 0:
+        return float("inf")
+    gap = np.maximum(np.abs(np.asarray(xy) - walls[:, :2]) - walls[:, 2:], 0.0)
+    return float(np.min(np.hypot(gap[:, 0], gap[:, 1])) - robot.BODY_RADIUS)
+
+
+def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_seed: int = 0,
+                ticks: int = 3000, cparams: ControlParams | None = None, side: int = 1,
+                capacity: int = S.HIT_CAPACITY, on_tick=None) -> EpisodeResult:
+    """Run one episode of ``algorithm`` (name or id) in ``arena`` (``envgen.arena.Arena``)."""
+    alg = algorithm_id(algorithm) if isinstance(algorithm, str) else int(algorithm)
+    noise = N.make_noise() if noise is None else noise
+    cparams = ControlParams() if cparams is None else cparams
+    episode = P.Episode.from_arena(arena)
+    walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
+    key = N.episode_key(int(arena.seed or 0), int(episode_seed))
+    es = core.begin(alg, np.asarray(arena.start, np.float32), np.asarray(arena.target, np.float32),
+                    key, side, capacity)
+    records = []
+    for _ in range(int(ticks)):
+        pose, ranges = episode.observe()
+        es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2]))
+        record = jax.tree.map(np.asarray, record)
+        records.append(record)
+        if on_tick is not None:
+            on_tick(record, episode)
+        if bool(es.done):
+            break
+        episode.tick(np.asarray(command, np.float64))
+    stacked = jax.tree.map(lambda *xs: np.stack(xs), *records)
+    summary = M.summarise(es.metrics, float(arena.optimal_length))[0]
+    return EpisodeResult(summary=summary, metrics=jax.tree.map(np.asarray, es.metrics),
+                         records=stacked, episode=episode)
