@@ -93,7 +93,7 @@ def from_grid(grid, origin, resolution: float, start, target, heading: float = 0
     walls = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
     if len(walls) > spec.max_walls:
         raise ArenaError(f"arena needs {len(walls)} wall boxes, more than max_walls={spec.max_walls}; "
-                         "raise max_walls (and the backend's wall slots) or simplify the walls")
+                         "raise max_walls (--max-walls; the backend needs as many wall slots) or simplify the walls")
     x0, y0 = origin
     x1, y1 = origin + np.array(grid.shape[::-1]) * resolution
     r = spec.robot_radius
