@@ -201,14 +201,23 @@ def test_mjcf_wall_slots_pad_to_exactly_k_named_geoms(arenas, tmp_path):
 
 
 def test_mjcf_places_the_robot_facing_the_heading_and_rangefinders_see_the_walls(tmp_path):
-    # A wall whose face is 2 m ahead of the robot (heading +y): the front rays read about
-    # 2 - 0.085 m (they start on the body perimeter), the side rays see nothing.
+    # A wall whose face is the line y = 2 in front of the robot (heading +y): every ray that
+    # reaches it within its cutoff reads the distance from its site to that line along the ray.
     arena = from_boxes([[0.0, 2.05, 3.0, 0.05]], (0.0, 0.0), (-3.0, 0.0), heading=math.pi / 2, size=8.0)
     model, data = _compile(mjcf.arena_to_mjcf(arena), tmp_path)
     forward = data.xmat[model.body("robot").id].reshape(3, 3)[:, 0]
     np.testing.assert_allclose(forward, [0, 1, 0], atol=1e-12)
-    front = np.array([data.sensordata[model.sensor(f"ray_{i:02d}").adr[0]] for i in (11, 12)])
-    np.testing.assert_allclose(front, (2.0 - 0.085 * math.cos(0.0274)) / math.cos(0.0274), atol=2e-3)
+    checked = 0
+    for i in range(model.nsensor):
+        if model.sensor_type[i] != mujoco.mjtSensor.mjSENS_RANGEFINDER:
+            continue
+        site = model.sensor_objid[i]
+        origin, ray = data.site_xpos[site], data.site_xmat[site].reshape(3, 3)[:, 2]
+        expected = (2.0 - origin[1]) / ray[1] if ray[1] > 0 else math.inf
+        if expected < model.sensor_cutoff[i] - 1e-3:
+            assert math.isclose(data.sensordata[model.sensor_adr[i]], expected, abs_tol=1e-6)
+            checked += 1
+    assert checked >= 10
 
 
 # --- PNG and mesh -----------------------------------------------------------------------------
