@@ -38,8 +38,8 @@ Sensing. ``rays="cast"`` (default) reads the 22 rangefinders with the 2-D ray ca
 ``bugjax.physics.rays`` over all wall slots; ``rays="mjx"`` reads MJX's own rangefinder sensors on
 a model holding all wall slots (kinematics + ``mjx.sensor_pos``). Both match MuJoCo C's
 rangefinder to 1e-4 m (tests/test_physics_parity.py); the cast is faster (``bugjax bench
-physics``). Ranges are from the body perimeter, capped at ``RANGE_MAX``; no hit reads
-``RANGE_MAX``. Sensing is a function of ``data.qpos`` only, so it is valid right after
+physics``). Ranges are from the body perimeter (the sites sit 2 cm inside it, see footbot.xml),
+in [0, ``RANGE_MAX``]; no hit reads ``RANGE_MAX``. Sensing is a function of ``data.qpos`` only, so it is valid right after
 ``reset`` or ``tick``.
 """
 
@@ -54,7 +54,6 @@ import mujoco
 import numpy as np
 from mujoco import mjx
 
-from bugjax import robot
 from bugjax.errors import BugjaxError, lookup
 from bugjax.physics import model as robot_model
 from bugjax.physics import rays as raycast
@@ -70,7 +69,7 @@ class ArenaModel:
     Per arena: ``wall_pos``, ``wall_size`` (S, 3) box slots; ``start`` (3,) start pose
     (x, y, heading). Shared: ``physics`` the MJX robot model with ``active`` wall slots, ``sensor``
     the MJX model with all S slots (``rays="mjx"`` only, else None), ``ray_pos``/``ray_dir``
-    (22, 3) rangefinder sites in the robot frame. Static: ``rays``, ``substeps``, ``active_ids``
+    (22, 3) rangefinder sites in the robot frame, ``ray_inset`` (22,) their depth inside the body. Static: ``rays``, ``substeps``, ``active_ids``
     and ``slot_ids`` (geom ids of the wall slots in ``physics`` / ``sensor``), ``qpos_ids`` (x, y,
     yaw), ``actuator_ids`` (forward, lateral, yaw), ``sensor_ids`` (22 sensordata addresses).
     """
@@ -82,6 +81,7 @@ class ArenaModel:
     start: jax.Array
     ray_pos: jax.Array
     ray_dir: jax.Array
+    ray_inset: jax.Array
     rays: str = dataclasses.field(metadata=dict(static=True))
     substeps: int = dataclasses.field(metadata=dict(static=True))
     active_ids: tuple = dataclasses.field(metadata=dict(static=True))
@@ -144,6 +144,7 @@ def build(
         start=jnp.asarray(np.array(start)),
         ray_pos=jnp.asarray(lay.ray_pos),
         ray_dir=jnp.asarray(lay.ray_dir),
+        ray_inset=jnp.asarray(lay.ray_inset),
         rays=rays,
         substeps=robot_model.substeps(physics_mj),
         active_ids=tuple(int(i) for i in lay.slots),
@@ -231,15 +232,14 @@ def _sense_mjx(model: ArenaModel, data: mjx.Data) -> jax.Array:
     d = mjx.make_data(m)
     d = d.replace(qpos=d.qpos.at[jnp.array(model.qpos_ids)].set(data.qpos[jnp.array(model.qpos_ids)]))
     d = mjx.sensor_pos(m, mjx.kinematics(m, d))
-    reading = d.sensordata[jnp.array(model.sensor_ids)]
-    return jnp.where(reading < 0, jnp.inf, reading)
+    return d.sensordata[jnp.array(model.sensor_ids)]
 
 
 def sense(model: ArenaModel, data: mjx.Data) -> jax.Array:
     """(22,) rangefinder distances from the body perimeter in ``bugjax.robot.RAY_ANGLES`` order,
-    capped at ``RANGE_MAX`` (no hit reads ``RANGE_MAX``)."""
+    in [0, RANGE_MAX] (no hit reads ``RANGE_MAX``)."""
     raw = _sense_cast(model, data) if model.rays == "cast" else _sense_mjx(model, data)
-    return jnp.minimum(raw, robot.RANGE_MAX)
+    return robot_model.ranges(raw, model.ray_inset, jnp)
 
 
 def observe(model: ArenaModel, data: mjx.Data) -> tuple[jax.Array, jax.Array]:

@@ -86,7 +86,8 @@ class Layout:
 
     ``qpos``: (3,) qpos addresses of slide x, slide y, hinge yaw; ``actuators``: (3,) ids of
     forward, lateral, yaw; ``sensors``: (22,) sensordata addresses in ray order; ``ray_pos`` and
-    ``ray_dir``: (22, 3) site positions and z-axes in the robot frame; ``slots``: geom ids of the
+    ``ray_dir``: (22, 3) site positions and z-axes in the robot frame; ``ray_inset``: (22,) how far
+    inside the body perimeter each ray starts (footbot.xml: 0.02 m); ``slots``: geom ids of the
     ``slot_<i>`` wall slots (empty for an arena MJCF); ``body``: robot body id.
     """
 
@@ -96,6 +97,7 @@ class Layout:
     sensors: np.ndarray
     ray_pos: np.ndarray
     ray_dir: np.ndarray
+    ray_inset: np.ndarray
     slots: np.ndarray
 
 
@@ -122,16 +124,30 @@ def layout(model: mujoco.MjModel) -> Layout:
         mat = np.empty(9)
         mujoco.mju_quat2Mat(mat, model.site_quat[s])
         ray_dir[k] = mat.reshape(3, 3)[:, 2]
+    ray_pos = model.site_pos[sites].copy()
+    inset = robot.BODY_RADIUS - np.hypot(ray_pos[:, 0], ray_pos[:, 1])
+    bearing = np.arctan2(ray_pos[:, 1], ray_pos[:, 0])
+    if np.any(inset < 0) or np.any(np.abs(np.angle(np.exp(1j * (np.arctan2(ray_dir[:, 1], ray_dir[:, 0]) - bearing)))) > 1e-9):
+        raise BugjaxError("rangefinder sites must lie inside the body on their ray's bearing; use models/footbot.xml")
     slots = [i for i in range(model.ngeom) if (model.geom(i).name or "").startswith("slot_")]
     return Layout(
         body=body,
         qpos=np.array([model.jnt_qposadr[j] for j in joints]),
         actuators=np.array(acts),
         sensors=np.array([model.sensor_adr[s] for s in sensors]),
-        ray_pos=model.site_pos[sites].copy(),
+        ray_pos=ray_pos,
         ray_dir=ray_dir,
+        ray_inset=inset,
         slots=np.array(slots, dtype=int),
     )
+
+
+def ranges(raw, inset, xp=np):
+    """Distances from the body perimeter, in [0, RANGE_MAX], from raw ray lengths measured from the
+    sites (``inset`` inside the perimeter); a negative or infinite raw length (no hit) reads
+    ``RANGE_MAX``. Used by both backends, so their readings mean the same."""
+    hit = (raw >= 0) & (raw < xp.inf)
+    return xp.where(hit, xp.clip(raw - inset, 0.0, robot.RANGE_MAX), robot.RANGE_MAX)
 
 
 def control(v, omega, xp=np):

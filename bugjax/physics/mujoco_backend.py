@@ -9,8 +9,9 @@ The tick structure is the MJX backend's: the command is clipped through
 ``bugjax.robot.clip_command`` and written as actuator controls (forward v, lateral 0, yaw omega),
 then ``substeps`` ``mj_step`` calls advance 0.1 s. Nothing runs between ticks, so the episode is
 paused after every tick; ``ticks`` counts them. Ranges are MuJoCo's native rangefinder sensors,
-evaluated at the current state (``mj_forward``), capped at ``RANGE_MAX`` with MuJoCo's -1 (no hit)
-read as ``RANGE_MAX``. The pose is read from the robot body's world frame, so it is correct however
+evaluated at the current state (``mj_forward``) and converted by ``bugjax.physics.model.ranges``
+(sites start 2 cm inside the perimeter; the reading is from the perimeter, in [0, RANGE_MAX], and
+MuJoCo's -1 for no hit reads ``RANGE_MAX``). The pose is read from the robot body's world frame, so it is correct however
 the MJCF places the robot (body pos/orientation or joint positions).
 """
 
@@ -22,7 +23,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from bugjax import robot
 from bugjax.errors import BugjaxError
 from bugjax.physics import model as robot_model
 
@@ -97,9 +97,8 @@ class Episode:
         return np.array([x, y, np.mod(yaw + np.pi, 2 * np.pi) - np.pi])
 
     def sense(self) -> np.ndarray:
-        """(22,) rangefinder distances in ray order, capped at RANGE_MAX, no hit = RANGE_MAX."""
-        raw = self.data.sensordata[self.layout.sensors]
-        return np.where(raw < 0, robot.RANGE_MAX, np.minimum(raw, robot.RANGE_MAX))
+        """(22,) distances from the body perimeter in ray order, in [0, RANGE_MAX], no hit = RANGE_MAX."""
+        return robot_model.ranges(self.data.sensordata[self.layout.sensors], self.layout.ray_inset)
 
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
         return self.pose(), self.sense()

@@ -10,8 +10,8 @@ MJX's sensor selectable (``rays="mjx"``), and the tests check both against MuJoC
 rangefinder to 1e-4 m; ``bugjax bench physics`` measures both.
 
 Semantics follow MuJoCo's box ray test: the distance is to the first face crossed at t >= 0, so a
-ray starting inside a box (robot pressed slightly into a wall) reads the distance to the face it
-leaves through. Boxes whose z-extent misses the ray height (parked slots) are never hit.
+ray starting inside a box reads the distance to the face it leaves through (footbot.xml starts the
+rays 2 cm inside the body so that a robot pressed into a wall never puts an origin inside it). Boxes whose z-extent misses the ray height (parked slots) are never hit.
 """
 
 from __future__ import annotations
