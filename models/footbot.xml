@@ -10,7 +10,11 @@ Drive: three velocity actuators on the body-frame site "base" (site transmission
 frame): "forward" = v along the heading, "lateral" = 0 (no-slip), "yaw" = omega. bugjax.physics
 writes ctrl = (v, 0, omega) after bugjax.robot.clip_command. Gains give a 10 ms velocity time
 constant (kv = mass / 0.01 for the slides, izz / 0.01 for yaw); the implicitfast integrator treats
-the actuator damping implicitly, so this stays stable at the chosen timestep.
+the actuator damping implicitly, so this stays stable at the chosen timestep. "lateral" is a stiff
+damper, not a constraint: on an arc the robot slips sideways at v omega 10 ms (at most 3 mm/s, the
+velocity turns 0.5 deg off the heading; the circle keeps radius v / omega). The damping is
+isotropic, so a robot pushing into a frictionless wall slides along it with the wall-parallel part
+of its commanded velocity.
 
 Sensing: 22 rangefinders on sites at z = 0.25 in the order of bugjax.robot.RAY_ANGLES (0: right
 -90 deg, 1: left +90 deg, 2..21: front wedge over [-0.52, +0.52] rad, right to left), ray along the

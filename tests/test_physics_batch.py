@@ -1,0 +1,110 @@
+"""Batched MJX over 8 generated arenas equals MuJoCo C on each arena's own MJCF.
+
+One jitted program runs all 8 episodes (``vmap`` over the arena index, ``select_arena`` inside),
+so a wrong per-arena geometry gather, a swapped slot or a stale nearest-wall set shows up as a
+mismatch with MuJoCo C, which knows nothing of slots and simply loads ``arena_to_mjcf(arena)``.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from envgen.generate import generate
+from bugjax import robot
+from bugjax.errors import BugjaxError
+from bugjax.physics import mjx_backend as mb
+from bugjax.physics import timing
+from bugjax.physics.mujoco_backend import Episode
+
+N_ARENAS = 8
+
+
+def _script(seed: int = 0, ticks: int = 300) -> np.ndarray:
+    """Long straight runs with slight curvature and in-place turns: every arena gets wall hits."""
+    rng = np.random.default_rng(seed)
+    commands = []
+    while len(commands) < ticks:
+        commands += [(robot.FORWARD_SPEED, float(rng.uniform(-0.15, 0.15)))] * int(rng.integers(20, 60))
+        commands += [(0.0, robot.TURN_RATE * float(rng.choice([-1, 1])))] * int(rng.integers(3, 12))
+    return np.array(commands[:ticks])
+
+
+SCRIPT = _script()
+
+
+@pytest.fixture(scope="module")
+def arenas():
+    return [generate(seed=seed) for seed in range(N_ARENAS)]
+
+
+@pytest.fixture(scope="module")
+def batch(arenas):
+    return mb.build(arenas)
+
+
+@pytest.fixture(scope="module")
+def c_runs(arenas):
+    return [Episode.from_arena(arena).run(SCRIPT) for arena in arenas]
+
+
+@pytest.fixture(scope="module")
+def mjx_runs(batch):
+    run = jax.jit(jax.vmap(lambda i: mb.scripted(mb.select_arena(batch, i), jnp.asarray(SCRIPT))))
+    poses, ranges = run(jnp.arange(N_ARENAS))
+    return np.asarray(poses), np.asarray(ranges)
+
+
+@pytest.fixture(scope="module")
+def sense_at(batch):
+    """Batched sensing at given poses: (arena index (E,), pose (E, 3)) -> ranges (E, 22)."""
+    data0 = mb.reset(mb.select_arena(batch, 0))
+
+    def one(i, pose):
+        data = data0.replace(qpos=data0.qpos.at[:3].set(pose))
+        return mb.sense(mb.select_arena(batch, i), data)
+
+    return jax.jit(jax.vmap(one))
+
+
+def test_every_arena_is_different_and_gets_wall_contact(arenas, c_runs):
+    assert len({arena.walls.tobytes() for arena in arenas}) == N_ARENAS
+    for arena, (poses, _) in zip(arenas, c_runs):
+        assert max(timing.penetration(arena.walls, p[:2]) for p in poses) > 0
+    ends = np.array([poses[-1, :2] for poses, _ in c_runs])
+    assert len({tuple(np.round(e, 2)) for e in ends}) > N_ARENAS // 2  # the walls steer them apart
+
+
+def test_batched_poses_match_mujoco_per_arena(c_runs, mjx_runs):
+    for i, (poses, _) in enumerate(c_runs):
+        assert np.abs(mjx_runs[0][i, :, :2] - poses[:, :2]).max() < 1e-3, f"arena {i}"
+
+
+def test_batched_ranges_match_mujoco_per_arena(c_runs, mjx_runs, sense_at):
+    ticks = len(SCRIPT) + 1
+    index = np.repeat(np.arange(N_ARENAS), ticks)
+    poses = np.concatenate([p for p, _ in c_runs])
+    got = np.asarray(sense_at(jnp.asarray(index), jnp.asarray(poses, dtype=jnp.float32)))
+    want = np.concatenate([r for _, r in c_runs])
+    assert np.abs(got - want).max() < 1e-4  # same state: the batched geometry is right
+    assert np.abs(mjx_runs[1].reshape(-1, robot.N_RAYS) - want).max() < 1e-3  # own trajectories
+    # The check can tell arenas apart: arena i's geometry does not reproduce arena i+1's readings.
+    shifted = np.asarray(sense_at(jnp.asarray((index + 1) % N_ARENAS), jnp.asarray(poses, dtype=jnp.float32)))
+    assert np.abs(shifted - want).max() > 0.1
+
+
+def test_wall_slots_and_capacity_are_checked(arenas):
+    with pytest.raises(BugjaxError, match="wall slots"):
+        mb.build(arenas[:1], wall_slots=len(arenas[0].walls) - 1, active_walls=4)
+    # A point with 6 walls 0.15 m around it cannot be stepped with 4 nearest walls.
+    ring = [(0.2 * np.cos(a), 0.2 * np.sin(a), 0.05, 0.05) for a in np.arange(6) * np.pi / 3]
+    crowded = type("Arena", (), dict(walls=np.array(ring),
+                                     wall_height=0.5, start=(0.0, 0.0), heading=0.0, seed=None))
+    with pytest.raises(BugjaxError, match="active_walls"):
+        mb.build([crowded], active_walls=4)
+    with pytest.raises(BugjaxError, match="ray method"):
+        mb.build(arenas[:1], rays="mjx_sensor")
+    with pytest.raises(BugjaxError, match="no arenas"):
+        mb.build([])
