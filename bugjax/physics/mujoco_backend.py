@@ -83,8 +83,7 @@ class Episode:
         if not (np.isfinite(v) and np.isfinite(omega)):
             raise BugjaxError(f"command ({v}, {omega}) is not finite; pass finite (v, omega)")
         self.data.ctrl[self.layout.actuators] = robot_model.control(v, omega)
-        for _ in range(self.substeps):
-            mujoco.mj_step(self.model, self.data)
+        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         mujoco.mj_forward(self.model, self.data)  # kinematics and sensors of the new state
         self.ticks += 1
 

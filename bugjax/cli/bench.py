@@ -1,0 +1,167 @@
+"""`bugjax bench TARGET`: throughput measurements (never asserted by tests).
+
+Targets live in ``TARGETS`` (name -> :class:`Target`): each adds its own options and returns a
+JSON-able result after printing its table. ``physics`` times the MJX backend for a list of batch
+sizes on the current JAX device and the MuJoCo C backend on this CPU; ``timestep`` reprints the
+timestep measurement behind footbot.xml's 0.01 s x 10. Later parts add targets here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Callable
+
+CPU_MAX_BATCH = 1024  # default cap on the CPU: larger batches take minutes there
+
+
+@dataclasses.dataclass(frozen=True)
+class Target:
+    help: str
+    add_arguments: Callable
+    run: Callable  # (args) -> dict
+
+
+def _int_list(text: str) -> list[int]:
+    from bugjax.errors import BugjaxError
+
+    try:
+        values = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise BugjaxError(f"--batch must be comma-separated integers like 1,8,64, got {text!r}") from None
+    if not values or min(values) < 1:
+        raise BugjaxError(f"--batch sizes must be >= 1, got {text!r}")
+    return values
+
+
+def _physics_arguments(p):
+    p.add_argument("--batch", metavar="LIST", help="comma-separated batch sizes "
+                   "(default 1,8,64,...,65536; on a CPU capped at %d unless --max-batch)" % CPU_MAX_BATCH)
+    p.add_argument("--max-batch", type=int, metavar="N", help="skip batch sizes above N")
+    p.add_argument("--ticks", type=int, default=100, help="control ticks per episode (default 100)")
+    p.add_argument("--rays", default="cast,mjx", metavar="LIST",
+                   help="ray methods to time, from cast,mjx (default both)")
+    p.add_argument("--arenas", type=int, default=8, help="generated arenas the episodes cycle over (default 8)")
+    p.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo C CPU rate")
+
+
+def _physics(args) -> dict:
+    import jax
+    import mujoco
+
+    from bugjax.errors import BugjaxError, lookup
+    from bugjax.physics import benchmark as B
+    from bugjax.physics import mjx_backend as mb
+
+    if args.ticks < 1:
+        raise BugjaxError(f"--ticks must be >= 1, got {args.ticks}")
+    if args.arenas < 1:
+        raise BugjaxError(f"--arenas must be >= 1, got {args.arenas}")
+    if args.max_batch is not None and args.max_batch < 1:
+        raise BugjaxError(f"--max-batch must be >= 1, got {args.max_batch}")
+    methods = [lookup(mb.RAY_METHODS, m.strip(), "ray method") for m in args.rays.split(",") if m.strip()]
+    if not methods:
+        raise BugjaxError("--rays needs at least one of cast,mjx")
+    batches = _int_list(args.batch) if args.batch else list(B.DEFAULT_BATCHES)
+    cap = args.max_batch
+    if cap is None and args.batch is None and jax.devices()[0].platform == "cpu":
+        cap = CPU_MAX_BATCH
+        print(f"(cpu device: batch sizes above {cap} skipped; pass --max-batch to change)")
+    if cap is not None:
+        batches = [b for b in batches if b <= cap] or [min(batches)]
+    arenas = B.arenas(args.arenas)
+    commands = B.command_script(args.ticks)
+    device = B.device_name()
+    header = {
+        "device": device, "jax": jax.__version__, "mujoco": mujoco.__version__,
+        "ticks": args.ticks, "arenas": args.arenas,
+    }
+    rows = []
+    print(f"device {device}  jax {jax.__version__}  mujoco {mujoco.__version__}  "
+          f"{args.ticks} ticks/episode  {args.arenas} arenas")
+    print(f"{'backend':<9} {'rays':<6} {'batch':>6} {'compile s':>9} {'ticks/s':>12} {'physics steps/s':>16}")
+
+    def show(row):
+        rows.append(row)
+        print(f"{row['backend']:<9} {row['rays']:<6} {row['batch']:>6} {row['compile_s']:>9.1f} "
+              f"{row['ticks_per_s']:>12,.0f} {row['steps_per_s']:>16,.0f}", flush=True)
+
+    for method in methods:
+        batch = mb.build(arenas, rays=method)
+        header["substeps"] = batch.substeps
+        for size in batches:
+            show(B.mjx_rate(batch, size, commands))
+    if not args.no_mujoco:
+        show(B.mujoco_rate(arenas, commands))
+    for method in methods:
+        sat = B.saturation([r for r in rows if r["rays"] == method])
+        if sat is not None:
+            print(f"mjx rays={method}: throughput within 90% of its best from batch {sat}")
+    return {**header, "rows": rows}
+
+
+def _timestep_arguments(p):
+    p.add_argument("--timesteps", default=None, metavar="LIST",
+                   help="comma-separated timesteps in s (default 0.02,0.01,0.005,0.0025)")
+
+
+def _timestep(args) -> dict:
+    from bugjax.errors import BugjaxError
+    from bugjax.physics import timing
+
+    try:
+        steps = [float(v) for v in args.timesteps.split(",")] if args.timesteps else list(timing.CANDIDATES)
+    except ValueError:
+        raise BugjaxError(f"--timesteps must be comma-separated numbers, got {args.timesteps!r}") from None
+    print(f"{'timestep':>8} {'substeps':>8} {'peak pen. mm':>12} {'rest pen. mm':>12} {'tunnelled':>9} {'drift mm':>8}")
+    rows = []
+    for dt in steps:
+        if not 0 < dt <= 0.1:
+            raise BugjaxError(f"timestep {dt:g} s is outside (0, 0.1]; pick one dividing 0.1 s")
+        r = timing.measure(dt)
+        rows.append(r)
+        print(f"{r['timestep']:>8g} {r['substeps']:>8d} {r['peak_penetration_mm']:>12.2f} "
+              f"{r['resting_penetration_mm']:>12.2f} {str(r['tunnelled']):>9} {r['drift_mm']:>8.2f}", flush=True)
+    return {"rows": rows}
+
+
+TARGETS: dict[str, Target] = {
+    "physics": Target("MJX steps/s and ticks/s per batch size, and MuJoCo C's rate", _physics_arguments, _physics),
+    "timestep": Target("penetration, tunnelling and drift per physics timestep", _timestep_arguments, _timestep),
+}
+
+
+def register(sub):
+    p = sub.add_parser("bench", help="measure throughput (physics, ...)",
+                       description="Throughput benchmarks; rates are printed, never asserted.")
+    targets = p.add_subparsers(dest="target", metavar="TARGET", parser_class=type(p))
+    targets.required = True
+    for name, target in TARGETS.items():
+        t = targets.add_parser(name, help=target.help, description=target.help)
+        target.add_arguments(t)
+        t.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+        t.add_argument("--force", action="store_true", help="overwrite an existing --json file")
+        t.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from bugjax.errors import BugjaxError
+
+    out = Path(args.json) if args.json else None
+    if out is not None:
+        if out.exists() and not args.force:
+            raise BugjaxError(f"{out} exists; pass --force to overwrite it or choose another --json file")
+        if not out.parent.is_dir():
+            raise BugjaxError(f"folder {out.parent} does not exist; create it or choose another --json file")
+    result = {"target": args.target, **TARGETS[args.target].run(args)}
+    if out is not None:
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+        with os.fdopen(fd, "w") as f:
+            json.dump(result, f, indent=2)
+        os.replace(tmp, out)
+        print(f"wrote {out}", file=sys.stderr)
+    return 0
