@@ -48,7 +48,7 @@ def _rows(name, chash, algorithm, noise, success, length, arenas):
         "success": success, "time_to_goal": np.where(success, 100.0, np.nan), "path_length": length * 12.0,
         "optimal_length": np.full(n, 12.0), "normalised_length": length, "hit_count": np.full(n, 3),
         "collision_count": np.zeros(n, int), "final_distance": np.where(success, 0.9, 5.0),
-        "unstable": np.zeros(n, bool),
+        "unstable": np.zeros(n, bool), "ticks": np.where(success, 1000, 3000), "overflow": np.zeros(n, bool),
     }
     for axis in storage.NOISE_COLUMNS:
         cols[axis] = zeros + noise.get(axis, 0.0)

@@ -3,8 +3,8 @@
 A sweep (one config hash) holds a *study* of a noise axis when that axis takes two or more
 values among the rows whose other noise axes are all zero (the paper varies one noise source
 at a time; fig13's union of grids yields two studies, p_FP at p_FN = 0 and p_FN at p_FP = 0).
-Studies are found per sweep, never across sweeps, so arenas shared by two sweeps are not
-counted twice.
+Studies are found per sweep (and per odometry model, when a sweep has several), never across
+sweeps, so arenas shared by two sweeps are not counted twice.
 """
 
 from __future__ import annotations
@@ -97,10 +97,15 @@ def analyse(df: pd.DataFrame, n_resamples: int = stats.N_RESAMPLES, seed: int = 
     """Every study in every sweep of ``df`` (rows from one or more sweeps), sweep by sweep."""
     results = []
     for _, sweep_rows in df.groupby("config_hash", sort=False):
-        for study in paper.STUDIES.values():
-            found = analyse_study(sweep_rows, study, n_resamples=n_resamples, seed=seed)
-            if found is not None:
-                results.append(found)
+        models = sweep_rows["odometry_model"].unique()
+        for model in models:  # a sweep over both odometry models holds a study per model
+            rows = sweep_rows[sweep_rows["odometry_model"] == model]
+            for study in paper.STUDIES.values():
+                found = analyse_study(rows, study, n_resamples=n_resamples, seed=seed)
+                if found is not None:
+                    if len(models) > 1:
+                        found.sweep = f"{found.sweep}-{model}"
+                    results.append(found)
     return results
 
 

@@ -35,7 +35,8 @@ def find_sweeps(folder: Path) -> list[Path]:
 
 def _sweep_summary(root: Path, manifest: dict, df: pd.DataFrame) -> dict:
     infos = storage.chunk_info(root)
-    wall = sum(float(i.get("wall_s", "nan")) for i in infos)
+    compile_by_run = {i.get("run_id", ""): float(i.get("compile_s", 0.0)) for i in infos}
+    wall = sum(float(i.get("wall_s", "nan")) for i in infos) + sum(compile_by_run.values())
     devices = sorted({i.get("device", "") for i in infos} - {""})
     return {
         "name": manifest["name"],

@@ -315,7 +315,7 @@ def _arenas(table, base: Path, where: str = "arenas") -> tuple[tuple[ArenaRef, .
         refs.append(ArenaRef(file=str(path), file_sha256=hashlib.sha256(data).hexdigest()))
     if len(set(refs)) != len(refs):
         _fail(where, "lists the same arena twice")
-    return tuple(refs), tuple(sorted((k, v) for k, v in spec.items()))
+    return tuple(refs), tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in spec.items()))
 
 
 def _trajectories(table, n_arenas: int, algorithms, where: str = "trajectories") -> Trajectories:

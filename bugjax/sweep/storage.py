@@ -4,7 +4,7 @@ Layout of a sweep folder ``DIR``::
 
     DIR/manifest.json                       the validated config, its hash, sizes, package version
     DIR/episodes.parquet/part-00000.parquet one file per chunk, one row per episode
-    DIR/trajectories/part-00000.npz         optional trajectories of the chosen subset
+    DIR/trajectories.parquet                optional per-tick trajectories of the chosen subset
 
 ``DIR/episodes.parquet`` is a Parquet dataset directory: ``pandas.read_parquet`` and
 ``pyarrow.parquet.read_table`` read it as one table. Every file is written to a hidden
@@ -12,7 +12,8 @@ temporary name in the same folder and renamed into place (atomic on POSIX), so a
 interrupted run leaves only whole chunks; hidden names are ignored by Parquet readers.
 A chunk counts as done when its file exists, carries the current config hash and has the
 expected number of rows; resuming skips done chunks. A folder holding another config's
-results is refused unless ``force``, which clears them first.
+results is refused unless ``force``, which clears them first (only once the new sweep's
+arenas are built, so a bad config never costs old results).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from bugjax.errors import BugjaxError
 FORMAT = 1
 MANIFEST = "manifest.json"
 EPISODES = "episodes.parquet"
-TRAJECTORIES = "trajectories"
+TRAJECTORIES = "trajectories.parquet"
 
 NOISE_COLUMNS = ("odometry_sigma", "p_fp", "p_fn", "distance_sigma")
 METRIC_COLUMNS = (
@@ -45,6 +46,8 @@ METRIC_COLUMNS = (
     ("collision_count", pa.int32()),
     ("final_distance", pa.float64()),  # m to the target at the end of the episode
     ("unstable", pa.bool_()),  # NaN state or physics instability seen
+    ("ticks", pa.int32()),  # control ticks run (until success or the time limit)
+    ("overflow", pa.bool_()),  # the hit-point memory overflowed
 )
 SCHEMA = pa.schema(
     [
@@ -102,32 +105,47 @@ def chunk_path(root: Path, index: int) -> Path:
     return Path(root) / EPISODES / f"part-{index:05d}.parquet"
 
 
-def prepare(root: Path, manifest: dict, force: bool = False) -> None:
-    """Make ``root`` ready for ``manifest``'s sweep: create it, or check it holds the same config.
+def check(root: Path, manifest: dict, force: bool = False) -> str:
+    """What writing ``manifest``'s sweep into ``root`` means, without writing anything.
 
-    A different config hash, or a folder that is not a sweep but holds the files a sweep
-    writes, is refused unless ``force``, which removes the old results first.
+    ``"new"`` (no results there), ``"resume"`` (results of the same config hash) or
+    ``"replace"`` (another config's results, or files that are not a sweep, and ``force``);
+    without ``force`` the last case raises a BugjaxError naming both hashes.
     """
     root = Path(root)
-    ours = [root / MANIFEST, root / EPISODES, root / TRAJECTORIES]
-    if any(p.exists() for p in ours):
-        try:
-            old = read_manifest(root)
-            same = old["config_hash"] == manifest["config_hash"]
-            why = f"holds results of another config (hash {old['config_hash']}, this one {manifest['config_hash']})"
-        except BugjaxError as exc:
-            same, why = False, f"is not a resumable sweep ({exc})"
-        if same:
-            return
-        if not force:
-            raise BugjaxError(f"{root} {why}; choose another --out or pass --force to replace them")
-        for p in ours:
+    if not any((root / name).exists() for name in (MANIFEST, EPISODES, TRAJECTORIES)):
+        return "new"
+    try:
+        old = read_manifest(root)
+        if old["config_hash"] == manifest["config_hash"]:
+            return "resume"
+        why = f"holds results of another config (hash {old['config_hash']}, this one {manifest['config_hash']})"
+    except BugjaxError as exc:
+        why = f"is not a resumable sweep ({exc})"
+    if not force:
+        raise BugjaxError(f"{root} {why}; choose another --out or pass --force to replace them")
+    return "replace"
+
+
+def create(root: Path, manifest: dict, replace: bool = False) -> None:
+    """Start a sweep folder: remove an old sweep's files when ``replace``, write the manifest."""
+    root = Path(root)
+    if replace:
+        for p in (root / MANIFEST, root / EPISODES, root / TRAJECTORIES):
             if p.is_dir():
                 shutil.rmtree(p)
             elif p.exists():
                 p.unlink()
     (root / EPISODES).mkdir(parents=True, exist_ok=True)
     write_json(root / MANIFEST, manifest)
+
+
+def prepare(root: Path, manifest: dict, force: bool = False) -> str:
+    """:func:`check`, then :func:`create` unless resuming; returns the check's answer."""
+    status = check(root, manifest, force)
+    if status != "resume":
+        create(root, manifest, replace=status == "replace")
+    return status
 
 
 def chunk_done(root: Path, index: int, config_hash: str, n_rows: int) -> bool:
@@ -163,6 +181,36 @@ def chunk_info(root: Path) -> list[dict]:
         kv = pq.read_metadata(path).metadata or {}
         out.append({k.decode(): v.decode() for k, v in kv.items() if not k.startswith(b"ARROW")})
     return out
+
+
+TRAJECTORY_SCHEMA = pa.schema(
+    [
+        ("episode", pa.int64()),
+        ("tick", pa.int32()),
+        ("x", pa.float32()), ("y", pa.float32()), ("yaw", pa.float32()),  # ground truth
+        ("est_x", pa.float32()), ("est_y", pa.float32()),  # odometry estimate
+        ("distance", pa.float32()),  # measured distance to the target
+        ("mode", pa.int32()), ("wf_mode", pa.int32()), ("side", pa.int32()), ("event", pa.int32()),
+    ]
+)
+
+
+def trajectories_done(root: Path, config_hash: str) -> bool:
+    path = Path(root) / TRAJECTORIES
+    try:
+        kv = pq.read_metadata(path).metadata or {}
+    except (OSError, pa.ArrowException):
+        return False
+    return kv.get(b"config_hash", b"").decode() == config_hash
+
+
+def write_trajectories(root: Path, columns: dict[str, np.ndarray], info: dict) -> Path:
+    """Write the long-format trajectory table (one row per recorded tick) atomically."""
+    arrays = [pa.array(columns[f.name], type=f.type) for f in TRAJECTORY_SCHEMA]
+    table = pa.Table.from_arrays(arrays, schema=TRAJECTORY_SCHEMA.with_metadata(info))
+    path = Path(root) / TRAJECTORIES
+    _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
+    return path
 
 
 def read_episodes(root: Path):

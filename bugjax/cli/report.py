@@ -1,0 +1,30 @@
+"""`bugjax report DIR`: figures (PNG, PDF) and report.md with our tables beside the paper's."""
+
+from __future__ import annotations
+
+
+def register(sub):
+    p = sub.add_parser("report", help="figures and report.md (paper vs ours) from sweep folders",
+                       description="Write the study's figures, the Appendix D statistics and report.md "
+                                   "from one or more sweep folders (or a folder of sweeps).")
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="sweep folder(s), or a folder holding sweep folders")
+    p.add_argument("--out", metavar="OUT", help="report folder (default: DIR/report of the first DIR)")
+    p.add_argument("--force", action="store_true", help="replace an existing report folder")
+    p.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples (default 10000)")
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import sys
+    from pathlib import Path
+
+    from bugjax.errors import BugjaxError
+    from bugjax.report.build import build_report
+
+    if args.resamples < 100:
+        raise BugjaxError(f"--resamples must be >= 100, got {args.resamples}")
+    out = Path(args.out) if args.out else Path(args.dirs[0]) / "report"
+    build_report([Path(d) for d in args.dirs], out, force=args.force, n_resamples=args.resamples, seed=args.seed)
+    print(f"wrote {out / 'report.md'} and {out / 'figures'}", file=sys.stderr)
+    return 0

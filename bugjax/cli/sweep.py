@@ -1,0 +1,59 @@
+"""`bugjax sweep CONFIG --out DIR`: run (or resume) a sweep config into a Parquet episode table.
+
+CONFIG is a TOML file or a built-in name (quick, fig11_odometry, fig13_recognition,
+fig14_distance). Re-running the same command skips the chunks already on disk; a folder
+holding another config's results is refused unless --force.
+"""
+
+from __future__ import annotations
+
+
+def register(sub):
+    p = sub.add_parser("sweep", help="run a sweep config (TOML or built-in name) into DIR/episodes.parquet",
+                       description=__doc__.splitlines()[0].split(": ", 1)[1])
+    p.add_argument("config", metavar="CONFIG", help="TOML file or built-in name (quick, fig11_odometry, ...)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: out/<config name>)")
+    p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the config's backend")
+    p.add_argument("--devices", type=int, metavar="N",
+                   help="mjx: local JAX devices to shard over (default all); mujoco: worker processes "
+                        "(default one per core)")
+    p.add_argument("--force", action="store_true", help="replace results of a different config in DIR")
+    p.add_argument("--max-chunks", type=int, metavar="K", help="stop after K new chunks (resume later)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from bugjax.errors import BugjaxError
+    from bugjax.sweep import config as C
+
+    if args.max_chunks is not None and args.max_chunks < 1:
+        raise BugjaxError(f"--max-chunks must be >= 1, got {args.max_chunks}")
+    if args.devices is not None and args.devices < 1:
+        raise BugjaxError(f"--devices must be >= 1, got {args.devices}")
+    config = C.load(args.config, backend=args.backend)
+    out = Path(args.out) if args.out else Path("out") / config.name
+    run_sweep(config, out, args.devices, args.force, not args.quiet, args.max_chunks)
+    return 0
+
+
+def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None):
+    """Run one sweep and print a one-line summary; returns the engine's ``SweepRun``."""
+    import sys
+
+    from bugjax.sweep import engine
+
+    print(f"{config.name}: {config.n_episodes} episodes ({len(config.arenas)} arenas x {len(config.algorithms)} "
+          f"algorithms x {len(config.noise)} noise points x {len(config.seeds)} seeds), {config.ticks} ticks, "
+          f"backend {config.backend}, config {config.hash} -> {out}", file=sys.stderr)
+    r = engine.run(config, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks)
+    if not r.ran_chunks:
+        print(f"{config.name}: all {len(r.skipped_chunks)} chunks already in {out}; nothing to run", file=sys.stderr)
+    else:
+        left = config.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
+        print(f"{config.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in {r.wall_s:.1f} s "
+              f"(+ compile {r.compile_s:.1f} s), {r.episodes_per_s:.2f} episodes/s on {r.device}; "
+              f"{len(r.skipped_chunks)} chunks resumed, {left} left", file=sys.stderr)
+    return r

@@ -1,0 +1,192 @@
+"""The sweep engine on a small real sweep: runner parity, resume, sharding, refusal of bad input.
+
+One module-scoped uninterrupted run is the reference; the engine's in-process program cache
+lets the resumed run reuse its compiled program.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import tomllib
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bugjax.cli import main
+from bugjax.errors import BugjaxError
+from bugjax.sweep import config as C
+from bugjax.sweep import engine, storage
+
+TINY = """
+name = "tiny"
+algorithms = ["com", "bug2", "alg2"]
+time_limit = 30.0
+chunk_size = 7
+
+[arenas]
+seeds = [0, 1]
+
+[noise]
+odometry_sigma = [0.0, 0.1]
+
+[[noise.points]]
+p_fp = 0.05
+distance_sigma = 1.0
+
+[trajectories]
+arenas = [1]
+algorithms = ["alg2"]
+every = 1
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    root = tmp_path_factory.mktemp("engine")
+    path = root / "tiny.toml"
+    path.write_text(TINY)
+    config = C.load(path)
+    run = engine.run(config, root / "full", progress=False)
+    return config, root, run
+
+
+def _episodes(folder):
+    return storage.read_episodes(folder)
+
+
+def _trajectories(folder):
+    return pd.read_parquet(folder / storage.TRAJECTORIES)
+
+
+def test_full_run_writes_every_episode_once(tiny):
+    config, root, run = tiny
+    df = _episodes(root / "full")
+    assert run.ran_chunks == [0, 1, 2] and run.skipped_chunks == []
+    assert len(df) == config.n_episodes == 2 * 3 * 3
+    assert df["episode"].tolist() == list(range(18)) and df["chunk"].tolist() == [0] * 7 + [1] * 7 + [2] * 4
+    assert (df["config_hash"] == config.hash).all()
+    # (arena, algorithm, noise, seed) row-major; the explicit point is the third noise point
+    assert df.loc[4, ["arena_seed", "algorithm", "odometry_sigma", "p_fp", "distance_sigma"]].tolist() == [
+        0, "bug2", 0.1, 0.0, 0.0]
+    assert df.loc[8, ["algorithm", "p_fp", "distance_sigma"]].tolist() == ["alg2", 0.05, 1.0]
+    assert np.allclose(df["normalised_length"], df["path_length"] / df["optimal_length"])
+    assert (df["path_length"] > 1.0).all() and (df["ticks"] <= 300).all()
+    manifest = json.loads((root / "full" / storage.MANIFEST).read_text())
+    assert manifest["config_hash"] == config.hash and manifest["config"]["algorithms"] == list(config.algorithms)
+
+
+def test_trajectories_agree_with_the_metrics(tiny):
+    _, root, _ = tiny
+    df, traj = _episodes(root / "full"), _trajectories(root / "full")
+    expected = df[(df["arena_index"] == 1) & (df["algorithm"] == "alg2")]
+    assert sorted(traj["episode"].unique()) == expected["episode"].tolist()
+    for _, row in expected.iterrows():
+        t = traj[traj["episode"] == row["episode"]].sort_values("tick")
+        assert t["tick"].tolist() == list(range(row["ticks"]))
+        steps = np.hypot(np.diff(t["x"]), np.diff(t["y"]))
+        # the metric sums displacements up to the last tick run, the records stop at its start
+        assert steps.sum() == pytest.approx(row["path_length"], abs=0.05)
+
+
+def test_metrics_equal_the_single_episode_runner(tiny):
+    """MJX sweep rows against bugjax.rollout.run_episode (MuJoCo C physics) on the same episodes."""
+    from bugjax.noise import make_noise
+    from bugjax.rollout import run_episode
+    from bugjax.sweep import arenas
+
+    config, root, _ = tiny
+    df = _episodes(root / "full")
+    for _, row in df.iterrows():
+        noise = make_noise(row["odometry_sigma"], row["odometry_model"], row["p_fp"], row["p_fn"],
+                           row["distance_sigma"])
+        ref = run_episode(arenas.arena(config, row["arena_index"]), row["algorithm"], noise=noise,
+                          episode_seed=int(row["seed"]), ticks=config.ticks).summary
+        for key in ("success", "hit_count", "collision_count", "ticks", "unstable"):
+            assert row[key] == ref[key], (row["episode"], key)
+        assert row["path_length"] == pytest.approx(ref["path_length"], rel=1e-3), row["episode"]
+        assert row["final_distance"] == pytest.approx(ref["final_distance"], abs=1e-2), row["episode"]
+
+
+def test_resume_after_interruption_gives_the_same_parquet(tiny):
+    config, root, _ = tiny
+    part = root / "part"
+    first = engine.run(config, part, progress=False, max_chunks=1)
+    assert first.ran_chunks == [0] and not (part / storage.TRAJECTORIES).exists()
+    # a crash mid-write leaves a hidden temporary file; a damaged chunk must be redone
+    (part / storage.EPISODES / ".part-00001.parquet.abc.tmp").write_bytes(b"half a chunk")
+    (part / storage.EPISODES / "part-00002.parquet").write_bytes(b"not parquet")
+    again = engine.run(config, part, progress=False)
+    assert again.skipped_chunks == [0] and again.ran_chunks == [1, 2] and again.compile_s == 0.0
+    pd.testing.assert_frame_equal(_episodes(part), _episodes(root / "full"))
+    pd.testing.assert_frame_equal(_trajectories(part), _trajectories(root / "full"))
+    assert engine.run(config, part, progress=False).ran_chunks == []  # nothing left to do
+
+
+def test_changed_config_is_refused_and_force_replaces(tiny, tmp_path):
+    config, root, _ = tiny
+    before = (root / "full" / storage.MANIFEST).read_text()
+    changed = C.parse({**tomllib.loads(TINY), "time_limit": 20.0}, source="changed.toml")
+    with pytest.raises(BugjaxError, match=r"holds results of another config .* pass --force"):
+        engine.run(changed, root / "full", progress=False)
+    assert (root / "full" / storage.MANIFEST).read_text() == before
+    # --force clears the old sweep's files when the new one starts
+    folder = tmp_path / "f"
+    storage.create(folder, engine.manifest(config))
+    storage.write_trajectories(folder, {k: np.zeros(1) for k in storage.TRAJECTORY_SCHEMA.names}, {})
+    assert storage.check(folder, engine.manifest(changed), force=True) == "replace"
+    storage.create(folder, engine.manifest(changed), replace=True)
+    assert not (folder / storage.TRAJECTORIES).exists()
+    assert storage.read_manifest(folder)["config_hash"] == changed.hash
+
+
+def test_sharded_equals_unsharded_bit_for_bit(tiny):
+    """Four forced host devices (padding 7 -> 8 episodes per chunk) against the one-device run."""
+    config, root, _ = tiny
+    script = textwrap.dedent(f"""
+        import jax
+        assert len(jax.local_devices()) == 4
+        from bugjax.sweep import config, engine
+        engine.run(config.load({str(root / 'tiny.toml')!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
+    """)
+    env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4", "JAX_PLATFORMS": "cpu"}
+    subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=900)
+    info = storage.chunk_info(root / "sharded")
+    assert {i["device"] for i in info} == {"4 x cpu"}
+    pd.testing.assert_frame_equal(_episodes(root / "sharded"), _episodes(root / "full"), check_exact=True)
+    pd.testing.assert_frame_equal(_trajectories(root / "sharded"), _trajectories(root / "full"), check_exact=True)
+
+
+def test_mujoco_backend_matches_the_runner_and_mjx(tiny):
+    config, root, _ = tiny
+    mj = C.load(root / "tiny.toml", backend="mujoco")
+    assert mj.hash != config.hash  # results of different backends never mix
+    engine.run(mj, root / "mujoco", devices=2, progress=False, max_chunks=1)
+    ours, ref = _episodes(root / "mujoco"), _episodes(root / "full").iloc[:7]
+    assert (ours["backend"] == "mujoco").all() and len(ours) == 7
+    assert ours["success"].tolist() == ref["success"].tolist()
+    assert ours["hit_count"].tolist() == ref["hit_count"].tolist()
+    assert np.allclose(ours["path_length"], ref["path_length"], rtol=1e-3)
+
+
+def test_bad_config_fails_before_any_compute(tmp_path, capsys):
+    bad_arena = tmp_path / "arena.json"
+    bad_arena.write_text('{"format": "bugjax-arena", "walls": []}')
+    cases = {
+        "negative noise": 'algorithms = ["com"]\n[arenas]\nseeds = [0]\n[noise]\nodometry_sigma = [-0.1]\n',
+        "unknown algorithm": 'algorithms = ["bug3"]\n[arenas]\nseeds = [0]\n',
+        "bad arena file": 'algorithms = ["com"]\n[arenas]\nfiles = ["arena.json"]\n',
+        "ungeneratable arena": 'algorithms = ["com"]\n[arenas]\nseeds = [0]\nspec = { max_walls = 2 }\n',
+    }
+    cached = dict(engine._CACHE)
+    for name, text in cases.items():
+        path = tmp_path / f"{name.replace(' ', '_')}.toml"
+        path.write_text(text)
+        out = tmp_path / f"out_{path.stem}"
+        assert main(["sweep", str(path), "--out", str(out), "--quiet"]) == 2, name
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert err.startswith("bugjax sweep: error: "), (name, err)
+        assert not out.exists(), name  # nothing written
+    assert engine._CACHE == cached  # and nothing compiled
