@@ -123,6 +123,8 @@ def build(
     xml = robot_model.robot_xml() if robot_xml is None else robot_xml
     physics_mj = robot_model.with_wall_slots(xml, active_walls)
     lay = robot_model.layout(physics_mj)
+    # Substeps never read sensors (sense() casts its own rays): skipping them saves ~30 %.
+    physics_mj.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
     pos, size, start = [], [], []
     for i, arena in enumerate(arenas):
         name = f"arena {i} (seed {getattr(arena, 'seed', None)})"

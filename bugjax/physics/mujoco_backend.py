@@ -83,7 +83,12 @@ class Episode:
         if not (np.isfinite(v) and np.isfinite(omega)):
             raise BugjaxError(f"command ({v}, {omega}) is not finite; pass finite (v, omega)")
         self.data.ctrl[self.layout.actuators] = robot_model.control(v, omega)
-        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        flags = self.model.opt.disableflags
+        self.model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_SENSOR  # read once, below
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        finally:
+            self.model.opt.disableflags = flags
         mujoco.mj_forward(self.model, self.data)  # kinematics and sensors of the new state
         self.ticks += 1
 
