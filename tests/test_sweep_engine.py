@@ -190,3 +190,18 @@ def test_bad_config_fails_before_any_compute(tmp_path, capsys):
         assert err.startswith("bugjax sweep: error: "), (name, err)
         assert not out.exists(), name  # nothing written
     assert engine._CACHE == cached  # and nothing compiled
+
+
+def test_report_of_a_real_sweep(tiny, tmp_path):
+    config, root, _ = tiny
+    out = tmp_path / "report"
+    assert main(["report", str(root / "full"), "--out", str(out), "--resamples", "200"]) == 0
+    text = (out / "report.md").read_text()
+    df = _episodes(root / "full")
+    odo = df[(df["p_fp"] == 0) & (df["distance_sigma"] == 0)]
+    for alg, rows in odo.groupby("algorithm"):
+        rate = 100 * rows.loc[rows["odometry_sigma"] == 0.1, "success"].mean()
+        name = {"com": "Com", "bug2": "Bug2", "alg2": "Alg2"}[alg]
+        assert f"| {name} | " in text and f" | {rate:.1f} (n=2)" in text.split(f"| {name} | ", 1)[1].split("\n")[0]
+    assert (out / "figures" / "tiny_odometry.png").exists()
+    assert main(["report", str(root / "full"), "--out", str(out)]) == 2  # exists: refused without --force

@@ -64,17 +64,17 @@ def manifest(config: SweepConfig) -> dict:
 
 
 def _noise_params(config: SweepConfig, noise_idx: np.ndarray):
-    import jax.numpy as jnp
-
+    """``bugjax.noise.NoiseParams`` with (B,) host leaves for the episodes' noise points."""
     from bugjax.noise import ODOMETRY_MODELS, NoiseParams
 
     pts = config.noise
+    column = lambda values, dtype: np.asarray(values, dtype)[noise_idx]  # noqa: E731
     return NoiseParams(
-        odo_sigma=jnp.asarray(np.array([p.odometry_sigma for p in pts], np.float32)[noise_idx]),
-        odo_model=jnp.asarray(np.array([ODOMETRY_MODELS[p.odometry_model] for p in pts], np.int32)[noise_idx]),
-        p_fp=jnp.asarray(np.array([p.p_fp for p in pts], np.float32)[noise_idx]),
-        p_fn=jnp.asarray(np.array([p.p_fn for p in pts], np.float32)[noise_idx]),
-        dist_sigma=jnp.asarray(np.array([p.distance_sigma for p in pts], np.float32)[noise_idx]),
+        odo_sigma=column([p.odometry_sigma for p in pts], np.float32),
+        odo_model=column([ODOMETRY_MODELS[p.odometry_model] for p in pts], np.int32),
+        p_fp=column([p.p_fp for p in pts], np.float32),
+        p_fn=column([p.p_fn for p in pts], np.float32),
+        dist_sigma=column([p.distance_sigma for p in pts], np.float32),
     )
 
 
@@ -90,6 +90,7 @@ class MjxBackend:
         import jax
 
         from bugjax.control import ALGORITHMS, ControlParams
+        from bugjax.control.state import HIT_CAPACITY
         from bugjax.rollout import mjx as R
         from bugjax.sweep import shard
 
@@ -100,29 +101,27 @@ class MjxBackend:
         self.alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         self.cparams = ControlParams()
-        episode = R.episode_fn(self.arenas, config.ticks, trajectories, R.S.HIT_CAPACITY)
+        episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY)
         self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
         self.compiled = None
         self.compile_s = 0.0
         self.records = trajectories
 
     def _inputs(self, plan: P.Plan):
+        """The program's arguments for ``plan``, padded to ``size`` and placed on the mesh."""
         import jax
-        import jax.numpy as jnp
 
         from bugjax.sweep import shard
 
-        n = len(plan)
-        rows = shard.pad(np.arange(n), self.size)
-        p = plan.take(rows)
+        p = plan.take(shard.pad(np.arange(len(plan)), self.size))
         b = self.size
         args = (
-            jnp.asarray(p.arena, jnp.int32),
-            jnp.asarray(self.alg_ids[p.algorithm]),
+            p.arena.astype(np.int32),
+            self.alg_ids[p.algorithm],
             _noise_params(self.config, p.noise),
-            jnp.asarray(p.seed.astype(np.int32)),
-            jnp.ones(b, jnp.int32),  # s_WF = +1: wall on the right, as the study
-            jax.tree.map(lambda x: jnp.full((b,), x, jnp.float32), self.cparams),
+            p.seed.astype(np.int32),
+            np.ones(b, np.int32),  # s_WF = +1: wall on the right, as the study
+            jax.tree.map(lambda x: np.full((b,), x, np.float32), self.cparams),
         )
         return shard.put(args, self.sharding)
 
