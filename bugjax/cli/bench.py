@@ -47,6 +47,8 @@ def _physics_arguments(p):
                    help="ray methods to time, from cast,mjx (default both)")
     p.add_argument("--arenas", type=int, default=8, help="generated arenas the episodes cycle over (default 8)")
     p.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo C CPU rate")
+    p.add_argument("--sense", action="store_true",
+                   help="also time the rangefinder read alone per ray method (reads/s in the ticks/s column)")
 
 
 def _physics(args) -> dict:
@@ -87,14 +89,18 @@ def _physics(args) -> dict:
 
     def show(row):
         rows.append(row)
+        steps = f"{row['steps_per_s']:>16,.0f}" if row["steps_per_s"] else f"{'-':>16}"
         print(f"{row['backend']:<9} {row['rays']:<6} {row['batch']:>6} {row['compile_s']:>9.1f} "
-              f"{row['ticks_per_s']:>12,.0f} {row['steps_per_s']:>16,.0f}", flush=True)
+              f"{row['ticks_per_s']:>12,.0f} {steps}", flush=True)
 
     for method in methods:
         batch = mb.build(arenas, rays=method)
         header["substeps"] = batch.substeps
         for size in batches:
             show(B.mjx_rate(batch, size, commands))
+        if args.sense:
+            for size in batches:
+                show(B.sense_rate(batch, size, reads=args.ticks))
     if not args.no_mujoco:
         show(B.mujoco_rate(arenas, commands))
     for method in methods:

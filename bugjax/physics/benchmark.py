@@ -6,7 +6,8 @@ robots meet walls), in generated default arenas (episode e uses arena e mod A). 
 is ``jit(vmap(scan))`` over a batch of episodes; it returns only per-episode reductions, so the
 timing is the physics and sensing, not host transfers. Rates: control ticks/s = episodes x ticks
 / seconds, physics steps/s = ticks/s x substeps. MuJoCo C runs the same episodes one at a time,
-single-threaded (``Episode.tick`` + ``observe``).
+single-threaded (``Episode.tick`` + ``observe``). ``sense_rate`` times the rangefinder read alone
+(reads/s, reported in the ticks/s column), to compare the two ray methods.
 """
 
 from __future__ import annotations
@@ -117,9 +118,46 @@ def mujoco_rate(arena_list, commands, min_seconds: float = 1.0) -> dict:
     }
 
 
+def sense_rate(batch, episodes: int, reads: int = 100, min_seconds: float = 1.0) -> dict:
+    """Time the rangefinder read alone: ``reads`` reads per episode at drifting poses."""
+    import jax
+    import jax.numpy as jnp
+
+    from bugjax.physics import mjx_backend as mb
+
+    n_arenas = batch.num_arenas
+
+    def episode(e):
+        model = mb.select_arena(batch, e % n_arenas)
+        data = mb.reset(model)
+
+        def read(total, k):
+            step = jnp.stack([0.01 * k, 0.005 * k, 0.003 * k]).astype(data.qpos.dtype)
+            moved = data.replace(qpos=data.qpos.at[:3].add(step))
+            return total + mb.sense(model, moved).sum(), None
+
+        return jax.lax.scan(read, jnp.zeros((), data.qpos.dtype), jnp.arange(reads))[0]
+
+    run = jax.jit(jax.vmap(episode))
+    index = jnp.arange(episodes, dtype=jnp.int32)
+    t0 = time.perf_counter()
+    jax.block_until_ready(run(index))
+    first = time.perf_counter() - t0
+    repeats, elapsed = 0, 0.0
+    while elapsed < min_seconds or repeats == 0:
+        t0 = time.perf_counter()
+        jax.block_until_ready(run(index))
+        elapsed += time.perf_counter() - t0
+        repeats += 1
+    seconds = elapsed / repeats
+    return {"backend": "mjx-sense", "rays": batch.rays, "batch": episodes, "ticks": reads,
+            "compile_s": round(first - seconds, 3), "seconds": seconds,
+            "ticks_per_s": episodes * reads / seconds, "steps_per_s": 0.0}
+
+
 def saturation(rows: list[dict], fraction: float = 0.9) -> int | None:
     """Smallest batch reaching ``fraction`` of the best MJX ticks/s among ``rows``."""
-    mjx = [r for r in rows if r["backend"] == "mjx"]
+    mjx = [r for r in rows if r["backend"] == "mjx"]  # full ticks only, not sense-only rows
     if not mjx:
         return None
     best = max(r["ticks_per_s"] for r in mjx)

@@ -27,20 +27,26 @@ per-arena ``geom_pos`` / ``geom_size``; unused slots parked below the floor). MJ
 robot model with ``active_walls`` wall slots: at the start of every tick, ``tick`` writes the
 arena's ``active_walls`` walls nearest to the robot (exact point-box distance, ``lax.top_k``) into
 that model's ``geom_pos``, ``geom_size``, ``geom_rbound`` and ``geom_aabb`` and runs the substeps
-with ``lax.scan``. Why not step all slots: MJX's ``max_geom_pairs`` culling ranks pairs by
-bounding spheres, and a long wall's sphere (radius ~ half its length) can outrank the short wall
-the robot is touching, silently dropping a contact; stepping all 128 slots without culling costs
-a contact row per slot every step. Nearest walls are exact whenever no point of the arena is
-within ``walls.REACH`` (the distance coverable in one tick plus the body radius) of more than
-``active_walls`` walls; ``build`` checks that per arena (``walls.check_capacity``).
+with ``lax.scan`` (sensors disabled inside the substeps). Why not step all slots: MJX's
+``max_geom_pairs`` culling ranks pairs by bounding spheres, and a long wall's sphere (radius ~
+half its length) can outrank the short wall the robot is touching (measured on generated arenas
+0-19: a touching wall ranks as far down as 9th), silently dropping a contact; stepping all 128
+slots without culling costs a contact row per slot every step. Nearest walls are exact whenever
+no point of the arena is within ``walls.REACH`` (body radius + one tick at top speed + 2 cm) of
+more than ``active_walls`` walls; ``build`` checks that per arena (``walls.check_capacity``).
 
 Sensing. ``rays="cast"`` (default) reads the 22 rangefinders with the 2-D ray cast of
-``bugjax.physics.rays`` over all wall slots; ``rays="mjx"`` reads MJX's own rangefinder sensors on
-a model holding all wall slots (kinematics + ``mjx.sensor_pos``). Both match MuJoCo C's
-rangefinder to 1e-4 m (tests/test_physics_parity.py); the cast is faster (``bugjax bench
-physics``). Ranges are from the body perimeter (the sites sit 2 cm inside it, see footbot.xml),
-in [0, ``RANGE_MAX``]; no hit reads ``RANGE_MAX``. Sensing is a function of ``data.qpos`` only, so it is valid right after
-``reset`` or ``tick``.
+``bugjax.physics.rays`` over all wall slots; ``rays="mjx"`` reads MJX's own rangefinder sensors
+on a model holding all wall slots (kinematics + ``mjx.sensor_pos``). Both match MuJoCo C's
+rangefinder to 1e-4 m at the same state (tests/test_physics_parity.py); on CPU the cast reads
+4-12x faster and makes a whole tick ~2.8x faster at batch 64 (``bugjax bench physics --sense``). Ranges are from the body perimeter (the sites sit
+2 cm inside it, see footbot.xml), in [0, ``RANGE_MAX``]; no hit reads ``RANGE_MAX``. Sensing
+depends on ``data.qpos`` only, so it is valid right after ``reset`` or ``tick``.
+
+State. ``data.qpos[:3]`` is the world pose (x, y, yaw unwrapped), so a pose can be set with
+``data.replace(qpos=data.qpos.at[:3].set(pose))``. Precision: in float32 (JAX's default) MJX
+drifts ~2e-5 m from MuJoCo C (float64) over 300 ticks; with ``jax.enable_x64`` the two agree
+to 1e-7 m.
 """
 
 from __future__ import annotations
