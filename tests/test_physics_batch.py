@@ -82,7 +82,7 @@ def test_batched_poses_match_mujoco_per_arena(c_runs, mjx_runs):
         assert np.abs(mjx_runs[0][i, :, :2] - poses[:, :2]).max() < 1e-3, f"arena {i}"
 
 
-def test_batched_ranges_match_mujoco_per_arena(c_runs, mjx_runs, sense_at):
+def test_batched_ranges_match_mujoco_per_arena(batch, c_runs, mjx_runs, sense_at):
     ticks = len(SCRIPT) + 1
     index = np.repeat(np.arange(N_ARENAS), ticks)
     poses = np.concatenate([p for p, _ in c_runs])
@@ -90,6 +90,13 @@ def test_batched_ranges_match_mujoco_per_arena(c_runs, mjx_runs, sense_at):
     want = np.concatenate([r for _, r in c_runs])
     assert np.abs(got - want).max() < 1e-4  # same state: the batched geometry is right
     assert np.abs(mjx_runs[1].reshape(-1, robot.N_RAYS) - want).max() < 1e-3  # own trajectories
+    # The in_axes form (batch passed through vmap, no gather) reads the same at each arena's
+    # state after 150 ticks.
+    data0 = mb.reset(mb.select_arena(batch, 0))
+    qpos = jnp.tile(data0.qpos, (N_ARENAS, 1)).at[:, :3].set(jnp.asarray(poses[150::ticks], jnp.float32))
+    datas = jax.vmap(lambda q: data0.replace(qpos=q))(qpos)
+    direct = jax.jit(jax.vmap(mb.sense, in_axes=(mb.in_axes(batch), 0)))(batch, datas)
+    assert np.abs(np.asarray(direct) - want[150::ticks]).max() < 1e-4
     # The check can tell arenas apart: arena i's geometry does not reproduce arena i+1's readings.
     shifted = np.asarray(sense_at(jnp.asarray((index + 1) % N_ARENAS), jnp.asarray(poses, dtype=jnp.float32)))
     assert np.abs(shifted - want).max() > 0.1
