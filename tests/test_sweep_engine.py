@@ -205,3 +205,28 @@ def test_report_of_a_real_sweep(tiny, tmp_path):
         assert f"| {name} | " in text and f" | {rate:.1f} (n=2)" in text.split(f"| {name} | ", 1)[1].split("\n")[0]
     assert (out / "figures" / "tiny_odometry.png").exists()
     assert main(["report", str(root / "full"), "--out", str(out)]) == 2  # exists: refused without --force
+
+
+def test_reproduce_runs_the_studies_and_the_report(tiny, tmp_path):
+    """`bugjax reproduce` over a config file: one sub-folder per study plus the report."""
+    _, root, _ = tiny
+    out = tmp_path / "all"
+    assert main(["reproduce", "--out", str(out), "--studies", str(root / "tiny.toml"), "--quiet"]) == 0
+    pd.testing.assert_frame_equal(_episodes(out / "tiny"), _episodes(root / "full"))
+    assert "## Fig. 11: Odometry drift (sweep `tiny`, 2 arenas" in (out / "report" / "report.md").read_text()
+    # re-running resumes (nothing to do) and rewrites the derived report
+    assert main(["reproduce", "--out", str(out), "--studies", str(root / "tiny.toml"), "--quiet"]) == 0
+
+
+@pytest.mark.slow
+def test_quick_sweep_and_report_end_to_end(tmp_path):
+    """The embedded default: 20 arenas x 6 algorithms x 2 odometry levels (minutes on 2 cores)."""
+    assert main(["reproduce", "--out", str(tmp_path), "--studies", "quick", "--quiet"]) == 0
+    df = _episodes(tmp_path / "quick")
+    assert len(df) == 240 and not df["unstable"].any()
+    rate = df.groupby(["algorithm", "odometry_sigma"])["success"].mean()
+    assert rate["wf", 0.0] <= 0.1  # the wall follower alone (almost) never reaches the target
+    assert min(rate[a, 0.0] for a in ("com1", "bug2", "alg1", "alg2")) >= 0.7  # paper: ~90 %
+    assert all(rate[a, 0.1] < rate[a, 0.0] for a in ("com1", "bug2", "alg1", "alg2"))
+    findings = json.loads((tmp_path / "report" / "findings.json").read_text())
+    assert findings["dist-com1-more"]["status"] == "not tested"  # quick has no distance study
