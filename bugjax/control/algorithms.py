@@ -85,7 +85,9 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
 
     # WALL_FOLLOWING -> ROTATE_TO_TARGET (leave) or ROTATE_180 (reversal).
     e = S.mline_signed(st.start_xy, st.target_xy, obs.xy)
-    on_mline = (jnp.abs(e) < params.mline_tol) | (e * st.mline_prev < 0)
+    along = S.mline_fraction(st.start_xy, st.target_xy, obs.xy)
+    between = (along >= 0) & (along <= 1)  # the M-line is the start-target segment
+    on_mline = between & ((jnp.abs(e) < params.mline_tol) | (e * st.mline_prev < 0))
     closer = obs.distance < st.d_hit
     away_h = ~hitpoints.in_box(obs.xy, st.hit_xy, params.leave_min_dist)
     away_l = ~hitpoints.in_box(obs.xy, st.leave_xy, params.releave_dist)
@@ -99,12 +101,6 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
     reverse = memory & ~st.reversed & away_h & (known | fp_draw) & ~leave
     hits, n_hits, overflow = hitpoints.append(st.hits, st.n_hits, st.overflow, st.hit_xy, leave)
     wall_side_target = (st.side * obs.bearing) < 0
-    # Straight ticks still to go before the arc: what is left of a corner already begun.
-    fwd_left = jnp.where(
-        st.wf_mode == S.WF_CORNER,
-        jnp.maximum(st.fwd_ticks - st.timer, 0),
-        wall_following.straight_ticks(params, st.last_rf),
-    )
     from_wall = dataclasses.replace(
         st,
         mode=jnp.select([leave, reverse], [S.ROTATE_TO_TARGET, S.ROTATE_180], st.mode).astype(jnp.int32),
@@ -114,7 +110,6 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
         overflow=overflow,
         leave_xy=jnp.where(leave, obs.xy, st.leave_xy),
         arc=f.f_lost & wall_side_target,
-        fwd_ticks=jnp.where(leave, fwd_left, st.fwd_ticks),
         side=jnp.where(reverse, -st.side, st.side),
         reversed=st.reversed | reverse,
         yaw_ref=jnp.where(reverse, obs.yaw, st.yaw_ref),
@@ -134,6 +129,7 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
         wf_mode=jnp.int32(S.WF_ALIGN),
         hit_xy=jnp.where(first, obs.xy, st.hit_xy),
         d_hit=jnp.where(first, obs.distance, st.d_hit),
+        fn=jnp.where(first, fn_draw, st.fn),
         event=jnp.where(first, S.EV_HIT, S.EV_BLOCKED).astype(jnp.int32),
     )
     faced = dataclasses.replace(
@@ -142,6 +138,7 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
         side=st.init_side,
         reversed=jnp.asarray(False),
         fn=jnp.asarray(False),
+        leave_xy=st.leave_xy + 1e3,  # the leave worked: no re-leave guard on the next obstacle
         event=jnp.int32(S.EV_FACING),
     )
     from_rotate = jax.tree.map(
@@ -163,27 +160,24 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
     return dataclasses.replace(new, mline_prev=e)
 
 
-def _act_forward(params, st, obs, f, timer):
+def _act_forward(params, st, obs, f):
     return jnp.asarray(params.c_v, jnp.float32), jnp.float32(0.0)
 
 
-def _act_wall(params, st, obs, f, timer):
-    v, w = wall_following.command(params, st, f, timer)
+def _act_wall(params, st, obs, f):
+    v, w = wall_following.command(params, st, f)
     return jnp.asarray(v, jnp.float32), jnp.asarray(w, jnp.float32)
 
 
-def _act_rotate(params, st, obs, f, timer):
-    s = st.side.astype(jnp.float32)
-    arcing = timer >= st.fwd_ticks
-    v_arc = jnp.asarray(params.c_v, jnp.float32)
-    w_arc = jnp.where(arcing, -s * params.c_v / params.leave_radius, 0.0)
+def _act_rotate(params, st, obs, f):
+    v_arc, w_arc = wall_following.around_corner(params, st.side, st.corner, params.leave_radius)
     w_turn = jnp.sign(obs.bearing) * params.c_omega
     v = jnp.where(st.arc, v_arc, 0.0)
     w = jnp.where(st.arc, w_arc, w_turn)
     return jnp.asarray(v, jnp.float32), jnp.asarray(w, jnp.float32)
 
 
-def _act_180(params, st, obs, f, timer):
+def _act_180(params, st, obs, f):
     return jnp.float32(0.0), jnp.asarray(-st.side * params.c_omega, jnp.float32)
 
 
@@ -200,9 +194,7 @@ def step(params: ControlParams, state: S.ControlState, obs: Obs, key):
     f = features(params, obs.ranges, st.side)
     wf = wall_following.transition(params, st, f)
     st = jax.tree.map(lambda a, b: jnp.where(st.mode == S.WALL_FOLLOWING, a, b), wf, st)
-    entered = (st.mode != state.mode) | ((st.mode == S.WALL_FOLLOWING) & (st.wf_mode != state.wf_mode))
-    timer = jnp.where(entered, 0, state.timer)
-    v, w = jax.lax.switch(st.mode, _ACTIONS, params, st, obs, f, timer)
-    last_rf = jnp.where(f.f_lost, st.last_rf, f.r_f)
-    st = dataclasses.replace(st, timer=(timer + 1).astype(jnp.int32), last_rf=last_rf)
+    st = dataclasses.replace(st, corner=wall_following.track_corner(st, f, obs.yaw))
+    v, w = jax.lax.switch(st.mode, _ACTIONS, params, st, obs, f)
+    st = dataclasses.replace(st, prev_yaw=obs.yaw, prev_v=v)
     return st, jnp.stack([v, w])

@@ -32,8 +32,8 @@ class ControlParams:
                      54 % of wall-following ticks in the band against 100 % with d_ref)
       leave_radius   radius of the wide arc around the corner after a leave with the target on
                      the wall side (d_ref + 0.3, the study code's rotate-to-goal arc)
-      corner_forward fraction of the estimated distance to the lost wall's end driven straight
-                     before the arc (the study drives straight first; 0 arcs at once)
+      corner_clear   before going around a lost wall end, turn away until it is at least this far
+                     to the side (d_ref - t_d / 2; ours, for losses while turning in place)
       corner_margin  inner-corner test: nearest front reading below ``d_ref + corner_margin``
       ray_offset     added to every range: rays start on the perimeter, geometry uses the centre
     Bug algorithms (paper Appendix A, study code):
@@ -60,7 +60,7 @@ class ControlParams:
     align_tol: float = 0.1
     corner_radius: float = 0.4
     leave_radius: float = 0.7
-    corner_forward: float = 1.0
+    corner_clear: float = 0.35
     corner_margin: float = 0.1
     ray_offset: float = robot.BODY_RADIUS
     hit_margin: float = 0.1

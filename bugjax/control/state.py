@@ -66,11 +66,11 @@ class ControlState:
     wf_mode     () int32    WF_ALIGN / WF_FOLLOW / WF_CORNER while wall following
     side        () int32    wall-following direction s_WF (+1 wall right, -1 wall left)
     init_side   () int32    s_WF restored on every leave (study code)
-    timer       () int32    ticks since the current sub-behaviour began
-    fwd_ticks   () int32    straight ticks before an arc around a corner (corner or leave)
     arc         () bool     rotate-to-target goes around the corner instead of turning in place
     yaw_ref     () float32  heading when the reversal turn began
-    last_rf     () float32  last in-range wall-side front reading (from the centre)
+    corner      (2,) float32  wall end: last wall-side front hit, robot frame (x fwd, y left)
+    prev_yaw    () float32  heading at the previous tick (carries ``corner``)
+    prev_v      () float32  forward command of the previous tick (carries ``corner``)
     hit_xy      (2,) float32  current hit point H (estimated position at the hit)
     d_hit       () float32  d(H, T): measured distance to target at the hit
     leave_xy    (2,) float32  where the last leave was started
@@ -90,11 +90,11 @@ class ControlState:
     wf_mode: jax.Array
     side: jax.Array
     init_side: jax.Array
-    timer: jax.Array
-    fwd_ticks: jax.Array
     arc: jax.Array
     yaw_ref: jax.Array
-    last_rf: jax.Array
+    corner: jax.Array
+    prev_yaw: jax.Array
+    prev_v: jax.Array
     hit_xy: jax.Array
     d_hit: jax.Array
     leave_xy: jax.Array
@@ -117,7 +117,14 @@ def mline_signed(start_xy, target_xy, xy):
     return (d[0] * rel[1] - d[1] * rel[0]) / n
 
 
-def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPACITY) -> ControlState:
+def mline_fraction(start_xy, target_xy, xy):
+    """Position of ``xy`` projected on the M-line: 0 at the start, 1 at the target."""
+    d = target_xy - start_xy
+    return (xy - start_xy) @ d / jnp.maximum(d @ d, 1e-12)
+
+
+def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPACITY,
+               heading=0.0) -> ControlState:
     """Fresh state at t = 0: turning toward the target (the study code starts there)."""
     f32 = jnp.float32
     start = jnp.asarray(start_xy, f32)
@@ -130,11 +137,11 @@ def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPAC
         wf_mode=jnp.asarray(WF_ALIGN, jnp.int32),
         side=side,
         init_side=side,
-        timer=jnp.asarray(0, jnp.int32),
-        fwd_ticks=jnp.asarray(0, jnp.int32),
         arc=jnp.asarray(False),
         yaw_ref=jnp.asarray(0.0, f32),
-        last_rf=jnp.asarray(0.0, f32),
+        corner=zero2,
+        prev_yaw=jnp.asarray(heading, f32),
+        prev_v=jnp.asarray(0.0, f32),
         hit_xy=start,
         d_hit=jnp.asarray(jnp.inf, f32),
         leave_xy=start + 1e3,

@@ -9,9 +9,12 @@ Three sub-modes on side ``s`` (+1 wall on the right, -1 on the left; omega CCW p
   ``omega_follow``: outside the band ``|d_ref - h| > t_d`` toward the band, inside it toward
   alignment. The paper's printed C.2 has both sign comments inverted relative to its geometry;
   the study code (and this module) steers away from the wall when too close or heading into it.
-- ``WF_CORNER`` (rotate_around_corner): the front ray lost the wall (outer corner): drive straight
-  to where the wall ended (estimated from the last front reading, as the study code does), then
-  arc toward the wall with radius ``corner_radius`` until aligned again.
+- ``WF_CORNER`` (rotate_around_corner): the front ray lost the wall (outer corner). The wall's
+  end E is the last wall-side front hit, carried in the robot frame by the robot's own commands
+  (``track_corner``; heading exact, so odometry noise does not move it). The robot first turns
+  away in place if E is less than ``corner_clear`` to its side (a loss while aligning), drives
+  straight until E is abeam (the study code drives straight first), then arcs toward the wall
+  with radius ``corner_radius`` (= d_ref, Algorithm C.1) until aligned again.
 
 A wall ahead (nearest front reading below ``d_ref + corner_margin``, an inner corner) always
 returns to ``WF_ALIGN``; ``WF_ALIGN`` leaves only when nothing is that close ahead, so the robot
@@ -26,15 +29,27 @@ import jax.numpy as jnp
 
 from bugjax import robot
 from bugjax.control import state as S
-from bugjax.control.obs import Features
+from bugjax.control.obs import LOST, Features, wrap
 from bugjax.control.params import ControlParams
 
 
-def straight_ticks(params: ControlParams, last_rf):
-    """Ticks of straight driving to reach the end of a wall last seen at front range ``last_rf``."""
-    ahead = params.corner_forward * last_rf * jnp.cos(robot.FRONT_HALF_ANGLE)
-    step = params.c_v * robot.CONTROL_DT
-    return jnp.round(ahead / step).astype(jnp.int32)
+def track_corner(st: S.ControlState, f: Features, yaw):
+    """The wall end in the robot frame: the wall-side front hit when in range, else (and while going
+    around it) the previous one moved by last tick's motion (``prev_v`` dt along the mean heading,
+    exact turn)."""
+    turn = wrap(yaw - st.prev_yaw)
+    step = st.prev_v * robot.CONTROL_DT
+    moved = st.corner - step * jnp.stack([jnp.cos(turn / 2), jnp.sin(turn / 2)])
+    c, s_ = jnp.cos(turn), jnp.sin(turn)
+    carried = jnp.stack([c * moved[0] + s_ * moved[1], -s_ * moved[0] + c * moved[1]])
+    ray = -st.side.astype(jnp.float32) * robot.FRONT_HALF_ANGLE
+    seen = f.r_f * jnp.stack([jnp.cos(ray), jnp.sin(ray)])
+    # Going around it (corner arc, or the arc after a leave) the end is held: the front ray now
+    # grazes the next face far ahead, which is no wall end.
+    holding = ((st.mode == S.WALL_FOLLOWING) & (st.wf_mode == S.WF_CORNER)) | (
+        (st.mode == S.ROTATE_TO_TARGET) & st.arc
+    )
+    return jnp.where(f.f_lost | holding, carried, seen)
 
 
 def transition(params: ControlParams, st: S.ControlState, f: Features) -> S.ControlState:
@@ -42,11 +57,15 @@ def transition(params: ControlParams, st: S.ControlState, f: Features) -> S.Cont
     ahead_blocked = f.front_min < params.d_ref + params.corner_margin
     mode = st.wf_mode
     to_follow = f.aligned & ~ahead_blocked
+    # The wall is only ahead on the wall side (a corner hit): the side ray cannot align yet, so
+    # drive on and let the distance steering bring the side ray onto it.
+    side_lost = f.r_s >= LOST + params.ray_offset
+    to_follow_ahead = (f.aligned | (side_lost & ~f.f_lost)) & ~ahead_blocked
     # Algorithm C.1: later tests override earlier ones within a sub-mode.
     new = jnp.select(
         [
             (mode == S.WF_ALIGN) & ~ahead_blocked & f.f_lost,
-            (mode == S.WF_ALIGN) & to_follow,
+            (mode == S.WF_ALIGN) & to_follow_ahead,
             (mode == S.WF_FOLLOW) & f.f_lost & ~ahead_blocked,
             (mode == S.WF_FOLLOW) & ahead_blocked,
             (mode == S.WF_CORNER) & ahead_blocked,
@@ -60,13 +79,24 @@ def transition(params: ControlParams, st: S.ControlState, f: Features) -> S.Cont
         [st.event, S.EV_ALIGNED, S.EV_OUTER_CORNER],
         S.EV_INNER_CORNER,
     ).astype(jnp.int32)
-    entered_corner = (new == S.WF_CORNER) & (mode != S.WF_CORNER)
-    fwd = jnp.where(entered_corner, straight_ticks(params, st.last_rf), st.fwd_ticks)
-    return dataclasses.replace(st, wf_mode=new, event=event, fwd_ticks=fwd)
+    return dataclasses.replace(st, wf_mode=new, event=event)
 
 
-def command(params: ControlParams, st: S.ControlState, f: Features, timer):
-    """(v, omega) of the current sub-mode; ``timer`` = ticks since the sub-mode began."""
+def around_corner(params: ControlParams, side, corner, radius):
+    """(v, omega) going around the wall end ``corner`` (robot frame) on side ``side``:
+    turn away while it is ahead and closer than ``corner_clear`` to the side, straight until
+    it is abeam, then the arc of ``radius`` toward the wall."""
+    s = side.astype(jnp.float32)
+    ahead = corner[0] > 0
+    lateral = -s * corner[1]
+    too_close = ahead & (lateral < params.corner_clear)
+    v = jnp.where(too_close, 0.0, params.c_v)
+    w = jnp.where(too_close, s * params.c_omega, jnp.where(ahead, 0.0, -s * params.c_v / radius))
+    return v, w
+
+
+def command(params: ControlParams, st: S.ControlState, f: Features):
+    """(v, omega) of the current sub-mode."""
     s = st.side.astype(jnp.float32)
     # WF_ALIGN: turn in place away from the wall.
     align = (0.0, s * params.c_omega)
@@ -76,9 +106,7 @@ def command(params: ControlParams, st: S.ControlState, f: Features, timer):
     into_wall = f.r_s > f.r_f * jnp.cos(params.beta)
     toward = jnp.where(too_far, True, jnp.where(too_close, False, ~into_wall))
     follow = (params.c_v, jnp.where(toward, -s, s) * params.omega_follow)
-    # WF_CORNER: straight to the wall's end, then the wide arc toward the wall.
-    arcing = timer >= st.fwd_ticks
-    corner = (params.c_v, jnp.where(arcing, -s * params.c_v / params.corner_radius, 0.0))
+    corner = around_corner(params, st.side, st.corner, params.corner_radius)
     idx = st.wf_mode
     v = jnp.select([idx == S.WF_ALIGN, idx == S.WF_FOLLOW], [align[0], follow[0]], corner[0])
     w = jnp.select([idx == S.WF_ALIGN, idx == S.WF_FOLLOW], [align[1], follow[1]], corner[1])

@@ -72,11 +72,12 @@ class TickRecord:
     done: jax.Array
 
 
-def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAPACITY) -> EpisodeState:
+def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAPACITY,
+          heading=0.0) -> EpisodeState:
     """Episode state at t = 0 (start and target known exactly)."""
     start = jnp.asarray(start_xy, jnp.float32)
     return EpisodeState(
-        ctrl=init_state(algorithm, start, target_xy, side, capacity),
+        ctrl=init_state(algorithm, start, target_xy, side, capacity, heading),
         est_xy=start,
         prev_xy=start,
         key=key,

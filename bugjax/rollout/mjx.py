@@ -83,7 +83,7 @@ def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int):
         model = P.select_arena(arenas.model, idx)
         target = arenas.target[idx]
         key = N.episode_key(arenas.seed[idx], episode_seed)
-        es = core.begin(algorithm, model.start[:2], target, key, side, capacity)
+        es = core.begin(algorithm, model.start[:2], target, key, side, capacity, model.start[2])
 
         def body(carry, _):
             data, es = carry

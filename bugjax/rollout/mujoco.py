@@ -55,7 +55,7 @@ def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_se
     walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
     key = N.episode_key(int(arena.seed or 0), int(episode_seed))
     es = core.begin(alg, np.asarray(arena.start, np.float32), np.asarray(arena.target, np.float32),
-                    key, side, capacity)
+                    key, side, capacity, float(arena.heading))
     records = []
     for _ in range(int(ticks)):
         pose, ranges = episode.observe()
