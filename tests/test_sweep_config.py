@@ -62,6 +62,10 @@ def test_hash_tracks_results_not_cosmetics(tmp_path):
     assert _parse(BASE.replace("count = 4", "count = 5")).hash != a.hash
     assert _parse("time_limit = 100.0\n" + BASE).hash != a.hash
     assert _parse(BASE, backend="mujoco").hash != a.hash
+    # layout and the trajectory subset do not change episodes: same hash
+    relaid = _parse("chunk_size = 3\n" + BASE + "[trajectories]\narenas = [1]\n")
+    assert relaid.hash == a.hash and relaid.trajectory_hash != a.trajectory_hash
+    assert _parse(BASE, chunk_size=5).chunk_size == 5
     f = tmp_path / "a.json"
     f.write_text("{}")
     text = 'algorithms = ["com"]\n[arenas]\nfiles = ["a.json"]\n'

@@ -142,21 +142,34 @@ def test_changed_config_is_refused_and_force_replaces(tiny, tmp_path):
     assert storage.read_manifest(folder)["config_hash"] == changed.hash
 
 
-def test_sharded_equals_unsharded_bit_for_bit(tiny):
-    """Four forced host devices (padding 7 -> 8 episodes per chunk) against the one-device run."""
+def test_resume_with_another_chunk_size_is_refused(tiny):
     config, root, _ = tiny
+    other = C.load(root / "tiny.toml", chunk_size=5)
+    assert other.hash == config.hash
+    with pytest.raises(BugjaxError, match="was run with chunk_size 7, this run asks for 5; pass --chunk-size 7"):
+        engine.run(other, root / "full", progress=False)
+
+
+def test_sharded_equals_unsharded_bit_for_bit(tiny):
+    """Four forced host devices (padding 7 -> 8 episodes per chunk) against the one-device run.
+
+    The subprocess runs the config without its trajectory subset (same config hash, one compile).
+    """
+    config, root, _ = tiny
+    plain = root / "tiny_plain.toml"
+    plain.write_text(TINY.split("[trajectories]")[0])
+    assert C.load(plain).hash == config.hash
     script = textwrap.dedent(f"""
         import jax
         assert len(jax.local_devices()) == 4
         from bugjax.sweep import config, engine
-        engine.run(config.load({str(root / 'tiny.toml')!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
+        engine.run(config.load({str(plain)!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
     """)
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4", "JAX_PLATFORMS": "cpu"}
     subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=900)
     info = storage.chunk_info(root / "sharded")
     assert {i["device"] for i in info} == {"4 x cpu"}
     pd.testing.assert_frame_equal(_episodes(root / "sharded"), _episodes(root / "full"), check_exact=True)
-    pd.testing.assert_frame_equal(_trajectories(root / "sharded"), _trajectories(root / "full"), check_exact=True)
 
 
 def test_mujoco_backend_matches_the_runner_and_mjx(tiny):

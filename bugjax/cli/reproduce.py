@@ -17,6 +17,7 @@ def register(sub):
                    help=f"built-in configs or TOML files to run (default: {' '.join(STUDIES)})")
     p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the configs' backend")
     p.add_argument("--devices", type=int, metavar="N", help="devices (mjx) or processes (mujoco), as `sweep`")
+    p.add_argument("--chunk-size", type=int, metavar="K", help="episodes per chunk for every study, as `sweep`")
     p.add_argument("--force", action="store_true", help="replace results of different configs")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
@@ -26,11 +27,12 @@ def run(args) -> int:
     from pathlib import Path
 
     reproduce(args.studies, Path(args.out), backend=args.backend, devices=args.devices, force=args.force,
-              progress=not args.quiet)
+              progress=not args.quiet, chunk_size=args.chunk_size)
     return 0
 
 
-def reproduce(studies, out, backend=None, devices=None, force=False, progress=True, resamples=10_000):
+def reproduce(studies, out, backend=None, devices=None, force=False, progress=True, resamples=10_000,
+              chunk_size=None):
     """Validate every config first, run each into ``out/<name>``, then write ``out/report``."""
     import sys
 
@@ -39,7 +41,7 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
     from bugjax.report.build import build_report
     from bugjax.sweep import config as C
 
-    configs = [C.load(s, backend=backend) for s in studies]  # all configs checked before any compute
+    configs = [C.load(s, backend=backend, chunk_size=chunk_size) for s in studies]  # all configs checked before any compute
     names = [c.name for c in configs]
     if len(set(names)) != len(names):
         raise BugjaxError(f"two studies share the name {next(n for n in names if names.count(n) > 1)!r}; "

@@ -17,6 +17,9 @@ def register(sub):
     p.add_argument("--devices", type=int, metavar="N",
                    help="mjx: local JAX devices to shard over (default all); mujoco: worker processes "
                         "(default one per core)")
+    p.add_argument("--chunk-size", type=int, metavar="K",
+                   help="episodes per compiled batch and Parquet file (default: the config's); a resumed "
+                        "sweep keeps its chunk size")
     p.add_argument("--force", action="store_true", help="replace results of a different config in DIR")
     p.add_argument("--max-chunks", type=int, metavar="K", help="stop after K new chunks (resume later)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -33,7 +36,7 @@ def run(args) -> int:
         raise BugjaxError(f"--max-chunks must be >= 1, got {args.max_chunks}")
     if args.devices is not None and args.devices < 1:
         raise BugjaxError(f"--devices must be >= 1, got {args.devices}")
-    config = C.load(args.config, backend=args.backend)
+    config = C.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
     out = Path(args.out) if args.out else Path("out") / config.name
     run_sweep(config, out, args.devices, args.force, not args.quiet, args.max_chunks)
     return 0

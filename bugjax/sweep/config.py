@@ -35,8 +35,9 @@ Format (every key optional unless marked; units SI)::
     every = 5                               # keep every 5th tick
 
 Identical noise points from several grids are kept once, in first-seen order. The config
-hash is the SHA-256 of the canonical JSON of everything that changes results (not name or
-description; arena files by content), and goes into every result row.
+hash is the SHA-256 of the canonical JSON of everything that changes episode results (arena
+files by content; not name, description, chunk size or the trajectory subset) and goes into
+every result row.
 """
 
 from __future__ import annotations
@@ -126,7 +127,11 @@ class SweepConfig:
         return -(-self.n_episodes // self.chunk_size)
 
     def canonical(self) -> dict:
-        """Everything that changes results, as plain JSON (the hashed form)."""
+        """Everything that changes episode results, as plain JSON (the hashed form).
+
+        Layout (``chunk_size``) and the trajectory subset are left out: episodes do not depend
+        on how they are chunked or which of them are also recorded tick by tick.
+        """
         return {
             "algorithms": list(self.algorithms),
             "arenas": [{"seed": a.seed} if a.file == "" else {"file_sha256": a.file_sha256} for a in self.arenas],
@@ -135,23 +140,32 @@ class SweepConfig:
             "seeds": list(self.seeds),
             "time_limit": self.time_limit,
             "backend": self.backend,
-            "chunk_size": self.chunk_size,
-            "trajectories": {"arenas": list(self.trajectories.arenas),
-                             "algorithms": list(self.trajectories.algorithms), "every": self.trajectories.every},
         }
 
     @property
     def hash(self) -> str:
-        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        return _digest(self.canonical())
+
+    @property
+    def trajectory_hash(self) -> str:
+        """Hash of the results plus the trajectory subset (stored with the trajectory table)."""
+        t = self.trajectories
+        return _digest({**self.canonical(), "trajectories": [list(t.arenas), list(t.algorithms), t.every]})
 
     def to_dict(self) -> dict:
-        """The canonical form plus name, description, source and arena file paths (for manifests)."""
+        """The canonical form plus layout, trajectories, name, description and source (for manifests)."""
         out = self.canonical()
         out["arenas"] = [{"seed": a.seed} if a.file == "" else {"file": a.file, "file_sha256": a.file_sha256}
                          for a in self.arenas]
-        out.update(name=self.name, description=self.description, source=self.source)
+        t = self.trajectories
+        out.update(name=self.name, description=self.description, source=self.source, chunk_size=self.chunk_size,
+                   trajectories={"arenas": list(t.arenas), "algorithms": list(t.algorithms), "every": t.every})
         return out
+
+
+def _digest(obj) -> str:
+    text = json.dumps(obj, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _fail(where: str, message: str):
@@ -332,8 +346,9 @@ def _trajectories(table, n_arenas: int, algorithms, where: str = "trajectories")
     return Trajectories(tuple(sorted(set(arenas))), algos, every)
 
 
-def parse(data: dict, source: str = "<config>", base: Path | None = None, backend: str | None = None) -> SweepConfig:
-    """Validate a parsed TOML table; ``backend`` overrides the config's (the CLI's ``--backend``)."""
+def parse(data: dict, source: str = "<config>", base: Path | None = None, backend: str | None = None,
+          chunk_size: int | None = None) -> SweepConfig:
+    """Validate a parsed TOML table; ``backend``/``chunk_size`` override the config's (CLI flags)."""
     base = Path(base) if base is not None else Path.cwd()
     _keys(data, _TOP, source)
     name = data.get("name", Path(source).stem)
@@ -356,7 +371,8 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     chosen = backend if backend is not None else data.get("backend", "mjx")
     if chosen not in BACKENDS:
         _fail(f"{source}: backend", f"unknown backend {chosen!r}{closest(str(chosen), BACKENDS)}; known: {', '.join(BACKENDS)}")
-    chunk = _int(data.get("chunk_size", 1024), f"{source}: chunk_size", 1, 10_000_000)
+    chunk = _int(chunk_size if chunk_size is not None else data.get("chunk_size", 1024),
+                 f"{source}: chunk_size" if chunk_size is None else "--chunk-size", 1, 10_000_000)
     traj = _trajectories(data.get("trajectories", {}), len(arenas), algorithms, f"{source}: trajectories")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
                          traj, source)
@@ -365,7 +381,7 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     return config
 
 
-def load(path, backend: str | None = None) -> SweepConfig:
+def load(path, backend: str | None = None, chunk_size: int | None = None) -> SweepConfig:
     """Read and validate the TOML config at ``path``, or a built-in one by name (``quick``)."""
     from bugjax.sweep import builtin
 
@@ -380,4 +396,4 @@ def load(path, backend: str | None = None) -> SweepConfig:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise BugjaxError(f"{source}: not valid TOML ({exc})") from None
-    return parse(data, source=source, base=base, backend=backend)
+    return parse(data, source=source, base=base, backend=backend, chunk_size=chunk_size)

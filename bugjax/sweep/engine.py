@@ -239,7 +239,7 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     done = [i for i, r in enumerate(ranges) if resume and storage.chunk_done(out, i, config.hash, len(r))]
     todo = [i for i in range(len(ranges)) if i not in set(done)][:max_chunks]
     traj_rows = P.trajectory_rows(config, plan)
-    traj_pending = len(traj_rows) > 0 and not (resume and storage.trajectories_done(out, config.hash))
+    traj_pending = len(traj_rows) > 0 and not (resume and storage.trajectories_done(out, config.trajectory_hash))
     result = SweepRun(out, len(plan), [], done)
     if not todo and not traj_pending:
         return result
@@ -279,6 +279,7 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             source = backend if config.backend == "mujoco" else _trajectory_backend(config, devices, len(traj_rows))
             table = source.trajectories(plan.take(traj_rows), traj_rows)
             storage.write_trajectories(out, table, {"config_hash": config.hash,
+                                                    "trajectory_hash": config.trajectory_hash,
                                                     "every": str(config.trajectories.every)})
     finally:
         bar.close()
@@ -293,7 +294,7 @@ _CACHE: dict = {}  # compiled MJX programs of this process, by (config, devices,
 
 def _mjx(config: SweepConfig, devs, trajectories: bool = False, size: int | None = None) -> MjxBackend:
     """An MjxBackend, reused within the process (tests and resumed runs skip the recompile)."""
-    key = (config.hash, tuple(d.id for d in devs), trajectories, size)
+    key = (config.trajectory_hash, config.chunk_size, tuple(d.id for d in devs), trajectories, size)
     if key not in _CACHE:
         if len(_CACHE) >= 4:
             _CACHE.pop(next(iter(_CACHE)))

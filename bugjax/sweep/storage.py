@@ -118,6 +118,11 @@ def check(root: Path, manifest: dict, force: bool = False) -> str:
     try:
         old = read_manifest(root)
         if old["config_hash"] == manifest["config_hash"]:
+            if old.get("chunk_size") != manifest.get("chunk_size"):
+                raise BugjaxError(
+                    f"{root} was run with chunk_size {old.get('chunk_size')}, this run asks for "
+                    f"{manifest.get('chunk_size')}; pass --chunk-size {old.get('chunk_size')} to resume or --force "
+                    "to start over")
             return "resume"
         why = f"holds results of another config (hash {old['config_hash']}, this one {manifest['config_hash']})"
     except BugjaxError as exc:
@@ -195,13 +200,13 @@ TRAJECTORY_SCHEMA = pa.schema(
 )
 
 
-def trajectories_done(root: Path, config_hash: str) -> bool:
+def trajectories_done(root: Path, trajectory_hash: str) -> bool:
     path = Path(root) / TRAJECTORIES
     try:
         kv = pq.read_metadata(path).metadata or {}
     except (OSError, pa.ArrowException):
         return False
-    return kv.get(b"config_hash", b"").decode() == config_hash
+    return kv.get(b"trajectory_hash", b"").decode() == trajectory_hash
 
 
 def write_trajectories(root: Path, columns: dict[str, np.ndarray], info: dict) -> Path:
