@@ -52,9 +52,12 @@ def _sweep_summary(root: Path, manifest: dict, df: pd.DataFrame) -> dict:
 
 def load(folders: list[Path]) -> tuple[pd.DataFrame, list[dict]]:
     """All episode rows of the sweeps under ``folders`` and one summary per sweep."""
-    frames, summaries = [], []
+    frames, summaries, seen = [], [], set()
     for folder in folders:
         for root in find_sweeps(folder):
+            if root.resolve() in seen:  # the same sweep named twice counts once
+                continue
+            seen.add(root.resolve())
             manifest = storage.read_manifest(root)
             df = storage.read_episodes(root)
             frames.append(df)
