@@ -16,7 +16,7 @@ from bugjax import __version__
 from bugjax.errors import BugjaxError
 
 # Subcommand modules, in the order `bugjax --help` lists them.
-COMMANDS = ("demo", "arena", "sweep", "report", "reproduce", "bench")
+COMMANDS = ("demo", "arena", "episode", "sweep", "report", "reproduce", "bench")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,0 +1,124 @@
+"""`bugjax episode`: run one episode on MuJoCo C or MJX and write its debugging outputs.
+
+Writes ``DIR/trajectory.csv`` (one row per tick), ``summary.json`` (success, time to goal, path,
+optimal and normalised length, hit count, and the configuration), ``trajectory.png`` (top-down,
+paper Fig. 10 style), ``transitions.log`` (tick, from-mode, to-mode, reason); ``--video`` adds a
+MuJoCo-rendered MP4 (offscreen: MUJOCO_GL=egl or osmesa) and ``--viewer`` opens MuJoCo's
+interactive viewer (needs a display). An existing non-empty DIR is refused unless ``--force``.
+"""
+
+from __future__ import annotations
+
+
+def register(sub):
+    p = sub.add_parser(
+        "episode", help="run one episode (MuJoCo C or MJX): trajectory, plot, transition log, video",
+        description="Run one bug-algorithm episode and write trajectory.csv, summary.json, "
+                    "trajectory.png and transitions.log into --out (optionally an MP4 video).")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--arena", metavar="FILE.json", help="arena file (bugjax arena ... writes one)")
+    src.add_argument("--seed", type=int, metavar="S", help="generate the arena of this seed")
+    p.add_argument("--algorithm", required=True, metavar="NAME", help="wf, com, com1, bug2, alg1 or alg2")
+    p.add_argument("--backend", default="mujoco", help="mujoco (C, CPU; default) or mjx")
+    p.add_argument("--odometry-noise", type=float, default=0.0, metavar="SIGMA",
+                   help="odometry drift, m per tick (study: 0..0.2)")
+    p.add_argument("--odometry-model", default="heading", metavar="MODEL",
+                   help="heading (study: along the true heading; default) or isotropic")
+    p.add_argument("--fp", type=float, default=0.0, metavar="P", help="false-positive rate per wall-following tick")
+    p.add_argument("--fn", type=float, default=0.0, metavar="P", help="false-negative rate per obstacle encounter")
+    p.add_argument("--distance-noise", type=float, default=0.0, metavar="SIGMA",
+                   help="distance-to-target noise, m")
+    p.add_argument("--episode-seed", type=int, default=0, metavar="K", help="episode seed (noise draws)")
+    p.add_argument("--side", default="right", metavar="SIDE",
+                   help="wall-following direction: right (s_WF=+1, default) or left")
+    p.add_argument("--time-limit", type=float, default=300.0, metavar="SECONDS", help="episode length (default 300)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be new or empty)")
+    p.add_argument("--video", metavar="FILE.mp4", help="also render an MP4 video of the episode")
+    p.add_argument("--viewer", action="store_true", help="show the episode in MuJoCo's viewer")
+    p.add_argument("--force", action="store_true", help="replace an existing output folder / video")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from bugjax.errors import BugjaxError
+    from envgen.errors import ArenaError
+
+    try:
+        return _run(args)
+    except ArenaError as exc:
+        raise BugjaxError(str(exc)) from None
+
+
+def _arena(args):
+    from pathlib import Path
+
+    from bugjax.errors import BugjaxError
+
+    if args.arena is not None:
+        from envgen.io_json import load
+
+        if not Path(args.arena).is_file():
+            raise BugjaxError(f"arena file {args.arena} does not exist; write one with `bugjax arena`")
+        return load(args.arena), str(args.arena)
+    if args.seed < 0:
+        raise BugjaxError(f"--seed must be >= 0, got {args.seed}")
+    from envgen.generate import generate
+
+    return generate(seed=args.seed), None
+
+
+def _run(args) -> int:
+    import math
+    import os
+
+    if args.video is not None:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # MuJoCo picks its GL backend at import
+    from pathlib import Path
+
+    from bugjax import noise as N
+    from bugjax import robot
+    from bugjax.control import algorithm_id
+    from bugjax.episode import run as E
+    from bugjax.errors import BugjaxError, lookup
+
+    alg = algorithm_id(args.algorithm)
+    backend = lookup(E.BACKENDS, args.backend, "backend")
+    side = lookup({"right": 1, "left": -1}, args.side, "wall-following side")
+    if not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise BugjaxError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
+    if args.episode_seed < 0:
+        raise BugjaxError(f"--episode-seed must be >= 0, got {args.episode_seed}")
+    noise = N.make_noise(args.odometry_noise, args.odometry_model, args.fp, args.fn, args.distance_noise)
+    out = Path(args.out)
+    E.check_target(out, args.force)
+    if args.video is not None and Path(args.video).exists() and not args.force:
+        raise BugjaxError(f"video file {args.video} already exists; choose another path or pass --force")
+    viewer = None
+    if args.viewer:
+        from bugjax.episode import viewer as V
+
+        V.require_display()
+        viewer = V.LiveViewer() if backend == "mujoco" else None
+    arena, arena_file = _arena(args)
+    ticks = max(1, round(args.time_limit / robot.CONTROL_DT))
+    try:
+        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, side=side, on_tick=viewer)
+    finally:
+        if viewer is not None:
+            viewer.close()
+    if args.viewer and backend == "mjx":
+        from bugjax.episode import viewer as V
+
+        V.replay(arena, outcome.records)
+    config = dict(
+        arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
+        episode_seed=args.episode_seed, time_limit=args.time_limit, side=args.side,
+        noise=dict(odometry_sigma=args.odometry_noise, odometry_model=args.odometry_model,
+                   p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise),
+    )
+    E.write_outputs(out, arena, outcome, config, video=args.video, force=args.force)
+    s = outcome.summary
+    result = f"reached the target in {s['time_to_goal']:.1f} s" if s["success"] else "did not reach the target"
+    print(f"{outcome.algorithm} on {backend}: {result}; path {s['path_length']:.2f} m "
+          f"(optimal {s['optimal_length']:.2f} m), {s['hit_count']} hits -> {out}")
+    return 0
