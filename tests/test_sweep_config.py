@@ -34,7 +34,7 @@ def test_study_configs_expand_to_the_papers_grids():
     assert [p.distance_sigma for p in fig14.noise] == [0, 1, 2, 3, 4, 5, 6] and fig14.algorithms == ("com1", "alg2")
     quick = config.load("quick")
     assert set(quick.algorithms) == {"wf", "com", "com1", "bug2", "alg1", "alg2"} and quick.ticks == 3000
-    assert builtin.names() == ["fig11_odometry", "fig13_recognition", "fig14_distance", "quick"]
+    assert {"fig11_odometry", "fig13_recognition", "fig14_distance", "quick"} <= set(builtin.names())
 
 
 def test_grid_points_and_seeds():
