@@ -6,7 +6,7 @@ All draws are per 10 Hz control tick and come from the episode's own key:
 episode is reproducible from its two seeds alone and does not depend on the batch it ran in.
 
 - Odometry (``heading``, the study code): the estimate integrates the tick's true displacement
-  plus ``N(0, sigma)`` metres along the true heading. ``isotropic``: plus 2-D ``N(0, sigma I)``
+  plus ``N(0, sigma)`` metres along the true heading (kept as truth + summed drift). ``isotropic``: plus 2-D ``N(0, sigma I)``
   (the paper's Eq. 2 as written). Heading is exact. At sigma = 0 the estimate equals the truth.
 - Distance to target: ``N(d, sigma)`` each tick, ``d`` from the position estimate.
 - Hit-point recognition: ``p_fp`` and ``p_fn`` are drawn by the controller
@@ -77,14 +77,17 @@ def tick_keys(key, tick):
     return k_odo, k_dist, k_ctrl
 
 
-def odometry_update(noise: NoiseParams, key, est_xy, true_dxy, yaw):
-    """Next position estimate from this tick's true displacement ``true_dxy`` and heading ``yaw``."""
+def odometry_drift(noise: NoiseParams, key, yaw):
+    """This tick's odometry error (2,): ``N(0, sigma)`` along heading ``yaw``, or isotropic.
+
+    The estimate is the true position plus the running sum of these drifts, which is the same
+    as integrating each tick's true displacement plus the drift, and exact at sigma = 0.
+    """
     k_along, k_iso = jax.random.split(key)
-    along = noise.odo_sigma * jax.random.normal(k_along, dtype=est_xy.dtype)
-    heading = jnp.stack([jnp.cos(yaw), jnp.sin(yaw)]).astype(est_xy.dtype)
-    iso = noise.odo_sigma * jax.random.normal(k_iso, (2,), dtype=est_xy.dtype)
-    err = jnp.where(noise.odo_model == ODOMETRY_MODELS["isotropic"], iso, along * heading)
-    return est_xy + true_dxy + err
+    along = noise.odo_sigma * jax.random.normal(k_along, dtype=jnp.float32)
+    heading = jnp.stack([jnp.cos(yaw), jnp.sin(yaw)]).astype(jnp.float32)
+    iso = noise.odo_sigma * jax.random.normal(k_iso, (2,), dtype=jnp.float32)
+    return jnp.where(noise.odo_model == ODOMETRY_MODELS["isotropic"], iso, along * heading)
 
 
 def measured_distance(noise: NoiseParams, key, est_xy, target_xy):

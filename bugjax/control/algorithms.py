@@ -22,7 +22,7 @@ one compiled program runs any mix of algorithms side by side. Modes (``bugjax.co
 - ROTATE_180: the reversal turn, away from the old wall, until turned ``reverse_angle``.
 
 Initial mode is ROTATE_TO_TARGET (study code; the pseudo-code's "forward" would drive off along
-the start heading). Random draws (hit-point recognition errors) use ``key`` only.
+the start heading), except for ``wf``, which starts FORWARD and never uses the target. Random draws (hit-point recognition errors) use ``key`` only.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from bugjax.control.obs import Obs, features, wrap
 from bugjax.control.params import ControlParams
 from bugjax.errors import lookup
 
-ALGORITHMS: dict[str, int] = {"wf": 0, "com": 1, "com1": 2, "bug2": 3, "alg1": 4, "alg2": 5}
+ALGORITHMS: dict[str, int] = {"wf": S.WF_ALGORITHM, "com": 1, "com1": 2, "bug2": 3, "alg1": 4, "alg2": 5}
 ALGORITHM_NAMES = tuple(ALGORITHMS)  # id -> name
 
 # Leave rules, indexed by algorithm id.

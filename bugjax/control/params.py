@@ -22,7 +22,10 @@ class ControlParams:
     Wall following (paper Appendix C):
       d_ref          preferred distance from the robot's centre to the wall (0.4, study code)
       t_d            half width of the distance band around ``d_ref`` (0.1, study code)
-      beta           angle between the side ray and the wall-side front ray (60 deg, study code)
+      beta           angle between the side ray and the wall-side front ray: 60 deg in the study;
+                     our rays are 90 deg - 0.52 rad = 60.2 deg apart, and the alignment test
+                     ``r_s ~ r_f cos(beta)`` must use the true angle (60 deg drifts the robot
+                     toward the wall: measured mean distance 0.34 m instead of 0.39 m)
       c_v            forward speed (0.35 m/s, study code)
       c_omega        in-place turn rate (0.86 rad/s, study code)
       omega_follow   small steering rate while following (ours; study: a small constant)
@@ -53,7 +56,7 @@ class ControlParams:
 
     d_ref: float = 0.4
     t_d: float = 0.1
-    beta: float = math.radians(60.0)
+    beta: float = math.pi / 2 - robot.FRONT_HALF_ANGLE
     c_v: float = robot.FORWARD_SPEED
     c_omega: float = robot.TURN_RATE
     omega_follow: float = 0.3

@@ -54,6 +54,7 @@ EVENTS = (
 ) = range(len(EVENTS))
 
 HIT_CAPACITY = 32  # default number of stored hit points (static array size)
+WF_ALGORITHM = 0  # id of "wf" in bugjax.control.ALGORITHMS
 
 
 @jax.tree_util.register_dataclass
@@ -125,7 +126,10 @@ def mline_fraction(start_xy, target_xy, xy):
 
 def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPACITY,
                heading=0.0) -> ControlState:
-    """Fresh state at t = 0: turning toward the target (the study code starts there)."""
+    """Fresh state at t = 0: turning toward the target (the study code starts there); ``wf``
+    (wall following only, no target) starts driving along its start heading, the pseudo-code's
+    initial "forward" (the study's wf first turned to the target, which in an open arena reaches it
+    without ever following a wall)."""
     f32 = jnp.float32
     start = jnp.asarray(start_xy, f32)
     target = jnp.asarray(target_xy, f32)
@@ -133,7 +137,7 @@ def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPAC
     zero2 = jnp.zeros(2, f32)
     return ControlState(
         algorithm=jnp.asarray(algorithm, jnp.int32),
-        mode=jnp.asarray(ROTATE_TO_TARGET, jnp.int32),
+        mode=jnp.where(jnp.asarray(algorithm) == WF_ALGORITHM, FORWARD, ROTATE_TO_TARGET).astype(jnp.int32),
         wf_mode=jnp.asarray(WF_ALIGN, jnp.int32),
         side=side,
         init_side=side,

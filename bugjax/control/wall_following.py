@@ -74,8 +74,9 @@ def transition(params: ControlParams, st: S.ControlState, f: Features) -> S.Cont
         [S.WF_CORNER, S.WF_FOLLOW, S.WF_CORNER, S.WF_ALIGN, S.WF_ALIGN, S.WF_FOLLOW],
         mode,
     ).astype(jnp.int32)
+    # A bug-level change in the same tick (a hit, the end of a reversal) names the reason.
     event = jnp.select(
-        [new == mode, new == S.WF_FOLLOW, new == S.WF_CORNER],
+        [(new == mode) | (st.event != S.EV_NONE), new == S.WF_FOLLOW, new == S.WF_CORNER],
         [st.event, S.EV_ALIGNED, S.EV_OUTER_CORNER],
         S.EV_INNER_CORNER,
     ).astype(jnp.int32)

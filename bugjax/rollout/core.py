@@ -28,7 +28,7 @@ class EpisodeState:
     """Everything an episode carries between ticks.
 
     ctrl     ControlState    the controller's memory
-    est_xy   (2,) float32    odometry position estimate
+    odo_err  (2,) float32    odometry error: estimate = true position + odo_err
     prev_xy  (2,) float32    true position at the previous tick (for the displacement)
     key      (2,) uint32     the episode key (never consumed directly: ticks fold it in)
     tick     () int32        ticks observed so far
@@ -36,7 +36,7 @@ class EpisodeState:
     """
 
     ctrl: ControlState
-    est_xy: jax.Array
+    odo_err: jax.Array
     prev_xy: jax.Array
     key: jax.Array
     tick: jax.Array
@@ -78,7 +78,7 @@ def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAP
     start = jnp.asarray(start_xy, jnp.float32)
     return EpisodeState(
         ctrl=init_state(algorithm, start, target_xy, side, capacity, heading),
-        est_xy=start,
+        odo_err=jnp.zeros(2, jnp.float32),
         prev_xy=start,
         key=key,
         tick=jnp.asarray(0, jnp.int32),
@@ -98,7 +98,9 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     xy, yaw = pose[:2], pose[2]
     k_odo, k_dist, k_ctrl = N.tick_keys(es.key, es.tick)
     dxy = xy - es.prev_xy
-    est = jnp.where(es.tick == 0, xy, N.odometry_update(noise, k_odo, es.est_xy, dxy, yaw))
+    # No travel before the first tick: the start is known exactly (DESIGN.md section 5).
+    err = jnp.where(es.tick == 0, 0.0, es.odo_err + N.odometry_drift(noise, k_odo, yaw))
+    est = xy + err
     target = es.ctrl.target_xy
     distance = N.measured_distance(noise, k_dist, est, target)
     obs = make_obs(ranges, est, yaw, target, distance)
@@ -111,7 +113,7 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     command = jnp.where(stop, 0.0, command)
     nxt = EpisodeState(
         ctrl=ctrl,
-        est_xy=jnp.where(es.done, es.est_xy, est),
+        odo_err=jnp.where(es.done, es.odo_err, err),
         prev_xy=jnp.where(es.done, es.prev_xy, xy),
         key=es.key,
         tick=es.tick + 1,

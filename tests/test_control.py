@@ -1,0 +1,226 @@
+"""Controller behaviour on synthetic range readings (no physics): wall triangle, hit, wall-following
+steering, leave rules, hit-point memory and reversal, recognition errors, one compiled program."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from bugjax import robot
+from bugjax.control import ALGORITHMS, ControlParams, algorithm_id, hitpoints, init_state, make_obs, step
+from bugjax.control import state as S
+from bugjax.control.obs import features
+from bugjax.errors import BugjaxError
+
+P = ControlParams()
+STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))  # one compile per batch size, shared
+START, TARGET = np.array([0.0, 0.0]), np.array([10.0, 0.0])
+
+
+def wall_ranges(walls):
+    """Perimeter ranges (22,) for infinite straight walls given as (normal angle in the robot
+    frame, perpendicular distance from the centre); rays start on the body perimeter."""
+    out = np.full(robot.N_RAYS, robot.RANGE_MAX)
+    for phi, dist in walls:
+        n = np.array([np.cos(phi), np.sin(phi)])
+        for i, a in enumerate(robot.RAY_ANGLES):
+            u = np.array([np.cos(a), np.sin(a)])
+            c = u @ n
+            if c > 1e-9:
+                out[i] = min(out[i], (dist - robot.BODY_RADIUS * c) / c)
+    return np.minimum(out, robot.RANGE_MAX)
+
+
+def batch(items):
+    """Stack (state, obs, key) triples into the vmapped step's arguments."""
+    states, obs, keys = zip(*items)
+    stack = lambda *xs: jnp.stack(xs)  # noqa: E731
+    return jax.tree.map(stack, *states), jax.tree.map(stack, *obs), jnp.stack(keys)
+
+
+def run(items, params=P):
+    st, ob, k = batch(items)
+    new, cmd = STEP(params, st, ob, k)
+    return [jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))], np.asarray(cmd)
+
+
+def obs_at(ranges, xy=(0.0, 0.0), yaw=0.0, target=TARGET):
+    xy = jnp.asarray(xy, jnp.float32)
+    d = float(np.linalg.norm(np.asarray(target) - np.asarray(xy)))
+    return make_obs(jnp.asarray(ranges, jnp.float32), xy, yaw, jnp.asarray(target, jnp.float32), d)
+
+
+def state(alg, **changes):
+    st = init_state(ALGORITHMS[alg], START, TARGET)
+    return dataclasses.replace(st, **{k: jnp.asarray(v, getattr(st, k).dtype) for k, v in changes.items()})
+
+
+KEY = jax.random.PRNGKey(0)
+
+
+def test_registry_and_closest_match():
+    assert set(ALGORITHMS) == {"wf", "com", "com1", "bug2", "alg1", "alg2"}
+    assert len(set(ALGORITHMS.values())) == 6
+    with pytest.raises(BugjaxError, match="did you mean 'bug2'"):
+        algorithm_id("bug_2")
+
+
+@pytest.mark.parametrize("side", [1, -1])
+@pytest.mark.parametrize("dist", [0.3, 0.4, 0.55])
+def test_wall_triangle_gives_perpendicular_distance_and_alignment(side, dist):
+    ranges = wall_ranges([(-side * np.pi / 2, dist)])  # wall parallel to the heading, on `side`
+    f = features(P, jnp.asarray(ranges), jnp.int32(side))
+    assert abs(float(f.h) - dist) < 0.01  # Eq. C.5 (beta 60 deg vs the rays' 60.2 deg)
+    assert bool(f.aligned) and not bool(f.f_lost)
+    turned = wall_ranges([(-side * np.pi / 2 - side * 0.4, dist)])  # heading 0.4 rad away from it
+    assert not bool(features(P, jnp.asarray(turned), jnp.int32(side)).aligned)
+    other = features(P, jnp.asarray(ranges), jnp.int32(-side))  # the other side sees nothing
+    assert bool(other.f_lost)
+
+
+def test_forward_hits_only_within_hit_distance():
+    near = wall_ranges([(0.0, P.d_ref + P.hit_margin - 0.02)])
+    far = wall_ranges([(0.0, P.d_ref + P.hit_margin + 0.05)])
+    st = state("com", mode=S.FORWARD)
+    (hit, miss), cmd = run([(st, obs_at(near, xy=(1.0, 0.2)), KEY), (st, obs_at(far), KEY)])
+    assert hit.mode == S.WALL_FOLLOWING and hit.wf_mode == S.WF_ALIGN and hit.event == S.EV_HIT
+    np.testing.assert_allclose(hit.hit_xy, [1.0, 0.2])
+    assert abs(hit.d_hit - np.hypot(9.0, 0.2)) < 1e-5
+    assert cmd[0][0] == 0.0 and cmd[0][1] > 0  # turning in place away from the (right-side) wall
+    assert miss.mode == S.FORWARD and cmd[1][0] == P.c_v and cmd[1][1] == 0.0
+
+
+@pytest.mark.parametrize("side", [1, -1])
+def test_following_steers_back_into_the_band(side):
+    st = state("wf", mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, side=side)
+    phi = -side * np.pi / 2
+    cases = [(st, obs_at(wall_ranges([(phi, d)])), KEY) for d in (0.6, 0.28)]
+    # heading 0.15 rad into the wall at d_ref: inside the band, aligning turns away from it
+    cases.append((st, obs_at(wall_ranges([(phi + side * 0.15, P.d_ref)])), KEY))
+    new, cmd = run(cases)
+    assert all(n.wf_mode == S.WF_FOLLOW for n in new)
+    toward, away = -side * P.omega_follow, side * P.omega_follow
+    np.testing.assert_allclose(cmd[:, 0], P.c_v)
+    np.testing.assert_allclose(cmd[:, 1], [toward, away, away], atol=1e-6)
+
+
+def test_wall_ahead_is_an_inner_corner_and_lost_front_ray_an_outer_corner():
+    st = state("wf", mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW)
+    corner = wall_ranges([(-np.pi / 2, 0.4), (0.0, 0.45)])
+    (inner, outer), cmd = run([(st, obs_at(corner), KEY), (st, obs_at(np.full(22, 2.0)), KEY)])
+    assert inner.wf_mode == S.WF_ALIGN and inner.event == S.EV_INNER_CORNER and cmd[0][0] == 0
+    assert outer.wf_mode == S.WF_CORNER and outer.event == S.EV_OUTER_CORNER
+
+
+def test_leave_rules_per_algorithm():
+    lost = np.full(22, 2.0)
+    lost[robot.RIGHT] = 0.4 - robot.BODY_RADIUS  # wall beside, front ray lost: an outer corner
+    common = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hit_xy=[1.0, -1.0])
+    on_line, off_line = (3.0, 0.02), (3.0, 1.0)
+    items = [
+        (state("com", d_hit=5.0, **common), obs_at(lost, off_line), KEY),     # free: leaves
+        (state("com1", d_hit=5.0, **common), obs_at(lost, off_line), KEY),    # free, farther: stays
+        (state("com1", d_hit=9.0, **common), obs_at(lost, off_line), KEY),    # free, closer: leaves
+        (state("bug2", d_hit=9.0, **common), obs_at(lost, off_line), KEY),    # off the M-line: stays
+        (state("bug2", d_hit=9.0, **common), obs_at(lost, on_line), KEY),     # on it, closer: leaves
+        (state("bug2", d_hit=5.0, **common), obs_at(lost, on_line), KEY),     # on it, farther: stays
+        (state("wf", d_hit=9.0, **common), obs_at(lost, on_line), KEY),       # never leaves
+    ]
+    new, _ = run(items)
+    modes = [n.mode for n in new]
+    assert modes == [S.ROTATE_TO_TARGET, S.WALL_FOLLOWING, S.ROTATE_TO_TARGET, S.WALL_FOLLOWING,
+                     S.ROTATE_TO_TARGET, S.WALL_FOLLOWING, S.WALL_FOLLOWING]
+    assert new[0].event == S.EV_LEAVE_FREE and new[4].event == S.EV_LEAVE_MLINE
+    # a leave stores the current hit point
+    assert new[4].n_hits == 1 and np.allclose(new[4].hits[0], [1.0, -1.0])
+
+
+def test_stored_hit_point_reverses_alg1_once_per_obstacle():
+    ranges = wall_ranges([(-np.pi / 2, 0.4)])
+    mem = np.zeros((S.HIT_CAPACITY, 2), np.float32)
+    mem[0] = [3.2, 0.1]
+    common = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hits=mem, n_hits=1, hit_xy=[0.0, 0.0],
+                  d_hit=1.0)  # not closer than at H: no M-line leave here
+    here = obs_at(ranges, (3.0, 0.0), yaw=0.3)
+    items = [
+        (state("alg1", **common), here, KEY),
+        (state("alg1", reversed=True, **common), here, KEY),   # already reversed on this obstacle
+        (state("alg2", fn=True, **common), here, KEY),         # false negative for this encounter
+        (state("bug2", **common), here, KEY),                  # no memory
+    ]
+    new, cmd = run(items)
+    assert new[0].mode == S.ROTATE_180 and new[0].side == -1 and new[0].reversed
+    assert new[0].event == S.EV_REVERSE_KNOWN and abs(new[0].yaw_ref - 0.3) < 1e-6
+    assert cmd[0][0] == 0 and cmd[0][1] > 0  # turns away from the old (right-side) wall
+    assert [n.mode for n in new[1:]] == [S.WALL_FOLLOWING] * 3
+
+
+def test_reversal_turn_ends_after_half_a_turn():
+    st = state("alg1", mode=S.ROTATE_180, side=-1, yaw_ref=0.0)
+    (mid, done), _ = run([(st, obs_at(np.full(22, 2.0), yaw=2.0), KEY),
+                          (st, obs_at(np.full(22, 2.0), yaw=3.1), KEY)])
+    assert mid.mode == S.ROTATE_180
+    assert done.mode == S.WALL_FOLLOWING and done.event == S.EV_REVERSED and done.side == -1
+
+
+def test_hit_at_stored_point_reverses_direction_at_once():
+    mem = np.zeros((S.HIT_CAPACITY, 2), np.float32)
+    mem[0] = [2.0, 0.0]
+    wall = wall_ranges([(0.0, 0.45)])
+    items = [(state(a, mode=S.FORWARD, hits=mem, n_hits=1), obs_at(wall, (2.2, 0.1)), KEY)
+             for a in ("alg2", "com1")]
+    (alg2, com1), _ = run(items)
+    assert alg2.event == S.EV_HIT_KNOWN and alg2.side == -1 and alg2.reversed
+    assert com1.event == S.EV_HIT and com1.side == 1
+
+
+def test_recognition_errors_follow_their_rates():
+    n = 4000
+    keys = jax.random.split(jax.random.PRNGKey(7), n)
+    wall = wall_ranges([(0.0, 0.45)])
+    params = dataclasses.replace(P, p_fn=0.3, p_fp=0.02)
+    st = state("alg2", mode=S.FORWARD)
+    many_st, many_obs, _ = batch([(st, obs_at(wall), KEY)])
+    rep = lambda x: jnp.repeat(x, n, axis=0)  # noqa: E731
+    new, _ = STEP(params, jax.tree.map(rep, many_st), jax.tree.map(rep, many_obs), keys)
+    assert abs(float(np.mean(new.fn)) - 0.3) < 0.03  # one FN draw per encounter
+    follow = state("alg2", mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hit_xy=[-5.0, 0.0])
+    f_st, f_obs, _ = batch([(follow, obs_at(wall_ranges([(-np.pi / 2, 0.4)]), (1.0, 0.0)), KEY)])
+    new, _ = STEP(params, jax.tree.map(rep, f_st), jax.tree.map(rep, f_obs), keys)
+    rate = float(np.mean(np.asarray(new.event) == S.EV_REVERSE_FP))
+    assert abs(rate - 0.02) < 0.008  # a fresh FP draw every wall-following tick
+
+
+def test_rotate_to_target_turns_toward_it_and_goes_forward_when_facing():
+    open_ = np.full(22, 2.0)
+    st = state("bug2", mode=S.ROTATE_TO_TARGET, side=-1, init_side=1, reversed=True)
+    target_left = obs_at(open_, yaw=-0.5)
+    facing = obs_at(open_, yaw=0.02)
+    (turning, ahead), cmd = run([(st, target_left, KEY), (st, facing, KEY)])
+    assert turning.mode == S.ROTATE_TO_TARGET and cmd[0][0] == 0 and cmd[0][1] > 0
+    assert ahead.mode == S.FORWARD and ahead.event == S.EV_FACING
+    assert ahead.side == 1 and not ahead.reversed  # the initial direction is restored
+
+
+def test_hit_point_memory_flags_overflow():
+    hits = jnp.zeros((2, 2))
+    n, over = jnp.int32(0), jnp.asarray(False)
+    for i in range(3):
+        hits, n, over = hitpoints.append(hits, n, over, jnp.array([i, i], jnp.float32), jnp.asarray(True))
+    assert int(n) == 2 and bool(over)
+    np.testing.assert_allclose(hits, [[0, 0], [1, 1]])
+    assert bool(hitpoints.matches(hits, n, jnp.array([1.3, 0.8]), 0.5))
+    assert not bool(hitpoints.matches(hits, jnp.int32(1), jnp.array([1.3, 0.8]), 0.5))
+
+
+def test_one_program_runs_every_algorithm():
+    ranges = obs_at(wall_ranges([(0.0, 0.45)]))
+    items = [(init_state(i, START, TARGET), ranges, KEY) for i in ALGORITHMS.values()]
+    before = STEP._cache_size()
+    run(items)
+    run(items[::-1])
+    assert STEP._cache_size() - before <= 1

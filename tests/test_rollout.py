@@ -1,0 +1,224 @@
+"""Episodes on real physics, hand-made arenas with known answers, one compiled MJX rollout shared
+by every test (module fixture), MuJoCo C for backend parity.
+
+Arenas (each closed by a border wall):
+- empty: nothing between start and target;
+- box: one 2 x 2 m box across the straight line;
+- cup: a U opening toward the start with the target behind it (Com loops inside it);
+- doorway: two walls at a corridor entrance copied from generated arena 13, where Alg1/Alg2 meet a
+  stored hit point and reverse (Bug2 and Com1 go on and succeed);
+- wall: one 10 m straight wall for the wall-following band.
+"""
+
+from __future__ import annotations
+
+import jax
+import numpy as np
+import pytest
+
+from bugjax import metrics as M
+from bugjax import noise as N
+from bugjax.control import ALGORITHMS, ControlParams
+from bugjax.control import state as S
+from bugjax.rollout import mjx as R
+from bugjax.rollout.mujoco import run_episode
+from envgen.arena import from_boxes
+
+TICKS = 1200
+P = ControlParams()
+
+
+def border(size, t=0.1):
+    h = size / 2
+    return [[0, h - t / 2, h, t / 2], [0, -h + t / 2, h, t / 2], [h - t / 2, 0, t / 2, h], [-h + t / 2, 0, t / 2, h]]
+
+
+ARENAS = {
+    "empty": from_boxes(border(10.0), [-4.0, -4.0], [3.0, 2.5], size=10.0),
+    "box": from_boxes(border(10.0) + [[0.0, 0.0, 1.0, 1.0]], [-4.0, -4.0], [4.0, 4.0], size=10.0),
+    "cup": from_boxes(border(10.0) + [[1.0, 0.0, 0.05, 2.05], [-0.5, 2.0, 1.5, 0.05], [-0.5, -2.0, 1.5, 0.05]],
+                      [-4.0, 0.0], [4.0, -1.0], size=10.0),
+    "doorway": from_boxes(border(14.0) + [[-3.45, -5.25, 0.05, 1.75], [-4.55, -2.4, 0.05, 1.0],
+                                          [-1.6, -1.45, 3.0, 0.05], [-1.65, -4.2, 0.05, 2.8],
+                                          [1.95, -3.45, 5.05, 0.05]],
+                          [-5.5, -5.5], [4.0, 4.0], size=14.0),
+    "wall": from_boxes(border(14.0) + [[0.0, 0.0, 5.0, 0.05]], [0.0, -1.5], [0.0, 5.0], heading=np.pi / 2,
+                       size=14.0),
+}
+NAMES = list(ARENAS)
+LEAVING = ("com", "com1", "bug2", "alg1", "alg2")
+
+# (arena, algorithm, p_fn) of the behaviour batch: several algorithms and noise levels at once.
+EPISODES = (
+    [("empty", a, 0.0) for a in ("wf",) + LEAVING]
+    + [("box", a, 0.0) for a in LEAVING]
+    + [("cup", a, 0.0) for a in ("com", "com1", "alg2", "bug2", "alg1")]
+    + [("doorway", a, 0.0) for a in ("alg1", "alg2", "bug2", "com1")]
+    + [("doorway", a, 1.0) for a in ("alg1", "alg2")]
+    + [("wall", "wf", 0.0), ("box", "wf", 0.0)]
+)
+BATCH = len(EPISODES)  # every batch of this module has this size: one compiled program
+
+
+@pytest.fixture(scope="module")
+def rollout():
+    arenas = R.prepare([ARENAS[n] for n in NAMES], wall_slots=12)
+    return arenas, R.make_rollout(arenas, TICKS, trajectories=True)
+
+
+@pytest.fixture(scope="module")
+def behaviour(rollout):
+    arenas, run = rollout
+    idx = [NAMES.index(a) for a, _, _ in EPISODES]
+    alg = [ALGORITHMS[g] for _, g, _ in EPISODES]
+    noise = N.NoiseParams(odo_sigma=0.0, odo_model=0, p_fp=0.0, p_fn=np.array([f for *_, f in EPISODES]),
+                          dist_sigma=0.0)
+    res = run(idx, alg, noise, np.zeros(len(EPISODES), np.int32))
+    rows = M.summarise(res.metrics, arenas.optimal[idx])
+    records = jax.tree.map(np.asarray, res.records)
+    out = {}
+    for i, key in enumerate(EPISODES):
+        n = rows[i]["ticks"]
+        out[key] = (rows[i], jax.tree.map(lambda x: x[i, :n], records))
+    return out
+
+
+def get(behaviour, arena, alg, p_fn=0.0):
+    return behaviour[(arena, alg, p_fn)]
+
+
+def test_empty_arena_straight_to_target_and_wf_never_leaves(behaviour):
+    for alg in LEAVING:
+        row, rec = get(behaviour, "empty", alg)
+        assert row["success"] and row["hit_count"] == 0, alg
+        assert row["normalised_length"] < 1.05, alg  # a near-straight path (optimal is padded)
+        assert row["collision_count"] == 0
+    row, rec = get(behaviour, "empty", "wf")
+    assert not row["success"] and row["hit_count"] == 1
+    first = np.argmax(rec.mode == S.WALL_FOLLOWING)
+    assert first > 0 and np.all(rec.mode[first:] == S.WALL_FOLLOWING)  # never leaves the wall
+
+
+def test_every_leaving_algorithm_gets_around_one_box(behaviour):
+    for alg in LEAVING:
+        row, _ = get(behaviour, "box", alg)
+        assert row["success"] and row["hit_count"] >= 1 and row["collision_count"] == 0, alg
+
+
+def test_com_loops_in_the_cup_while_com1_and_alg2_escape(behaviour):
+    row, rec = get(behaviour, "cup", "com")
+    assert not row["success"] and row["hit_count"] >= 4  # back into the cup again and again
+    hits = rec.pose[np.isin(rec.event, (S.EV_HIT, S.EV_HIT_KNOWN)), :2]
+    assert np.all(hits[:, 0] < 1.0) and np.all(np.abs(hits[:, 1]) < 2.0)  # every hit inside the cup
+    for alg in ("com1", "alg2"):
+        row, _ = get(behaviour, "cup", alg)
+        assert row["success"] and row["hit_count"] == 1, alg
+
+
+def test_bug2_and_alg1_leave_only_on_the_m_line(behaviour):
+    leaves = 0
+    for (arena, alg, _), (row, rec) in behaviour.items():
+        if alg not in ("bug2", "alg1"):
+            continue
+        a = ARENAS[arena]
+        assert not np.any(rec.event == S.EV_LEAVE_FREE)
+        at = rec.event == S.EV_LEAVE_MLINE
+        leaves += at.sum()
+        d = a.target - a.start
+        rel = rec.est_xy[at] - a.start
+        off = np.abs(d[0] * rel[:, 1] - d[1] * rel[:, 0]) / np.linalg.norm(d)
+        assert np.all(off < P.mline_tol + P.c_v * 0.1), (arena, alg, off)
+        frac = rel @ d / (d @ d)
+        assert np.all((frac >= 0) & (frac <= 1))
+    assert leaves >= 3
+
+
+def test_alg1_and_alg2_reverse_at_a_revisited_hit_point(behaviour):
+    for alg in ("alg1", "alg2"):
+        row, rec = get(behaviour, "doorway", alg)
+        hits = np.nonzero(np.isin(rec.event, (S.EV_HIT, S.EV_HIT_KNOWN)))[0]
+        rev = np.nonzero(rec.event == S.EV_REVERSE_KNOWN)[0]
+        assert len(rev) >= 1, alg
+        t = rev[0]
+        earlier = rec.hit_xy[hits[hits < t]]  # hit points recorded before the reversal
+        assert len(earlier) >= 2
+        near = np.all(np.abs(earlier[:-1] - rec.est_xy[t]) < P.match_box, axis=1)
+        assert near.any(), alg  # at a stored (earlier, not the current) hit point
+        assert rec.mode[t] == S.ROTATE_180 and rec.side[t] == -1 and rec.side[t - 1] == 1
+        ancestor = {"alg1": "bug2", "alg2": "com1"}[alg]
+        assert get(behaviour, "doorway", ancestor)[0]["success"]
+        assert not np.any(get(behaviour, "doorway", ancestor)[1].event == S.EV_REVERSE_KNOWN)
+
+
+def test_full_false_negative_rate_makes_alg1_bug2_and_alg2_com1(behaviour):
+    for alg, ancestor in (("alg1", "bug2"), ("alg2", "com1")):
+        row, rec = get(behaviour, "doorway", alg, 1.0)
+        row0, rec0 = get(behaviour, "doorway", ancestor)
+        assert row["success"] == row0["success"] and row["ticks"] == row0["ticks"]
+        np.testing.assert_array_equal(rec.pose, rec0.pose)
+        np.testing.assert_array_equal(rec.mode, rec0.mode)
+        # ...while at p_FN = 0 the memory changes the episode
+        assert not np.array_equal(get(behaviour, "doorway", alg)[1].mode[: len(rec0.mode)], rec0.mode)
+
+
+def test_wall_following_holds_the_band_on_a_long_straight_wall(behaviour):
+    row, rec = get(behaviour, "wall", "wf")
+    gap = np.abs(rec.pose[:, 1]) - 0.05  # centre to the wall's face
+    x = rec.pose[:, 0]
+    following = (rec.mode == S.WALL_FOLLOWING) & (rec.wf_mode == S.WF_FOLLOW)
+    beside = np.abs(x) < 4.3  # along the straight part, not around its ends
+    straight = following & beside & (np.arange(len(x)) > np.argmax(following) + 60)
+    assert straight.sum() > 200
+    lo, hi = P.d_ref - P.t_d, P.d_ref + P.t_d
+    assert np.all((gap[straight] > lo) & (gap[straight] < hi)), (gap[straight].min(), gap[straight].max())
+    assert abs(np.mean(gap[straight]) - P.d_ref) < 0.03
+
+
+def test_zero_noise_estimate_is_the_truth(behaviour):
+    for row, rec in behaviour.values():
+        np.testing.assert_array_equal(rec.est_xy, rec.pose[:, :2])
+
+
+def test_odometry_error_grows_like_sigma_sqrt_ticks(rollout, behaviour):
+    arenas, run = rollout
+    sigma = 0.05
+    sq, models = [], []
+    for half in range(2):  # 2 x BATCH episodes, half along the heading (study), half isotropic
+        model = np.arange(BATCH) % 2
+        noise = N.NoiseParams(odo_sigma=sigma, odo_model=model, p_fp=0.0, p_fn=0.0, dist_sigma=0.0)
+        idx = np.full(BATCH, NAMES.index("wall"))
+        res = run(idx, np.full(BATCH, ALGORITHMS["wf"]), noise, np.arange(BATCH) + half * BATCH)
+        err = np.asarray(res.records.est_xy - res.records.pose[..., :2])
+        sq.append(np.sum(err**2, axis=-1))  # (BATCH, T)
+        models.append(model)
+        step = np.diff(err, axis=1)[model == 0]  # heading model: each tick's draw
+        yaw = np.asarray(res.records.pose[..., 2])[model == 0, 1:]
+        along = step[..., 0] * np.cos(yaw) + step[..., 1] * np.sin(yaw)
+        across = -step[..., 0] * np.sin(yaw) + step[..., 1] * np.cos(yaw)
+        assert np.abs(across).max() < 1e-4  # the draw is along the true heading
+        assert abs(along.std() / sigma - 1) < 0.03 and abs(along.mean()) < 0.003
+        assert abs(np.corrcoef(along[:, 1:].ravel(), along[:, :-1].ravel())[0, 1]) < 0.03
+    sq, models = np.concatenate(sq), np.concatenate(models)
+    # Each tick adds an independent N(0, sigma) draw along the heading (per axis, isotropic),
+    # so E|e_t|^2 = k t sigma^2 with k = 1 (heading) or 2 (isotropic): pooled, normalised means.
+    k = np.where(models == 0, 1.0, 2.0)[:, None]
+    for t in (100, 400, 1100):
+        ratio = np.mean(sq[:, t] / (k[:, 0] * t * sigma**2))
+        assert 0.5 < ratio < 1.55, (t, ratio)
+    growth = np.sqrt(np.mean(sq[:, 1100] / k[:, 0]) / np.mean(sq[:, 100] / k[:, 0]))
+    assert 2.3 < growth < 4.6  # sqrt(11) = 3.3
+    # the behaviour batch and these (other algorithms, noise levels, seeds): one program
+    assert run.jitted._cache_size() == 1
+
+
+@pytest.mark.parametrize("arena, alg", [("box", "bug2"), ("box", "com"), ("cup", "alg2")])
+def test_mujoco_c_and_mjx_run_the_same_episode(behaviour, arena, alg):
+    row, rec = get(behaviour, arena, alg)
+    c = run_episode(ARENAS[arena], alg, ticks=TICKS)
+    assert c.summary["success"] == row["success"]
+    assert c.summary["hit_count"] == row["hit_count"]
+    n = min(len(rec.mode), len(c.records.mode))
+    assert abs(len(rec.mode) - len(c.records.mode)) <= 2
+    same = rec.mode[:n] == c.records.mode[:n]
+    assert same.mean() > 0.99
+    assert np.abs(rec.pose[:n, :2] - c.records.pose[:n, :2]).max() < 0.02
