@@ -14,6 +14,7 @@ import sys
 
 from bugjax import __version__
 from bugjax.errors import BugjaxError
+from envgen.errors import ArenaError
 
 # Subcommand modules, in the order `bugjax --help` lists them.
 COMMANDS = ("demo", "arena", "episode", "sweep", "report", "reproduce", "bench")
@@ -44,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except BugjaxError as exc:
+    except (BugjaxError, ArenaError) as exc:
         print(f"bugjax {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -35,16 +35,6 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from bugjax.errors import BugjaxError
-    from envgen.errors import ArenaError
-
-    try:
-        return _run(args)
-    except ArenaError as exc:
-        raise BugjaxError(str(exc)) from None
-
-
 def _jobs(args):
     """(name, make_arena) pairs for the requested arenas, after checking the arguments."""
     import dataclasses
@@ -80,7 +70,7 @@ def _jobs(args):
     return [(f"arena-{s}", lambda s=s: generate(spec, s)) for s in range(args.seed, args.seed + args.count)]
 
 
-def _run(args) -> int:
+def run(args) -> int:
     from bugjax.errors import BugjaxError
 
     jobs = _jobs(args)
