@@ -28,20 +28,22 @@ def label(mode: int, wf_mode: int) -> str:
 
 
 def transitions(records) -> list[Transition]:
-    """Transitions in tick order; tick 0 starts from the initial mode (rotate_to_target)."""
+    """Transitions in tick order (at tick 0 only a change with a reason: the initial mode is the
+    algorithm's, rotate_to_target or, for wf, forward)."""
     modes = np.asarray(records.mode)
     wf = np.asarray(records.wf_mode)
     events = np.asarray(records.event)
     ticks = np.asarray(records.tick)
     done = np.asarray(records.done)
-    prev = label(S.ROTATE_TO_TARGET, S.WF_ALIGN)
+    prev = None
     out = []
     for i in range(len(modes)):
         if done[i]:
             break
         now = label(int(modes[i]), int(wf[i]))
-        if now != prev or events[i]:
-            out.append(Transition(int(ticks[i]), prev, now, S.EVENTS[int(events[i])]))
+        if (prev is not None and now != prev) or events[i]:
+            before = prev if prev is not None else label(S.ROTATE_TO_TARGET, S.WF_ALIGN)
+            out.append(Transition(int(ticks[i]), before, now, S.EVENTS[int(events[i])]))
         prev = now
     return out
 
