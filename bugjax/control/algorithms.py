@@ -109,7 +109,7 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
         n_hits=n_hits,
         overflow=overflow,
         leave_xy=jnp.where(leave, obs.xy, st.leave_xy),
-        arc=f.f_lost & wall_side_target,
+        arc=jnp.where(leave, f.f_lost & wall_side_target, st.arc),
         side=jnp.where(reverse, -st.side, st.side),
         reversed=st.reversed | reverse,
         yaw_ref=jnp.where(reverse, obs.yaw, st.yaw_ref),
