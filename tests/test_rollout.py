@@ -211,14 +211,12 @@ def test_odometry_error_grows_like_sigma_sqrt_ticks(rollout, behaviour):
     assert run.jitted._cache_size() == 1
 
 
-@pytest.mark.parametrize("arena, alg", [("box", "bug2"), ("box", "com"), ("cup", "alg2")])
+@pytest.mark.parametrize("arena, alg", [("box", "bug2"), ("box", "com"), ("cup", "alg2"), ("doorway", "alg1")])
 def test_mujoco_c_and_mjx_run_the_same_episode(behaviour, arena, alg):
     row, rec = get(behaviour, arena, alg)
     c = run_episode(ARENAS[arena], alg, ticks=TICKS)
-    assert c.summary["success"] == row["success"]
-    assert c.summary["hit_count"] == row["hit_count"]
-    n = min(len(rec.mode), len(c.records.mode))
-    assert abs(len(rec.mode) - len(c.records.mode)) <= 2
-    same = rec.mode[:n] == c.records.mode[:n]
-    assert same.mean() > 0.99
-    assert np.abs(rec.pose[:n, :2] - c.records.pose[:n, :2]).max() < 0.02
+    assert c.summary["success"] == row["success"] and c.summary["hit_count"] == row["hit_count"]
+    assert len(c.records.mode) == len(rec.mode)
+    np.testing.assert_array_equal(c.records.mode, rec.mode)
+    np.testing.assert_array_equal(c.records.event, rec.event)
+    assert np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max() < 0.01  # float32 MJX vs float64 C
