@@ -36,17 +36,7 @@ def register(sub):
     p.add_argument("--video", metavar="FILE.mp4", help="also render an MP4 video of the episode")
     p.add_argument("--viewer", action="store_true", help="show the episode in MuJoCo's viewer")
     p.add_argument("--force", action="store_true", help="replace an existing output folder / video")
-    p.set_defaults(func=run)
-
-
-def run(args) -> int:
-    from bugjax.errors import BugjaxError
-    from envgen.errors import ArenaError
-
-    try:
-        return _run(args)
-    except ArenaError as exc:
-        raise BugjaxError(str(exc)) from None
+    p.set_defaults(func=run)  # envgen ArenaErrors are reported by bugjax.cli.main like BugjaxError
 
 
 def _arena(args):
@@ -67,7 +57,7 @@ def _arena(args):
     return generate(seed=args.seed), None
 
 
-def _run(args) -> int:
+def run(args) -> int:
     import math
     import os
 
