@@ -153,7 +153,8 @@ def test_video_is_rendered_offscreen(arena_file, tmp_path):
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     cmd = [sys.executable, "-m", "bugjax", "episode", "--arena", str(arena_file), "--algorithm", "bug2",
            "--time-limit", "12", "--out", str(tmp_path / "out"), "--video", str(video)]
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    # cwd outside the checkout: the test exercises the installed package, not the source tree
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     with imageio.get_reader(str(video)) as reader:
         frames = [f for f in reader]

@@ -166,7 +166,7 @@ def test_sharded_equals_unsharded_bit_for_bit(tiny):
         engine.run(config.load({str(plain)!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
     """)
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4", "JAX_PLATFORMS": "cpu"}
-    subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=900)
+    subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=900, cwd=root)  # installed package
     info = storage.chunk_info(root / "sharded")
     assert {i["device"] for i in info} == {"4 x cpu"}
     pd.testing.assert_frame_equal(_episodes(root / "sharded"), _episodes(root / "full"), check_exact=True)
