@@ -3,7 +3,8 @@
 Targets live in ``TARGETS`` (name -> :class:`Target`): each adds its own options and returns a
 JSON-able result after printing its table. ``physics`` times the MJX backend for a list of batch
 sizes on the current JAX device and the MuJoCo C backend on this CPU; ``timestep`` reprints the
-timestep measurement behind footbot.xml's 0.01 s x 10. Later parts add targets here.
+timestep measurement behind footbot.xml's 0.01 s x 10. ``sweep``, ``scaling`` and ``parts`` (the
+whole-sweep benchmark, its scaling tables and the per-part profile) live in ``bugjax.bench``.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import sys
 import tempfile
 from pathlib import Path
 from typing import Callable
+
+from bugjax.bench import targets as bench_targets
 
 CPU_MAX_BATCH = 1024  # default cap on the CPU: larger batches take minutes there
 
@@ -138,6 +141,12 @@ def _timestep(args) -> dict:
 TARGETS: dict[str, Target] = {
     "physics": Target("MJX steps/s and ticks/s per batch size, and MuJoCo C's rate", _physics_arguments, _physics),
     "timestep": Target("penetration, tunnelling and drift per physics timestep", _timestep_arguments, _timestep),
+    "sweep": Target("a sweep config's episodes (fig11) on MJX beside MuJoCo C on the CPU cores",
+                    bench_targets.sweep_arguments, bench_targets.run_sweep),
+    "scaling": Target("sweep throughput against batch size and wall slots", bench_targets.scaling_arguments,
+                      bench_targets.run_scaling),
+    "parts": Target("cost of each part of a control tick (the profile), and of physics levers",
+                    bench_targets.parts_arguments, bench_targets.run_parts),
 }
 
 

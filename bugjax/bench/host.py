@@ -1,0 +1,124 @@
+"""What a benchmark ran on, its peak memory, and the one timing rule all targets share.
+
+``describe()`` names the JAX device(s), the JAX / jaxlib / MuJoCo / bugjax versions, whether
+x64 is on, the CPU count and the load average (the CPU machines are shared: a busy core slows
+every number, so the load goes into every result). ``peak_memory()`` reads the device
+allocator's peak (``memory_stats()["peak_bytes_in_use"]``, GPUs) and falls back to the peak
+resident set size of this process (CPUs, whose devices report no memory statistics).
+``timed(jitted, args)`` compiles ahead of time, then runs until ``min_seconds`` have passed.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import time
+from dataclasses import dataclass
+
+HOST_DEVICES_FLAG = "--xla_force_host_platform_device_count"
+
+
+def host_devices(n: int) -> bool:
+    """Ask XLA for ``n`` host (CPU) devices, so MJX on the CPU can use ``n`` cores through
+    sharding. Only possible before jax starts; returns whether the request was made."""
+    import sys
+
+    if "jax" in sys.modules or n < 2:
+        return False
+    flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if not f.startswith(HOST_DEVICES_FLAG)]
+    os.environ["XLA_FLAGS"] = " ".join([*flags, f"{HOST_DEVICES_FLAG}={n}"])
+    return True
+
+
+def device_name(devices=None) -> str:
+    """E.g. ``'gpu:NVIDIA H100 80GB HBM3 x1'`` or ``'cpu:cpu x2'``."""
+    import jax
+
+    devices = jax.local_devices() if devices is None else list(devices)
+    kinds = sorted({getattr(d, "device_kind", "?") for d in devices})
+    return f"{devices[0].platform}:{', '.join(kinds)} x{len(devices)}"
+
+
+def load() -> float:
+    """One-minute load average of this machine."""
+    return round(os.getloadavg()[0], 2)
+
+
+def describe() -> dict:
+    """Device, versions, x64 flag, CPU count and load of this process's JAX."""
+    import jax
+    import jaxlib
+    import mujoco
+
+    from bugjax import __version__
+
+    return {
+        "device": device_name(),
+        "platform": jax.devices()[0].platform,
+        "jax": jax.__version__,
+        "jaxlib": jaxlib.__version__,
+        "mujoco": mujoco.__version__,
+        "bugjax": __version__,
+        "x64": bool(jax.config.jax_enable_x64),
+        "cpu_count": os.cpu_count(),
+        "load_start": load(),
+    }
+
+
+def peak_memory(devices=None) -> dict:
+    """``{"bytes": peak, "source": "device" | "process rss"}`` (largest over ``devices``)."""
+    import jax
+
+    devices = jax.local_devices() if devices is None else list(devices)
+    peaks = []
+    for d in devices:
+        stats = d.memory_stats() if hasattr(d, "memory_stats") else None
+        if stats and "peak_bytes_in_use" in stats:
+            peaks.append(int(stats["peak_bytes_in_use"]))
+    if peaks:
+        return {"bytes": max(peaks), "source": "device"}
+    return {"bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, "source": "process rss"}
+
+
+def format_bytes(n: float) -> str:
+    """``1536`` -> ``'1.5 KiB'``."""
+    for unit in ("B", "KiB", "MiB"):
+        if n < 1024:
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024
+    return f"{n:.1f} GiB"
+
+
+@dataclass(frozen=True)
+class Timing:
+    """``compile_s``: lowering + XLA compile; ``seconds``: one run (mean of ``repeats``);
+    ``best``: the fastest run (robust to a neighbour's load on a shared machine)."""
+
+    compile_s: float
+    seconds: float
+    best: float
+    repeats: int
+    result: object
+
+
+def timed(jitted, args: tuple, min_seconds: float = 1.0, min_repeats: int = 1) -> Timing:
+    """Compile ``jitted`` for ``args`` ahead of time, then run it until ``min_seconds`` passed
+    and at least ``min_repeats`` times.
+
+    A first run shorter than ``min_seconds`` counts as warm-up and is not timed; a longer one
+    is the first measurement (big batches are not run an extra time for nothing).
+    """
+    import jax
+
+    t0 = time.perf_counter()
+    compiled = jitted.lower(*args).compile()
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    result = jax.block_until_ready(compiled(*args))
+    first = time.perf_counter() - t0
+    runs = [first] if first >= min_seconds else []
+    while sum(runs) < min_seconds or len(runs) < min_repeats:
+        t0 = time.perf_counter()
+        result = jax.block_until_ready(compiled(*args))
+        runs.append(time.perf_counter() - t0)
+    return Timing(compile_s, sum(runs) / len(runs), min(runs), len(runs), result)

@@ -1,0 +1,224 @@
+"""`bugjax bench sweep`: a sweep config's episodes on MJX beside MuJoCo C on the CPU cores.
+
+The workload is a sweep config (default ``fig11_odometry``: 200 arenas x 6 algorithms x 5
+odometry noise levels, 3000 ticks) in its canonical episode order (``bugjax.sweep.plan``);
+``sample`` keeps its first N episodes. Each backend is the sweep engine's own:
+
+* ``mjx``: ``engine.MjxBackend`` (one compiled ``jit(vmap(episode))`` sharded over the local
+  devices, chunks padded to one size), timed chunk by chunk as ``bugjax sweep`` runs them.
+  ``setup_s`` is building the arenas and the batched model, ``compile_s`` the ahead-of-time
+  compile, ``run_s`` the chunks (inputs to the device, run, metrics back to the host).
+* ``mujoco-c``: ``engine.MujocoBackend``, one process per core running
+  ``bugjax.rollout.run_episode``, on the first ``cpu_sample`` episodes of the sample;
+  ``compile_s`` is the pool's start-up (spawn, imports, the jit of the per-tick controller in
+  every worker, done by one warm-up task per worker before the clock starts).
+* ``mjx-cpu`` (optional): the MJX program on the host CPU devices, the same ``cpu_sample``.
+
+Rates: episodes/s = episodes / run_s; control ticks/s = episodes x ticks / run_s for MJX, which
+steps every tick of the batch (finished episodes are frozen by masks, not skipped), and the
+ticks actually run / run_s for MuJoCo C, which stops an episode at success; ``live_ticks_per_s``
+counts only ticks up to success for both; physics steps/s = ticks/s x substeps. The ratio is
+MJX's episodes/s over the best CPU path's. ``agreement`` compares the metrics of the episodes
+both MJX and MuJoCo C ran (float32 MJX against float64 MuJoCo C: long episodes may part ways at
+a near-tie of the controller, so this is reported, not asserted).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+
+import numpy as np
+
+from bugjax.bench import host
+from bugjax.errors import BugjaxError
+
+WORKLOAD = "fig11_odometry"
+EXACT = ("success", "ticks", "hit_count", "collision_count")  # compared exactly by ``agreement``
+
+
+def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None = None):
+    """The sweep config ``name`` (file or built-in) on the MJX backend, ``ticks`` overriding its
+    time limit."""
+    from bugjax import robot
+    from bugjax.sweep import config as C
+
+    config = C.load(name, backend="mjx", chunk_size=chunk_size)
+    if ticks is not None:
+        if ticks < 1:
+            raise BugjaxError(f"--ticks must be >= 1, got {ticks}")
+        config = dataclasses.replace(config, time_limit=ticks * robot.CONTROL_DT)
+    return config
+
+
+def sample_plan(config, sample: int | None):
+    """The first ``sample`` episodes of ``config`` (all when None), as a ``bugjax.sweep.plan.Plan``."""
+    from bugjax.sweep import plan as P
+
+    plan = P.flatten(config)
+    if sample is None:
+        return plan
+    if not 1 <= sample <= len(plan):
+        raise BugjaxError(f"--sample must be in 1..{len(plan)} (the workload's episodes), got {sample}")
+    return plan.take(np.arange(sample))
+
+
+def _rates(row: dict, columns: dict, computed_ticks: int, substeps: int) -> dict:
+    live = int(np.sum(columns["ticks"]))
+    run = row["run_s"]
+    row.update(
+        episodes_per_s=row["episodes"] / run,
+        ticks_per_s=computed_ticks / run,
+        live_ticks_per_s=live / run,
+        steps_per_s=computed_ticks * substeps / run,
+    )
+    return row
+
+
+def run_mjx(config, plan, devices, chunk_size: int | None = None, backend_name: str = "mjx") -> tuple[dict, dict]:
+    """Run ``plan`` through the sweep engine's MJX program on ``devices``: (row, metric columns)."""
+    import jax
+
+    from bugjax.sweep import engine
+    from bugjax.sweep import plan as P
+    from bugjax.sweep import shard
+
+    chunk = min(chunk_size or config.chunk_size, len(plan))
+    with jax.default_device(devices[0]):
+        t0 = time.perf_counter()
+        backend = engine.MjxBackend(config, devices, size=chunk)
+        setup_s = time.perf_counter() - t0
+        parts, run_s = [], 0.0
+        ranges = P.chunk_ranges(len(plan), backend.size)
+        for r in ranges:
+            before = backend.compile_s
+            t0 = time.perf_counter()
+            parts.append(backend.metrics(plan.take(np.arange(r.start, r.stop))))
+            run_s += time.perf_counter() - t0 - (backend.compile_s - before)
+    columns = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    row = {
+        "backend": backend_name, "where": shard.describe(devices), "devices": len(devices),
+        "episodes": len(plan), "batch": backend.size, "chunks": len(ranges), "ticks": config.ticks,
+        "substeps": backend.arenas.model.substeps, "setup_s": setup_s, "compile_s": backend.compile_s, "run_s": run_s,
+        "total_s": setup_s + backend.compile_s + run_s,
+        "peak_memory": host.peak_memory(devices),
+    }
+    return _rates(row, columns, len(plan) * config.ticks, backend.arenas.model.substeps), columns
+
+
+def _warm_worker(_):
+    """Worker warm-up: import the episode runner and compile its per-tick step (one tick of a
+    small hand-made arena); returns the worker's pid."""
+    from bugjax.rollout import run_episode
+    from envgen.arena import from_boxes
+
+    box = [[0.0, 1.9, 2.0, 0.1], [0.0, -1.9, 2.0, 0.1], [1.9, 0.0, 0.1, 2.0], [-1.9, 0.0, 0.1, 2.0]]
+    run_episode(from_boxes(box, (-1.0, -1.0), (1.0, 1.0), size=4.0), "com", ticks=1)
+    return os.getpid()
+
+
+def run_mujoco(config, plan, processes: int, substeps: int) -> tuple[dict, dict]:
+    """Run ``plan`` through the sweep engine's MuJoCo C process pool: (row, metric columns)."""
+    from bugjax.sweep import engine
+
+    t0 = time.perf_counter()
+    backend = engine.MujocoBackend(config, processes)
+    try:
+        seen: set[int] = set()
+        for _ in range(3):  # one warm-up task per worker; spawned workers pick one each
+            seen.update(backend.pool.map(_warm_worker, range(processes)))
+            if len(seen) >= processes:
+                break
+        startup_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        columns = backend.metrics(plan)
+        run_s = time.perf_counter() - t0
+    finally:
+        backend.close()
+    row = {
+        "backend": "mujoco-c", "where": f"{processes} processes ({os.cpu_count()} cores)",
+        "devices": processes, "episodes": len(plan), "batch": 1, "chunks": len(plan),
+        "ticks": config.ticks, "substeps": substeps, "setup_s": 0.0, "compile_s": startup_s, "run_s": run_s,
+        "total_s": startup_s + run_s, "warmed_workers": len(seen),
+        "peak_memory": None,  # per worker; RUSAGE_CHILDREN would count the parent's pages at fork
+    }
+    return _rates(row, columns, int(np.sum(columns["ticks"])), substeps), columns
+
+
+def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c")) -> dict:
+    """How far ``other``'s metric columns match ``reference``'s on the same episodes (first rows).
+
+    ``same``: episodes whose success, ticks, hit and collision counts are all equal;
+    ``differ``: the episode numbers that are not; ``max_path_rel``: largest relative
+    path-length difference among the ``same`` ones; ``pairs``: per episode, both sides' compared
+    metrics under ``names`` (so the JSON shows what was compared).
+    """
+    n = len(other["success"])
+    exact = np.ones(n, bool)
+    for key in EXACT:
+        exact &= np.asarray(reference[key][:n]) == np.asarray(other[key])
+    ref_path = np.asarray(reference["path_length"][:n], np.float64)
+    rel = np.abs(np.asarray(other["path_length"], np.float64) - ref_path) / np.maximum(ref_path, 1e-9)
+    keys = (*EXACT, "path_length")
+    pick = lambda cols, i: {k: np.asarray(cols[k][i]).item() for k in keys}  # noqa: E731
+    return {
+        "episodes": n,
+        "pairs": [{"episode": int(e), names[0]: pick(reference, i), names[1]: pick(other, i)}
+                  for i, e in enumerate(np.asarray(episodes)[:n])],
+        "same": int(exact.sum()),
+        "differ": [int(e) for e in np.asarray(episodes)[:n][~exact]],
+        "max_path_rel": float(rel[exact].max()) if exact.any() else None,
+    }
+
+
+def bench(config, sample: int | None, cpu_sample: int | None, processes: int, devices: int | None = None,
+          chunk_size: int | None = None, mujoco: bool = True, mjx_cpu: bool = False, report=None) -> dict:
+    """The whole ``bugjax bench sweep`` measurement (see the module docstring) as a dict.
+
+    ``report(row)`` is called as each row is done (the CLI prints it).
+    """
+    import jax
+
+    from bugjax.sweep import shard
+
+    if processes < 1:
+        raise BugjaxError(f"--processes must be >= 1, got {processes}")
+    plan = sample_plan(config, sample)
+    cpu_n = min(len(plan), cpu_sample if cpu_sample is not None else 4 * processes)
+    if cpu_n < 1:
+        raise BugjaxError(f"--cpu-sample must be >= 1, got {cpu_sample}")
+    devs = shard.local_devices(devices)
+    report = report or (lambda row: None)
+    rows = []
+
+    row, mjx_cols = run_mjx(config, plan, devs, chunk_size)
+    if len(plan) < config.n_episodes:
+        row["projected_full_s"] = config.n_episodes / row["episodes_per_s"]
+    rows.append(row)
+    report(row)
+    cpu_plan = plan.take(np.arange(cpu_n))
+    result: dict = {"agreement": None}
+    if mujoco:
+        row, c_cols = run_mujoco(config, cpu_plan, processes, rows[0]["substeps"])
+        rows.append(row)
+        report(row)
+        result["agreement"] = agreement(mjx_cols, c_cols, np.arange(cpu_n))
+    if mjx_cpu:
+        row, _ = run_mjx(config, cpu_plan, jax.devices("cpu"), chunk_size, backend_name="mjx-cpu")
+        rows.append(row)
+        report(row)
+    best = max(rows[1:], key=lambda r: r["episodes_per_s"]) if len(rows) > 1 else None
+    result.update(
+        workload={
+            "config": config.name, "description": config.description, "config_hash": config.hash,
+            "episodes": config.n_episodes, "arenas": len(config.arenas), "algorithms": list(config.algorithms),
+            "noise_points": len(config.noise), "seeds": len(config.seeds), "ticks": config.ticks,
+            "substeps": rows[0]["substeps"],
+            "sample": len(plan), "cpu_sample": cpu_n,
+        },
+        rows=rows,
+        best_cpu=None if best is None else best["backend"],
+        ratio=None if best is None else rows[0]["episodes_per_s"] / best["episodes_per_s"],
+    )
+    return result

@@ -1,0 +1,214 @@
+"""`bugjax bench sweep` / `scaling` / `parts` on a tiny real workload: what they measure and compare.
+
+One module-scoped `bench sweep` run of a small config (2 arenas x 2 algorithms x 2 odometry
+levels, 300 ticks) through the CLI is shared: its JSON must hold the measured fields, and the
+sweep engine's MuJoCo C process pool must give the same episodes' metrics as its MJX program.
+The profile's tick (`bugjax.bench.parts.tick_fn`) must give the same metrics as that program, so
+the profile times the real thing. Rates are never asserted.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bugjax.bench import episodes as E
+from bugjax.bench import parts, workload
+from bugjax.cli import main
+
+TINY = """
+name = "tiny_bench"
+algorithms = ["com", "alg2"]
+time_limit = 30.0
+chunk_size = 5
+
+[arenas]
+seeds = [0, 1]
+spec = { target = [4.0, -5.5] }  # arena 0: hits, no success in 30 s; arena 1: success at 24.4 s
+
+[noise]
+odometry_sigma = [0.0, 0.1]
+"""
+EPISODES = 8
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    root = tmp_path_factory.mktemp("bench")
+    path = root / "tiny.toml"
+    path.write_text(TINY)
+    out = root / "bench.json"
+    assert main(["bench", "sweep", "--config", str(path), "--cpu-sample", str(EPISODES), "--processes", "2",
+                 "--json", str(out)]) == 0
+    return workload.load(str(path)), path, json.loads(out.read_text())
+
+
+def test_json_holds_the_measured_fields(tiny):
+    config, _, result = tiny
+    assert result["target"] == "sweep"
+    for key in ("device", "platform", "jax", "jaxlib", "mujoco", "bugjax", "x64", "load_start", "load_end"):
+        assert key in result, key
+    w = result["workload"]
+    assert (w["episodes"], w["sample"], w["cpu_sample"], w["ticks"], w["substeps"]) == (EPISODES, EPISODES, EPISODES,
+                                                                                        300, 10)
+    assert w["config_hash"] == config.hash and w["algorithms"] == ["com", "alg2"]
+    mjx, c = result["rows"]
+    assert (mjx["backend"], c["backend"]) == ("mjx", "mujoco-c")
+    # chunk_size 5 over 8 episodes: two chunks of one compiled size
+    assert (mjx["batch"], mjx["chunks"], c["devices"], c["warmed_workers"]) == (5, 2, 2, 2)
+    for row in (mjx, c):
+        assert row["episodes"] == EPISODES and row["run_s"] > 0 and row["compile_s"] > 0
+        assert row["episodes_per_s"] == pytest.approx(EPISODES / row["run_s"])
+        assert row["steps_per_s"] == pytest.approx(row["ticks_per_s"] * 10)
+    assert mjx["ticks_per_s"] == pytest.approx(EPISODES * 300 / mjx["run_s"])  # frozen ticks are stepped too
+    assert mjx["peak_memory"]["bytes"] > 0 and mjx["peak_memory"]["source"] in ("device", "process rss")
+    assert result["best_cpu"] == "mujoco-c"
+    assert result["ratio"] == pytest.approx(mjx["episodes_per_s"] / c["episodes_per_s"])
+
+
+def test_mujoco_c_pool_gives_the_same_episodes_as_mjx(tiny):
+    _, _, result = tiny
+    a = result["agreement"]
+    assert a["episodes"] == EPISODES and [p["episode"] for p in a["pairs"]] == list(range(EPISODES))
+    assert a["same"] == EPISODES and a["differ"] == [], a["pairs"]
+    assert a["max_path_rel"] < 1e-3
+    live = sum(p["mujoco-c"]["ticks"] for p in a["pairs"])
+    c = result["rows"][1]
+    assert c["ticks_per_s"] == pytest.approx(live / c["run_s"])  # MuJoCo C stops at success
+    assert [p["mjx"]["success"] for p in a["pairs"]] == [False] * 4 + [True] * 4
+    assert all(p["mjx"]["hit_count"] > 0 for p in a["pairs"][:4]) and live < EPISODES * 300
+
+
+def test_profile_tick_is_the_sweep_program(tiny):
+    """parts.tick_fn scanned from the start gives the sweep engine's metrics, bit for bit."""
+    from bugjax.metrics import summarise
+
+    config, _, result = tiny
+    snap, _ = parts.snapshot(config, EPISODES, warm=300, k=300)
+    assert snap.ticks == 300
+    plan = E.spread(config, EPISODES)
+    assert plan.arena.tolist() == [0, 0, 0, 0, 1, 1, 1, 1]  # all episodes, canonical order
+    _, es, _ = snap.carry
+    from bugjax.sweep import arenas as arena_io
+
+    optimal = [arena_io.arena(config, int(a)).optimal_length for a in plan.arena]
+    rows = summarise(es.metrics, optimal)
+    for row, pair in zip(rows, result["agreement"]["pairs"]):
+        for key, value in pair["mjx"].items():
+            assert row[key] == value, (pair["episode"], key)
+
+
+def test_arguments_are_the_sweep_engines(tiny):
+    import jax
+
+    from bugjax.sweep import engine, shard
+
+    config, _, _ = tiny
+    plan = E.spread(config, 6)
+    backend = engine.MjxBackend(config, shard.local_devices(1), size=6)
+    ours = jax.tree.leaves(E.arguments(config, plan))
+    theirs = jax.tree.leaves(backend._inputs(plan))
+    assert len(ours) == len(theirs)
+    for a, b in zip(ours, theirs):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_spread_mixes_the_workload_and_cycles(tiny):
+    config, _, _ = tiny
+    four = E.spread(config, 4)
+    assert four.arena.tolist() == [0, 0, 1, 1] and four.algorithm.tolist() == [0, 1, 0, 1]
+    assert E.spread(config, 10).arena.tolist() == [0] * 4 + [1] * 4 + [0, 0]  # past 8 it cycles
+    only = E.spread(config, 3, keep=[1])
+    assert set(only.arena.tolist()) == {1}
+
+
+def test_agreement_names_the_episodes_that_differ():
+    ref = {"success": np.array([True, False, True]), "ticks": np.array([50, 200, 80]),
+           "hit_count": np.array([1, 3, 2]), "collision_count": np.array([0, 0, 1]),
+           "path_length": np.array([5.0, 20.0, 8.0])}
+    other = {k: v.copy() for k, v in ref.items()}
+    other["ticks"][1] = 199
+    other["path_length"][2] = 8.08
+    a = workload.agreement(ref, other, np.array([10, 11, 12]))
+    assert (a["same"], a["differ"]) == (2, [11])
+    assert a["max_path_rel"] == pytest.approx(0.01)
+    assert a["pairs"][1] == {"episode": 11, "mjx": {"success": False, "ticks": 200, "hit_count": 3,
+                                                    "collision_count": 0, "path_length": 20.0},
+                             "mujoco-c": {"success": False, "ticks": 199, "hit_count": 3,
+                                          "collision_count": 0, "path_length": 20.0}}
+
+
+def test_lever_options_reach_the_compiled_model_and_move_the_probe():
+    import mujoco
+
+    from bugjax.physics import model as robot_model
+
+    xml = robot_model.robot_xml()
+    light = mujoco.MjModel.from_xml_string(parts._with_option(xml, 'iterations="4" ls_iterations="4"'))
+    coarse = mujoco.MjModel.from_xml_string(parts._with_option(xml, 'timestep="0.02"'))
+    assert (light.opt.iterations, light.opt.ls_iterations, light.opt.timestep) == (4, 4, 0.01)
+    assert (coarse.opt.timestep, robot_model.substeps(coarse)) == (0.02, 5)
+    assert parts.probe_deviation("") == 0.0
+    # bugjax.physics.timing: 0.02 s softens the wall and drifts the probe by millimetres
+    assert 1e-3 < parts.probe_deviation('timestep="0.02"') < 0.05
+
+
+def test_host_devices_only_before_jax_starts():
+    from bugjax.bench import host
+
+    assert "jax" in sys.modules and not host.host_devices(4)  # too late in this process
+    code = ("import os, sys; from bugjax.bench import host; assert 'jax' not in sys.modules; "
+            "print(host.host_devices(3), os.environ['XLA_FLAGS'])")
+    env = {**os.environ, "XLA_FLAGS": "--xla_cpu_use_thunk_runtime=true --xla_force_host_platform_device_count=9"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["True", "--xla_cpu_use_thunk_runtime=true", "--xla_force_host_platform_device_count=3"]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["sweep", "--sample", "0"], "--sample must be >= 1"),
+        (["sweep", "--processes", "0"], "--processes must be >= 1"),
+        (["sweep", "--ticks", "0"], "--ticks must be >= 1"),
+        (["sweep", "--config", "fig12_nothing"], "cannot read config"),
+        (["scaling", "--batch", "1,x"], "--batch must be comma-separated integers"),
+        (["scaling", "--slots", "0"], "--slots values must be >= 1"),
+        (["parts", "--parts", "sence"], "unknown part 'sence' (did you mean 'sense'?)"),
+        (["parts", "--warm", "0"], "--warm must be >= 1"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(argv, message, capsys):
+    assert main(["bench", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+
+
+def test_sample_beyond_the_workload_and_slots_no_arena_fits(tiny, capsys):
+    _, path, _ = tiny
+    assert main(["bench", "sweep", "--config", str(path), "--sample", "9"]) == 2
+    assert "--sample must be in 1..8" in capsys.readouterr().err
+    assert main(["bench", "scaling", "--config", str(path), "--axis", "slots", "--slots", "8,64"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "has at most 8 walls" in err and "\n" not in err
+
+
+@pytest.mark.slow
+def test_scaling_and_parts_run_and_write_json(tiny, tmp_path):
+    _, path, _ = tiny
+    out = tmp_path / "scaling.json"
+    assert main(["bench", "scaling", "--config", str(path), "--batch", "1,4", "--slots", "32,64",
+                 "--slot-batch", "4", "--ticks", "5", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [(r["axis"], r["batch"], r["wall_slots"]) for r in rows] == [
+        ("batch", 1, 128), ("batch", 4, 128), ("wall_slots", 4, 32), ("wall_slots", 4, 64)]
+    out = tmp_path / "parts.json"
+    assert main(["bench", "parts", "--config", str(path), "--batch", "4", "--ticks", "3", "--warm", "3",
+                 "--parts", "tick,sense,physics", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert [r["part"] for r in result["rows"]] == ["tick", "sense", "physics"]
+    assert result["rows"][0]["share_of_tick"] == 1.0
