@@ -158,14 +158,15 @@ def test_lever_options_reach_the_compiled_model_and_move_the_probe():
     assert 1e-3 < parts.probe_deviation('timestep="0.02"') < 0.05
 
 
-def test_host_devices_only_before_jax_starts():
+def test_host_devices_only_before_jax_starts(tmp_path):
     from bugjax.bench import host
 
     assert "jax" in sys.modules and not host.host_devices(4)  # too late in this process
     code = ("import os, sys; from bugjax.bench import host; assert 'jax' not in sys.modules; "
             "print(host.host_devices(3), os.environ['XLA_FLAGS'])")
     env = {**os.environ, "XLA_FLAGS": "--xla_cpu_use_thunk_runtime=true --xla_force_host_platform_device_count=9"}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,
+                         cwd=tmp_path).stdout  # outside the checkout: the installed package
     assert out.split() == ["True", "--xla_cpu_use_thunk_runtime=true", "--xla_force_host_platform_device_count=3"]
 
 
