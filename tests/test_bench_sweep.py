@@ -159,9 +159,12 @@ def test_lever_options_reach_the_compiled_model_and_move_the_probe():
 
 
 def test_host_devices_only_before_jax_starts(tmp_path):
+    import jax  # noqa: F401  (started in this process: too late to ask for host devices)
+
     from bugjax.bench import host
 
-    assert "jax" in sys.modules and not host.host_devices(4)  # too late in this process
+    before = os.environ.get("XLA_FLAGS")
+    assert not host.host_devices(4) and os.environ.get("XLA_FLAGS") == before
     code = ("import os, sys; from bugjax.bench import host; assert 'jax' not in sys.modules; "
             "print(host.host_devices(3), os.environ['XLA_FLAGS'])")
     env = {**os.environ, "XLA_FLAGS": "--xla_cpu_use_thunk_runtime=true --xla_force_host_platform_device_count=9"}
