@@ -75,7 +75,7 @@ def test_mujoco_c_pool_gives_the_same_episodes_as_mjx(tiny):
     _, _, result = tiny
     a = result["agreement"]
     assert a["episodes"] == EPISODES and [p["episode"] for p in a["pairs"]] == list(range(EPISODES))
-    assert a["same"] == EPISODES and a["differ"] == [], a["pairs"]
+    assert a["same_success"] == a["same"] == EPISODES and a["differ"] == [], a["pairs"]
     assert a["max_path_rel"] < 1e-3
     live = sum(p["mujoco-c"]["ticks"] for p in a["pairs"])
     c = result["rows"][1]
@@ -135,7 +135,7 @@ def test_agreement_names_the_episodes_that_differ():
     other["ticks"][1] = 199
     other["path_length"][2] = 8.08
     a = workload.agreement(ref, other, np.array([10, 11, 12]))
-    assert (a["same"], a["differ"]) == (2, [11])
+    assert (a["same_success"], a["same"], a["differ"]) == (3, 2, [11])
     assert a["max_path_rel"] == pytest.approx(0.01)
     assert a["pairs"][1] == {"episode": 11, "mjx": {"success": False, "ticks": 200, "hit_count": 3,
                                                     "collision_count": 0, "path_length": 20.0},
@@ -212,7 +212,9 @@ def test_scaling_and_parts_run_and_write_json(tiny, tmp_path):
         ("batch", 1, 128), ("batch", 4, 128), ("wall_slots", 4, 32), ("wall_slots", 4, 64)]
     out = tmp_path / "parts.json"
     assert main(["bench", "parts", "--config", str(path), "--batch", "4", "--ticks", "3", "--warm", "3",
-                 "--parts", "tick,sense,physics", "--json", str(out)]) == 0
+                 "--parts", "tick,sense,physics", "--mujoco", "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     assert [r["part"] for r in result["rows"]] == ["tick", "sense", "physics"]
     assert result["rows"][0]["share_of_tick"] == 1.0
+    assert [r["part"] for r in result["mujoco"]] == ["observe", "clearance", "advance", "record", "physics"]
+    assert sum(r["share"] for r in result["mujoco"]) == pytest.approx(1.0)

@@ -11,9 +11,10 @@ spread evenly over its episodes (``bugjax.bench.episodes.spread``).
   wall count costs. They use only the config's arenas that fit the smallest slot count (the
   default arenas have 16-37 walls), so every row runs the same episodes.
 
-Each row: compile_s, seconds (one run), episodes/s, control ticks/s, physics steps/s, the
-cost per episode-tick in microseconds and the peak memory after the row (device allocator
-peak, or process RSS on a CPU; both only grow, so rows in increasing size read their own peak).
+Each row: compile_s, seconds (the fastest of at least ``REPEATS`` runs; ``mean_seconds`` too),
+episodes/s, control ticks/s, physics steps/s, the cost per episode-tick in microseconds and the
+peak memory after the row (device allocator peak, or process RSS on a CPU; both only grow, so
+rows in increasing size read their own peak).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from bugjax.errors import BugjaxError
 
 BATCHES = (1, 8, 64, 512, 4096, 16384, 65536)
 SLOTS = (32, 64, 128, 256)
+REPEATS = 3  # each row runs at least this often; the fastest run is reported (shared machines)
 CPU_MAX_BATCH = 512  # default cap on a CPU device: bigger batches take minutes there
 
 
@@ -37,16 +39,17 @@ def _row(prepared, config, plan, ticks: int, min_seconds: float, arena_index=Non
 
     program = jax.jit(jax.vmap(R.episode_fn(prepared, ticks, False, HIT_CAPACITY)))
     args = E.arguments(config, plan, arena_index)
-    t = host.timed(program, args, min_seconds)
+    t = host.timed(program, args, min_seconds, REPEATS)
     final, _ = t.result
     if not np.all(np.isfinite(np.asarray(final.metrics.path_length))):
         raise RuntimeError("the sweep program produced a non-finite path length during the benchmark")
     b = len(plan)
     substeps = prepared.model.substeps
     return {
-        **labels, "batch": b, "ticks": ticks, "compile_s": t.compile_s, "seconds": t.seconds,
-        "best_seconds": t.best, "repeats": t.repeats, "episodes_per_s": b / t.seconds, "ticks_per_s": b * ticks / t.seconds,
-        "steps_per_s": b * ticks * substeps / t.seconds, "us_per_episode_tick": 1e6 * t.seconds / (b * ticks),
+        **labels, "batch": b, "ticks": ticks, "compile_s": t.compile_s, "seconds": t.best,
+        "mean_seconds": t.seconds, "repeats": t.repeats, "episodes_per_s": b / t.best,
+        "ticks_per_s": b * ticks / t.best, "steps_per_s": b * ticks * substeps / t.best,
+        "us_per_episode_tick": 1e6 * t.best / (b * ticks),
         "peak_memory": host.peak_memory(),
     }
 

@@ -92,8 +92,8 @@ def run_sweep(args) -> dict:
     a = out["agreement"]
     if a is not None:
         path = "" if a["max_path_rel"] is None else f", max path-length difference {100 * a['max_path_rel']:.3f} %"
-        print(f"MuJoCo C vs MJX on {a['episodes']} shared episodes: {a['same']} same success, ticks, hits and "
-              f"collisions{path}" + (f"; differ: {a['differ']}" if a["differ"] else ""))
+        print(f"MuJoCo C vs MJX on {a['episodes']} shared episodes: {a['same_success']} same outcome, {a['same']} same "
+              f"success, ticks, hits and collisions{path}" + (f"; differ: {a['differ']}" if a["differ"] else ""))
     if "projected_full_s" in mjx:
         print(f"whole workload at the sample's rate: {mjx['projected_full_s']:,.0f} s of mjx run time "
               f"(+ {mjx['compile_s']:.0f} s compile)")
@@ -167,6 +167,7 @@ def parts_arguments(p):
                    help="real ticks run before the snapshot the parts start from (default 300)")
     p.add_argument("--parts", metavar="LIST", help="parts to time (default all: %s)" % ",".join(PARTS))
     p.add_argument("--levers", action="store_true", help="also time the physics under other settings")
+    p.add_argument("--mujoco", action="store_true", help="also time the MuJoCo C episode loop part by part")
 
 
 def run_parts(args) -> dict:
@@ -200,5 +201,11 @@ def run_parts(args) -> dict:
         for r in levers:
             if "skipped" in r:
                 print(f"{r['lever']}: skipped ({r['skipped']})")
+    mujoco = []
+    if args.mujoco:
+        mujoco = parts.mujoco_rows(config, 10 * args.ticks)
+        print(f"MuJoCo C episode loop over {mujoco[0]['ticks']} ticks of episode 0: " + ", ".join(
+            f"{r['part']} {r['us_per_tick']:.0f} us ({100 * r['share']:.0f}%)" for r in mujoco)
+            + f"; {sum(r['us_per_tick'] for r in mujoco):.0f} us per tick")
     return _finish({**result, "config": config.name, "batch": args.batch, "ticks": args.ticks,
-                    "warm_ticks": snap.ticks, "solver": solver, "rows": rows, "levers": levers})
+                    "warm_ticks": snap.ticks, "solver": solver, "rows": rows, "levers": levers, "mujoco": mujoco})

@@ -149,6 +149,7 @@ def run_mujoco(config, plan, processes: int, substeps: int) -> tuple[dict, dict]
 def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c")) -> dict:
     """How far ``other``'s metric columns match ``reference``'s on the same episodes (first rows).
 
+    ``same_success``: episodes with the same outcome (reached the target or not);
     ``same``: episodes whose success, ticks, hit and collision counts are all equal;
     ``differ``: the episode numbers that are not; ``max_path_rel``: largest relative
     path-length difference among the ``same`` ones; ``pairs``: per episode, both sides' compared
@@ -166,6 +167,7 @@ def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c"))
         "episodes": n,
         "pairs": [{"episode": int(e), names[0]: pick(reference, i), names[1]: pick(other, i)}
                   for i, e in enumerate(np.asarray(episodes)[:n])],
+        "same_success": int(np.sum(np.asarray(reference["success"][:n]) == np.asarray(other["success"]))),
         "same": int(exact.sum()),
         "differ": [int(e) for e in np.asarray(episodes)[:n][~exact]],
         "max_path_rel": float(rel[exact].max()) if exact.any() else None,
