@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from bugjax.bench import episodes as E
-from bugjax.bench import parts, workload
+from bugjax.bench import levers, parts, workload
 from bugjax.cli import main
 
 TINY = """
@@ -135,7 +135,7 @@ def test_agreement_names_the_episodes_that_differ():
     other["ticks"][1] = 199
     other["path_length"][2] = 8.08
     a = workload.agreement(ref, other, np.array([10, 11, 12]))
-    assert (a["same_success"], a["same"], a["differ"]) == (3, 2, [11])
+    assert (a["same_success"], a["same"], a["identical"], a["differ"]) == (3, 2, 1, [11])
     assert a["max_path_rel"] == pytest.approx(0.01)
     assert a["pairs"][1] == {"episode": 11, "mjx": {"success": False, "ticks": 200, "hit_count": 3,
                                                     "collision_count": 0, "path_length": 20.0},
@@ -149,13 +149,15 @@ def test_lever_options_reach_the_compiled_model_and_move_the_probe():
     from bugjax.physics import model as robot_model
 
     xml = robot_model.robot_xml()
-    light = mujoco.MjModel.from_xml_string(parts._with_option(xml, 'iterations="4" ls_iterations="4"'))
-    coarse = mujoco.MjModel.from_xml_string(parts._with_option(xml, 'timestep="0.02"'))
+    light = mujoco.MjModel.from_xml_string(levers.with_option(xml, 'iterations="4" ls_iterations="4"'))
+    coarse = mujoco.MjModel.from_xml_string(levers.with_option(xml, 'timestep="0.02"'))
     assert (light.opt.iterations, light.opt.ls_iterations, light.opt.timestep) == (4, 4, 0.01)
     assert (coarse.opt.timestep, robot_model.substeps(coarse)) == (0.02, 5)
-    assert parts.probe_deviation("") == 0.0
-    # bugjax.physics.timing: 0.02 s softens the wall and drifts the probe by millimetres
-    assert 1e-3 < parts.probe_deviation('timestep="0.02"') < 0.05
+    assert levers.probe_deviation("") == 0.0
+    # bugjax.physics.timing: 0.02 s softens the wall and drifts the probe by millimetres ...
+    assert 1e-3 < levers.probe_deviation('timestep="0.02"') < 0.05
+    # ... while MuJoCo's solver needs no more than 4 iterations of 4 line-search steps for its hit and slide
+    assert levers.probe_deviation('iterations="4" ls_iterations="4"') == 0.0
 
 
 def test_host_devices_only_before_jax_starts(tmp_path):

@@ -8,9 +8,12 @@
 - ``bugjax.bench.scaling``: ``bugjax bench scaling``, throughput of the sweep program against
   the batch size and against the number of wall slots, for a fixed number of ticks.
 - ``bugjax.bench.parts``: ``bugjax bench parts``, jitted micro-benchmarks of the parts of one
-  control tick (ray cast, nearest walls, physics substeps, controller, metrics) and of the
-  physics levers (active walls, substeps, solver iterations), for the profile.
-- ``bugjax.bench.targets``: their command-line options and tables.
+  control tick (ray cast, nearest walls, physics substeps, controller, metrics), for the profile.
+- ``bugjax.bench.levers``: the physics under other settings (active walls, timestep, solver
+  limits): time, probe deviation on both backends, episode parity.
+- ``bugjax.bench.mujoco_loop``: the MuJoCo C episode loop, part by part.
+- ``bugjax.bench.episodes``: a workload's episodes as the rollout program's arguments.
+- ``bugjax.bench.targets``: the command-line options and tables.
 
 Rates are printed and written as JSON, never asserted. Importing this package imports neither
 jax nor mujoco.

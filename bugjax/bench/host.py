@@ -122,3 +122,35 @@ def timed(jitted, args: tuple, min_seconds: float = 1.0, min_repeats: int = 1) -
         result = jax.block_until_ready(compiled(*args))
         runs.append(time.perf_counter() - t0)
     return Timing(compile_s, sum(runs) / len(runs), min(runs), len(runs), result)
+
+
+def compiled(jitted, args: tuple):
+    """``(executable, seconds)``: ``jitted`` lowered and compiled for ``args``."""
+    t0 = time.perf_counter()
+    executable = jitted.lower(*args).compile()
+    return executable, time.perf_counter() - t0
+
+
+def race(entries: dict, rounds: int = 5, min_run: float = 0.05) -> dict:
+    """Time compiled programs against each other: ``entries`` name -> (executable, args).
+
+    After one warm-up run each, every round runs every program once in turn (each run repeated
+    until it lasts ``min_run``), so a neighbour's burst of load hits all of them alike;
+    returns name -> ``Timing`` (compile_s 0; per-run mean and best over the rounds).
+    """
+    import jax
+
+    inner, results = {}, {}
+    for name, (exe, args) in entries.items():
+        t0 = time.perf_counter()
+        results[name] = jax.block_until_ready(exe(*args))
+        inner[name] = max(1, int(min_run / max(time.perf_counter() - t0, 1e-6)))
+    runs: dict = {name: [] for name in entries}
+    for _ in range(rounds):
+        for name, (exe, args) in entries.items():
+            t0 = time.perf_counter()
+            for _ in range(inner[name]):
+                results[name] = jax.block_until_ready(exe(*args))
+            runs[name].append((time.perf_counter() - t0) / inner[name])
+    return {name: Timing(0.0, sum(r) / len(r), min(r), len(r) * inner[name], results[name])
+            for name, r in runs.items()}

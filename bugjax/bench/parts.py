@@ -4,7 +4,9 @@ Each part is a jitted micro-benchmark, ``jit(vmap(lax.scan))`` over ``k`` ticks 
 the workload's episodes (``bugjax.bench.episodes.spread``), started from a mid-episode
 snapshot (``warm`` ticks of the real tick from the start, so modes and wall contacts are
 realistic). Every iteration feeds the next (the carry, a pose jitter of ~1 mm driven by the
-iteration number), so XLA can neither hoist a part out of the loop nor drop it. The parts:
+iteration number), so XLA can neither hoist a part out of the loop nor drop it. All parts are
+compiled first and then raced (``bugjax.bench.host.race``: round after round, each part once per
+round, the fastest run kept), so a neighbour's load on a shared machine hits them alike. The parts:
 
     tick        the sweep's whole scan body (``tick_fn``, the body of
                 ``bugjax.rollout.mjx.episode_fn``; a test checks it gives the same metrics)
@@ -13,17 +15,14 @@ iteration number), so XLA can neither hoist a part out of the loop nor drop it. 
     advance     odometry/distance noise, the controller, the metrics, the episode freeze
     controller  the bug-algorithm step alone (``bugjax.control.step``)
     metrics     the metrics update alone
-    physics     ``mjx_backend.tick``: nearest walls + ``substeps`` MJX steps
+    physics     ``mjx_backend.tick``: nearest walls + ``substeps`` MJX steps, replaying the
+                commands the controller sent in those ticks
     nearest     the nearest-wall search (``lax.top_k`` over the slots) and model write
-    substeps    the ``substeps`` MJX steps alone (nearest walls fixed)
+    substeps    the ``substeps`` MJX steps alone (nearest walls fixed, same commands)
     freeze      the masked select of the finished episodes' ``mjx.Data``
 
-``levers`` times ``physics`` again with other physics settings (fewer/more contact
-candidates, a 0.02 s timestep, a lighter constraint solver), starting from the snapshot's
-poses, and reports how far each moves MuJoCo C's scripted probe trajectory
-(``bugjax.physics.timing.SCRIPT`` in its ``ROOM``) from the shipped settings, the parity cost
-of taking it. ``solver`` reads the snapshot's constraint-solver iteration counts. ``mujoco_rows`` times
-the MuJoCo C episode loop (the CPU baseline of ``bugjax bench sweep``) part by part.
+``bugjax.bench.levers`` times ``physics`` under other physics settings from the same snapshot;
+``bugjax.bench.mujoco_loop`` times the MuJoCo C episode loop part by part.
 """
 
 from __future__ import annotations
@@ -35,21 +34,10 @@ import numpy as np
 from bugjax.bench import episodes as E
 from bugjax.bench import host
 
-REPEATS = 3  # each part runs at least this often; the fastest run is reported
+ROUNDS = 5  # parts (and levers) are raced in this many rounds; the fastest run is reported
 WALL_FIELDS = ("geom_pos", "geom_size", "geom_rbound", "geom_aabb")  # what local_physics writes per episode
 PARTS = ("tick", "sense", "clearance", "advance", "controller", "metrics", "physics", "nearest", "substeps",
          "freeze")
-# (name, build_kwargs, MJCF <option> attributes): the physics settings ``levers`` times.
-LEVERS = (
-    ("shipped (8 walls, 10 x 0.01 s, Newton 100/50)", {}, ""),
-    ("4 active walls", {"active_walls": 4}, ""),
-    ("16 active walls", {"active_walls": 16}, ""),
-    ("timestep 0.02 s (5 substeps)", {}, 'timestep="0.02"'),
-    ("solver ls_iterations 8", {}, 'ls_iterations="8"'),
-    ("solver iterations 4, ls_iterations 4", {}, 'iterations="4" ls_iterations="4"'),
-)
-
-
 def gap(model, xy):
     """The collider's clearance to the nearest live wall slot (as the rollout's metrics use it)."""
     from bugjax import metrics as M
@@ -98,30 +86,41 @@ def begin_fn(arenas):
     return begin
 
 
-def scanned(step, k: int):
-    """``jit(vmap(f))`` with ``f(ep, carry)`` = ``k`` iterations of ``step(ep, carry, i)``."""
+def scanned(step, k: int, record=None):
+    """``jit(vmap(f))`` with ``f(ep, carry)`` = ``k`` iterations of ``step(ep, carry, i)``;
+    with ``record``, ``f`` returns ``(carry, stacked record(carry) of every iteration)``."""
     import jax
     import jax.numpy as jnp
 
     def episode(ep, carry):
-        return jax.lax.scan(lambda c, i: (step(ep, c, i), None), carry, jnp.arange(k))[0]
+        def body(c, i):
+            c = step(ep, c, i)
+            return c, (None if record is None else record(c))
+
+        carry, out = jax.lax.scan(body, carry, jnp.arange(k))
+        return carry if record is None else (carry, out)
 
     return jax.jit(jax.vmap(episode))
 
 
 @dataclasses.dataclass(frozen=True)
 class Snapshot:
-    """A batch of episodes mid-way: ``ep`` (arena_idx, noise, cparams), ``carry`` (data, es, command)."""
+    """A batch of episodes mid-way: ``ep`` (arena_idx, noise, cparams), ``carry`` (data, es,
+    command) after ``ticks`` ticks, and ``commands`` (B, k, 2) the controller sends in the next
+    ``k`` ticks (replayed by the physics parts, so they meet the walls the real episodes meet);
+    ``args`` the episodes' rollout arguments (``bugjax.bench.episodes.arguments``)."""
 
     arenas: object
     ep: tuple
     carry: tuple
     ticks: int
+    commands: object
+    args: tuple
 
 
 def snapshot(config, batch: int, warm: int, k: int) -> tuple[Snapshot, object]:
     """``batch`` workload episodes after ``warm`` real ticks (rounded up to whole ``k`` blocks),
-    and the jitted ``k``-tick program that took them there."""
+    and the jitted ``k``-tick program that took them there (returning (carry, commands))."""
     import jax
 
     from bugjax.rollout import mjx as R
@@ -132,11 +131,13 @@ def snapshot(config, batch: int, warm: int, k: int) -> tuple[Snapshot, object]:
     ep = (idx, noise, cparams)
     carry = jax.jit(jax.vmap(begin_fn(arenas)))(idx, alg, noise, seed, side, cparams)
     tick = tick_fn(arenas)
-    run = scanned(lambda e, c, i: tick(e, c), k)
+    run = scanned(lambda e, c, i: tick(e, c), k, record=lambda c: c[2])
     blocks = -(-warm // k)
     for _ in range(blocks):
-        carry = run(ep, carry)
-    return Snapshot(arenas, ep, jax.block_until_ready(carry), blocks * k), run
+        carry, _ = run(ep, carry)
+    _, commands = run(ep, carry)
+    args = (idx, alg, noise, seed, side, cparams)
+    return Snapshot(arenas, ep, jax.block_until_ready(carry), blocks * k, commands, args), run
 
 
 def _jitter(i, n: int = 3):
@@ -146,7 +147,7 @@ def _jitter(i, n: int = 3):
     return (1e-3 * jnp.stack([jnp.sin(f), jnp.cos(f), 0.5 * jnp.sin(0.5 * f)]))[:n]
 
 
-def _programs(arenas, k: int) -> dict:
+def programs(arenas, k: int) -> dict:
     """Per part: (initial carry from a snapshot carry, jitted k-iteration program)."""
     import jax
     import jax.numpy as jnp
@@ -155,6 +156,7 @@ def _programs(arenas, k: int) -> dict:
     from bugjax import metrics as M
     from bugjax.control import make_obs, step
     from bugjax.physics import mjx_backend as P
+    from bugjax.physics import model as robot_model
     from bugjax.rollout import core
 
     def model_of(ep):
@@ -180,14 +182,17 @@ def _programs(arenas, k: int) -> dict:
         return data, acc + sum(x.sum() for x in (ph.geom_pos, ph.geom_size, ph.geom_rbound, ph.geom_aabb))
 
     def physics(ep, c, i):
-        data, command = c
-        return P.tick(model_of(ep), data, command), command
+        data, commands = c
+        return P.tick(model_of(ep), data, commands[i]), commands
 
     def substeps(ep, c, i):
-        data, walls = c  # only the per-episode wall fields: the rest of the model stays shared
+        data, walls, commands = c  # only the per-episode wall fields: the rest of the model stays shared
         ph = arenas.model.physics.replace(**dict(zip(WALL_FIELDS, walls)))
+        cmd = commands[i].astype(data.qpos.dtype)
+        ctrl = robot_model.control(cmd[0], cmd[1], jnp)
+        data = data.replace(ctrl=data.ctrl.at[jnp.array(arenas.model.actuator_ids)].set(ctrl))
         data, _ = jax.lax.scan(lambda d, _: (mjx.step(ph, d), None), data, None, length=arenas.model.substeps)
-        return data, walls
+        return data, walls, commands
 
     def advance(ep, c, i):
         es, pose, ranges, g = c
@@ -215,7 +220,7 @@ def _programs(arenas, k: int) -> dict:
         return model, data, es, command, pose, ranges
 
     def init(name):
-        def make(ep, c):
+        def make(ep, c, commands):
             model, data, es, command, pose, ranges = observed(ep, c)
             g = gap(model, pose[:2])
             if name in ("sense", "nearest"):
@@ -223,10 +228,10 @@ def _programs(arenas, k: int) -> dict:
             if name == "clearance":
                 return pose[:2], jnp.zeros((), jnp.float32)
             if name == "physics":
-                return data, command
+                return data, commands
             if name == "substeps":
                 ph = P.local_physics(model, data)
-                return data, tuple(getattr(ph, f) for f in WALL_FIELDS)
+                return data, tuple(getattr(ph, f) for f in WALL_FIELDS), commands
             if name == "advance":
                 return es, pose, ranges, g
             if name == "controller":
@@ -242,155 +247,59 @@ def _programs(arenas, k: int) -> dict:
     steps = {"tick": lambda e, c, i: tick(e, c), "sense": sense, "clearance": clearance, "advance": advance,
              "controller": controller, "metrics": metrics, "physics": physics, "nearest": nearest,
              "substeps": substeps, "freeze": freeze}
-    return {name: ((lambda ep, c: c) if name == "tick" else init(name), scanned(steps[name], k))
+    return {name: ((lambda ep, c, commands: c) if name == "tick" else init(name), scanned(steps[name], k))
             for name in PARTS}
 
 
-def part_rows(snap: Snapshot, k: int, names=PARTS, min_seconds: float = 1.0, report=None) -> list[dict]:
-    """Time each part over ``k`` ticks of the snapshot's batch: seconds and us per episode-tick."""
-    programs = _programs(snap.arenas, k)
+def raced(entries: dict, b: int, k: int) -> dict:
+    """Compile every (jitted, args) of ``entries``, race them (``host.race``), one row each."""
+    ready, rows = {}, {}
+    for name, (jitted, args) in entries.items():
+        exe, rows[name] = host.compiled(jitted, args)
+        ready[name] = (exe, args)
+    for name, t in host.race(ready, ROUNDS).items():
+        rows[name] = {"batch": b, "ticks": k, "compile_s": rows[name], "seconds": t.best, "mean_seconds": t.seconds,
+                      "repeats": t.repeats, "us_per_episode_tick": 1e6 * t.best / (b * k)}
+    return rows
+
+
+def part_rows(snap: Snapshot, k: int, names=PARTS, report=None) -> list[dict]:
+    """Time each part over ``k`` ticks of the snapshot's batch (raced against each other):
+    the fastest run's seconds and us per episode-tick, and the share of the whole tick."""
+    made = programs(snap.arenas, k)
     b = len(snap.ep[0])
-    rows = []
+    entries = {}
     for name in names:
-        init, program = programs[name]
-        carry = init(snap.ep, snap.carry)
-        t = host.timed(program, (snap.ep, carry), min_seconds, REPEATS)
-        rows.append({"part": name, "batch": b, "ticks": k, "compile_s": t.compile_s, "seconds": t.best,
-                     "mean_seconds": t.seconds, "repeats": t.repeats, "us_per_episode_tick": 1e6 * t.best / (b * k)})
+        init, program = made[name]
+        entries[name] = (program, (snap.ep, init(snap.ep, snap.carry, snap.commands)))
+    done = raced(entries, b, k)
+    rows = [{"part": name, **done[name]} for name in names]
+    for row in rows:
         if report:
-            report(rows[-1])
+            report(row)
     full = next((r["us_per_episode_tick"] for r in rows if r["part"] == "tick"), None)
     for r in rows:
         r["share_of_tick"] = None if full is None else r["us_per_episode_tick"] / full
     return rows
 
 
-def solver_stats(snap: Snapshot) -> dict:
-    """Constraint-solver iterations of the snapshot's last physics step, and how many touch a wall."""
-    data, es, _ = snap.carry
-    niter = np.asarray(data._impl.solver_niter)
-    return {"episodes": int(niter.size), "solver_niter_mean": float(niter.mean()),
-            "solver_niter_max": int(niter.max()), "touching": int(np.asarray(es.metrics.touching).sum()),
-            "done": int(np.asarray(es.metrics.success).sum())}
+def snapshot_stats(snap: Snapshot) -> dict:
+    """How many of the snapshot's episodes are done, touch a wall now, and their collisions so far."""
+    _, es, _ = snap.carry
+    m = es.metrics
+    return {"episodes": int(np.asarray(m.success).size), "ticks": snap.ticks, "done": int(np.asarray(m.success).sum()),
+            "touching": int(np.asarray(m.touching).sum()), "collisions": int(np.asarray(m.collisions).sum())}
 
 
-def mujoco_rows(config, ticks: int, episode: int = 0) -> list[dict]:
-    """The MuJoCo C episode loop (``bugjax.rollout.run_episode``, one tick: observe, clearance,
-    the jitted ``core.advance``, the record to numpy, the physics tick) timed part by part over
-    ``ticks`` ticks of workload episode ``episode`` (stopping early at success)."""
-    import time
-
+def episode_metrics(arenas, args: tuple, ticks: int) -> dict:
+    """Metric columns (``bugjax.metrics.summarise``) of the episodes ``args`` after ``ticks`` ticks
+    from the start, through ``tick_fn`` on ``arenas``."""
     import jax
 
-    from bugjax import noise as N
-    from bugjax.control import ALGORITHMS, ControlParams
-    from bugjax.control.state import HIT_CAPACITY
-    from bugjax.physics.mujoco_backend import Episode
-    from bugjax.rollout import core
-    from bugjax.rollout import mujoco as RM
-    from bugjax.sweep import arenas as arena_io
-    from bugjax.sweep import plan as P
+    from bugjax.metrics import summarise
 
-    plan = P.flatten(config).take(np.array([episode]))
-    arena = arena_io.arena(config, int(plan.arena[0]))
-    point = config.noise[int(plan.noise[0])]
-    noise = N.make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma)
-    sim = Episode.from_arena(arena)
-    walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
-    es = core.begin(ALGORITHMS[config.algorithms[int(plan.algorithm[0])]], np.asarray(arena.start, np.float32),
-                    np.asarray(arena.target, np.float32), N.episode_key(int(arena.seed or 0), int(plan.seed[0])),
-                    1, HIT_CAPACITY, float(arena.heading))
-    cparams = ControlParams()
-    clock = dict.fromkeys(("observe", "clearance", "advance", "record", "physics"), 0.0)
-    pose, ranges = sim.observe()
-    RM._advance(cparams, noise, es, pose, ranges, RM._gap(walls, pose[:2]))  # compile outside the clock
-    n = 0
-    for n in range(1, ticks + 1):
-        t0 = time.perf_counter()
-        pose, ranges = sim.observe()
-        t1 = time.perf_counter()
-        g = RM._gap(walls, pose[:2])
-        t2 = time.perf_counter()
-        es, command, record = RM._advance(cparams, noise, es, pose, ranges, g)
-        t3 = time.perf_counter()
-        jax.tree.map(np.asarray, record)
-        done = bool(es.done)
-        t4 = time.perf_counter()
-        if not done:
-            sim.tick(np.asarray(command, np.float64))
-        t5 = time.perf_counter()
-        for key, dt in zip(clock, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
-            clock[key] += dt
-        if done:
-            break
-    total = sum(clock.values())
-    return [{"part": k, "ticks": n, "us_per_tick": 1e6 * v / n, "share": v / total} for k, v in clock.items()]
-
-
-def _with_option(xml: str, option: str) -> str:
-    if not option:
-        return xml
-    tag = "<option "
-    if option.startswith("timestep="):
-        import re
-
-        return re.sub(r'timestep="[^"]*"', option, xml, count=1)
-    return xml.replace(tag, f"{tag}{option} ", 1)
-
-
-def probe_deviation(option: str) -> float:
-    """Largest distance (m) between MuJoCo C's scripted probe run with ``option`` and with the
-    shipped settings (``bugjax.physics.timing.SCRIPT`` in its ``ROOM``)."""
-    from envgen.arena import from_boxes
-    from envgen.mjcf import arena_to_mjcf
-
-    from bugjax.physics import timing
-    from bugjax.physics.mujoco_backend import Episode
-
-    arena = from_boxes(timing.ROOM, start=(0.0, 0.0), target=(-1.0, -1.0), heading=0.0, size=6.0)
-    xml = arena_to_mjcf(arena)
-    ref = Episode(xml).run(timing.SCRIPT)[0]
-    other = Episode(_with_option(xml, option)).run(timing.SCRIPT)[0]
-    return float(np.max(np.hypot(*(other[:, :2] - ref[:, :2]).T)))
-
-
-def lever_rows(config, snap: Snapshot, k: int, levers=LEVERS, min_seconds: float = 1.0, report=None) -> list[dict]:
-    """``physics`` timed under each lever's settings from the snapshot's poses and commands."""
-    import jax
-
-    from bugjax.errors import BugjaxError
-    from bugjax.physics import mjx_backend as P
-    from bugjax.physics import model as robot_model
-    from bugjax.rollout import mjx as R
-    from bugjax.sweep import arenas as arena_io
-
-    data, _, command = snap.carry
-    b = len(snap.ep[0])
-    rows = []
-    for name, kwargs, option in levers:
-        row = {"lever": name, "option": option, **kwargs, "batch": b, "ticks": k}
-        try:
-            arenas = R.prepare(arena_io.arenas(config), robot_xml=_with_option(robot_model.robot_xml(), option),
-                               **kwargs)
-        except BugjaxError as exc:  # e.g. 4 active walls cannot hold every arena's crowded corners
-            rows.append({**row, "skipped": str(exc)})
-            continue
-
-        def start(ep, q, v, cmd):
-            d = P.reset(P.select_arena(arenas.model, ep[0]))
-            return d.replace(qpos=q, qvel=v), cmd
-
-        carry = jax.jit(jax.vmap(start))(snap.ep, data.qpos, data.qvel, command)
-        init, program = _programs(arenas, k)["physics"]
-        t = host.timed(program, (snap.ep, carry), min_seconds, REPEATS)
-        row.update(substeps=arenas.model.substeps, compile_s=t.compile_s, seconds=t.best, mean_seconds=t.seconds,
-                   repeats=t.repeats, us_per_episode_tick=1e6 * t.best / (b * k),
-                   probe_deviation_m=probe_deviation(option) if option else 0.0)
-        rows.append(row)
-        if report:
-            report(row)
-    base = next((r["us_per_episode_tick"] for r in rows if "seconds" in r), None)
-    for r in rows:
-        if "seconds" in r and base:
-            r["relative"] = r["us_per_episode_tick"] / base
-    return rows
+    carry = jax.jit(jax.vmap(begin_fn(arenas)))(*args)
+    tick = tick_fn(arenas)
+    _, es, _ = scanned(lambda e, c, i: tick(e, c), ticks)((args[0], args[2], args[5]), carry)
+    rows = summarise(es.metrics, np.ones(len(args[0])))
+    return {k: np.array([r[k] for r in rows]) for k in rows[0]}

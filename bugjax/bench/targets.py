@@ -46,13 +46,14 @@ def sweep_arguments(p):
                    help="sweep config file or built-in name (default fig11_odometry)")
     p.add_argument("--sample", type=int, metavar="N", help="run only the first N episodes (default all)")
     p.add_argument("--cpu-sample", type=int, metavar="N",
-                   help="episodes of the sample for the CPU paths (default 4 per process)")
+                   help="episodes of the sample MuJoCo C runs (default 4 per process)")
     p.add_argument("--processes", type=int, default=os.cpu_count(), metavar="N",
                    help=f"MuJoCo C worker processes, and host devices for --mjx-cpu (default {os.cpu_count()})")
     p.add_argument("--ticks", type=int, metavar="T", help="control ticks per episode (default the config's)")
     p.add_argument("--chunk-size", type=int, metavar="K", help="MJX episodes per compiled batch (default the config's)")
     p.add_argument("--devices", type=int, metavar="N", help="MJX local devices to shard over (default all)")
-    p.add_argument("--mjx-cpu", action="store_true", help="also run the CPU sample with MJX on the host CPU")
+    p.add_argument("--mjx-cpu", action="store_true",
+                   help="also run MJX on the host CPU (one device per process, 32 episodes each)")
     p.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo C process pool")
 
 
@@ -104,7 +105,8 @@ def run_sweep(args) -> dict:
 def scaling_arguments(p):
     from bugjax.bench.scaling import BATCHES, CPU_MAX_BATCH, SLOTS
 
-    p.add_argument("--config", default="fig11_odometry", metavar="NAME", help="workload config (default fig11_odometry)")
+    p.add_argument("--config", default="fig11_odometry", metavar="NAME",
+                   help="workload config (default fig11_odometry)")
     p.add_argument("--batch", metavar="LIST", help="batch sizes (default %s; on a CPU capped at %d unless "
                    "--max-batch)" % (",".join(map(str, BATCHES)), CPU_MAX_BATCH))
     p.add_argument("--max-batch", type=int, metavar="N", help="skip batch sizes above N")
@@ -160,14 +162,27 @@ def run_scaling(args) -> dict:
 def parts_arguments(p):
     from bugjax.bench.parts import PARTS
 
-    p.add_argument("--config", default="fig11_odometry", metavar="NAME", help="workload config (default fig11_odometry)")
+    p.add_argument("--config", default="fig11_odometry", metavar="NAME",
+                   help="workload config (default fig11_odometry)")
     p.add_argument("--batch", type=int, default=64, metavar="N", help="episodes per batch (default 64)")
     p.add_argument("--ticks", type=int, default=50, metavar="K", help="ticks per timed run (default 50)")
     p.add_argument("--warm", type=int, default=300, metavar="W",
                    help="real ticks run before the snapshot the parts start from (default 300)")
     p.add_argument("--parts", metavar="LIST", help="parts to time (default all: %s)" % ",".join(PARTS))
     p.add_argument("--levers", action="store_true", help="also time the physics under other settings")
+    p.add_argument("--parity-ticks", type=int, default=0, metavar="T",
+                   help="with --levers: run the batch T ticks under each setting and count the episodes whose "
+                        "metrics stay the same (default 0: skip)")
     p.add_argument("--mujoco", action="store_true", help="also time the MuJoCo C episode loop part by part")
+
+
+def _lever_row(r: dict) -> None:
+    parity = ""
+    if "parity" in r:
+        p = r["parity"]
+        parity = f"  {p['same']}/{p['episodes']} (outcome {p['same_success']}, bit-identical {p['identical']})"
+    print(f"{r['lever']:<48} {r['substeps']:>8} {r['compile_s']:>9.1f} {r['us_per_episode_tick']:>10.2f} "
+          f"{1e3 * r['probe_deviation_m']:>9.3f} {1e3 * r['mjx_probe_deviation_m']:>9.3f}{parity}", flush=True)
 
 
 def run_parts(args) -> dict:
@@ -175,6 +190,8 @@ def run_parts(args) -> dict:
 
     for option in ("batch", "ticks", "warm"):
         _positive(getattr(args, option), "--" + option)
+    if args.parity_ticks < 0:
+        raise BugjaxError(f"--parity-ticks must be >= 0, got {args.parity_ticks}")
     from bugjax.bench import host, parts, workload
 
     names = [lookup({p: p for p in parts.PARTS}, n.strip(), "part") for n in args.parts.split(",") if n.strip()] \
@@ -183,10 +200,10 @@ def run_parts(args) -> dict:
     result = host.describe()
     _header(result)
     snap, _ = parts.snapshot(config, args.batch, args.warm, args.ticks)
-    solver = parts.solver_stats(snap)
-    print(f"workload {config.name}: {args.batch} episodes after {snap.ticks} ticks ({solver['done']} done, "
-          f"{solver['touching']} touching a wall, solver iterations mean {solver['solver_niter_mean']:.2f} "
-          f"max {solver['solver_niter_max']}); {args.ticks} ticks per timed run")
+    stats = parts.snapshot_stats(snap)
+    print(f"workload {config.name}: {args.batch} episodes after {snap.ticks} ticks ({stats['done']} done, "
+          f"{stats['touching']} touching a wall, {stats['collisions']} collisions so far); {args.ticks} ticks per "
+          f"timed run")
     print(f"{'part':<11} {'compile s':>9} {'run s':>8} {'us/ep-tick':>10}")
     rows = parts.part_rows(snap, args.ticks, names, report=lambda r: print(
         f"{r['part']:<11} {r['compile_s']:>9.1f} {r['seconds']:>8.3f} {r['us_per_episode_tick']:>10.2f}", flush=True))
@@ -194,18 +211,21 @@ def run_parts(args) -> dict:
         print("share of the whole tick: " + ", ".join(f"{r['part']} {100 * r['share_of_tick']:.0f}%" for r in rows))
     levers = []
     if args.levers:
-        print(f"{'physics under':<46} {'substeps':>8} {'compile s':>9} {'us/ep-tick':>10} {'probe dev. mm':>13}")
-        levers = parts.lever_rows(config, snap, args.ticks, report=lambda r: print(
-            f"{r['lever']:<46} {r['substeps']:>8} {r['compile_s']:>9.1f} {r['us_per_episode_tick']:>10.2f} "
-            f"{1e3 * r['probe_deviation_m']:>13.2f}", flush=True))
+        print(f"{'physics under':<48} {'substeps':>8} {'compile s':>9} {'us/ep-tick':>10} {'probe dev. mm C/MJX':>19}"
+              + (f"  same metrics after {args.parity_ticks} ticks" if args.parity_ticks else ""))
+        from bugjax.bench.levers import lever_rows
+
+        levers = lever_rows(config, snap, args.ticks, parity_ticks=args.parity_ticks, report=_lever_row)
         for r in levers:
             if "skipped" in r:
                 print(f"{r['lever']}: skipped ({r['skipped']})")
     mujoco = []
     if args.mujoco:
-        mujoco = parts.mujoco_rows(config, 10 * args.ticks)
+        from bugjax.bench.mujoco_loop import loop_rows
+
+        mujoco = loop_rows(config, 10 * args.ticks)
         print(f"MuJoCo C episode loop over {mujoco[0]['ticks']} ticks of episode 0: " + ", ".join(
             f"{r['part']} {r['us_per_tick']:.0f} us ({100 * r['share']:.0f}%)" for r in mujoco)
             + f"; {sum(r['us_per_tick'] for r in mujoco):.0f} us per tick")
     return _finish({**result, "config": config.name, "batch": args.batch, "ticks": args.ticks,
-                    "warm_ticks": snap.ticks, "solver": solver, "rows": rows, "levers": levers, "mujoco": mujoco})
+                    "warm_ticks": snap.ticks, "snapshot": stats, "rows": rows, "levers": levers, "mujoco": mujoco})

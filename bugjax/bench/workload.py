@@ -12,7 +12,10 @@ odometry noise levels, 3000 ticks) in its canonical episode order (``bugjax.swee
   ``bugjax.rollout.run_episode``, on the first ``cpu_sample`` episodes of the sample;
   ``compile_s`` is the pool's start-up (spawn, imports, the jit of the per-tick controller in
   every worker, done by one warm-up task per worker before the clock starts).
-* ``mjx-cpu`` (optional): the MJX program on the host CPU devices, the same ``cpu_sample``.
+* ``mjx-cpu`` (optional): the MJX program sharded over the host CPU devices (one per core when
+  the CLI can still ask XLA for them), on the first ``MJX_CPU_PER_DEVICE`` episodes per device
+  of the sample: MJX on a CPU is fastest per episode at batches of tens per core, so a
+  sample as small as MuJoCo C's would understate it.
 
 Rates: episodes/s = episodes / run_s; control ticks/s = episodes x ticks / run_s for MJX, which
 steps every tick of the batch (finished episodes are frozen by masks, not skipped), and the
@@ -36,6 +39,7 @@ from bugjax.errors import BugjaxError
 
 WORKLOAD = "fig11_odometry"
 EXACT = ("success", "ticks", "hit_count", "collision_count")  # compared exactly by ``agreement``
+MJX_CPU_PER_DEVICE = 32  # episodes per host CPU device of the mjx-cpu row
 
 
 def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None = None):
@@ -151,11 +155,13 @@ def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c"))
 
     ``same_success``: episodes with the same outcome (reached the target or not);
     ``same``: episodes whose success, ticks, hit and collision counts are all equal;
-    ``differ``: the episode numbers that are not; ``max_path_rel``: largest relative
+    ``identical``: those of them whose path length is bit-identical too;
+    ``differ``: the episode numbers that are not ``same``; ``max_path_rel``: largest relative
     path-length difference among the ``same`` ones; ``pairs``: per episode, both sides' compared
     metrics under ``names`` (so the JSON shows what was compared).
     """
     n = len(other["success"])
+    same_path = np.asarray(other["path_length"]) == np.asarray(reference["path_length"][:n])
     exact = np.ones(n, bool)
     for key in EXACT:
         exact &= np.asarray(reference[key][:n]) == np.asarray(other[key])
@@ -169,6 +175,7 @@ def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c"))
                   for i, e in enumerate(np.asarray(episodes)[:n])],
         "same_success": int(np.sum(np.asarray(reference["success"][:n]) == np.asarray(other["success"]))),
         "same": int(exact.sum()),
+        "identical": int(np.sum(exact & same_path)),
         "differ": [int(e) for e in np.asarray(episodes)[:n][~exact]],
         "max_path_rel": float(rel[exact].max()) if exact.any() else None,
     }
@@ -207,7 +214,9 @@ def bench(config, sample: int | None, cpu_sample: int | None, processes: int, de
         report(row)
         result["agreement"] = agreement(mjx_cols, c_cols, np.arange(cpu_n))
     if mjx_cpu:
-        row, _ = run_mjx(config, cpu_plan, jax.devices("cpu"), chunk_size, backend_name="mjx-cpu")
+        cpus = jax.devices("cpu")
+        cpu_mjx = plan.take(np.arange(min(len(plan), MJX_CPU_PER_DEVICE * len(cpus))))
+        row, _ = run_mjx(config, cpu_mjx, cpus, chunk_size, backend_name="mjx-cpu")
         rows.append(row)
         report(row)
     best = max(rows[1:], key=lambda r: r["episodes_per_s"]) if len(rows) > 1 else None
