@@ -89,7 +89,8 @@ def run_sweep(args) -> dict:
                          mujoco=not args.no_mujoco, mjx_cpu=args.mjx_cpu, report=_sweep_row)
     mjx = out["rows"][0]
     if out["ratio"] is not None:
-        print(f"mjx / best CPU path ({out['best_cpu']}): {out['ratio']:.2f}x episodes/s")
+        same = " (the main run is on the CPU too: this compares CPU paths)" if result["platform"] == "cpu" else ""
+        print(f"mjx / best CPU path ({out['best_cpu']}): {out['ratio']:.2f}x episodes/s{same}")
     a = out["agreement"]
     if a is not None:
         path = "" if a["max_path_rel"] is None else f", max path-length difference {100 * a['max_path_rel']:.3f} %"
