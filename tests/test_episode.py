@@ -143,18 +143,28 @@ def _offscreen_gl_works() -> bool:
     return subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, timeout=120).returncode == 0
 
 
+def _episode_cli(arena_file, tmp_path, gl, *extra):
+    env = dict(os.environ, MUJOCO_GL=gl)
+    cmd = [sys.executable, "-m", "bugjax", "episode", "--arena", str(arena_file), "--algorithm", "bug2",
+           "--time-limit", "12", "--out", str(tmp_path / "out"), *extra]
+    # cwd outside the checkout: the test exercises the installed package, not the source tree
+    return subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+
+
 @pytest.mark.filterwarnings("ignore:os.fork")  # subprocesses of a process that imported JAX
-def test_video_is_rendered_offscreen(arena_file, tmp_path):
-    if not _offscreen_gl_works():
-        pytest.skip("no offscreen OpenGL here (set MUJOCO_GL=egl with EGL, or osmesa with libosmesa6)")
+def test_video_is_rendered_offscreen_or_refused_in_one_line(arena_file, tmp_path):
+    """With a working offscreen backend the MP4 has the expected frames; without one the CLI
+    refuses in one line with exit 2 and writes nothing (never a traceback)."""
     import imageio
 
+    gl = os.environ.get("MUJOCO_GL", "egl")
     video = tmp_path / "ep.mp4"
-    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
-    cmd = [sys.executable, "-m", "bugjax", "episode", "--arena", str(arena_file), "--algorithm", "bug2",
-           "--time-limit", "12", "--out", str(tmp_path / "out"), "--video", str(video)]
-    # cwd outside the checkout: the test exercises the installed package, not the source tree
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    done = _episode_cli(arena_file, tmp_path, gl, "--video", str(video))
+    if not _offscreen_gl_works():
+        assert done.returncode == 2, done.stderr[-2000:]
+        assert "MUJOCO_GL" in done.stderr and "Traceback" not in done.stderr
+        assert not video.exists() and not (tmp_path / "out").exists()
+        return
     assert done.returncode == 0, done.stderr[-2000:]
     with imageio.get_reader(str(video)) as reader:
         frames = [f for f in reader]
@@ -171,3 +181,12 @@ def test_mjx_backend_matches_mujoco(arena_file, tmp_path, com1_run):
     b = json.loads((com1_run / "summary.json").read_text())
     assert a["success"] == b["success"] and a["hit_count"] == b["hit_count"]
     assert abs(a["path_length"] - b["path_length"]) < 0.05
+
+
+def test_unloadable_gl_backend_is_a_one_line_error(arena_file, tmp_path):
+    """MuJoCo loads MUJOCO_GL's backend on import; a bad one is a clear exit-2 message."""
+    done = _episode_cli(arena_file, tmp_path, "no-such-backend", "--video", str(tmp_path / "v.mp4"))
+    assert done.returncode == 2
+    err = [line for line in done.stderr.splitlines() if "warp" not in line]
+    assert len(err) == 1 and "MUJOCO_GL=no-such-backend" in err[0]
+    assert not (tmp_path / "out").exists() and not (tmp_path / "v.mp4").exists()

@@ -16,23 +16,14 @@ from envgen.generate import generate
 from bugjax import robot
 from bugjax.errors import BugjaxError
 from bugjax.physics import mjx_backend as mb
+from bugjax.physics.benchmark import command_script
 from bugjax.physics import timing
 from bugjax.physics.mujoco_backend import Episode
 
 N_ARENAS = 8
 
 
-def _script(seed: int = 0, ticks: int = 300) -> np.ndarray:
-    """Long straight runs with slight curvature and in-place turns: every arena gets wall hits."""
-    rng = np.random.default_rng(seed)
-    commands = []
-    while len(commands) < ticks:
-        commands += [(robot.FORWARD_SPEED, float(rng.uniform(-0.15, 0.15)))] * int(rng.integers(20, 60))
-        commands += [(0.0, robot.TURN_RATE * float(rng.choice([-1, 1])))] * int(rng.integers(3, 12))
-    return np.array(commands[:ticks])
-
-
-SCRIPT = _script()
+SCRIPT = command_script(300)  # straight runs and in-place turns: every arena gets wall hits
 
 
 @pytest.fixture(scope="module")

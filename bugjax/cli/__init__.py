@@ -40,10 +40,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_gl_backend() -> None:
+    """Import MuJoCo now if ``MUJOCO_GL`` is set: MuJoCo loads that OpenGL backend on import, and
+    an unavailable one (e.g. osmesa without libosmesa) would otherwise crash deep in a command."""
+    import os
+
+    gl = os.environ.get("MUJOCO_GL")
+    if not gl:
+        return
+    try:
+        import mujoco  # noqa: F401
+    except Exception as exc:  # noqa: BLE001 - any backend load failure is the same user problem
+        raise BugjaxError(
+            f"MuJoCo cannot load the OpenGL backend MUJOCO_GL={gl} ({type(exc).__name__}); use "
+            "MUJOCO_GL=egl (GPU or Mesa EGL), install OSMesa (apt-get install libosmesa6) for "
+            "MUJOCO_GL=osmesa, or unset MUJOCO_GL"
+        ) from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _check_gl_backend()
         return int(args.func(args) or 0)
     except (BugjaxError, ArenaError) as exc:
         print(f"bugjax {args.command}: error: {exc}", file=sys.stderr)

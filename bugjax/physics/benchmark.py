@@ -74,17 +74,7 @@ def mjx_rate(batch, episodes: int, commands, min_seconds: float = 1.0) -> dict:
     import jax.numpy as jnp
 
     run = _program(batch, commands)
-    index = jnp.arange(episodes, dtype=jnp.int32)
-    t0 = time.perf_counter()
-    jax.block_until_ready(run(index))
-    first = time.perf_counter() - t0
-    repeats, elapsed = 0, 0.0
-    while elapsed < min_seconds or repeats == 0:
-        t0 = time.perf_counter()
-        poses, total = jax.block_until_ready(run(index))
-        elapsed += time.perf_counter() - t0
-        repeats += 1
-    seconds = elapsed / repeats
+    first, seconds, (poses, _) = _timed(run, jnp.arange(episodes, dtype=jnp.int32), min_seconds)
     if not np.all(np.isfinite(np.asarray(poses))):
         raise RuntimeError("MJX produced a non-finite pose during the benchmark")
     ticks = episodes * len(commands)
@@ -138,21 +128,27 @@ def sense_rate(batch, episodes: int, reads: int = 100, min_seconds: float = 1.0)
 
         return jax.lax.scan(read, jnp.zeros((), data.qpos.dtype), jnp.arange(reads))[0]
 
-    run = jax.jit(jax.vmap(episode))
-    index = jnp.arange(episodes, dtype=jnp.int32)
+    first, seconds, _ = _timed(jax.jit(jax.vmap(episode)), jnp.arange(episodes, dtype=jnp.int32), min_seconds)
+    return {"backend": "mjx-sense", "rays": batch.rays, "batch": episodes, "ticks": reads,
+            "compile_s": round(first - seconds, 3), "seconds": seconds,
+            "ticks_per_s": episodes * reads / seconds, "steps_per_s": 0.0}
+
+
+def _timed(run, index, min_seconds: float):
+    """(first-call seconds incl. compile, mean seconds per later call, last output) of ``run(index)``,
+    repeating until at least ``min_seconds`` of timed calls."""
+    import jax
+
     t0 = time.perf_counter()
-    jax.block_until_ready(run(index))
+    out = jax.block_until_ready(run(index))
     first = time.perf_counter() - t0
     repeats, elapsed = 0, 0.0
     while elapsed < min_seconds or repeats == 0:
         t0 = time.perf_counter()
-        jax.block_until_ready(run(index))
+        out = jax.block_until_ready(run(index))
         elapsed += time.perf_counter() - t0
         repeats += 1
-    seconds = elapsed / repeats
-    return {"backend": "mjx-sense", "rays": batch.rays, "batch": episodes, "ticks": reads,
-            "compile_s": round(first - seconds, 3), "seconds": seconds,
-            "ticks_per_s": episodes * reads / seconds, "steps_per_s": 0.0}
+    return first, elapsed / repeats, out
 
 
 def saturation(rows: list[dict], fraction: float = 0.9) -> int | None:
