@@ -31,12 +31,16 @@ Walls and collider are frictionless (condim 1). The "wall" material is needed an
 rangefinders crash on a model without any material.
 
 Timestep: 0.01 s, 10 substeps per 0.1 s control tick (bugjax.physics.timing documents the
-measurement). max_geom_pairs / max_contact_points bound MJX's contact work (bugjax.physics
+measurement). Solver: at most 4 Newton iterations of 4 line-search steps. The one frictionless
+condim-1 contact converges within that (the wall probe and 64 fig11 episodes x 600 ticks are
+bit-identical to MuJoCo's default 100/50 in the levers table of `bugjax bench parts`), and MJX pays every
+line-search step under vmap whether it converged or not: the limit cuts its physics by ~35 %.
+max_geom_pairs / max_contact_points bound MJX's contact work (bugjax.physics
 overrides them to its number of active wall slots).
 -->
 <mujoco model="footbot">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.01" integrator="implicitfast"/>
+  <option timestep="0.01" integrator="implicitfast" iterations="4" ls_iterations="4"/>
 
   <custom>
     <numeric name="max_geom_pairs" data="8"/>

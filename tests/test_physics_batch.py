@@ -102,6 +102,11 @@ def test_wall_slots_and_capacity_are_checked(arenas):
                                      wall_height=0.5, start=(0.0, 0.0), heading=0.0, seed=None))
     with pytest.raises(BugjaxError, match="active_walls"):
         mb.build([crowded], active_walls=4)
+    # Left to itself, build steps as many nearest walls as the most crowded point can touch ...
+    assert len(mb.build([crowded]).active_ids) == 6
+    assert len(mb.build([crowded, *arenas]).active_ids) == 6
+    # ... and the floor of 4 on generated arenas (no point of them is in reach of more).
+    assert len(mb.build(arenas).active_ids) == 4
     with pytest.raises(BugjaxError, match="ray method"):
         mb.build(arenas[:1], rays="mjx_sensor")
     with pytest.raises(BugjaxError, match="no arenas"):

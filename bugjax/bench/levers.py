@@ -13,7 +13,8 @@ snapshot (``bugjax.bench.parts.snapshot``):
   the lever; how many keep the shipped settings' metrics, and how many bit for bit.
 
 The first lever is the shipped model. Nothing here changes the shipped physics: a lever is
-only measured; taking one is a change of ``models/footbot.xml`` or ``bugjax.physics.model``.
+only measured; taking one is a change of ``models/footbot.xml`` or ``bugjax.physics``. Taken so
+far (measured bit-identical): the solver limits and the fewest exact nearest walls.
 """
 
 from __future__ import annotations
@@ -24,26 +25,32 @@ import numpy as np
 
 from bugjax.bench import host, parts
 
-# (name, build_kwargs, MJCF <option> attributes)
+# (name, build_kwargs, MJCF <option> attributes). The first is the shipped model; the
+# session-1 model (8 walls, MuJoCo's default Newton 100/50) is kept as the reference the shipped
+# one was measured against.
 LEVERS = (
-    ("shipped (8 walls, 10 x 0.01 s, Newton 100/50)", {}, ""),
-    ("4 active walls", {"active_walls": 4}, ""),
+    ("shipped (auto walls, 10 x 0.01 s, Newton 4/4)", {}, ""),
+    ("8 active walls", {"active_walls": 8}, ""),
     ("16 active walls", {"active_walls": 16}, ""),
     ("timestep 0.02 s (5 substeps)", {}, 'timestep="0.02"'),
-    ("solver ls_iterations 8", {}, 'ls_iterations="8"'),
-    ("solver iterations 4, ls_iterations 4", {}, 'iterations="4" ls_iterations="4"'),
-    ("4 active walls + iterations 4, ls_iterations 4", {"active_walls": 4}, 'iterations="4" ls_iterations="4"'),
+    ("solver Newton 100/50 (MuJoCo default)", {}, 'iterations="100" ls_iterations="50"'),
+    ("8 walls + Newton 100/50 (before the levers)", {"active_walls": 8}, 'iterations="100" ls_iterations="50"'),
 )
 
 
 def with_option(xml: str, option: str) -> str:
-    """``xml`` with ``option`` (attributes such as ``ls_iterations="8"``) in its ``<option>``;
-    a ``timestep`` replaces the model's own."""
-    if not option:
-        return xml
-    if option.startswith("timestep="):
-        return re.sub(r'timestep="[^"]*"', option, xml, count=1)
-    return xml.replace("<option ", f"<option {option} ", 1)
+    """``xml`` with the attributes of ``option`` (e.g. ``ls_iterations="8" timestep="0.02"``) set
+    in its ``<option>``, replacing the model's own values of them."""
+    start = xml.index("<option ")
+    end = xml.index(">", start)
+    tag = xml[start:end]
+    for name, value in re.findall(r'(\w+)="([^"]*)"', option):
+        attr = f'{name}="{value}"'
+        if re.search(rf'\b{name}="[^"]*"', tag):
+            tag = re.sub(rf'\b{name}="[^"]*"', attr, tag, count=1)
+        else:
+            tag = tag.replace("<option ", f"<option {attr} ", 1)
+    return xml[:start] + tag + xml[end:]
 
 
 def _probe_arena():

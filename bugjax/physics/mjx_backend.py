@@ -2,7 +2,7 @@
 
 API (all pure; ``model`` is one arena's :class:`ArenaModel`, ``data`` an ``mujoco.mjx.Data``)::
 
-    batch = build(arenas, wall_slots=128, active_walls=8, rays="cast")  # B arenas, host side
+    batch = build(arenas, wall_slots=128, active_walls=None, rays="cast")  # B arenas, host side
     model = select_arena(batch, idx)          # one arena's geometry; idx may be traced (vmap)
     data = reset(model)                       # robot at the arena's start pose, at rest
     pose, ranges = observe(model, data)       # (3,) ground truth (x, y, yaw), (22,) ranges
@@ -33,7 +33,9 @@ half its length) can outrank the short wall the robot is touching (measured on g
 0-19: a touching wall ranks as far down as 9th), silently dropping a contact; stepping all 128
 slots without culling costs a contact row per slot every step. Nearest walls are exact whenever
 no point of the arena is within ``walls.REACH`` (body radius + one tick at top speed + 2 cm) of
-more than ``active_walls`` walls; ``build`` checks that per arena (``walls.check_capacity``).
+more than ``active_walls`` walls; ``build`` picks the fewest such count for the batch (at least 4)
+or checks a given one per arena (``walls.check_capacity``). Each extra candidate costs 6-10 us per
+episode-tick on CPU (``bugjax bench parts --levers``).
 
 Sensing. ``rays="cast"`` (default) reads the 22 rangefinders with the 2-D ray cast of
 ``bugjax.physics.rays`` over all wall slots; ``rays="mjx"`` reads MJX's own rangefinder sensors
@@ -114,16 +116,21 @@ def build(
     arenas: Sequence,
     *,
     wall_slots: int = robot_model.WALL_SLOTS,
-    active_walls: int = robot_model.ACTIVE_WALLS,
+    active_walls: int | None = None,
     rays: str = "cast",
     robot_xml: str | None = None,
 ) -> ArenaModel:
     """Batched :class:`ArenaModel` of ``arenas`` (objects with ``walls`` (N, 4), ``wall_height``,
-    ``start`` (2,), ``heading``, e.g. ``envgen.arena.Arena``); host-side numpy work, no compile."""
+    ``start`` (2,), ``heading``, e.g. ``envgen.arena.Arena``); host-side numpy work, no compile.
+
+    ``active_walls=None`` steps the fewest nearest walls that is exact for every arena of the
+    batch (``walls.active_for``: 4 on all fig11 arenas); a number fixes it (checked per arena)."""
     rays = lookup(RAY_METHODS, rays, "ray method")
     arenas = list(arenas)
     if not arenas:
         raise BugjaxError("no arenas given; pass at least one arena")
+    if active_walls is None:
+        active_walls = min(wallslots.active_for(arenas, wall_slots), wall_slots)
     if not 1 <= active_walls <= wall_slots:
         raise BugjaxError(f"active_walls must be in 1..wall_slots ({wall_slots}), got {active_walls}")
     xml = robot_model.robot_xml() if robot_xml is None else robot_xml

@@ -29,7 +29,6 @@ ROBOT_BODY = "robot"
 WALL_CLASS = "wall"
 PARK_Z = -100.0  # m: z of unused wall slots, far below the floor and out of every ray's reach
 WALL_SLOTS = 128  # default wall slots per arena in a batch
-ACTIVE_WALLS = 8  # default wall slots of the physics model stepped by MJX (nearest walls)
 ACTUATORS = ("forward", "lateral", "yaw")
 
 

@@ -7,7 +7,8 @@ slots are parked far below the floor (``PARK_Z``) where neither the collider nor
 MJX steps a small physics model holding only the ``active`` walls nearest to the robot, refreshed
 every control tick (see ``bugjax.physics.mjx``). That is exact as long as no point of the free space
 lies within :data:`REACH` of more than ``active`` walls: :func:`crowding` bounds that number and
-:func:`check_capacity` refuses arenas that exceed it.
+:func:`check_capacity` refuses arenas that exceed it, and :func:`active_for` picks the count
+for a batch when none is given.
 """
 
 from __future__ import annotations
@@ -84,6 +85,24 @@ def dense_count(walls, reach: float, step: float) -> int:
         d = np.hypot(np.maximum(px, 0.0), np.maximum(py, 0.0)[None, :])
         best = max(best, int((d <= grow).sum(axis=1).max()))
     return best
+
+
+MIN_ACTIVE = 4  # fewest nearest walls ``mjx_backend.build`` picks by itself (one program for most arenas)
+
+
+def needed(walls, reach: float = REACH) -> int:
+    """Most walls within ``reach`` of one point: :func:`crowding`, tightened by
+    :func:`dense_count` where that bound exceeds :data:`MIN_ACTIVE`."""
+    bound = crowding(walls, reach)
+    if bound <= MIN_ACTIVE:
+        return bound
+    return min(bound, dense_count(walls, reach, 0.05))
+
+
+def active_for(arenas, slots: int) -> int:
+    """Nearest walls to step for every arena of ``arenas``: at least :data:`MIN_ACTIVE` (capped by
+    ``slots``), and as many as the most crowded point of any of them can touch at once."""
+    return max([min(MIN_ACTIVE, slots)] + [needed(a.walls) for a in arenas])
 
 
 def check_capacity(walls, active: int, name: str = "arena") -> None:

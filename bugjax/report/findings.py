@@ -154,7 +154,7 @@ def _alg1_more(key):
     def check(best):
         r = _study(best, key, ["alg1", "alg2"])
         d1, d2 = _drop(r, "alg1"), _drop(r, "alg2")
-        return d1 > d2, f"success drop {r.levels[0]:g} -> {r.levels[-1]:g}: Alg1 {100 * d1:.0f} pts, Alg2 {100 * d2:.0f} pts"
+        return d1 > max(d2, 0.0), f"success drop {r.levels[0]:g} -> {r.levels[-1]:g}: Alg1 {100 * d1:.0f} pts, Alg2 {100 * d2:.0f} pts"
 
     return check
 
@@ -180,17 +180,18 @@ def _alg2_variance(best):
 def _com1_more_distance(best):
     r = _study(best, "distance", ["com1", "alg2"])
     d1, d2 = _drop(r, "com1"), _drop(r, "alg2")
-    return d1 > d2, f"success drop {r.levels[0]:g} -> {r.levels[-1]:g} m: Com1 {100 * d1:.0f} pts, Alg2 {100 * d2:.0f} pts"
+    return d1 > max(d2, 0.0), f"success drop {r.levels[0]:g} -> {r.levels[-1]:g} m: Com1 {100 * d1:.0f} pts, Alg2 {100 * d2:.0f} pts"
 
 
 def _alg2_resilient(best):
-    parts, ok = [], True
+    parts, ok, alg1_drops = [], True, False
     for key in ("false_positive", "false_negative"):
         r = _study(best, key, ["alg1", "alg2"])
         d1, d2 = _drop(r, "alg1"), _drop(r, "alg2")
         ok &= d2 <= d1
+        alg1_drops |= d1 > 0
         parts.append(f"{key.replace('_', ' ')}: Alg1 {100 * d1:.0f} pts, Alg2 {100 * d2:.0f} pts")
-    return ok, "success drop: " + "; ".join(parts)
+    return ok and alg1_drops, "success drop: " + "; ".join(parts)
 
 
 def _all_worse(best):
@@ -250,17 +251,17 @@ FINDINGS: list[tuple[str, str, str, str, Callable]] = [
     ("com-40", "6.2", "Com's success rate still drops to 40 % (at sigma = 0.2).",
      "within 10 points of 40 %", _about("odometry", ["com"], 0.2, 0.40)),
     ("fp-alg1-more", "5.3", "Increasing p(FP) affects Alg1 more than Alg2.",
-     "Alg1's success drop over the p(FP) range > Alg2's", _alg1_more("false_positive")),
+     "Alg1 loses success over the p(FP) range, and more than Alg2", _alg1_more("false_positive")),
     ("fn-hardly", "5.3", "Alg1 and Alg2 are hardly affected by p(FN): no significant success difference at 0 and 1.",
      "bootstrap p >= 0.05 between p_FN 0 and 1, both", _fn_hardly),
     ("fn-alg2-variance", "5.3", "Alg2's trajectory-length variance creeps up with p(FN).",
      "Alg2's length std at the top p_FN > at p_FN 0", _alg2_variance),
     ("dist-com1-more", "5.4", "Distance-to-target noise degrades Com1 more than Alg2.",
-     "Com1's success drop over the sigma range > Alg2's", _com1_more_distance),
+     "Com1 loses success over the sigma range, and more than Alg2", _com1_more_distance),
     ("com1-60-at-6", "5.4", "Com1's success drops to around 60 % at sigma = 6 m.",
      "within 10 points of 60 %", _about("distance", ["com1"], 6.0, 0.60)),
     ("alg2-resilient", "6.2", "Alg2 is the most resilient to FP and FN recognition failures; Alg1 noticeably decreases.",
-     "Alg2's success drop <= Alg1's in both recognition studies", _alg2_resilient),
+     "Alg2's success drop <= Alg1's in both recognition studies, and Alg1 loses success in one", _alg2_resilient),
     ("all-worse", "6.2", "All BAs perform worse with more odometry drift, distance noise and recognition failures.",
      "success at the top level < at zero, every algorithm and study", _all_worse),
     ("table-d2", "D.1", "Table D.2: bootstrap similarity of trajectory lengths at sigma 0.",

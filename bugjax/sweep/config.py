@@ -36,8 +36,8 @@ Format (every key optional unless marked; units SI)::
 
 Identical noise points from several grids are kept once, in first-seen order. The config
 hash is the SHA-256 of the canonical JSON of everything that changes episode results (arena
-files by content; not name, description, chunk size or the trajectory subset) and goes into
-every result row.
+files by content, the packaged robot model by content; not name, description, chunk size or the
+trajectory subset) and goes into every result row.
 """
 
 from __future__ import annotations
@@ -140,6 +140,7 @@ class SweepConfig:
             "seeds": list(self.seeds),
             "time_limit": self.time_limit,
             "backend": self.backend,
+            "robot_model_sha256": _robot_model_sha256(),
         }
 
     @property
@@ -161,6 +162,13 @@ class SweepConfig:
         out.update(name=self.name, description=self.description, source=self.source, chunk_size=self.chunk_size,
                    trajectories={"arenas": list(t.arenas), "algorithms": list(t.algorithms), "every": t.every})
         return out
+
+
+def _robot_model_sha256() -> str:
+    """Content hash of the packaged robot MJCF (its physics options included)."""
+    from bugjax.physics.model import robot_xml
+
+    return hashlib.sha256(robot_xml().encode()).hexdigest()[:16]
 
 
 def _digest(obj) -> str:
