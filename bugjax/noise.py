@@ -1,6 +1,7 @@
 """The study's noise models (paper section 5, DESIGN.md section 5) and the per-tick key schedule.
 
-All draws are per 10 Hz control tick and come from the episode's own key:
+All draws are per 10 Hz control tick (the ``paper`` FP model's: per second) and come from the
+episode's own key:
 ``episode_key(arena_seed, episode_seed)`` = ``fold_in(PRNGKey(arena_seed), episode_seed)``, and tick
 ``t`` uses ``fold_in(episode_key, t)`` split into one key per consumer (``tick_keys``), so an
 episode is reproducible from its two seeds alone and does not depend on the batch it ran in.
@@ -10,7 +11,16 @@ episode is reproducible from its two seeds alone and does not depend on the batc
   (the paper's Eq. 2 as written). Heading is exact. At sigma = 0 the estimate equals the truth.
 - Distance to target: ``N(d, sigma)`` each tick, ``d`` from the position estimate.
 - Hit-point recognition: ``p_fp`` and ``p_fn`` are drawn by the controller
-  (``bugjax.control``), which knows when a hit or a wall-following tick happens.
+  (``bugjax.control``, through ``recognition_draws``), which knows when a hit or a
+  wall-following tick happens. False negatives: one draw per obstacle encounter. False
+  positives, by ``fp_model`` (``FP_MODELS``):
+  ``tick`` (DESIGN.md, the default): a fresh draw every 10 Hz control tick; an FP while wall
+  following reverses the direction like a recognised hit point, at most once per obstacle.
+  ``paper`` (section 5.3's reading: "p(FP) = 0.005 ... 1-2 times during the runtime of 300 s"):
+  one draw per second (control ticks 0, 10, 20, ... of the episode, whatever the mode; a draw
+  outside wall following does nothing), so p_fp * 300 FPs are expected in 300 s, and every FP
+  while wall following reverses the direction, not limited to once per obstacle (true
+  recognitions keep that limit).
 """
 
 from __future__ import annotations
@@ -24,6 +34,8 @@ import jax.numpy as jnp
 from bugjax.errors import BugjaxError, lookup
 
 ODOMETRY_MODELS: dict[str, int] = {"heading": 0, "isotropic": 1}
+FP_MODELS: dict[str, int] = {"tick": 0, "paper": 1}
+FP_PERIOD = 10  # control ticks between the paper model's FP draws: one per second at 10 Hz
 
 
 @jax.tree_util.register_dataclass
@@ -33,9 +45,11 @@ class NoiseParams:
 
     odo_sigma   odometry drift, metres per tick (study: 0, 0.05, 0.10, 0.15, 0.20)
     odo_model   ``ODOMETRY_MODELS`` id: 0 along the true heading (study), 1 isotropic
-    p_fp        false-positive hit-point recognition, per wall-following tick (study: 0..0.025)
+    p_fp        false-positive hit-point recognition, per draw (study: 0..0.025)
     p_fn        false-negative recognition, per obstacle encounter (study: 0..1)
     dist_sigma  distance-to-target noise, metres (study: 0..5)
+    fp_model    ``FP_MODELS`` id: 0 a draw every wall-following tick, reversal once per
+                obstacle (DESIGN.md); 1 a draw every second, every FP reverses (paper 5.3)
     """
 
     odo_sigma: jax.Array | float = 0.0
@@ -43,10 +57,11 @@ class NoiseParams:
     p_fp: jax.Array | float = 0.0
     p_fn: jax.Array | float = 0.0
     dist_sigma: jax.Array | float = 0.0
+    fp_model: jax.Array | int = 0
 
 
 def make_noise(
-    odo_sigma=0.0, odo_model="heading", p_fp=0.0, p_fn=0.0, dist_sigma=0.0
+    odo_sigma=0.0, odo_model="heading", p_fp=0.0, p_fn=0.0, dist_sigma=0.0, fp_model="tick"
 ) -> NoiseParams:
     """Validated NoiseParams from Python numbers; bad values raise a one-line BugjaxError."""
     for name, value in (("odometry noise", odo_sigma), ("distance noise", dist_sigma)):
@@ -56,6 +71,7 @@ def make_noise(
         if not (0.0 <= value <= 1.0):
             raise BugjaxError(f"{name} must be a probability in [0, 1] (got {value})")
     model = lookup(ODOMETRY_MODELS, odo_model, "odometry model")
+    fp = lookup(FP_MODELS, fp_model, "false-positive model")
     f32 = jnp.float32
     return NoiseParams(
         odo_sigma=jnp.asarray(odo_sigma, f32),
@@ -63,6 +79,7 @@ def make_noise(
         p_fp=jnp.asarray(p_fp, f32),
         p_fn=jnp.asarray(p_fn, f32),
         dist_sigma=jnp.asarray(dist_sigma, f32),
+        fp_model=jnp.asarray(fp, jnp.int32),
     )
 
 
@@ -95,3 +112,17 @@ def measured_distance(noise: NoiseParams, key, est_xy, target_xy):
     delta = target_xy - est_xy
     d = jnp.sqrt(delta @ delta)
     return d + noise.dist_sigma * jax.random.normal(key, dtype=d.dtype)
+
+
+def recognition_draws(key, tick, p_fn, p_fp, fp_model):
+    """``(false negative, false positive)`` draws (bools) of control tick ``tick`` from ``key``.
+
+    The FN draw counts only where an encounter starts, the FP draw only while wall following
+    (the controller decides). The ``paper`` FP model draws on every ``FP_PERIOD``-th tick only;
+    both models split ``key`` the same way, so the ``tick`` model's draws are unchanged.
+    """
+    k_fn, k_fp = jax.random.split(key)
+    fn = jax.random.uniform(k_fn) < p_fn
+    scheduled = (fp_model != FP_MODELS["paper"]) | (tick % FP_PERIOD == 0)
+    fp = (jax.random.uniform(k_fp) < p_fp) & scheduled
+    return fn, fp

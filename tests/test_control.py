@@ -1,5 +1,6 @@
 """Controller behaviour on synthetic range readings (no physics): wall triangle, hit, wall-following
-steering, leave rules, hit-point memory and reversal, recognition errors, one compiled program."""
+steering, leave rules, hit-point memory and reversal, recognition errors and the two FP models,
+one compiled program."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from bugjax import noise as N
 from bugjax import robot
 from bugjax.control import ALGORITHMS, ControlParams, algorithm_id, hitpoints, init_state, make_obs, step
 from bugjax.control import state as S
@@ -193,6 +195,43 @@ def test_recognition_errors_follow_their_rates():
     new, _ = STEP(params, jax.tree.map(rep, f_st), jax.tree.map(rep, f_obs), keys)
     rate = float(np.mean(np.asarray(new.event) == S.EV_REVERSE_FP))
     assert abs(rate - 0.02) < 0.008  # a fresh FP draw every wall-following tick
+    paper = dataclasses.replace(params, fp_model=N.FP_MODELS["paper"])
+    for tick, expected in ((40, 0.02), (41, 0.0)):  # paper model: a draw on every 10th tick only
+        t_st = jax.tree.map(rep, dataclasses.replace(f_st, tick=jnp.full((1,), tick, jnp.int32)))
+        new, _ = STEP(paper, t_st, jax.tree.map(rep, f_obs), keys)
+        rate = float(np.mean(np.asarray(new.event) == S.EV_REVERSE_FP))
+        assert abs(rate - expected) < 0.008, (tick, rate)
+
+
+def test_paper_fp_model_reverses_on_every_drawn_fp_and_keeps_the_known_limit():
+    ranges = wall_ranges([(-np.pi / 2, 0.4)])
+    follow = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hit_xy=[-5.0, 0.0], d_hit=1.0)
+    here, near_h = obs_at(ranges, (1.0, 0.0), yaw=0.3), obs_at(ranges, (-4.8, 0.0))
+    mem = np.zeros((S.HIT_CAPACITY, 2), np.float32)
+    mem[0] = [1.2, 0.1]
+    cases = [  # p_fp = 1 in every case; (state, obs, reverses under the tick model, under paper)
+        (state("alg1", tick=20, **follow), here, True, True),
+        (state("alg1", reversed=True, tick=20, **follow), here, False, True),   # paper: again
+        (state("alg2", reversed=True, tick=20, **follow), here, False, True),
+        (state("alg1", reversed=True, tick=21, **follow), here, False, False),  # no draw on tick 21
+        (state("alg1", tick=21, **follow), here, True, False),
+        (state("alg1", tick=20, **follow), near_h, False, False),               # at H: never
+        (state("bug2", tick=20, **follow), here, False, False),                 # no memory
+        (state("com1", tick=20, **follow), here, False, False),
+        (state("alg1", reversed=True, tick=21, hits=mem, n_hits=1, **follow), here, False, False),  # known, used
+        (state("alg1", tick=21, hits=mem, n_hits=1, **follow), here, True, True),  # known: reverses
+    ]
+    items = [(st, ob, KEY) for st, ob, *_ in cases]
+    for model, column in (("tick", 2), ("paper", 3)):
+        new, _ = run(items, dataclasses.replace(P, p_fp=1.0, fp_model=N.FP_MODELS[model]))
+        assert [bool(n.mode == S.ROTATE_180) for n in new] == [c[column] for c in cases], model
+        assert all(n.tick == c[0].tick + 1 for n, c in zip(new, cases))  # step counts its ticks
+        assert new[9].event == S.EV_REVERSE_KNOWN and new[9].reversed  # the known limit holds in both
+        assert new[0].event == S.EV_REVERSE_FP and new[0].side == -1 and abs(new[0].yaw_ref - 0.3) < 1e-6
+        # an FP reversal uses up the once-per-obstacle allowance under the tick model only
+        assert bool(new[0].reversed) == (model == "tick")
+        if model == "paper":
+            assert new[1].event == new[2].event == S.EV_REVERSE_FP and new[1].side == -1
 
 
 def test_rotate_to_target_turns_toward_it_and_goes_forward_when_facing():

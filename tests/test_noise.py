@@ -1,4 +1,5 @@
-"""Noise models: exactness at zero, the study's draw statistics, the key schedule, validation."""
+"""Noise models: exactness at zero, the study's draw statistics, the FP models' draw schedules, the
+key schedule, validation."""
 
 from __future__ import annotations
 
@@ -61,6 +62,55 @@ def test_key_schedule_is_reproducible_and_never_reuses_a_key():
     assert len({tuple(k) for k in flat}) == flat.shape[0]  # 500 ticks x 3 consumers, all distinct
 
 
+EPISODES, TICKS = 2000, 3000  # 2000 episodes of 300 s
+
+
+@pytest.fixture(scope="module")
+def fp_draws():
+    """FP and FN draws (EPISODES, TICKS) per model, from the rollout's controller keys."""
+
+    def episode(seed, p_fp, fp_model):
+        key = N.episode_key(5, seed)
+
+        def tick(t):
+            k_ctrl = N.tick_keys(key, t)[2]
+            fn, fp = N.recognition_draws(k_ctrl, t, 0.3, p_fp, fp_model)
+            plain = jax.random.uniform(jax.random.split(k_ctrl)[1]) < p_fp  # the draw before fp_model
+            return fn, fp, plain
+
+        return jax.vmap(tick)(jnp.arange(TICKS))
+
+    draws = jax.jit(jax.vmap(episode, in_axes=(0, None, None)))
+    seeds = jnp.arange(EPISODES)
+    return {m: jax.tree.map(np.asarray, draws(seeds, 0.02, N.FP_MODELS[m])) for m in N.FP_MODELS}
+
+
+def test_paper_fp_model_draws_once_per_second(fp_draws):
+    p = 0.02
+    _, fp, plain = fp_draws["paper"]
+    ticks = np.arange(TICKS)
+    assert not fp[:, ticks % N.FP_PERIOD != 0].any()  # draws on ticks 0, 10, 20, ... only
+    np.testing.assert_array_equal(fp[:, ::N.FP_PERIOD], plain[:, ::N.FP_PERIOD])
+    per_episode = fp.sum(axis=1)  # 300 draws per 300 s episode: p_fp * 300 FPs expected
+    se = np.sqrt(300 * p * (1 - p) / EPISODES)
+    assert abs(per_episode.mean() - p * 300) < 4 * se, (per_episode.mean(), se)
+    assert abs(per_episode.var() / (300 * p * (1 - p)) - 1) < 0.15  # binomial spread
+
+
+def test_tick_fp_model_draws_every_tick_as_before(fp_draws):
+    fn, fp, plain = fp_draws["tick"]
+    np.testing.assert_array_equal(fp, plain)  # the draw is unchanged, bit for bit
+    np.testing.assert_array_equal(fn, fp_draws["paper"][0])  # FN draws do not depend on the FP model
+    assert abs(fp.sum(axis=1).mean() / (0.02 * TICKS) - 1) < 0.02
+    assert abs(fn.mean() - 0.3) < 0.002
+
+
+def test_make_noise_fp_model_ids():
+    assert int(N.make_noise().fp_model) == N.FP_MODELS["tick"] == 0
+    assert int(N.make_noise(fp_model="paper").fp_model) == N.FP_MODELS["paper"]
+    assert N.NoiseParams().fp_model == 0  # the default, for NoiseParams built by hand
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [
@@ -69,6 +119,7 @@ def test_key_schedule_is_reproducible_and_never_reuses_a_key():
         (dict(p_fp=1.5), "false-positive"),
         (dict(p_fn=-0.2), "false-negative"),
         (dict(odo_model="gauss"), "unknown odometry model"),
+        (dict(fp_model="papr"), "unknown false-positive model 'papr' \\(did you mean 'paper'\\?\\); known: paper, tick"),
     ],
 )
 def test_bad_noise_values_are_one_line_errors(kwargs, match):

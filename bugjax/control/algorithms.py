@@ -14,7 +14,9 @@ one compiled program runs any mix of algorithms side by side. Modes (``bugjax.co
     bug2  on the M-line, closer than d(H, T), at least ``leave_min_dist`` (box) from H
     alg1  bug2 + hit-point memory;  alg2  com1 + hit-point memory
   Alg1/Alg2 turn 180 degrees and reverse the direction when they meet a stored hit point away
-  from H (or on a false positive), at most once per obstacle. A leave stores H in the memory.
+  from H (or on a false positive), at most once per obstacle; under the ``paper`` FP model
+  (``bugjax.noise.FP_MODELS``) every false positive reverses, and neither is limited by nor
+  uses up that once-per-obstacle allowance. A leave stores H in the memory.
 - ROTATE_TO_TARGET: turn in place toward the target until ``|bearing| < bearing_tol``; after a
   leave at an outer corner with the target on the wall side, go around the corner instead
   (straight, then the wide arc; study code). An obstacle seen while turning resumes wall
@@ -22,7 +24,8 @@ one compiled program runs any mix of algorithms side by side. Modes (``bugjax.co
 - ROTATE_180: the reversal turn, away from the old wall, until turned ``reverse_angle``.
 
 Initial mode is ROTATE_TO_TARGET (study code; the pseudo-code's "forward" would drive off along
-the start heading), except for ``wf``, which starts FORWARD and never uses the target. Random draws (hit-point recognition errors) use ``key`` only.
+the start heading), except for ``wf``, which starts FORWARD and never uses the target. Random draws (hit-point recognition errors,
+``bugjax.noise.recognition_draws``) use ``key`` only; ``state.tick`` counts the steps.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ from bugjax.control import state as S
 from bugjax.control.obs import Obs, features, wrap
 from bugjax.control.params import ControlParams
 from bugjax.errors import lookup
+from bugjax.noise import FP_MODELS, recognition_draws
 
 ALGORITHMS: dict[str, int] = {"wf": S.WF_ALGORITHM, "com": 1, "com1": 2, "bug2": 3, "alg1": 4, "alg2": 5}
 ALGORITHM_NAMES = tuple(ALGORITHMS)  # id -> name
@@ -70,9 +74,8 @@ def _record_hit(st: S.ControlState, obs: Obs, fn_draw, memory, params: ControlPa
 
 def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.ControlState:
     """Bug-level mode change for this tick (wall-following sub-modes are not touched here)."""
-    k_fn, k_fp = jax.random.split(key)
-    fn_draw = jax.random.uniform(k_fn) < params.p_fn
-    fp_draw = jax.random.uniform(k_fp) < params.p_fp
+    fn_draw, fp_draw = recognition_draws(key, st.tick, params.p_fn, params.p_fp, params.fp_model)
+    paper_fp = params.fp_model == FP_MODELS["paper"]
     alg = st.algorithm
     rule = jnp.asarray(_LEAVE_RULE, jnp.int32)[alg]
     memory = jnp.asarray(_MEMORY)[alg]
@@ -98,7 +101,11 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
         False,
     )
     known = hitpoints.matches(st.hits, st.n_hits, obs.xy, params.match_box) & ~st.fn
-    reverse = memory & ~st.reversed & away_h & (known | fp_draw) & ~leave
+    # A true recognition reverses once per obstacle; an FP too (tick model), or every time (paper).
+    by_known = ~st.reversed & known
+    by_fp = fp_draw & (paper_fp | ~st.reversed)
+    reverse = memory & away_h & (by_known | by_fp) & ~leave
+    counted = reverse & (by_known | ~paper_fp)  # paper-model FP reversals leave ``reversed`` alone
     hits, n_hits, overflow = hitpoints.append(st.hits, st.n_hits, st.overflow, st.hit_xy, leave)
     wall_side_target = (st.side * obs.bearing) < 0
     from_wall = dataclasses.replace(
@@ -111,10 +118,10 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key) -> S.Co
         leave_xy=jnp.where(leave, obs.xy, st.leave_xy),
         arc=jnp.where(leave, f.f_lost & wall_side_target, st.arc),
         side=jnp.where(reverse, -st.side, st.side),
-        reversed=st.reversed | reverse,
+        reversed=st.reversed | counted,
         yaw_ref=jnp.where(reverse, obs.yaw, st.yaw_ref),
         event=jnp.select(
-            [leave & (rule == MLINE), leave, reverse & known, reverse],
+            [leave & (rule == MLINE), leave, reverse & by_known, reverse],
             [S.EV_LEAVE_MLINE, S.EV_LEAVE_FREE, S.EV_REVERSE_KNOWN, S.EV_REVERSE_FP],
             S.EV_NONE,
         ).astype(jnp.int32),
@@ -196,5 +203,5 @@ def step(params: ControlParams, state: S.ControlState, obs: Obs, key):
     st = jax.tree.map(lambda a, b: jnp.where(st.mode == S.WALL_FOLLOWING, a, b), wf, st)
     st = dataclasses.replace(st, corner=wall_following.track_corner(st, f, obs.yaw))
     v, w = jax.lax.switch(st.mode, _ACTIONS, params, st, obs, f)
-    st = dataclasses.replace(st, prev_yaw=obs.yaw, prev_v=v)
+    st = dataclasses.replace(st, prev_yaw=obs.yaw, prev_v=v, tick=state.tick + 1)
     return st, jnp.stack([v, w])

@@ -1,7 +1,8 @@
 """Controller tunables as one PyTree, so every number can be swept with ``vmap``.
 
 Defaults are the study code's (DESIGN.md section 4) where it had them; the rest are ours and say
-so. Every field is a float leaf (a scalar per episode, or a batch axis when swept).
+so. Every field is a float leaf (a scalar per episode, or a batch axis when swept), except the
+int model id ``fp_model``; ``batched`` broadcasts them to a batch keeping those dtypes.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import dataclasses
 import math
 
 import jax
+import numpy as np
 
 from bugjax import robot
 
@@ -49,9 +51,11 @@ class ControlParams:
                      (ours: stops a leave/hit ping-pong at one spot)
       reverse_angle  a 180-degree reversal ends after turning this much (3.04 rad, study)
     Recognition noise (paper section 5.3, set per episode by the rollout from ``NoiseParams``):
-      p_fp           false-positive recognition of a stored hit point, fresh draw per
-                     wall-following tick
+      p_fp           false-positive recognition of a stored hit point, per draw
       p_fn           false-negative recognition, one draw per obstacle encounter
+      fp_model       ``bugjax.noise.FP_MODELS`` id (int): 0 ``tick``, a draw every wall-following
+                     tick and at most one reversal per obstacle (DESIGN.md); 1 ``paper``, a draw
+                     every 10th tick (once per second) and every FP reverses (paper section 5.3)
     """
 
     d_ref: float = 0.4
@@ -75,6 +79,20 @@ class ControlParams:
     reverse_angle: float = 3.04
     p_fp: float = 0.0
     p_fn: float = 0.0
+    fp_model: int = 0
+
+
+INT_FIELDS = ("fp_model",)
+
+
+def batched(params: ControlParams, b: int, xp=np) -> ControlParams:
+    """``params`` with every leaf broadcast to shape (b,) (``xp`` numpy or jax.numpy): float32
+    leaves, int32 for ``INT_FIELDS``, so a batch keeps the model ids integer."""
+    def leaf(name):
+        dtype = xp.int32 if name in INT_FIELDS else xp.float32
+        return xp.broadcast_to(xp.asarray(getattr(params, name), dtype), (b,))
+
+    return ControlParams(**{f.name: leaf(f.name) for f in dataclasses.fields(ControlParams)})
 
 
 def default_params() -> ControlParams:

@@ -84,6 +84,8 @@ class ControlState:
     target_xy   (2,) float32  target position (known at t = 0)
     mline_prev  () float32  signed distance to the M-line at the previous tick
     event       () int32    EV_* code of this tick's mode change (EV_NONE if none)
+    tick        () int32    control ticks stepped so far (0 at the first tick): the clock of
+                            the ``paper`` FP model's once-per-second draws
     """
 
     algorithm: jax.Array
@@ -108,6 +110,7 @@ class ControlState:
     target_xy: jax.Array
     mline_prev: jax.Array
     event: jax.Array
+    tick: jax.Array
 
 
 def mline_signed(start_xy, target_xy, xy):
@@ -158,4 +161,5 @@ def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPAC
         target_xy=target,
         mline_prev=mline_signed(start, target, start),
         event=jnp.asarray(EV_NONE, jnp.int32),
+        tick=jnp.asarray(0, jnp.int32),
     )

@@ -87,8 +87,8 @@ def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAP
 
 
 def with_recognition(cparams: ControlParams, noise: N.NoiseParams) -> ControlParams:
-    """Controller params carrying the episode's hit-point recognition error rates."""
-    return dataclasses.replace(cparams, p_fp=noise.p_fp, p_fn=noise.p_fn)
+    """Controller params carrying the episode's hit-point recognition error rates and FP model."""
+    return dataclasses.replace(cparams, p_fp=noise.p_fp, p_fn=noise.p_fn, fp_model=noise.fp_model)
 
 
 def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap):

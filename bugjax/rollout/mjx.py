@@ -28,6 +28,7 @@ import numpy as np
 from bugjax import metrics as M
 from bugjax import noise as N
 from bugjax.control import ControlParams
+from bugjax.control.params import batched
 from bugjax.control import state as S
 from bugjax.physics import mjx_backend as P
 from bugjax.rollout import core
@@ -116,7 +117,7 @@ def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = Fals
         b = arena_idx.shape[0]
         side = jnp.ones(b, jnp.int32) if side is None else jnp.asarray(side, jnp.int32)
         cparams = ControlParams() if cparams is None else cparams
-        cparams = jax.tree.map(lambda x: jnp.broadcast_to(jnp.asarray(x, jnp.float32), (b,)), cparams)
+        cparams = batched(cparams, b, jnp)
         noise = broadcast_noise(noise, b)
         final, records = batched(
             arena_idx, jnp.asarray(algorithm, jnp.int32), noise,
@@ -129,7 +130,7 @@ def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = Fals
 
 
 def broadcast_noise(noise: N.NoiseParams, b: int) -> N.NoiseParams:
-    """``noise`` with every leaf broadcast to (b,) and cast to its dtype (odo_model int32)."""
+    """``noise`` with every leaf broadcast to (b,) and cast to its dtype (model ids int32)."""
     f = lambda x, dt: jnp.broadcast_to(jnp.asarray(x, dt), (b,))  # noqa: E731
     return N.NoiseParams(
         odo_sigma=f(noise.odo_sigma, jnp.float32),
@@ -137,4 +138,5 @@ def broadcast_noise(noise: N.NoiseParams, b: int) -> N.NoiseParams:
         p_fp=f(noise.p_fp, jnp.float32),
         p_fn=f(noise.p_fn, jnp.float32),
         dist_sigma=f(noise.dist_sigma, jnp.float32),
+        fp_model=f(noise.fp_model, jnp.int32),
     )
