@@ -74,6 +74,37 @@ def test_hash_tracks_results_not_cosmetics(tmp_path):
     assert _parse(text, base=tmp_path).hash != h1  # arena files count by content
 
 
+def test_fp_model_in_noise_grids_and_points():
+    c = _parse(BASE + """
+        [noise]
+        p_fp = [0.0, 0.01]
+        fp_model = "paper"
+        [[noise.grid]]
+        p_fp = [0.01]
+        fp_model = ["tick", "paper"]
+        [[noise.points]]
+        p_fp = 0.02
+        fp_model = "paper"
+    """)
+    assert [(p.p_fp, p.fp_model) for p in c.noise] == [(0.0, "paper"), (0.01, "paper"), (0.01, "tick"), (0.02, "paper")]
+    assert [p.fp_model for p in _parse(BASE + "[noise]\np_fp = 0.01\n").noise] == ["tick"]
+    paper = config.load("fig13_fp_paper")
+    assert paper.algorithms == ("alg1", "alg2") and paper.n_episodes == 100 * 2 * 6
+    assert [(p.p_fp, p.p_fn, p.fp_model) for p in paper.noise] == [
+        (fp, 0.0, "paper") for fp in (0.0, 0.005, 0.01, 0.015, 0.02, 0.025)]
+
+
+def test_hash_is_unchanged_without_fp_model_and_changes_with_paper():
+    # the hashed noise points of configs without fp_model are those from before it existed
+    grid = BASE + "[noise]\np_fp = [0.0, 0.01]\n"
+    plain = _parse(grid)
+    assert plain.canonical()["noise"] == [
+        {"odometry_sigma": 0.0, "odometry_model": "heading", "p_fp": fp, "p_fn": 0.0, "distance_sigma": 0.0}
+        for fp in (0.0, 0.01)]
+    assert _parse(grid + 'fp_model = "tick"\n').hash == plain.hash
+    assert _parse(grid + 'fp_model = "paper"\n').hash != plain.hash
+
+
 @pytest.mark.parametrize(
     "text, message",
     [
@@ -84,6 +115,12 @@ def test_hash_tracks_results_not_cosmetics(tmp_path):
         (BASE + "[[noise.grid]]\np_fpp = [0.1]\n", "noise.grid[0]: unknown key 'p_fpp' (did you mean 'p_fp'?)"),
         (BASE + "[[noise.points]]\np_fp = [0.1, 0.2]\n", "noise.points[0].p_fp: a point takes one value"),
         (BASE + '[noise]\nodometry_model = "isotropc"\n', "unknown odometry model 'isotropc' (did you mean 'isotropic'?)"),
+        (BASE + '[noise]\nfp_model = "papr"\n',
+         "noise.fp_model: unknown false-positive model 'papr' (did you mean 'paper'?); known: paper, tick"),
+        (BASE + '[[noise.grid]]\nfp_model = ["tick", "tik"]\n', "noise.grid[0].fp_model: unknown false-positive model 'tik'"),
+        (BASE + '[[noise.points]]\nfp_model = ["tick", "paper"]\n', "noise.points[0].fp_model: a point takes one model"),
+        (BASE + "[noise]\nfp_model = 1\n", "noise.fp_model[0]: must be a false-positive model name, got 1"),
+        (BASE + '[noise]\nfp_models = "paper"\n', "noise: unknown key 'fp_models' (did you mean 'fp_model'?)"),
         (BASE + "[episodes]\nseeds = { start = -1, count = 3 }\n", "episodes.seeds.start: must be in [0, 2147483647], got -1"),
         (BASE + "[episodes]\nseeds = { start = 0, count = 0 }\n", "episodes.seeds.count: must be in [1,"),
         (BASE + "[episodes]\nseeds = [1, 2, 1]\n", "episodes.seeds: seed 1 is listed twice"),

@@ -101,13 +101,30 @@ def test_metrics_equal_the_single_episode_runner(tiny):
     df = _episodes(root / "full")
     for _, row in df.iterrows():
         noise = make_noise(row["odometry_sigma"], row["odometry_model"], row["p_fp"], row["p_fn"],
-                           row["distance_sigma"])
+                           row["distance_sigma"], row["fp_model"])
         ref = run_episode(arenas.arena(config, row["arena_index"]), row["algorithm"], noise=noise,
                           episode_seed=int(row["seed"]), ticks=config.ticks).summary
         for key in ("success", "hit_count", "collision_count", "ticks", "unstable"):
             assert row[key] == ref[key], (row["episode"], key)
         assert row["path_length"] == pytest.approx(ref["path_length"], rel=1e-3), row["episode"]
         assert row["final_distance"] == pytest.approx(ref["final_distance"], abs=1e-2), row["episode"]
+
+
+def test_fp_model_flows_into_the_noise_params_and_the_rows(tiny):
+    from bugjax.noise import FP_MODELS
+    from bugjax.sweep import plan as P
+
+    config, root, _ = tiny
+    assert (_episodes(root / "full")["fp_model"] == "tick").all()
+    mixed = C.parse(tomllib.loads(TINY + '[[noise.points]]\np_fp = 0.05\nfp_model = "paper"\n'), source="m.toml")
+    plan = P.flatten(mixed)
+    noise = engine._noise_params(mixed, plan.noise)
+    rows = P.labels(mixed, plan, np.arange(len(plan)))
+    expected = np.array([mixed.noise[n].fp_model for n in plan.noise])
+    assert set(expected) == {"tick", "paper"}
+    np.testing.assert_array_equal(rows["fp_model"], expected)
+    np.testing.assert_array_equal(noise.fp_model, [FP_MODELS[m] for m in expected])
+    assert noise.fp_model.dtype == np.int32
 
 
 def test_resume_after_interruption_gives_the_same_parquet(tiny):

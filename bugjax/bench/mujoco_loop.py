@@ -32,7 +32,8 @@ def loop_rows(config, ticks: int, episode: int = 0) -> list[dict]:
     plan = P.flatten(config).take(np.array([episode]))
     arena = arena_io.arena(config, int(plan.arena[0]))
     point = config.noise[int(plan.noise[0])]
-    noise = N.make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma)
+    noise = N.make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
+                         point.fp_model)
     sim = Episode.from_arena(arena)
     walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
     es = core.begin(ALGORITHMS[config.algorithms[int(plan.algorithm[0])]], np.asarray(arena.start, np.float32),

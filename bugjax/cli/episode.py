@@ -24,7 +24,10 @@ def register(sub):
                    help="odometry drift, m per tick (study: 0..0.2)")
     p.add_argument("--odometry-model", default="heading", metavar="MODEL",
                    help="heading (study: along the true heading; default) or isotropic")
-    p.add_argument("--fp", type=float, default=0.0, metavar="P", help="false-positive rate per wall-following tick")
+    p.add_argument("--fp", type=float, default=0.0, metavar="P", help="false-positive rate per draw (see --fp-model)")
+    p.add_argument("--fp-model", default="tick", metavar="MODEL",
+                   help="tick (a draw every wall-following tick, one reversal per obstacle; default) or paper "
+                        "(a draw every second, every FP reverses)")
     p.add_argument("--fn", type=float, default=0.0, metavar="P", help="false-negative rate per obstacle encounter")
     p.add_argument("--distance-noise", type=float, default=0.0, metavar="SIGMA",
                    help="distance-to-target noise, m")
@@ -78,7 +81,8 @@ def run(args) -> int:
         raise BugjaxError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
     if args.episode_seed < 0:
         raise BugjaxError(f"--episode-seed must be >= 0, got {args.episode_seed}")
-    noise = N.make_noise(args.odometry_noise, args.odometry_model, args.fp, args.fn, args.distance_noise)
+    noise = N.make_noise(args.odometry_noise, args.odometry_model, args.fp, args.fn, args.distance_noise,
+                         args.fp_model)
     out = Path(args.out)
     E.check_target(out, args.force)
     if args.video is not None and Path(args.video).exists() and not args.force:
@@ -104,7 +108,7 @@ def run(args) -> int:
         arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
         episode_seed=args.episode_seed, time_limit=args.time_limit, side=args.side,
         noise=dict(odometry_sigma=args.odometry_noise, odometry_model=args.odometry_model,
-                   p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise),
+                   p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise, fp_model=args.fp_model),
     )
     E.write_outputs(out, arena, outcome, config, video=args.video, force=args.force)
     s = outcome.summary

@@ -17,11 +17,13 @@ Format (every key optional unless marked; units SI)::
     [noise]                                 # each axis a number or a list; the axes form a grid
     odometry_sigma = [0.0, 0.05, 0.1]       # m per tick, >= 0
     odometry_model = "heading"              # or "isotropic", or a list of both
-    p_fp = 0.0                              # per tick while wall following, in [0, 1]
+    p_fp = 0.0                              # per draw while wall following, in [0, 1]
+    fp_model = "tick"                       # FP draw every tick, one reversal per obstacle (DESIGN);
+                                            #   "paper": a draw per second, every FP reverses
     p_fn = 0.0                              # per obstacle encounter, in [0, 1]
     distance_sigma = 0.0                    # m, >= 0
     [[noise.grid]]                          # more grids: the sweep is the union of all grids
-    p_fp = [0.0, 0.005]                     #   (axes not named are 0, model "heading")
+    p_fp = [0.0, 0.005]                     #   (axes not named are 0, models "heading", "tick")
     [[noise.points]]                        # explicit combinations (one value per axis)
     odometry_sigma = 0.1
     p_fn = 0.2
@@ -37,7 +39,9 @@ Format (every key optional unless marked; units SI)::
 Identical noise points from several grids are kept once, in first-seen order. The config
 hash is the SHA-256 of the canonical JSON of everything that changes episode results (arena
 files by content, the packaged robot model by content; not name, description, chunk size or the
-trajectory subset) and goes into every result row.
+trajectory subset) and goes into every result row. A noise point's ``fp_model`` enters the
+hashed form only when it is not the default ``"tick"``, so configs written before the FP models
+existed keep their hash (and their results).
 """
 
 from __future__ import annotations
@@ -55,14 +59,16 @@ BACKENDS = ("mjx", "mujoco")
 NOISE_AXES = ("odometry_sigma", "p_fp", "p_fn", "distance_sigma")
 PROBABILITY_AXES = ("p_fp", "p_fn")
 DEFAULT_ODOMETRY_MODEL = "heading"
+DEFAULT_FP_MODEL = "tick"
 SEED_MAX = 2**31 - 1
 MAX_EPISODES = 50_000_000
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
         "episodes", "trajectories")
 _ARENAS = ("seeds", "files", "spec")
-_NOISE = (*NOISE_AXES, "odometry_model", "grid", "points")
-_GRID = (*NOISE_AXES, "odometry_model")
+_MODELS = ("odometry_model", "fp_model")
+_NOISE = (*NOISE_AXES, *_MODELS, "grid", "points")
+_GRID = (*NOISE_AXES, *_MODELS)
 _EPISODES = ("seeds",)
 _TRAJECTORIES = ("arenas", "algorithms", "every")
 
@@ -76,6 +82,14 @@ class NoisePoint:
     p_fp: float = 0.0
     p_fn: float = 0.0
     distance_sigma: float = 0.0
+    fp_model: str = DEFAULT_FP_MODEL
+
+    def canonical(self) -> dict:
+        """The hashed form: every field, ``fp_model`` only where it is not the default."""
+        out = dict(vars(self))
+        if self.fp_model == DEFAULT_FP_MODEL:
+            del out["fp_model"]
+        return out
 
 
 @dataclass(frozen=True)
@@ -136,7 +150,7 @@ class SweepConfig:
             "algorithms": list(self.algorithms),
             "arenas": [{"seed": a.seed} if a.file == "" else {"file_sha256": a.file_sha256} for a in self.arenas],
             "spec": {k: v for k, v in self.spec},
-            "noise": [vars(p) for p in self.noise],
+            "noise": [p.canonical() for p in self.noise],
             "seeds": list(self.seeds),
             "time_limit": self.time_limit,
             "backend": self.backend,
@@ -250,16 +264,19 @@ def _algorithms(value, where: str) -> tuple[str, ...]:
     return tuple(names)
 
 
-def _odometry_models(value, where: str) -> list[str]:
-    from bugjax.noise import ODOMETRY_MODELS
+def _models(value, where: str, key: str) -> list[str]:
+    """The model names of ``key`` (``odometry_model`` or ``fp_model``), validated against their registry."""
     from bugjax.errors import lookup
+    from bugjax.noise import FP_MODELS, ODOMETRY_MODELS
 
+    registry, what, article = {"odometry_model": (ODOMETRY_MODELS, "odometry model", "an"),
+                               "fp_model": (FP_MODELS, "false-positive model", "a")}[key]
     out = []
     for i, m in enumerate(_list(value, where)):
         if not isinstance(m, str):
-            _fail(f"{where}[{i}]", f"must be an odometry model name, got {m!r}")
+            _fail(f"{where}[{i}]", f"must be {article} {what} name, got {m!r}")
         try:
-            lookup(ODOMETRY_MODELS, m, "odometry model")
+            lookup(registry, m, what)
         except BugjaxError as exc:
             _fail(where, str(exc))
         out.append(m)
@@ -282,17 +299,20 @@ def _axis(table: dict, axis: str, where: str, as_list: bool) -> list[float]:
 def _grid(table: dict, where: str, as_list: bool = True) -> list[NoisePoint]:
     _keys(table, _GRID, where)
     axes = {a: _axis(table, a, where, as_list) for a in NOISE_AXES}
-    raw = table.get("odometry_model", DEFAULT_ODOMETRY_MODEL)
-    if not as_list and isinstance(raw, list):
-        _fail(f"{where}.odometry_model", "a point takes one model; use [[noise.grid]] for lists")
-    models = _odometry_models(raw, f"{where}.odometry_model")
+    models = {}
+    for key, default in (("odometry_model", DEFAULT_ODOMETRY_MODEL), ("fp_model", DEFAULT_FP_MODEL)):
+        raw = table.get(key, default)
+        if not as_list and isinstance(raw, list):
+            _fail(f"{where}.{key}", "a point takes one model; use [[noise.grid]] for lists")
+        models[key] = _models(raw, f"{where}.{key}", key)
     points = []
-    for model in models:
-        for o in axes["odometry_sigma"]:
-            for fp in axes["p_fp"]:
-                for fn in axes["p_fn"]:
-                    for d in axes["distance_sigma"]:
-                        points.append(NoisePoint(o, model, fp, fn, d))
+    for fp_model in models["fp_model"]:
+        for model in models["odometry_model"]:
+            for o in axes["odometry_sigma"]:
+                for fp in axes["p_fp"]:
+                    for fn in axes["p_fn"]:
+                        for d in axes["distance_sigma"]:
+                            points.append(NoisePoint(o, model, fp, fn, d, fp_model))
     return points
 
 

@@ -65,7 +65,7 @@ def manifest(config: SweepConfig) -> dict:
 
 def _noise_params(config: SweepConfig, noise_idx: np.ndarray):
     """``bugjax.noise.NoiseParams`` with (B,) host leaves for the episodes' noise points."""
-    from bugjax.noise import ODOMETRY_MODELS, NoiseParams
+    from bugjax.noise import FP_MODELS, ODOMETRY_MODELS, NoiseParams
 
     pts = config.noise
     column = lambda values, dtype: np.asarray(values, dtype)[noise_idx]  # noqa: E731
@@ -75,6 +75,7 @@ def _noise_params(config: SweepConfig, noise_idx: np.ndarray):
         p_fp=column([p.p_fp for p in pts], np.float32),
         p_fn=column([p.p_fn for p in pts], np.float32),
         dist_sigma=column([p.distance_sigma for p in pts], np.float32),
+        fp_model=column([FP_MODELS[p.fp_model] for p in pts], np.int32),
     )
 
 
@@ -111,6 +112,7 @@ class MjxBackend:
         """The program's arguments for ``plan``, padded to ``size`` and placed on the mesh."""
         import jax
 
+        from bugjax.control.params import batched
         from bugjax.sweep import shard
 
         p = plan.take(shard.pad(np.arange(len(plan)), self.size))
@@ -121,7 +123,7 @@ class MjxBackend:
             _noise_params(self.config, p.noise),
             p.seed.astype(np.int32),
             np.ones(b, np.int32),  # s_WF = +1: wall on the right, as the study
-            jax.tree.map(lambda x: np.full((b,), x, np.float32), self.cparams),
+            batched(self.cparams, b),
         )
         return shard.put(args, self.sharding)
 
@@ -158,7 +160,8 @@ def _episode_task(task):
     from bugjax.rollout import run_episode
 
     arena = arena_io._arena(ref, spec)
-    noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma)
+    noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
+                       point.fp_model)
     result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks)
     return result.summary, (result.records if keep_records else None)
 

@@ -74,6 +74,7 @@ def labels(config: SweepConfig, plan: Plan, episodes: np.ndarray) -> dict[str, n
         "arena_file": files[p.arena],
         "algorithm": np.array(config.algorithms, dtype=object)[p.algorithm],
         "odometry_model": np.array([x.odometry_model for x in noise], dtype=object)[p.noise],
+        "fp_model": np.array([x.fp_model for x in noise], dtype=object)[p.noise],
         "odometry_sigma": np.array([x.odometry_sigma for x in noise])[p.noise],
         "p_fp": np.array([x.p_fp for x in noise])[p.noise],
         "p_fn": np.array([x.p_fn for x in noise])[p.noise],

@@ -29,6 +29,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from bugjax.errors import BugjaxError
+from bugjax.sweep.config import DEFAULT_FP_MODEL
 
 FORMAT = 1
 MANIFEST = "manifest.json"
@@ -62,6 +63,7 @@ SCHEMA = pa.schema(
         ("arena_file", pa.string()),  # "" for generated arenas
         ("algorithm", pa.string()),
         ("odometry_model", pa.string()),
+        ("fp_model", pa.string()),  # absent from tables written before it existed: read as "tick"
         *[(c, pa.float64()) for c in NOISE_COLUMNS],
         ("seed", pa.int64()),  # episode seed
         *METRIC_COLUMNS,
@@ -219,9 +221,14 @@ def write_trajectories(root: Path, columns: dict[str, np.ndarray], info: dict) -
 
 
 def read_episodes(root: Path):
-    """All episode rows of the sweep in ``root`` as a pandas DataFrame, ordered by episode."""
+    """All episode rows of the sweep in ``root`` as a pandas DataFrame, ordered by episode.
+
+    Chunks written before a column existed read it as null; ``fp_model`` then becomes its
+    default ``"tick"``, the only model there was.
+    """
     folder = Path(root) / EPISODES
     if not folder.is_dir() or not any(folder.glob("part-*.parquet")):
         raise BugjaxError(f"{root}: no episode results yet; run `bugjax sweep CONFIG --out {root}`")
-    table = pq.read_table(folder, schema=SCHEMA)
-    return table.to_pandas().sort_values("episode", kind="stable").reset_index(drop=True)
+    df = pq.read_table(folder, schema=SCHEMA).to_pandas()
+    df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
+    return df.sort_values("episode", kind="stable").reset_index(drop=True)
