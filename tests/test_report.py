@@ -4,6 +4,8 @@ import json
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 from scipy.stats import norm
 
@@ -38,13 +40,14 @@ def _spread(rng, sd, n):
     return rng.permutation(norm.ppf((np.arange(n) + 0.5) / n) * sd)
 
 
-def _rows(name, chash, algorithm, noise, success, length, arenas):
+def _rows(name, chash, algorithm, noise, success, length, arenas, fp_model="tick"):
     n = len(success)
     zeros = np.zeros(n)
     cols = {
         "config_hash": [chash] * n, "package_version": ["test"] * n, "sweep": [name] * n, "backend": ["mjx"] * n,
         "arena_index": arenas, "arena_seed": arenas.astype(np.int64), "arena_file": [""] * n,
-        "algorithm": [algorithm] * n, "odometry_model": ["heading"] * n, "seed": np.zeros(n, np.int64),
+        "algorithm": [algorithm] * n, "odometry_model": ["heading"] * n, "fp_model": [fp_model] * n,
+        "seed": np.zeros(n, np.int64),
         "success": success, "time_to_goal": np.where(success, 100.0, np.nan), "path_length": length * 12.0,
         "optimal_length": np.full(n, 12.0), "normalised_length": length, "hit_count": np.full(n, 3),
         "collision_count": np.zeros(n, int), "final_distance": np.where(success, 0.9, 5.0),
@@ -55,7 +58,14 @@ def _rows(name, chash, algorithm, noise, success, length, arenas):
     return pd.DataFrame(cols)
 
 
-def _write_sweep(root, name, frames):
+def _write_old_chunk(root, index, columns, info):
+    """A chunk as written before the fp_model column existed (the schema without it)."""
+    schema = pa.schema([f for f in storage.SCHEMA if f.name != "fp_model"]).with_metadata(info)
+    table = pa.Table.from_arrays([pa.array(columns[f.name], type=f.type) for f in schema], schema=schema)
+    pq.write_table(table, storage.chunk_path(root, index))
+
+
+def _write_sweep(root, name, frames, old_schema=False):
     df = pd.concat(frames, ignore_index=True)
     df["episode"] = np.arange(len(df))
     chash = df["config_hash"].iloc[0]
@@ -64,8 +74,8 @@ def _write_sweep(root, name, frames):
     for c, start in enumerate(range(0, len(df), 1000)):
         part = df.iloc[start : start + 1000].copy()
         part["chunk"] = c
-        storage.write_chunk(root, c, {k: part[k].to_numpy() for k in part}, {"config_hash": chash, "wall_s": 1.5,
-                                                                            "device": "cpu test"})
+        write = _write_old_chunk if old_schema else storage.write_chunk
+        write(root, c, {k: part[k].to_numpy() for k in part}, {"config_hash": chash, "wall_s": "1.5", "device": "cpu test"})
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +99,18 @@ def sweeps(tmp_path_factory):
             spread = 0.3 + 0.4 * lv * (a == "alg2")
             frames.append(_rows("fig13", "hash13", a, {"p_fn": lv}, _outcomes(rng, fp[a][0], 100),
                                 rng.lognormal(1, spread, 100), arenas))
-    _write_sweep(root / "fig13", "fig13", frames)
+    _write_sweep(root / "fig13", "fig13", frames, old_schema=True)  # a table from before fp_model
+
+    frames, arenas = [], np.arange(150, dtype=np.int32)  # more episodes than fig13's FP study
+    for a in ("alg1", "alg2"):
+        for lv, p in zip([0.0, 0.005, 0.01, 0.015, 0.02, 0.025], FP_PAPER[a]):
+            frames.append(_rows("fig13p", "hash13p", a, {"p_fp": lv}, _outcomes(rng, p, 150), rng.lognormal(1, .3, 150),
+                                arenas, fp_model="paper"))
+    _write_sweep(root / "fig13p", "fig13p", frames)
     return root
+
+
+FP_PAPER = {"alg1": [0.9, 0.8, 0.7, 0.6, 0.5, 0.4], "alg2": [0.93, 0.92, 0.9, 0.9, 0.88, 0.87]}
 
 
 @pytest.fixture(scope="module")
@@ -102,9 +122,16 @@ def report(sweeps):
 def test_studies_are_found_per_sweep(sweeps):
     df, _ = build.load([sweeps])
     results = analysis.analyse(df, n_resamples=200)
-    found = sorted((r.sweep, r.study.key, len(r.rows)) for r in results)
-    assert found == [("fig11", "odometry", 6 * 5 * 200), ("fig13", "false_negative", 2 * 6 * 100),
-                     ("fig13", "false_positive", 2 * 6 * 100)]
+    found = sorted((r.sweep, r.study.key, len(r.rows), r.fp_model) for r in results)
+    assert found == [("fig11", "odometry", 6 * 5 * 200, "tick"), ("fig13", "false_negative", 2 * 6 * 100, "tick"),
+                     ("fig13", "false_positive", 2 * 6 * 100, "tick"),
+                     ("fig13p", "false_positive", 2 * 6 * 150, "paper")]
+    # the default FP model's study is the paper's, however large the other model's is
+    best = analysis.best_by_study(results)
+    assert best["false_positive"].sweep == "fig13" and best["false_positive/paper"].sweep == "fig13p"
+    assert best["false_positive/paper"].rate("alg1", 0.025) == pytest.approx(0.4)
+    alone = analysis.best_by_study([r for r in results if r.sweep != "fig13"])
+    assert alone["false_positive"].sweep == "fig13p"  # stands in only where no default study exists
     odo = next(r for r in results if r.study.key == "odometry")
     assert odo.rate("com", 0.2) == pytest.approx(0.40) and odo.rate("bug2", 0.05) == pytest.approx(0.50)
     se = 0.6 / (np.std(LEVELS) * np.sqrt(N_ARENAS * 5))
@@ -115,17 +142,38 @@ def test_studies_are_found_per_sweep(sweeps):
     assert np.isnan(odo.logistic["wf"].slope)  # never succeeds: reported, not fitted
 
 
+def test_old_tables_without_fp_model_read_as_tick(sweeps):
+    assert "fp_model" not in pq.read_schema(storage.chunk_path(sweeps / "fig13", 0)).names
+    assert (storage.read_episodes(sweeps / "fig13")["fp_model"] == "tick").all()
+    assert (storage.read_episodes(sweeps / "fig13p")["fp_model"] == "paper").all()
+
+
+def test_a_sweep_of_both_fp_models_is_two_labelled_studies(sweeps):
+    df, _ = build.load([sweeps / "fig13p"])
+    tick = df.assign(fp_model="tick", success=~df["success"])  # the same sweep run under both models
+    results = analysis.analyse(pd.concat([df, tick], ignore_index=True), n_resamples=200)
+    assert sorted((r.sweep, r.fp_model, len(r.rows)) for r in results) == [
+        ("fig13p-fp_paper", "paper", 1800), ("fig13p-fp_tick", "tick", 1800)]
+    paper = next(r for r in results if r.fp_model == "paper")
+    assert paper.variant.startswith("FP model `paper`") and "per second" in paper.label
+    assert next(r for r in results if r.fp_model == "tick").variant == ""
+
+
 def test_verdicts_follow_the_data(report):
     _, verdicts = report
     status = {k: v["status"] for k, v in verdicts.items()}
     for key in ("wf-never", "com-60", "others-90", "angle-shorter", "odo-success-drop", "odo-length-grows",
                 "angle-degrade-less", "deepest-dive", "com-gradual", "com-best", "worst-to-best", "stagnate", "com-40",
-                "fp-alg1-more", "fn-hardly", "fn-alg2-variance", "alg2-resilient", "table-d2"):
+                "fp-alg1-more", "fp-paper-alg1-more", "fn-hardly", "fn-alg2-variance", "alg2-resilient", "table-d2"):
         assert status[key] == "reproduced", (key, verdicts[key])
     # Alg2 30 % vs Com1 20 % at sigma 0.2; Alg2 92 % is "similar" to Com1 90 %, unlike Table D.3
     assert status["alg2-vs-com1"] == "not reproduced"
     assert status["table-d3"] == "not reproduced"
     assert verdicts["table-d3"]["evidence"] == "7 of 10 pairs agree; differ: Com1-Alg2, Bug2-Alg2, Alg1-Alg2"
+    # the FP findings read their own model's study
+    assert verdicts["fp-alg1-more"]["evidence"] == "success drop 0 -> 0.025: Alg1 30 pts, Alg2 2 pts"
+    assert verdicts["fp-paper-alg1-more"]["evidence"] == (
+        "success drop 0 -> 0.025: Alg1 50 pts, Alg2 7 pts (FP model `paper`: one draw per second, every FP reverses)")
     # No distance study was run: never passed by default
     assert status["dist-com1-more"] == status["com1-60-at-6"] == "not tested"
     # "all worse" fails: the synthetic FN study keeps the same success at every level
@@ -135,11 +183,15 @@ def test_verdicts_follow_the_data(report):
 def test_report_files(report):
     out, _ = report
     text = (out / "report.md").read_text()
-    for png in ("fig11_odometry.png", "fig13_false_positive.png", "fig13_false_negative.png"):
+    for png in ("fig11_odometry.png", "fig13_false_positive.png", "fig13_false_negative.png",
+                "fig13p_false_positive.png"):
         assert f"(figures/{png})" in text
         assert (out / "figures" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert (out / "figures" / png.replace(".png", ".pdf")).read_bytes()[:5] == b"%PDF-"
     assert "| Com | 60.0 (n=200) · paper ~60 |" in text
+    assert ("## Fig. 13(a,b): False-positive hit-point recognition, FP model `paper`: one draw per second, every FP "
+            "reverses (sweep `fig13p`, 150 arenas, 1800 episodes)") in text
+    assert "## Fig. 13(a,b): False-positive hit-point recognition (sweep `fig13`, 100 arenas" in text
     assert "### Table D.4: linear regression" in text and "| 8.081 |" in text
     assert "**0 (1), p=" not in text.split("Table D.2")[1].split("###")[0]  # D.2 agrees everywhere
 

@@ -3,8 +3,9 @@
 A sweep (one config hash) holds a *study* of a noise axis when that axis takes two or more
 values among the rows whose other noise axes are all zero (the paper varies one noise source
 at a time; fig13's union of grids yields two studies, p_FP at p_FN = 0 and p_FN at p_FP = 0).
-Studies are found per sweep (and per odometry model, when a sweep has several), never across
-sweeps, so arenas shared by two sweeps are not counted twice.
+Studies are found per sweep and per (odometry model, FP model) within it, never across sweeps,
+so arenas shared by two sweeps are not counted twice and two models are never pooled. A study
+of a model other than the default is labelled with it (``StudyResult.variant``).
 """
 
 from __future__ import annotations
@@ -15,6 +16,10 @@ import numpy as np
 import pandas as pd
 
 from bugjax.report import paper, stats
+from bugjax.sweep.config import DEFAULT_FP_MODEL
+
+# How a report names a false-positive model other than the default (bugjax.noise.FP_MODELS).
+FP_MODEL_NOTES = {"paper": "FP model `paper`: one draw per second, every FP reverses"}
 
 
 @dataclass
@@ -33,6 +38,22 @@ class StudyResult:
     linear: dict[str, stats.Regression] = field(default_factory=dict)
     logistic: dict[str, stats.Regression] = field(default_factory=dict)
     bootstrap: dict[str, tuple[pd.DataFrame, pd.DataFrame]] = field(default_factory=dict)
+    odometry_model: str = "heading"
+    fp_model: str = DEFAULT_FP_MODEL
+
+    @property
+    def variant(self) -> str:
+        """What sets this study apart from the default models ("" for the defaults' study)."""
+        if self.fp_model == DEFAULT_FP_MODEL:
+            return ""
+        return FP_MODEL_NOTES.get(self.fp_model, f"FP model `{self.fp_model}`")
+
+    @property
+    def label(self) -> str:
+        """The noise axis' label; the ``paper`` FP model draws p(FP) once per second, not per tick."""
+        if self.study.axis == "p_fp" and self.fp_model == "paper":
+            return self.study.label.replace("per tick", "per second")
+        return self.study.label
 
     @property
     def n_arenas(self) -> int:
@@ -96,23 +117,37 @@ def analyse_study(
 def analyse(df: pd.DataFrame, n_resamples: int = stats.N_RESAMPLES, seed: int = 0) -> list[StudyResult]:
     """Every study in every sweep of ``df`` (rows from one or more sweeps), sweep by sweep."""
     results = []
+    if "fp_model" not in df:  # rows from before the FP models: all the default
+        df = df.assign(fp_model=DEFAULT_FP_MODEL)
     for _, sweep_rows in df.groupby("config_hash", sort=False):
-        models = sweep_rows["odometry_model"].unique()
-        for model in models:  # a sweep over both odometry models holds a study per model
-            rows = sweep_rows[sweep_rows["odometry_model"] == model]
+        odo_models = sweep_rows["odometry_model"].unique()
+        fp_models = sweep_rows["fp_model"].unique()
+        # a sweep over several models holds a study per model combination
+        for (model, fp_model), rows in sweep_rows.groupby(["odometry_model", "fp_model"], sort=False):
             for study in paper.STUDIES.values():
                 found = analyse_study(rows, study, n_resamples=n_resamples, seed=seed)
                 if found is not None:
-                    if len(models) > 1:
+                    found.odometry_model, found.fp_model = model, fp_model
+                    if len(odo_models) > 1:
                         found.sweep = f"{found.sweep}-{model}"
+                    if len(fp_models) > 1:
+                        found.sweep = f"{found.sweep}-fp_{fp_model}"
                     results.append(found)
     return results
 
 
 def best_by_study(results: list[StudyResult]) -> dict[str, StudyResult]:
-    """For each study key, the result with the most episodes (the full study over a quick one)."""
+    """For each study key, the result with the most episodes (the full study over a quick one).
+
+    A default-FP-model result wins over any other FP model's, which stands in only where no
+    default one exists; each other FP model's best is also kept under ``"<key>/<model>"``
+    (e.g. ``"false_positive/paper"``) for the findings about that model.
+    """
     best: dict[str, StudyResult] = {}
+    rank = lambda r: (r.fp_model == DEFAULT_FP_MODEL, len(r.rows))  # noqa: E731
     for r in results:
-        if r.study.key not in best or len(r.rows) > len(best[r.study.key].rows):
-            best[r.study.key] = r
+        keys = [r.study.key] + ([f"{r.study.key}/{r.fp_model}"] if r.fp_model != DEFAULT_FP_MODEL else [])
+        for key in keys:
+            if key not in best or rank(r) > rank(best[key]):
+                best[key] = r
     return best

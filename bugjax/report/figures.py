@@ -52,7 +52,7 @@ def study_figure(result: StudyResult):
     ticks = [f"{lv:g}" for lv in levels]
     for ax in (ax_s, ax_l):
         ax.set_xticks(x, ticks)
-        ax.set_xlabel(study.label.replace(" (%)", ""))
+        ax.set_xlabel(result.label.replace(" (%)", ""))
         ax.grid(axis="y", alpha=0.3)
     ax_s.set_ylim(0, 115)  # headroom for the legend
     ax_s.set_yticks(range(0, 101, 20))
@@ -61,7 +61,8 @@ def study_figure(result: StudyResult):
     ax_l.set_ylabel("trajectory length / optimal length")
     ax_l.set_title("(b) normalised trajectory length")
     ax_s.legend(ncols=min(len(algos), 6), fontsize="small", loc="upper right")
-    fig.suptitle(f"{study.figure} (bugjax): {study.title}, sweep {result.sweep}")
+    variant = f" ({result.variant.replace('`', '')})" if result.variant else ""
+    fig.suptitle(f"{study.figure} (bugjax): {study.title}{variant}, sweep {result.sweep}")
     return fig
 
 

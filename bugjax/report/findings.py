@@ -4,6 +4,8 @@ Every finding is a claim from the text turned into a test on the study results, 
 criterion written next to it: "about X %" is within ``paper.ABOUT`` (10 points), "similar"
 is within ``paper.SIMILAR`` (5 points), "significant" is a slope p-value below 0.05. A
 finding whose data are missing (its study was not run) is "not tested", never passed.
+Findings read the default models' studies (``analysis.best_by_study``); the one about the
+``paper`` false-positive model reads ``"false_positive/paper"``.
 """
 
 from __future__ import annotations
@@ -40,7 +42,9 @@ def _pct(x: float) -> str:
 def _study(best: dict[str, StudyResult], key: str, algorithms=(), levels=()) -> StudyResult:
     r = best.get(key)
     if r is None:
-        raise _Missing(f"no {paper.STUDIES[key].title.lower()} study in the results")
+        study, _, model = key.partition("/")
+        which = f" (FP model {model})" if model else ""
+        raise _Missing(f"no {paper.STUDIES[study].title.lower()} study{which} in the results")
     for a in algorithms:
         if a not in r.algorithms:
             raise _Missing(f"{paper.NAMES.get(a, a)} not in the {key} study")
@@ -154,7 +158,9 @@ def _alg1_more(key):
     def check(best):
         r = _study(best, key, ["alg1", "alg2"])
         d1, d2 = _drop(r, "alg1"), _drop(r, "alg2")
-        return d1 > max(d2, 0.0), f"success drop {r.levels[0]:g} -> {r.levels[-1]:g}: Alg1 {100 * d1:.0f} pts, Alg2 {100 * d2:.0f} pts"
+        which = f" ({r.variant})" if r.variant else ""  # a non-default model's study standing in
+        return d1 > max(d2, 0.0), (f"success drop {r.levels[0]:g} -> {r.levels[-1]:g}: Alg1 {100 * d1:.0f} pts, "
+                                   f"Alg2 {100 * d2:.0f} pts{which}")
 
     return check
 
@@ -197,6 +203,8 @@ def _alg2_resilient(best):
 def _all_worse(best):
     parts, ok, seen = [], True, 0
     for key, r in best.items():
+        if key not in paper.STUDIES:  # the other models' studies are not the paper's
+            continue
         for a in r.algorithms:
             if a == "wf":
                 continue
@@ -252,6 +260,9 @@ FINDINGS: list[tuple[str, str, str, str, Callable]] = [
      "within 10 points of 40 %", _about("odometry", ["com"], 0.2, 0.40)),
     ("fp-alg1-more", "5.3", "Increasing p(FP) affects Alg1 more than Alg2.",
      "Alg1 loses success over the p(FP) range, and more than Alg2", _alg1_more("false_positive")),
+    ("fp-paper-alg1-more", "5.3", "Increasing p(FP) affects Alg1 more than Alg2, with FPs as the text counts them "
+     "(one draw per second, every FP reverses: FP model `paper`).",
+     "as fp-alg1-more, on the FP model `paper` study", _alg1_more("false_positive/paper")),
     ("fn-hardly", "5.3", "Alg1 and Alg2 are hardly affected by p(FN): no significant success difference at 0 and 1.",
      "bootstrap p >= 0.05 between p_FN 0 and 1, both", _fn_hardly),
     ("fn-alg2-variance", "5.3", "Alg2's trajectory-length variance creeps up with p(FN).",

@@ -102,7 +102,8 @@ def bootstrap_table(r: StudyResult, name: str) -> str:
 def study_section(r: StudyResult, figures: list[str]) -> str:
     s = r.study
     parts = [
-        f"## {s.figure}: {s.title} (sweep `{r.sweep}`, {r.n_arenas} arenas, {len(r.rows)} episodes)",
+        f"## {s.figure}: {s.title}{f', {r.variant}' if r.variant else ''} (sweep `{r.sweep}`, {r.n_arenas} arenas, "
+        f"{len(r.rows)} episodes)",
         "",
         *[f"![{s.figure}]({f})" for f in figures if f.endswith(".png")],
         "",
@@ -117,11 +118,11 @@ def study_section(r: StudyResult, figures: list[str]) -> str:
         "",
         length_table(r),
         "",
-        f"### Table {s.length_table}: linear regression of the normalised length on {s.label}",
+        f"### Table {s.length_table}: linear regression of the normalised length on {r.label}",
         "",
         linear_table(r),
         "",
-        f"### Table {s.success_table}: logistic regression of success on {s.label}",
+        f"### Table {s.success_table}: logistic regression of success on {r.label}",
         "",
         "The paper's intercepts match success probabilities at zero noise, so compare them with "
         "*P(success) at 0*, and its slopes with the average marginal effect *dP/dx*.",
