@@ -7,7 +7,7 @@ Arenas (each closed by a border wall):
 - cup: a U opening toward the start with the target behind it (Com loops inside it);
 - doorway: two walls at a corridor entrance copied from generated arena 13, where Alg1/Alg2 meet a
   stored hit point and reverse (Bug2 and Com1 go on and succeed);
-- wall: one 10 m straight wall for the wall-following band.
+- wall: one 10 m straight wall for the wall-following band (and repeated FP reversals).
 """
 
 from __future__ import annotations
@@ -58,6 +58,24 @@ EPISODES = (
     + [("wall", "wf", 0.0), ("box", "wf", 0.0)]
 )
 BATCH = len(EPISODES)  # every batch of this module has this size: one compiled program
+
+# (arena, algorithm, p_fp, FP model) of the false-positive batch, padded to BATCH.
+FP_EPISODES = [("wall", "alg1", 1.0, "tick"), ("wall", "alg1", 1.0, "paper"), ("wall", "alg2", 1.0, "paper"),
+               ("doorway", "alg1", 0.05, "paper"), ("doorway", "alg2", 0.05, "paper")]
+FP_EPISODES += [("doorway", a, 1.0, m) for a in ("bug2", "com1") for m in ("tick", "paper")]
+FP_EPISODES += [("empty", "com", 0.0, "tick")] * (BATCH - len(FP_EPISODES))
+
+# Tick-model runs with p_FP = 0.05 recorded on MuJoCo C before the FP models existed (commit
+# 496d35c): (arena, algorithm, episode seed) -> (success, ticks, final pose, nonzero (tick, event)).
+RECORDED = {
+    ("box", "alg1", 1): (True, 490, [3.3092, 3.313, 0.8113], [
+        (9, 7), (117, 1), (126, 10), (129, 11), (130, 10), (166, 6), (202, 9), (216, 12), (249, 10), (288, 12),
+        (325, 10), (362, 12), (390, 4), (407, 7)]),
+    ("doorway", "alg2", 0): (False, 1200, [2.4417, 6.5115, 0.02], [
+        (9, 7), (70, 1), (77, 12), (78, 3), (105, 7), (151, 1), (177, 10), (197, 6), (233, 9), (263, 11), (277, 10),
+        (303, 11), (317, 10), (343, 11), (348, 10), (349, 12), (380, 10), (464, 11), (479, 10), (551, 11), (566, 10),
+        (932, 11), (946, 10)]),
+}
 
 
 @pytest.fixture(scope="module")
@@ -209,6 +227,63 @@ def test_odometry_error_grows_like_sigma_sqrt_ticks(rollout, behaviour):
     assert 2.3 < growth < 4.6  # sqrt(11) = 3.3
     # the behaviour batch and these (other algorithms, noise levels, seeds): one program
     assert run.jitted._cache_size() == 1
+
+
+@pytest.fixture(scope="module")
+def fp_batch(rollout):
+    arenas, run = rollout
+    idx = [NAMES.index(a) for a, *_ in FP_EPISODES]
+    alg = [ALGORITHMS[g] for _, g, _, _ in FP_EPISODES]
+    noise = N.NoiseParams(p_fp=np.array([p for *_, p, _ in FP_EPISODES]),
+                          fp_model=np.array([N.FP_MODELS[m] for *_, m in FP_EPISODES]))
+    res = run(idx, alg, noise, np.zeros(BATCH, np.int32))
+    rows = M.summarise(res.metrics, arenas.optimal[idx])
+    records = jax.tree.map(np.asarray, res.records)
+    assert run.jitted._cache_size() == 1  # the FP model is data: the same program
+    return {key: (rows[i], jax.tree.map(lambda x: x[i, : rows[i]["ticks"]], records))
+            for i, key in enumerate(FP_EPISODES)}
+
+
+def test_paper_fp_model_reverses_again_and_again_on_one_wall(fp_batch):
+    row, rec = fp_batch[("wall", "alg1", 1.0, "tick")]
+    assert np.sum(rec.event == S.EV_REVERSE_FP) == 1 and row["hit_count"] == 1  # once per obstacle
+    for alg in ("alg1", "alg2"):
+        row, rec = fp_batch[("wall", alg, 1.0, "paper")]
+        fp = np.nonzero(rec.event == S.EV_REVERSE_FP)[0]
+        assert len(fp) >= 3 and row["hit_count"] == 1, (alg, len(fp))  # many reversals, same obstacle
+        assert not row["success"]
+        assert np.all(np.diff(rec.side[fp]) != 0)  # each flips the direction
+
+
+def test_paper_fp_draws_act_only_on_every_tenth_tick(fp_batch):
+    seen = 0
+    for (arena, alg, p, model), (row, rec) in fp_batch.items():
+        if model == "paper":
+            ticks = rec.tick[rec.event == S.EV_REVERSE_FP]
+            assert np.all(ticks % N.FP_PERIOD == 0), (arena, alg, ticks)
+            seen += len(ticks)
+    assert seen >= 6
+
+
+def test_fp_models_leave_algorithms_without_memory_alone(behaviour, fp_batch):
+    for alg in ("bug2", "com1"):
+        row0, rec0 = get(behaviour, "doorway", alg)
+        for model in ("tick", "paper"):
+            row, rec = fp_batch[("doorway", alg, 1.0, model)]
+            assert [row[k] for k in ("success", "ticks", "hit_count")] == [row0[k] for k in ("success", "ticks", "hit_count")]
+            np.testing.assert_array_equal(rec.pose, rec0.pose)
+            np.testing.assert_array_equal(rec.event, rec0.event)
+
+
+@pytest.mark.parametrize("arena, alg, seed", list(RECORDED))
+def test_tick_fp_model_is_the_recorded_behaviour(arena, alg, seed):
+    success, ticks, final, events = RECORDED[(arena, alg, seed)]
+    c = run_episode(ARENAS[arena], alg, noise=N.make_noise(p_fp=0.05), episode_seed=seed, ticks=TICKS)
+    assert (c.summary["success"], c.summary["ticks"]) == (success, ticks)
+    nz = np.nonzero(c.records.event)[0]
+    assert [(int(t), int(c.records.event[t])) for t in nz] == events
+    assert np.abs(c.records.pose[-1] - final).max() < 1e-3
+    assert S.EV_REVERSE_FP in [e for _, e in events]  # an FP acted
 
 
 @pytest.mark.parametrize("arena, alg", [("box", "bug2"), ("box", "com"), ("cup", "alg2"), ("doorway", "alg1")])

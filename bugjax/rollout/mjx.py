@@ -28,7 +28,7 @@ import numpy as np
 from bugjax import metrics as M
 from bugjax import noise as N
 from bugjax.control import ControlParams
-from bugjax.control.params import batched
+from bugjax.control import params as CP
 from bugjax.control import state as S
 from bugjax.physics import mjx_backend as P
 from bugjax.rollout import core
@@ -117,7 +117,7 @@ def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = Fals
         b = arena_idx.shape[0]
         side = jnp.ones(b, jnp.int32) if side is None else jnp.asarray(side, jnp.int32)
         cparams = ControlParams() if cparams is None else cparams
-        cparams = batched(cparams, b, jnp)
+        cparams = CP.batched(cparams, b, jnp)
         noise = broadcast_noise(noise, b)
         final, records = batched(
             arena_idx, jnp.asarray(algorithm, jnp.int32), noise,
