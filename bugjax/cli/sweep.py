@@ -1,7 +1,7 @@
 """`bugjax sweep CONFIG --out DIR`: run (or resume) a sweep config into a Parquet episode table.
 
 CONFIG is a TOML file or a built-in name (quick, fig11_odometry, fig13_recognition,
-fig14_distance). Re-running the same command skips the chunks already on disk; a folder
+fig13_fp_paper, fig14_distance). Re-running the same command skips the chunks already on disk; a folder
 holding another config's results is refused unless --force.
 """
 
