@@ -75,7 +75,8 @@ def _write_sweep(root, name, frames, old_schema=False):
         part = df.iloc[start : start + 1000].copy()
         part["chunk"] = c
         write = _write_old_chunk if old_schema else storage.write_chunk
-        write(root, c, {k: part[k].to_numpy() for k in part}, {"config_hash": chash, "wall_s": "1.5", "device": "cpu test"})
+        info = {"config_hash": chash, "wall_s": "1.5", "device": "cpu test"}
+        write(root, c, {k: part[k].to_numpy() for k in part}, info)
 
 
 @pytest.fixture(scope="module")

@@ -270,7 +270,8 @@ def test_fp_models_leave_algorithms_without_memory_alone(behaviour, fp_batch):
         row0, rec0 = get(behaviour, "doorway", alg)
         for model in ("tick", "paper"):
             row, rec = fp_batch[("doorway", alg, 1.0, model)]
-            assert [row[k] for k in ("success", "ticks", "hit_count")] == [row0[k] for k in ("success", "ticks", "hit_count")]
+            keys = ("success", "ticks", "hit_count")
+            assert [row[k] for k in keys] == [row0[k] for k in keys], (alg, model)
             np.testing.assert_array_equal(rec.pose, rec0.pose)
             np.testing.assert_array_equal(rec.event, rec0.event)
 

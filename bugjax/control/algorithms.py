@@ -24,8 +24,9 @@ one compiled program runs any mix of algorithms side by side. Modes (``bugjax.co
 - ROTATE_180: the reversal turn, away from the old wall, until turned ``reverse_angle``.
 
 Initial mode is ROTATE_TO_TARGET (study code; the pseudo-code's "forward" would drive off along
-the start heading), except for ``wf``, which starts FORWARD and never uses the target. Random draws (hit-point recognition errors,
-``bugjax.noise.recognition_draws``) use ``key`` only; ``state.tick`` counts the steps.
+the start heading), except for ``wf``, which starts FORWARD and never uses the target. Random
+draws (hit-point recognition errors, ``bugjax.noise.recognition_draws``) use ``key`` only;
+``state.tick`` counts the steps (the ``paper`` FP model's clock).
 """
 
 from __future__ import annotations
