@@ -27,9 +27,8 @@ def spread(config, b: int, keep=None):
 
 def arguments(config, plan, arena_index=None) -> tuple:
     """``(arena_idx, algorithm, noise, episode_seed, side, cparams)`` with (B,) leaves."""
-    import jax
-
     from bugjax.control import ALGORITHMS, ControlParams
+    from bugjax.control.params import batched
     from bugjax.sweep import engine
 
     b = len(plan)
@@ -41,5 +40,5 @@ def arguments(config, plan, arena_index=None) -> tuple:
         engine._noise_params(config, plan.noise),  # the engine's own noise columns
         plan.seed.astype(np.int32),
         np.ones(b, np.int32),
-        jax.tree.map(lambda x: np.full((b,), x, np.float32), ControlParams()),
+        batched(ControlParams(), b),
     )
