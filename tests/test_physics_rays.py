@@ -81,6 +81,13 @@ def test_crowding_never_undercounts():
         gap = np.maximum(np.abs(points[:, None] - boxes[None, :, :2]) - boxes[None, :, 2:], 0.0)
         count = (np.hypot(gap[..., 0], gap[..., 1]) <= W.REACH).sum(axis=1).max()
         assert count <= dense and count <= bound, trial
+        # The per-wall window count equals the definition: every lattice point against every wall.
+        grow = W.REACH + 0.05 / np.sqrt(2)
+        lo = (boxes[:, :2] - boxes[:, 2:]).min(axis=0) - grow
+        n = np.floor(((boxes[:, :2] + boxes[:, 2:]).max(axis=0) + grow - lo) / 0.05).astype(int) + 1
+        lattice = lo + 0.05 * np.stack(np.meshgrid(np.arange(n[0]), np.arange(n[1]), indexing="ij"), -1).reshape(-1, 2)
+        gap = np.maximum(np.abs(lattice[:, None] - boxes[None, :, :2]) - boxes[None, :, 2:], 0.0)
+        assert dense == (np.hypot(gap[..., 0], gap[..., 1]) <= grow).sum(axis=1).max(), trial
 
 
 def test_pack_parks_unused_slots_below_the_floor():

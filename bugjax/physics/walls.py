@@ -71,20 +71,26 @@ def dense_count(walls, reach: float, step: float) -> int:
     """Most walls within ``reach + step / sqrt 2`` of a lattice point (spacing ``step``).
 
     Every point is within ``step / sqrt 2`` of a lattice point, so this never undercounts; it is
-    the fallback where :func:`crowding`'s bound is loose.
+    the fallback where :func:`crowding`'s bound is loose. Each wall adds 1 to the lattice points
+    of its own window (its box grown by the reach), so the cost is the walls' area, not N x grid.
     """
     walls = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+    if len(walls) == 0:
+        return 0
     grow = reach + step / np.sqrt(2)
     lo = (walls[:, :2] - walls[:, 2:]).min(axis=0) - grow
     hi = (walls[:, :2] + walls[:, 2:]).max(axis=0) + grow
-    xs, ys = np.arange(lo[0], hi[0] + step, step), np.arange(lo[1], hi[1] + step, step)
-    best = 0
-    for y in ys:  # one lattice row at a time keeps memory at (len(xs), N)
-        px = np.abs(xs[:, None] - walls[None, :, 0]) - walls[None, :, 2]
-        py = np.abs(y - walls[:, 1]) - walls[:, 3]
-        d = np.hypot(np.maximum(px, 0.0), np.maximum(py, 0.0)[None, :])
-        best = max(best, int((d <= grow).sum(axis=1).max()))
-    return best
+    shape = np.floor((hi - lo) / step).astype(int) + 1
+    count = np.zeros(shape, dtype=np.int32)
+    for cx, cy, hx, hy in walls:
+        i0, j0 = np.maximum(np.ceil((np.array([cx - hx, cy - hy]) - grow - lo) / step).astype(int), 0)
+        i1, j1 = np.minimum(np.floor((np.array([cx + hx, cy + hy]) + grow - lo) / step).astype(int), shape - 1)
+        xs = lo[0] + step * np.arange(i0, i1 + 1)
+        ys = lo[1] + step * np.arange(j0, j1 + 1)
+        px = np.maximum(np.abs(xs - cx) - hx, 0.0)
+        py = np.maximum(np.abs(ys - cy) - hy, 0.0)
+        count[i0:i1 + 1, j0:j1 + 1] += np.hypot(px[:, None], py[None, :]) <= grow
+    return int(count.max())
 
 
 MIN_ACTIVE = 4  # fewest nearest walls ``mjx_backend.build`` picks by itself (one program for most arenas)

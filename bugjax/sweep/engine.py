@@ -87,7 +87,8 @@ def _columns(summaries: list[dict]) -> dict[str, np.ndarray]:
 class MjxBackend:
     """The batched MJX program, sharded over ``devices``, compiled once for ``size`` episodes."""
 
-    def __init__(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None):
+    def __init__(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None,
+                 arenas=None):
         import jax
 
         from bugjax.control import ALGORITHMS, ControlParams
@@ -98,7 +99,7 @@ class MjxBackend:
         self.config = config
         self.devices = devices
         self.sharding = shard.sharding(devices)
-        self.arenas = R.prepare(arena_io.arenas(config))
+        self.arenas = R.prepare(arena_io.arenas(config)) if arenas is None else arenas
         self.alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         self.cparams = ControlParams()
@@ -299,9 +300,11 @@ def _mjx(config: SweepConfig, devs, trajectories: bool = False, size: int | None
     """An MjxBackend, reused within the process (tests and resumed runs skip the recompile)."""
     key = (config.trajectory_hash, config.chunk_size, tuple(d.id for d in devs), trajectories, size)
     if key not in _CACHE:
+        # The trajectory program of a sweep steps the same prepared arenas as its main program.
+        shared = next((b.arenas for b in _CACHE.values() if b.config.hash == config.hash), None)
         if len(_CACHE) >= 4:
             _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = MjxBackend(config, devs, trajectories=trajectories, size=size)
+        _CACHE[key] = MjxBackend(config, devs, trajectories=trajectories, size=size, arenas=shared)
     return _CACHE[key]
 
 
