@@ -205,6 +205,11 @@ def test_existing_report_is_kept_unless_forced(sweeps, report):
     assert (out / "report.md").read_text() == before
     build.build_report([sweeps], out, force=True, n_resamples=2000)
     assert (out / "report.md").read_text() == before  # seeded: the same report again
+    # --force never replaces a folder that holds the sweeps themselves.
+    manifests = sorted(p.read_bytes() for p in sweeps.rglob("manifest.json"))
+    with pytest.raises(BugjaxError, match="holds sweep results"):
+        build.build_report([sweeps], sweeps, force=True, n_resamples=2000)
+    assert sorted(p.read_bytes() for p in sweeps.rglob("manifest.json")) == manifests
 
 
 def test_bad_report_inputs(tmp_path):
@@ -212,3 +217,23 @@ def test_bad_report_inputs(tmp_path):
         build.build_report([tmp_path / "missing"], tmp_path / "r")
     with pytest.raises(BugjaxError, match="holds no sweep"):
         build.build_report([tmp_path], tmp_path / "r")
+
+
+def test_compare_sweeps_counts_the_episodes_that_differ(tmp_path, capsys):
+    from bugjax.experiments import compare_sweeps as cmp
+
+    n = 10
+    a = pd.DataFrame({"arena_seed": np.arange(n), "arena_file": [""] * n, "algorithm": ["alg1"] * n,
+                      "odometry_model": ["heading"] * n, "odometry_sigma": [0.0] * 5 + [0.1] * 5, "p_fp": 0.0,
+                      "p_fn": 0.0, "distance_sigma": 0.0, "seed": 0, "success": [True, False] * 5,
+                      "ticks": np.arange(n) + 100, "hit_count": 2, "path_length": np.linspace(10, 20, n)})
+    assert cmp.agreement(a, a)["all"]["same_and_path_within_0.1mm"] == 1.0
+    b = a.copy()
+    b.loc[0, "success"] = not b.loc[0, "success"]  # a noise-free episode changes outcome
+    b.loc[7, "path_length"] += 0.01  # a noisy one takes a slightly longer path
+    got = cmp.agreement(a, b.iloc[::-1])  # row order does not matter, keys do
+    assert got["all"]["same_success"] == 0.9 and got["all"]["same_and_path_within_0.1mm"] == 0.8
+    assert got["noise_free"]["episodes"] == 5 and got["noise_free"]["same_success"] == 0.8
+    assert cmp.agreement(a, b.iloc[:4])["all"]["episodes"] == 4  # only episodes in both
+    assert cmp.main([str(tmp_path / "missing"), str(tmp_path)]) == 2
+    assert "error" in capsys.readouterr().err

@@ -76,6 +76,8 @@ def build_report(
     out = Path(out)
     if out.exists() and not force:
         raise BugjaxError(f"{out} exists; pass --force to replace the report or choose another --out")
+    if out.exists() and any(out.rglob("manifest.json")):
+        raise BugjaxError(f"{out} holds sweep results, which --force would delete; choose another --out")
     df, summaries = load(folders)
     results = analysis.analyse(df, n_resamples=n_resamples, seed=seed)
     if not results:
