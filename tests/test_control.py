@@ -263,3 +263,30 @@ def test_one_program_runs_every_algorithm():
     run(items)
     run(items[::-1])
     assert STEP._cache_size() - before <= 1
+
+
+def test_corner_reach_arcs_at_once_around_a_far_wall_end():
+    from bugjax.control.wall_following import around_corner
+
+    side = jnp.int32(1)  # wall on the right: the arc turns clockwise (omega < 0)
+    near, far = jnp.array([0.6, -0.45]), jnp.array([1.6, -0.45])
+    shipped, capped = ControlParams(), dataclasses.replace(ControlParams(), corner_reach=1.0)
+    for params in (shipped, capped):  # a near end is driven to, straight, either way
+        assert np.allclose(around_corner(params, side, near, 0.4), (params.c_v, 0.0))
+    assert np.allclose(around_corner(shipped, side, far, 0.4), (shipped.c_v, 0.0))  # shipped: straight on
+    v, w = around_corner(capped, side, far, 0.4)
+    assert np.isclose(v, capped.c_v) and np.isclose(w, -capped.c_v / 0.4)  # capped: the arc at once
+
+
+def test_wall_following_leaves_the_wall_at_a_far_corner_unless_capped():
+    """Arena seed 10 (fig11): WF 'reaches' the target by driving 1.6 m toward a wall end it lost
+    while turning in place; with corner_reach = 1 m it stays on the wall and never arrives."""
+    from envgen.generate import generate
+
+    from bugjax.rollout import run_episode
+
+    arena = generate(seed=10)
+    shipped = run_episode(arena, "wf", ticks=800)
+    capped = run_episode(arena, "wf", ticks=800, cparams=dataclasses.replace(ControlParams(), corner_reach=1.0))
+    assert shipped.summary["success"] and not capped.summary["success"]
+    assert capped.summary["final_distance"] > 1.5

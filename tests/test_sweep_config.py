@@ -151,3 +151,17 @@ def test_unreadable_and_invalid_files(tmp_path):
     bad.write_text("algorithms = [\n")
     with pytest.raises(BugjaxError, match="not valid TOML"):
         config.load(bad)
+
+
+def test_control_table_sets_controller_tunables_and_enters_the_hash():
+    plain = _parse(BASE)
+    reach = _parse(BASE + "\n[control]\ncorner_reach = 1.0\nd_ref = 0.45\n")
+    assert plain.control == () and reach.control == (("corner_reach", 1.0), ("d_ref", 0.45))
+    assert "control" not in plain.canonical() and reach.hash != plain.hash
+    assert _parse(BASE + "\n[control]\n").hash == plain.hash  # an empty table changes nothing
+    with pytest.raises(BugjaxError, match=r"control: unknown key 'corner_rech'.*'corner_reach'"):
+        _parse(BASE + "\n[control]\ncorner_rech = 1.0\n")
+    with pytest.raises(BugjaxError, match=r"unknown key 'p_fp'"):  # recognition rates belong to [noise]
+        _parse(BASE + "\n[control]\np_fp = 0.01\n")
+    with pytest.raises(BugjaxError, match=r"control.corner_reach: must be > 0"):
+        _parse(BASE + "\n[control]\ncorner_reach = -1.0\n")

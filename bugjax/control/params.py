@@ -40,6 +40,11 @@ class ControlParams:
       corner_clear   before going around a lost wall end, turn away until it is at least this far
                      to the side (d_ref - t_d / 2; ours, for losses while turning in place)
       corner_margin  inner-corner test: nearest front reading below ``d_ref + corner_margin``
+      corner_reach   going around a lost wall end, drive straight toward it only if it is this
+                     close (m); a farther one (the front ray lost a far wall while turning in
+                     place) gets the arc at once, as Algorithm C.1 has no straight part
+                     (default inf: always, the shipped behaviour; 1.0 keeps WF on the wall,
+                     experiments/fig11_wf_corner.toml)
       ray_offset     added to every range: rays start on the perimeter, geometry uses the centre
     Bug algorithms (paper Appendix A, study code):
       hit_margin     hit when the nearest front-wedge reading is below ``d_ref + hit_margin`` (0.1)
@@ -69,6 +74,7 @@ class ControlParams:
     leave_radius: float = 0.7
     corner_clear: float = 0.35
     corner_margin: float = 0.1
+    corner_reach: float = math.inf
     ray_offset: float = robot.BODY_RADIUS
     hit_margin: float = 0.1
     bearing_tol: float = 0.05

@@ -14,7 +14,8 @@ Three sub-modes on side ``s`` (+1 wall on the right, -1 on the left; omega CCW p
   (``track_corner``; heading exact, so odometry noise does not move it). The robot first turns
   away in place if E is less than ``corner_clear`` to its side (a loss while aligning), drives
   straight until E is abeam (the study code drives straight first), then arcs toward the wall
-  with radius ``corner_radius`` (= d_ref, Algorithm C.1) until aligned again.
+  with radius ``corner_radius`` (= d_ref, Algorithm C.1) until aligned again. With a finite
+  ``corner_reach`` an end farther than that is not driven to (the arc starts at once).
 
 A wall ahead (nearest front reading below ``d_ref + corner_margin``, an inner corner) always
 returns to ``WF_ALIGN``; ``WF_ALIGN`` leaves only when nothing is that close ahead, so the robot
@@ -86,9 +87,11 @@ def transition(params: ControlParams, st: S.ControlState, f: Features) -> S.Cont
 def around_corner(params: ControlParams, side, corner, radius):
     """(v, omega) going around the wall end ``corner`` (robot frame) on side ``side``:
     turn away while it is ahead and closer than ``corner_clear`` to the side, straight until
-    it is abeam, then the arc of ``radius`` toward the wall."""
+    it is abeam, then the arc of ``radius`` toward the wall. A wall end farther than
+    ``corner_reach`` counts as abeam: the arc starts at once."""
     s = side.astype(jnp.float32)
-    ahead = corner[0] > 0
+    near = corner[0] * corner[0] + corner[1] * corner[1] <= params.corner_reach * params.corner_reach
+    ahead = (corner[0] > 0) & near
     lateral = -s * corner[1]
     too_close = ahead & (lateral < params.corner_clear)
     v = jnp.where(too_close, 0.0, params.c_v)

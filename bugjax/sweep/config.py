@@ -36,12 +36,15 @@ Format (every key optional unless marked; units SI)::
     algorithms = ["com1"]                   # default: all of the sweep's
     every = 5                               # keep every 5th tick
 
+    [control]                               # optional: controller tunables (bugjax.control.ControlParams)
+    corner_reach = 1.0                      #   by field name, positive numbers; default: the study's
+
 Identical noise points from several grids are kept once, in first-seen order. The config
 hash is the SHA-256 of the canonical JSON of everything that changes episode results (arena
 files by content, the packaged robot model by content; not name, description, chunk size or the
 trajectory subset) and goes into every result row. A noise point's ``fp_model`` enters the
 hashed form only when it is not the default ``"tick"``, so configs written before the FP models
-existed keep their hash (and their results).
+existed keep their hash (and their results); the same holds for an empty ``[control]``.
 """
 
 from __future__ import annotations
@@ -64,7 +67,9 @@ SEED_MAX = 2**31 - 1
 MAX_EPISODES = 50_000_000
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
-        "episodes", "trajectories")
+        "episodes", "trajectories", "control")
+# Controller tunables a config may set ([control]); the recognition rates come from [noise].
+_NOT_CONTROL = ("p_fp", "p_fn", "fp_model")
 _ARENAS = ("seeds", "files", "spec")
 _MODELS = ("odometry_model", "fp_model")
 _NOISE = (*NOISE_AXES, *_MODELS, "grid", "points")
@@ -124,6 +129,7 @@ class SweepConfig:
     chunk_size: int
     trajectories: Trajectories = field(default_factory=Trajectories)
     source: str = ""
+    control: tuple[tuple[str, float], ...] = ()  # ControlParams overrides, sorted by name
 
     @property
     def ticks(self) -> int:
@@ -155,6 +161,8 @@ class SweepConfig:
             "time_limit": self.time_limit,
             "backend": self.backend,
             "robot_model_sha256": _robot_model_sha256(),
+            # Left out when empty, so configs without [control] keep their hashes.
+            **({"control": dict(self.control)} if self.control else {}),
         }
 
     @property
@@ -402,11 +410,23 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     chunk = _int(chunk_size if chunk_size is not None else data.get("chunk_size", 1024),
                  f"{source}: chunk_size" if chunk_size is None else "--chunk-size", 1, 10_000_000)
     traj = _trajectories(data.get("trajectories", {}), len(arenas), algorithms, f"{source}: trajectories")
+    control = _control(data.get("control", {}), f"{source}: control")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source)
+                         traj, source, control)
     if config.n_episodes > MAX_EPISODES:
         _fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
     return config
+
+
+def _control(table, where: str) -> tuple[tuple[str, float], ...]:
+    """``[control]``: ControlParams fields (bugjax.control.params) -> positive numbers."""
+    import dataclasses
+
+    from bugjax.control import ControlParams
+
+    known = tuple(f.name for f in dataclasses.fields(ControlParams) if f.name not in _NOT_CONTROL)
+    _keys(table, known, where)
+    return tuple(sorted((k, _number(v, f"{where}.{k}", positive=True)) for k, v in table.items()))
 
 
 def load(path, backend: str | None = None, chunk_size: int | None = None) -> SweepConfig:

@@ -102,7 +102,7 @@ class MjxBackend:
         self.arenas = R.prepare(arena_io.arenas(config)) if arenas is None else arenas
         self.alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
-        self.cparams = ControlParams()
+        self.cparams = ControlParams(**dict(config.control))
         episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY)
         self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
         self.compiled = None
@@ -156,14 +156,16 @@ class MjxBackend:
 
 def _episode_task(task):
     """Worker side of the MuJoCo C backend: one episode -> (summary dict, records or None)."""
-    ref, spec, algorithm, point, seed, ticks, keep_records = task
+    ref, spec, algorithm, point, seed, ticks, keep_records, control = task
+    from bugjax.control import ControlParams
     from bugjax.noise import make_noise
     from bugjax.rollout import run_episode
 
     arena = arena_io._arena(ref, spec)
     noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
                        point.fp_model)
-    result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks)
+    result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks,
+                         cparams=ControlParams(**dict(control)))
     return result.summary, (result.records if keep_records else None)
 
 
@@ -185,7 +187,7 @@ class MujocoBackend:
 
     def _map(self, plan: P.Plan, keep_records: bool):
         c = self.config
-        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records)
+        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control)
                  for a, g, n, s in zip(plan.arena, plan.algorithm, plan.noise, plan.seed)]
         return list(self.pool.map(_episode_task, tasks))
 
