@@ -6,7 +6,7 @@ Episodes are matched on (arena seed or file, algorithm, noise models and values,
 only episodes present in both are compared (a sweep cut off part-way compares its finished
 chunks). Prints, over all matched episodes and over the noise-free ones: the fraction with the
 same success, with the same success + ticks + hit count, and with, in addition, path lengths
-within 0.1 mm; and both success rates. Float32 episodes of 3000 ticks are chaotic (a wall
+within 0.1 mm; both success rates; and the same per algorithm. Float32 episodes of 3000 ticks are chaotic (a wall
 corner turns a 1e-6 m difference into another route), so agreement is statistical, not exact.
 """
 
@@ -49,7 +49,8 @@ def agreement(a, b) -> dict:
     from bugjax.sweep.storage import NOISE_COLUMNS
 
     free = np.logical_and.reduce([m[c].to_numpy() == 0 for c in NOISE_COLUMNS])
-    return {"all": block(np.ones(len(m), bool)), "noise_free": block(free)}
+    by_alg = {a: block((m["algorithm"] == a).to_numpy()) for a in sorted(m["algorithm"].unique())}
+    return {"all": block(np.ones(len(m), bool)), "noise_free": block(free), "by_algorithm": by_alg}
 
 
 def main(argv=None) -> int:
@@ -75,6 +76,8 @@ def main(argv=None) -> int:
               f"same success+ticks+hits {100 * r['same_success_ticks_hits']:.2f} %, and path within 0.1 mm "
               f"{100 * r['same_and_path_within_0.1mm']:.2f} %; success {100 * r['success_a']:.2f} % vs "
               f"{100 * r['success_b']:.2f} %")
+    print("success by algorithm (a vs b): " + ", ".join(
+        f"{a} {100 * r['success_a']:.1f} vs {100 * r['success_b']:.1f} %" for a, r in out["by_algorithm"].items()))
     if args.json is not None:
         args.json.write_text(json.dumps(out, indent=2) + "\n")
     return 0

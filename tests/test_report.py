@@ -235,5 +235,6 @@ def test_compare_sweeps_counts_the_episodes_that_differ(tmp_path, capsys):
     assert got["all"]["same_success"] == 0.9 and got["all"]["same_and_path_within_0.1mm"] == 0.8
     assert got["noise_free"]["episodes"] == 5 and got["noise_free"]["same_success"] == 0.8
     assert cmp.agreement(a, b.iloc[:4])["all"]["episodes"] == 4  # only episodes in both
+    assert got["by_algorithm"]["alg1"]["success_b"] == 0.4
     assert cmp.main([str(tmp_path / "missing"), str(tmp_path)]) == 2
     assert "error" in capsys.readouterr().err
