@@ -218,5 +218,8 @@ def test_scaling_and_parts_run_and_write_json(tiny, tmp_path):
     result = json.loads(out.read_text())
     assert [r["part"] for r in result["rows"]] == ["tick", "sense", "physics"]
     assert result["rows"][0]["share_of_tick"] == 1.0
-    assert [r["part"] for r in result["mujoco"]] == ["observe", "clearance", "advance", "record", "physics"]
-    assert sum(r["share"] for r in result["mujoco"]) == pytest.approx(1.0)
+    assert [r["part"] for r in result["mujoco_loop"]] == ["observe", "clearance", "advance", "record", "physics"]
+    assert sum(r["share"] for r in result["mujoco_loop"]) == pytest.approx(1.0)
+    import mujoco
+
+    assert result["mujoco"] == mujoco.__version__  # the loop profile no longer hides the version

@@ -229,4 +229,4 @@ def run_parts(args) -> dict:
             f"{r['part']} {r['us_per_tick']:.0f} us ({100 * r['share']:.0f}%)" for r in mujoco)
             + f"; {sum(r['us_per_tick'] for r in mujoco):.0f} us per tick")
     return _finish({**result, "config": config.name, "batch": args.batch, "ticks": args.ticks,
-                    "warm_ticks": snap.ticks, "snapshot": stats, "rows": rows, "levers": levers, "mujoco": mujoco})
+                    "warm_ticks": snap.ticks, "snapshot": stats, "rows": rows, "levers": levers, "mujoco_loop": mujoco})
