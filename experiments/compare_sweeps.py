@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 PATH_TOL = 1e-4  # m
+EXACT = ("success", "ticks", "hit_count")  # compared exactly
 
 
 def _key_columns(df) -> list[str]:
@@ -30,19 +31,22 @@ def _key_columns(df) -> list[str]:
 
 
 def agreement(a, b) -> dict:
-    """Agreement of episode tables ``a`` and ``b`` (pandas, ``bugjax.sweep.storage.SCHEMA`` rows)."""
+    """Agreement of episode tables ``a`` and ``b`` (pandas, ``bugjax.sweep.storage.SCHEMA`` rows),
+    counted by ``bugjax.bench.workload.agreement`` on the matched rows."""
+    from bugjax.bench import workload
+
     keys = [c for c in _key_columns(a) if c in b.columns]
     m = a.merge(b, on=keys, suffixes=("_a", "_b"))
 
     def block(sel) -> dict:
         s = m[sel]
-        same = s["success_a"].to_numpy() == s["success_b"].to_numpy()
-        counts = same & (s["ticks_a"].to_numpy() == s["ticks_b"].to_numpy()) & (
-            s["hit_count_a"].to_numpy() == s["hit_count_b"].to_numpy())
-        path = counts & (np.abs(s["path_length_a"].to_numpy() - s["path_length_b"].to_numpy()) < PATH_TOL)
+        cols = {side: {k: s[f"{k}_{side}"].to_numpy() for k in (*EXACT, "path_length")} for side in "ab"}
+        got = workload.agreement(cols["a"], cols["b"], np.arange(len(s)), exact=EXACT, path_tol=PATH_TOL,
+                                 pairs=False)
         n = max(len(s), 1)
-        return {"episodes": int(len(s)), "same_success": float(same.sum() / n),
-                "same_success_ticks_hits": float(counts.sum() / n), "same_and_path_within_0.1mm": float(path.sum() / n),
+        return {"episodes": int(len(s)), "same_success": float(got["same_success"] / n),
+                "same_success_ticks_hits": float(got["same"] / n),
+                "same_and_path_within_0.1mm": float(got["identical"] / n),
                 "success_a": float(s["success_a"].mean()) if len(s) else float("nan"),
                 "success_b": float(s["success_b"].mean()) if len(s) else float("nan")}
 

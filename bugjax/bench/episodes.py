@@ -4,7 +4,7 @@
 order (so a small batch still mixes arenas, algorithms and noise levels; past the workload's
 size it cycles); ``arguments(config, plan, arena_index)`` lays them out as
 ``bugjax.rollout.mjx.episode_fn``'s arguments, exactly as the sweep engine does (same noise
-columns, s_WF = +1, default controller parameters), with ``arena_index`` mapping the config's
+columns, s_WF = +1, the config's controller parameters), with ``arena_index`` mapping the config's
 arena positions to rows of the prepared ``Arenas`` (identity by default).
 """
 
@@ -26,19 +26,8 @@ def spread(config, b: int, keep=None):
 
 
 def arguments(config, plan, arena_index=None) -> tuple:
-    """``(arena_idx, algorithm, noise, episode_seed, side, cparams)`` with (B,) leaves."""
-    from bugjax.control import ALGORITHMS, ControlParams
-    from bugjax.control.params import batched
+    """``(arena_idx, algorithm, noise, episode_seed, side, cparams)`` with (B,) leaves: the sweep
+    engine's own ``program_args``."""
     from bugjax.sweep import engine
 
-    b = len(plan)
-    arenas = plan.arena if arena_index is None else np.asarray(arena_index)[plan.arena]
-    alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
-    return (
-        arenas.astype(np.int32),
-        alg_ids[plan.algorithm],
-        engine._noise_params(config, plan.noise),  # the engine's own noise columns
-        plan.seed.astype(np.int32),
-        np.ones(b, np.int32),
-        batched(ControlParams(), b),
-    )
+    return engine.program_args(config, plan, arena_index)

@@ -110,16 +110,14 @@ def timed(jitted, args: tuple, min_seconds: float = 1.0, min_repeats: int = 1) -
     """
     import jax
 
+    executable, compile_s = compiled(jitted, args)
     t0 = time.perf_counter()
-    compiled = jitted.lower(*args).compile()
-    compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    result = jax.block_until_ready(compiled(*args))
+    result = jax.block_until_ready(executable(*args))
     first = time.perf_counter() - t0
     runs = [first] if first >= min_seconds else []
     while sum(runs) < min_seconds or len(runs) < min_repeats:
         t0 = time.perf_counter()
-        result = jax.block_until_ready(compiled(*args))
+        result = jax.block_until_ready(executable(*args))
         runs.append(time.perf_counter() - t0)
     return Timing(compile_s, sum(runs) / len(runs), min(runs), len(runs), result)
 

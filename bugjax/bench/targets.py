@@ -12,13 +12,14 @@ import os
 from bugjax.errors import BugjaxError
 
 
-def _int_list(text: str, option: str) -> list[int]:
+def int_list(text: str, option: str, noun: str = "values") -> list[int]:
+    """Positive integers from a comma-separated option value (``--batch 1,8,64``); one-line errors."""
     try:
         values = [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise BugjaxError(f"{option} must be comma-separated integers like 1,8,64, got {text!r}") from None
     if not values or min(values) < 1:
-        raise BugjaxError(f"{option} values must be >= 1, got {text!r}")
+        raise BugjaxError(f"{option} {noun} must be >= 1, got {text!r}")
     return values
 
 
@@ -129,8 +130,8 @@ def _scaling_row(row: dict) -> None:
 def run_scaling(args) -> dict:
     for option in ("max_batch", "slot_batch", "ticks"):
         _positive(getattr(args, option), "--" + option.replace("_", "-"))
-    batches = _int_list(args.batch, "--batch") if args.batch else None
-    slots = _int_list(args.slots, "--slots") if args.slots else None
+    batches = int_list(args.batch, "--batch") if args.batch else None
+    slots = int_list(args.slots, "--slots") if args.slots else None
     import jax
 
     from bugjax.bench import host, scaling, workload

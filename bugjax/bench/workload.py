@@ -150,29 +150,32 @@ def run_mujoco(config, plan, processes: int, substeps: int) -> tuple[dict, dict]
     return _rates(row, columns, int(np.sum(columns["ticks"])), substeps), columns
 
 
-def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c")) -> dict:
+def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c"), exact=EXACT,
+              path_tol: float = 0.0, pairs: bool = True) -> dict:
     """How far ``other``'s metric columns match ``reference``'s on the same episodes (first rows).
 
     ``same_success``: episodes with the same outcome (reached the target or not);
     ``same``: episodes whose success, ticks, hit and collision counts are all equal;
-    ``identical``: those of them whose path length is bit-identical too;
+    ``identical``: those of them whose path length is within ``path_tol`` too (0: bit-identical);
     ``differ``: the episode numbers that are not ``same``; ``max_path_rel``: largest relative
     path-length difference among the ``same`` ones; ``pairs``: per episode, both sides' compared
-    metrics under ``names`` (so the JSON shows what was compared).
+    metrics under ``names`` (so the JSON shows what was compared; ``pairs=False`` leaves them out).
+    ``exact`` names the columns compared exactly.
     """
     n = len(other["success"])
-    same_path = np.asarray(other["path_length"]) == np.asarray(reference["path_length"][:n])
-    exact = np.ones(n, bool)
-    for key in EXACT:
-        exact &= np.asarray(reference[key][:n]) == np.asarray(other[key])
+    keys, exact_keys = (*exact, "path_length"), exact
     ref_path = np.asarray(reference["path_length"][:n], np.float64)
-    rel = np.abs(np.asarray(other["path_length"], np.float64) - ref_path) / np.maximum(ref_path, 1e-9)
-    keys = (*EXACT, "path_length")
+    diff = np.abs(np.asarray(other["path_length"], np.float64) - ref_path)
+    same_path = diff <= path_tol
+    exact = np.ones(n, bool)
+    for key in exact_keys:
+        exact &= np.asarray(reference[key][:n]) == np.asarray(other[key])
+    rel = diff / np.maximum(ref_path, 1e-9)
     pick = lambda cols, i: {k: np.asarray(cols[k][i]).item() for k in keys}  # noqa: E731
     return {
         "episodes": n,
         "pairs": [{"episode": int(e), names[0]: pick(reference, i), names[1]: pick(other, i)}
-                  for i, e in enumerate(np.asarray(episodes)[:n])],
+                  for i, e in enumerate(np.asarray(episodes)[:n])] if pairs else [],
         "same_success": int(np.sum(np.asarray(reference["success"][:n]) == np.asarray(other["success"]))),
         "same": int(exact.sum()),
         "identical": int(np.sum(exact & same_path)),

@@ -29,18 +29,6 @@ class Target:
     run: Callable  # (args) -> dict
 
 
-def _int_list(text: str) -> list[int]:
-    from bugjax.errors import BugjaxError
-
-    try:
-        values = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise BugjaxError(f"--batch must be comma-separated integers like 1,8,64, got {text!r}") from None
-    if not values or min(values) < 1:
-        raise BugjaxError(f"--batch sizes must be >= 1, got {text!r}")
-    return values
-
-
 def _physics_arguments(p):
     p.add_argument("--batch", metavar="LIST", help="comma-separated batch sizes "
                    "(default 1,8,64,...,65536; on a CPU capped at %d unless --max-batch)" % CPU_MAX_BATCH)
@@ -71,7 +59,7 @@ def _physics(args) -> dict:
     methods = [lookup(mb.RAY_METHODS, m.strip(), "ray method") for m in args.rays.split(",") if m.strip()]
     if not methods:
         raise BugjaxError("--rays needs at least one of cast,mjx")
-    batches = _int_list(args.batch) if args.batch else list(B.DEFAULT_BATCHES)
+    batches = bench_targets.int_list(args.batch, "--batch", "sizes") if args.batch else list(B.DEFAULT_BATCHES)
     cap = args.max_batch
     if cap is None and args.batch is None and jax.devices()[0].platform == "cpu":
         cap = CPU_MAX_BATCH

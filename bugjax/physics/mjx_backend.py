@@ -129,7 +129,8 @@ def build(
     arenas = list(arenas)
     if not arenas:
         raise BugjaxError("no arenas given; pass at least one arena")
-    if active_walls is None:
+    picked = active_walls is None  # then exact for every arena by construction: no per-arena check
+    if picked:
         active_walls = min(wallslots.active_for(arenas, wall_slots), wall_slots)
     if not 1 <= active_walls <= wall_slots:
         raise BugjaxError(f"active_walls must be in 1..wall_slots ({wall_slots}), got {active_walls}")
@@ -141,7 +142,8 @@ def build(
     pos, size, start = [], [], []
     for i, arena in enumerate(arenas):
         name = f"arena {i} (seed {getattr(arena, 'seed', None)})"
-        wallslots.check_capacity(arena.walls, active_walls, name)
+        if not picked:
+            wallslots.check_capacity(arena.walls, active_walls, name)
         p, s = wallslots.pack(arena.walls, float(arena.wall_height), wall_slots, name)
         pos.append(p)
         size.append(s)

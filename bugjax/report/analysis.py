@@ -117,8 +117,6 @@ def analyse_study(
 def analyse(df: pd.DataFrame, n_resamples: int = stats.N_RESAMPLES, seed: int = 0) -> list[StudyResult]:
     """Every study in every sweep of ``df`` (rows from one or more sweeps), sweep by sweep."""
     results = []
-    if "fp_model" not in df:  # rows from before the FP models: all the default
-        df = df.assign(fp_model=DEFAULT_FP_MODEL)
     for _, sweep_rows in df.groupby("config_hash", sort=False):
         odo_models = sweep_rows["odometry_model"].unique()
         fp_models = sweep_rows["fp_model"].unique()

@@ -91,7 +91,6 @@ class MjxBackend:
                  arenas=None):
         import jax
 
-        from bugjax.control import ALGORITHMS, ControlParams
         from bugjax.control.state import HIT_CAPACITY
         from bugjax.rollout import mjx as R
         from bugjax.sweep import shard
@@ -100,9 +99,7 @@ class MjxBackend:
         self.devices = devices
         self.sharding = shard.sharding(devices)
         self.arenas = R.prepare(arena_io.arenas(config)) if arenas is None else arenas
-        self.alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
-        self.cparams = ControlParams(**dict(config.control))
         episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY)
         self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
         self.compiled = None
@@ -111,22 +108,10 @@ class MjxBackend:
 
     def _inputs(self, plan: P.Plan):
         """The program's arguments for ``plan``, padded to ``size`` and placed on the mesh."""
-        import jax
-
-        from bugjax.control.params import batched
         from bugjax.sweep import shard
 
         p = plan.take(shard.pad(np.arange(len(plan)), self.size))
-        b = self.size
-        args = (
-            p.arena.astype(np.int32),
-            self.alg_ids[p.algorithm],
-            _noise_params(self.config, p.noise),
-            p.seed.astype(np.int32),
-            np.ones(b, np.int32),  # s_WF = +1: wall on the right, as the study
-            batched(self.cparams, b),
-        )
-        return shard.put(args, self.sharding)
+        return shard.put(program_args(self.config, p), self.sharding)
 
     def run(self, plan: P.Plan):
         """Final episode states (and records) of ``plan``'s episodes, as host numpy trees."""
@@ -152,6 +137,26 @@ class MjxBackend:
 
         final, _ = self.run(plan)
         return _columns(summarise(final.metrics, self.arenas.optimal[plan.arena]))
+
+
+def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
+    """``bugjax.rollout.mjx.episode_fn``'s arguments for ``plan``'s episodes, host numpy with (B,)
+    leaves: ``(arena_idx, algorithm, noise, episode_seed, side, cparams)``. ``arena_index`` maps
+    the config's arena positions to rows of the prepared ``Arenas`` (identity when None)."""
+    from bugjax.control import ALGORITHMS, ControlParams
+    from bugjax.control.params import batched
+
+    b = len(plan)
+    arenas = plan.arena if arena_index is None else np.asarray(arena_index)[plan.arena]
+    alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
+    return (
+        arenas.astype(np.int32),
+        alg_ids[plan.algorithm],
+        _noise_params(config, plan.noise),
+        plan.seed.astype(np.int32),
+        np.ones(b, np.int32),  # s_WF = +1: wall on the right, as the study
+        batched(ControlParams(**dict(config.control)), b),
+    )
 
 
 def _episode_task(task):
