@@ -1,4 +1,5 @@
-"""The corridor-agent generator: determinism, guarantees over 200 seeds, layout and wall merging."""
+"""The corridor-agent generator: determinism, guarantees over 200 seeds, each of the study's
+generator rules (walk, clearing, outline, rooms, doors, border), wall merging and spec bounds."""
 
 from __future__ import annotations
 
@@ -9,10 +10,10 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from envgen import boxes, io_json, paths
+from envgen import boxes, io_json, paths, stats
 from envgen.errors import ArenaError
-from envgen.generate import generate, walk_corridors
-from envgen.spec import ArenaSpec
+from envgen.generate import generate, generate_with_corridors, layout, walk_corridors
+from envgen.spec import BUGJAX_V1, ArenaSpec
 
 SEEDS = range(200)
 SPEC = ArenaSpec()
@@ -35,7 +36,16 @@ def test_seed_1_is_byte_identical_to_the_recorded_arena():
     assert hashlib.sha256(text.encode()).hexdigest() == SEED_1_SHA256
 
 
-SEED_1_SHA256 = "46224a582260be687184eff7e2de19fd8e91e83811ad98bfae9445fac5e38317"
+SEED_1_SHA256 = "94b0455a0220f62ccd0814320382db193810e0b42bff60ce345dec154f57d752"
+
+
+def test_bugjax_v1_rules_reproduce_the_earlier_generator_cell_for_cell():
+    # sha256 of grid and wall bytes of seed 1 from the generator before it followed the study code.
+    a = generate(ArenaSpec(**BUGJAX_V1), 1)
+    assert hashlib.sha256(a.grid.tobytes() + a.walls.tobytes()).hexdigest() == V1_SEED_1_SHA256
+
+
+V1_SEED_1_SHA256 = "a63dc8a298a8696f63696dba735b8686bccb5e3cfa2c35c49317ee2a1afd21c8"
 
 
 def test_different_seeds_give_different_arenas(arenas):
@@ -50,9 +60,12 @@ def test_defaults_are_the_study_layout(arenas):
     np.testing.assert_array_equal(a.start, [-5.5, -5.5])
     np.testing.assert_array_equal(a.target, [4.0, 4.0])
     assert a.heading == 0.0 and a.wall_height == 0.5
-    # The border wall lies inside the arena square and closes it.
+    # The border wall, three cells thick (the study's thickness-3 rectangle on the image edge),
+    # lies inside the arena square and closes it; the next cells inward are not all wall.
     for a in arenas:
-        assert a.grid[0].all() and a.grid[-1].all() and a.grid[:, 0].all() and a.grid[:, -1].all()
+        for rows in (a.grid[:3], a.grid[-3:], a.grid[:, :3].T, a.grid[:, -3:].T):
+            assert rows.all()
+        assert not a.grid[3].all() and not a.grid[:, 3].all()
         xmin, xmax, ymin, ymax = a.extent
         lo = a.walls[:, :2] - a.walls[:, 2:]
         hi = a.walls[:, :2] + a.walls[:, 2:]
@@ -132,18 +145,101 @@ def test_merge_keeps_straight_walls_whole_through_a_crossing():
     assert len(walls) == 2
 
 
-def test_corridor_walk_reaches_the_fraction_with_two_connected_trails():
+def _straight_runs(cell, length, n=7):
+    """The cells of every straight wrapped run of ``length`` cells starting at ``cell``."""
+    runs = []
+    for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+        runs.append({((cell[0] + i * dr) % n, (cell[1] + i * dc) % n) for i in range(length)})
+    return runs
+
+
+def test_straight_agents_wrap_around_and_mark_the_cells_they_leave():
+    # Never turning, each agent runs along its row or column through the edge; after 3 ticks it
+    # has left 3 cells (its start among them) and stands on a 4th that is not yet corridor.
+    spec = dataclasses.replace(SPEC, p_straight=1.0, p_left=0.0, p_right=0.0, max_agent_ticks=3)
+    rng = np.random.Generator(np.random.PCG64(5))
+    wrapped = 0
+    for _ in range(40):
+        corridors = walk_corridors(spec, rng)
+        cells = {tuple(c) for c in np.argwhere(corridors).tolist()}
+        assert any(cells == a | b for a in _straight_runs((0, 0), 3) for b in _straight_runs((5, 5), 3))
+        wrapped += bool(cells & {(6, 0), (0, 6)})
+    assert wrapped > 0  # the start agent heading west or south came back on the far side
+
+
+def test_two_agents_in_one_cell_walk_as_one():
+    # Start and target in one coarse cell: the agents share it, so a straight walk is one full row
+    # or column (7 cells), never two; it stays short of the fraction and is kept after the ticks.
+    spec = dataclasses.replace(SPEC, target=(-5.2, -5.2), p_straight=1.0, p_left=0.0, p_right=0.0)
+    rng = np.random.Generator(np.random.PCG64(1))
+    for _ in range(20):
+        corridors = walk_corridors(spec, rng)
+        assert corridors.sum() == 7 and (corridors[0].all() or corridors[:, 0].all())
+
+
+def test_walk_stops_after_the_tick_that_passes_the_fraction():
+    # Checked once per tick (both agents moved), the count ends at 20 or 21 of 49 cells; a check
+    # before every move would always end at exactly 20.
+    rng = np.random.Generator(np.random.PCG64(3))
+    counts = [int(walk_corridors(SPEC, rng).sum()) for _ in range(200)]
+    assert set(counts) == {20, 21}
+
+
+def test_bugjax_v1_walk_keeps_two_trails_and_turns_at_the_edges():
+    spec = ArenaSpec(**BUGJAX_V1)
     rng = np.random.Generator(np.random.PCG64(3))
     for _ in range(50):
-        corridors = walk_corridors(SPEC, rng)
-        assert corridors.sum() > SPEC.corridor_fraction * 49
-        assert corridors[0, 0] and corridors[5, 5]  # the start and target cells
+        corridors = walk_corridors(spec, rng)
+        assert corridors.sum() == 20 and corridors[0, 0] and corridors[5, 5]
         labels, count = ndimage.label(corridors)
         assert count <= 2 and {labels[0, 0], labels[5, 5]} >= set(range(1, count + 1))
 
 
-def test_rooms_are_halved_below_room_max_without_doors():
+def test_one_corridor_row_gives_the_known_walls():
+    # Corridor cells (3, 0..6): pixels 60..79 widened by 4 to rows 56..83. The walls are that
+    # region's own edge rows 56 and 83 (26 free rows between). The blocks below (rows 0..55) and
+    # above (84..139) are 56 rows tall and 140 columns wide, so each is split once: rows at
+    # offsets 0 and 28 of its box, columns at 0 and 70 (blocked cells only). Row 84 doubles the
+    # corridor wall at row 83. The clear squares span pixels 0..30 and 90..130 (cell centres 10
+    # and 110, +-20 cells).
+    corridors = np.zeros((7, 7), dtype=bool)
+    corridors[3] = True
+    walls = layout(dataclasses.replace(SPEC, door_fraction=0.0), corridors, np.random.default_rng(0))
+    col = 40
+    assert walls[[56, 83], 3:-3].all()
+    assert not walls[57:83, 3:-3].any()
+    assert walls[[28, 84, 112], col].all() and walls[31:56, 70].all() and walls[84:, 70].all()
+    assert not walls[[27, 29, 85, 111, 113], col].any()
+    # The clear squares are free inside; the start square's edge cells (row and column 30) are
+    # walls where the block lies beyond them.
+    assert not walls[3:30, 3:30].any() and not walls[91:130, 91:130].any()
+    assert walls[30, 3:30].all() and walls[3:30, 30].all()
+    assert not walls[112, 91:130].any()  # the split row stops at the target's clear square
+
+
+def test_clear_squares_centre_on_the_start_and_target_cells(arenas):
+    for a in arenas:
+        assert not a.grid[3:30, 3:30].any() and not a.grid[91:130, 91:130].any()
+    # Centred on the point (-5.5, -5.5) instead, the start square would reach pixel 34.
+    assert any(a.grid[30, 3:30].any() for a in arenas)
+
+
+def test_rooms_are_split_once_so_rooms_reach_past_room_max_but_not_half_the_arena():
     spec = dataclasses.replace(SPEC, door_fraction=0.0)
+    extents = []
+    for seed in range(40):
+        a, corridors = generate_with_corridors(spec, seed)
+        space = stats.corridor_space(spec, corridors)
+        labels, _ = ndimage.label(~a.grid)
+        inside = set(np.unique(labels[space & ~a.grid]).tolist())
+        for index, box in enumerate(ndimage.find_objects(labels), start=1):
+            if index not in inside:
+                extents.append(max(box[0].stop - box[0].start, box[1].stop - box[1].start) * a.resolution)
+    assert max(extents) <= 7.0 and max(extents) > spec.room_max
+
+
+def test_bugjax_v1_rooms_are_halved_below_room_max_without_doors():
+    spec = ArenaSpec(**{**BUGJAX_V1, "door_fraction": 0.0})
     for seed in range(30):
         a = generate(spec, seed)
         labels, count = ndimage.label(~a.grid)
@@ -155,20 +251,73 @@ def test_rooms_are_halved_below_room_max_without_doors():
                 assert extent <= spec.room_max
 
 
-def test_doors_only_open_corridor_walls():
-    closed_spec = dataclasses.replace(SPEC, door_fraction=0.0)
-    opened = 0
-    for seed in range(30):
-        with_doors, closed = generate(SPEC, seed), generate(closed_spec, seed)
+def _removed(spec, seeds):
+    closed_spec = dataclasses.replace(spec, door_fraction=0.0)
+    for seed in seeds:
+        with_doors, closed = generate(spec, seed), generate(closed_spec, seed)
         assert not (with_doors.grid & ~closed.grid).any()  # doors only remove walls
-        removed = closed.grid & ~with_doors.grid
+        yield closed.grid & ~with_doors.grid
+
+
+def test_doors_are_door_width_squares_that_remove_every_wall_in_them():
+    lengths, crossing = [], 0
+    for removed in _removed(SPEC, range(40)):
+        assert not removed[:3].any() and not removed[-3:].any()  # the border is drawn last
+        assert not removed[:, :3].any() and not removed[:, -3:].any()
+        labels, _ = ndimage.label(removed, structure=np.ones((3, 3)))
+        for box in ndimage.find_objects(labels):
+            h, w = box[0].stop - box[0].start, box[1].stop - box[1].start
+            if min(h, w) == 1:
+                lengths.append(max(h, w))
+            else:
+                crossing += 1  # a square opening took cells of two walls
+    assert max(lengths) <= 2 * 27 and np.median(lengths) == 27 and crossing > 0
+
+
+def test_bugjax_v1_doors_only_open_corridor_walls_along_one_line():
+    opened = 0
+    for removed in _removed(ArenaSpec(**BUGJAX_V1), range(30)):
         assert not removed[[0, -1], :].any() and not removed[:, [0, -1]].any()  # border stays
-        # Openings are cut along single wall lines: never a 2 x 2 block of removed cells.
         blocks = removed[1:, 1:] & removed[:-1, 1:] & removed[1:, :-1] & removed[:-1, :-1]
         assert not blocks.any()
-        labels, count = ndimage.label(removed)
-        opened += count
+        opened += ndimage.label(removed)[1]
     assert opened > 0
+
+
+def test_wall_thickness_grows_interior_walls_toward_lower_x_and_y():
+    thin = generate(SPEC, 6)
+    thick = generate(dataclasses.replace(SPEC, wall_thickness=0.2), 6)
+    inner = np.zeros_like(thin.grid)
+    inner[4:-3, 4:-3] = True
+    rows, cols = np.nonzero(thin.grid & inner)
+    assert thick.grid[rows, cols].all() and thick.grid[rows - 1, cols - 1].all()
+    assert thick.grid[rows - 1, cols].all() and thick.grid[rows, cols - 1].all()
+    assert thick.grid.sum() > 1.5 * (thin.grid & inner).sum()
+
+
+def test_raw_path_in_an_empty_arena_is_95_diagonal_cells():
+    from envgen.arena import from_boxes
+
+    border = [[0, 6.95, 7, 0.05], [0, -6.95, 7, 0.05], [6.95, 0, 0.05, 7], [-6.95, 0, 0.05, 7]]
+    a = from_boxes(border, (-5.5, -5.5), (4.0, 4.0))
+    assert np.isclose(stats.raw_path(a.grid, a.origin, a.resolution, a.start, a.target), 9.5 * np.sqrt(2))
+    blocked = from_boxes(border + [[0, -3.0, 0.05, 4.0]], (-5.5, -5.5), (4.0, 4.0))
+    assert stats.raw_path(blocked.grid, blocked.origin, 0.1, blocked.start, blocked.target) > 9.5 * np.sqrt(2) + 0.5
+
+
+def test_dead_ends_count_corridor_cells_with_one_neighbour():
+    corridors = np.zeros((7, 7), dtype=bool)
+    corridors[3, 1:6] = True  # a straight corridor: two dead ends
+    corridors[1:3, 3] = True  # a branch up from its middle: one more
+    corridors[6, 6] = True  # an isolated cell has no neighbour: not a dead end
+    assert stats.dead_ends(corridors) == 3
+
+
+def test_arena_stats_count_doors_and_rooms_of_a_generated_arena():
+    row = stats.arena_stats(SPEC, 3)
+    closed = stats.arena_stats(dataclasses.replace(SPEC, door_fraction=0.0), 3)
+    assert closed["doors"] == 0 and row["doors"] > 0 and row["rooms"] == closed["rooms"] > 0
+    assert row["raw_path"] <= closed["raw_path"] and row["optimal_length"] >= row["raw_path"]
 
 
 def test_size_and_cell_size_are_parameters():
@@ -187,6 +336,15 @@ def test_size_and_cell_size_are_parameters():
     ({"resolution": -0.1}, "must be > 0"),
     ({"start": (-6.99, 0.0)}, "inside the border wall"),
     ({"max_walls": 2.5}, "finite int"),
+    ({"size": 1e6}, "spec size must be <= 200 m, got 1e\\+06"),
+    ({"resolution": 0.001}, "14000 grid cells per side, more than 2000"),
+    ({"max_walls": 10**6}, "spec max_walls must be <= 1024"),
+    ({"max_attempts": 10**8}, "spec max_attempts must be <= 10000"),
+    ({"max_agent_ticks": 10**9}, "spec max_agent_ticks must be <= 1000000"),
+    ({"door_width": 500.0}, "spec door_width must be <= 200 m"),
+    ({"edge": "wraps"}, "spec edge must be one of wrap, turn, got 'wraps' \\(did you mean 'wrap'\\?\\)"),
+    ({"room_split": 2}, "spec room_split must be one of once, halve"),
+    ({"border_width": 0.15}, "border_width 0.15 must be a whole number of resolution"),
 ])
 def test_bad_specs_raise_one_line_errors(change, message):
     with pytest.raises(ArenaError, match=message) as info:
