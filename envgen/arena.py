@@ -15,7 +15,7 @@ import numpy as np
 
 from envgen import boxes, paths
 from envgen.errors import ArenaError
-from envgen.spec import ArenaSpec
+from envgen.spec import MAX_GRID_CELLS, ArenaSpec
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,6 +85,9 @@ def from_grid(grid, origin, resolution: float, start, target, heading: float = 0
     grid = np.asarray(grid, dtype=bool)
     if grid.ndim != 2 or min(grid.shape) < 1:
         raise ArenaError(f"occupancy grid must be 2-D and non-empty, got shape {grid.shape}")
+    if max(grid.shape) > MAX_GRID_CELLS:
+        raise ArenaError(f"occupancy grid {grid.shape[0]} x {grid.shape[1]} has more than "
+                         f"{MAX_GRID_CELLS} cells per side; use a coarser resolution")
     origin = np.asarray(origin, dtype=np.float64)
     start = np.asarray(start, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)

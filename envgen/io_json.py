@@ -16,7 +16,9 @@ A file is one JSON object (units: metres, radians; world x right, y up)::
       "resolution": 0.1,               # optional grid cell (m), default spec.resolution
       "seed": 1,                       # optional generator seed, null for hand-made arenas
       "source": "generated",           # optional provenance
-      "spec": {...},                   # optional ArenaSpec fields (partial is fine)
+      "spec": {...},                   # optional ArenaSpec fields (partial is fine; exactly the
+                                       #   fields of envgen before its rule fields reads as
+                                       #   envgen.spec.BUGJAX_V1 for those rules)
       "optimal_length": 17.2           # written for reference; always recomputed on load
     }
 
@@ -39,10 +41,15 @@ import numpy as np
 from envgen import boxes
 from envgen.arena import Arena, _wall_array, from_grid
 from envgen.errors import ArenaError
-from envgen.spec import ArenaSpec
+from envgen.spec import BUGJAX_V1, MAX_GRID_CELLS, ArenaSpec
 
 FORMAT = "bugjax-arena"
 VERSION = 1
+# The spec fields envgen wrote before its rule fields existed.
+_V1_SPEC_FIELDS = {"size", "cell_size", "resolution", "p_straight", "p_left", "p_right", "corridor_fraction",
+                   "max_agent_ticks", "corridor_width", "clear_size", "room_max", "door_fraction",
+                   "door_width", "wall_height", "start", "target", "heading", "robot_radius", "max_walls",
+                   "max_attempts"}
 _KEYS = ("format", "version", "walls", "start", "target", "heading", "size", "origin", "shape",
          "resolution", "seed", "source", "spec", "optimal_length", "wall_height")
 
@@ -137,8 +144,12 @@ def from_dict(data, where: str = "arena JSON") -> Arena:
     for key in ("walls", "start", "target"):
         if key not in data:
             raise ArenaError(f"{where}: missing required key {key!r}")
+    spec_data = data.get("spec", {})
+    if isinstance(spec_data, dict) and set(spec_data) == _V1_SPEC_FIELDS:
+        # Written by envgen before the study's generator rules: it was made with bugjax_v1's.
+        spec_data = {**BUGJAX_V1, **spec_data}
     try:
-        spec = ArenaSpec.from_dict(data.get("spec", {}), where=f"{where}: 'spec'")
+        spec = ArenaSpec.from_dict(spec_data, where=f"{where}: 'spec'")
     except TypeError as exc:
         raise ArenaError(f"{where}: 'spec': {exc}") from None
     except ArenaError as exc:
@@ -176,6 +187,9 @@ def from_dict(data, where: str = "arena JSON") -> Arena:
     source = data.get("source", "generated" if seed is not None else "boxes")
     if not isinstance(source, str):
         raise ArenaError(f"{where}: 'source' must be a string, got {source!r}")
+    if max(shape) > MAX_GRID_CELLS:
+        raise ArenaError(f"{where}: the grid would be {shape[0]} x {shape[1]} cells, more than "
+                         f"{MAX_GRID_CELLS} per side; raise 'resolution' or lower 'size'")
     grid = boxes.rasterise(walls, shape, origin, res)
     try:
         return from_grid(grid, origin, res, start, target, heading, spec=spec, seed=seed,

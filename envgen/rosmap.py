@@ -26,7 +26,7 @@ from PIL import Image, UnidentifiedImageError
 
 from envgen.arena import Arena, from_grid
 from envgen.errors import ArenaError
-from envgen.spec import ArenaSpec
+from envgen.spec import MAX_GRID_CELLS, ArenaSpec
 
 MODES = ("trinary", "scale", "raw")
 
@@ -122,12 +122,15 @@ def _read_yaml(path: Path) -> dict:
 def _read_image(path: Path, where: str) -> np.ndarray:
     try:
         with Image.open(path) as image:
+            if max(image.size) > MAX_GRID_CELLS:
+                raise ArenaError(f"{where}: map image {path.name} is {image.size[0]} x {image.size[1]} pixels, "
+                                 f"more than {MAX_GRID_CELLS} per side; downsample it")
             if image.mode.startswith("I;16"):  # 16-bit grey: scale to 0..255
                 return np.asarray(image, dtype=np.float64) * (255.0 / 65535.0)
             return np.asarray(image.convert("L"), dtype=np.float64)
     except FileNotFoundError:
         raise ArenaError(f"{where}: map image {path} not found") from None
-    except (UnidentifiedImageError, OSError) as exc:
+    except (UnidentifiedImageError, OSError, Image.DecompressionBombError) as exc:
         raise ArenaError(f"{where}: cannot read map image {path} ({exc}); use PGM or PNG") from None
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -18,6 +19,7 @@ from envgen.errors import ArenaError
 from envgen.generate import generate
 
 SQRT2 = math.sqrt(2.0)
+DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(scope="module")
@@ -96,6 +98,30 @@ def test_json_round_trip_rebuilds_identical_arenas(arenas, tmp_path):
         assert back == arena
         assert back.grid.tobytes() == arena.grid.tobytes()
         assert io_json.dumps(back) == path.read_text()
+
+
+def test_json_written_before_the_generator_rules_loads_and_regenerates(tmp_path):
+    # tests/data/arena-1-v1.json: seed 1 as envgen wrote it before ArenaSpec had rule fields.
+    # It loads, its spec reads as the bugjax_v1 rules, and that spec regenerates it exactly.
+    from envgen.spec import BUGJAX_V1, ArenaSpec
+
+    arena = io_json.load(DATA / "arena-1-v1.json")
+    assert arena.spec == ArenaSpec(**BUGJAX_V1) and arena.seed == 1
+    assert generate(arena.spec, 1) == arena
+    io_json.save(arena, tmp_path / "again.json")  # written again with every field, it reloads
+    assert io_json.load(tmp_path / "again.json") == arena
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"shape": [1000000, 1000000], "origin": [0.0, 0.0]}, "1000000 x 1000000 cells, more than 2000 per side"),
+    ({"size": 1e6}, "more than 2000 per side"),
+    ({"spec": {"size": 1e6}}, "spec size must be <= 200 m"),
+])
+def test_json_too_large_for_the_machine_is_refused_before_allocating(change, message):
+    data = {"format": "bugjax-arena", "walls": [], "start": [1.0, 1.0], "target": [2.0, 2.0], **change}
+    with pytest.raises(ArenaError, match=message) as info:
+        io_json.from_dict(data)
+    assert "\n" not in str(info.value)
 
 
 def test_json_round_trip_of_a_hand_made_arena():

@@ -13,6 +13,10 @@ import sys
 from pathlib import Path
 
 PROGRESS_MIN = 20  # show a progress bar from this many arenas on
+# Most arenas per call: each costs about 0.1 s and 60 kB of files here, so this bound is about
+# a quarter of an hour and 0.6 GB; larger sets belong in a sweep config, which generates lazily.
+MAX_COUNT = 10_000
+SEED_MAX = 2**31 - 1  # as the sweep configs' seeds
 
 
 def register(sub):
@@ -42,26 +46,29 @@ def _jobs(args):
     from bugjax.errors import BugjaxError
     from envgen.generate import generate
     from envgen.rosmap import load_map
-    from envgen.spec import ArenaSpec
+    from envgen.spec import MAX_COUNTS, MAX_LENGTH, ArenaSpec
 
     if (args.seed is None) == (args.from_map is None):
         raise BugjaxError("give either --seed S (generate) or --from-map MAP.yaml (import), not both or neither")
-    if args.max_walls is not None and args.max_walls < 1:
-        raise BugjaxError(f"--max-walls must be >= 1, got {args.max_walls}")
+    if args.max_walls is not None and not 1 <= args.max_walls <= MAX_COUNTS["max_walls"]:
+        raise BugjaxError(f"--max-walls must be in [1, {MAX_COUNTS['max_walls']}], got {args.max_walls}")
     if args.from_map is not None:
         if args.count != 1 or args.size is not None:
             raise BugjaxError("--count and --size apply to generated arenas, not to --from-map")
         path = Path(args.from_map)
         return [(f"arena-{path.stem}", lambda: load_map(path, args.start, args.target, args.heading,
                                                          max_walls=args.max_walls))]
-    if args.seed < 0:
-        raise BugjaxError(f"--seed must be >= 0, got {args.seed}")
-    if args.count < 1:
-        raise BugjaxError(f"--count must be >= 1, got {args.count}")
+    if not 0 <= args.seed <= SEED_MAX:
+        raise BugjaxError(f"--seed must be in [0, {SEED_MAX}], got {args.seed}")
+    if not 1 <= args.count <= MAX_COUNT:
+        raise BugjaxError(f"--count must be in [1, {MAX_COUNT}], got {args.count}; "
+                          "generate more arenas through a sweep config")
+    if args.seed + args.count - 1 > SEED_MAX:
+        raise BugjaxError(f"--seed {args.seed} --count {args.count} passes the largest seed {SEED_MAX}")
     spec = ArenaSpec()
     if args.size is not None:
-        if args.size <= 0:
-            raise BugjaxError(f"--size must be > 0, got {args.size:g}")
+        if not 0 < args.size <= MAX_LENGTH:
+            raise BugjaxError(f"--size must be in (0, {MAX_LENGTH:g}] m, got {args.size:g}")
         spec = spec.with_size(args.size)
     changes = {k: v for k, v in (("start", args.start), ("target", args.target),
                                  ("heading", args.heading), ("max_walls", args.max_walls)) if v is not None}
