@@ -144,3 +144,12 @@ def test_unreadable_image_is_an_error(tmp_path):
                                      "start: [1, 1]\ntarget: [2, 2]\n")
     with pytest.raises(ArenaError, match="cannot read map image"):
         load_map(tmp_path / "m.yaml")
+
+
+def test_a_map_image_too_large_for_the_machine_is_refused_before_decoding(tmp_path):
+    Image.new("L", (2001, 8), 255).save(tmp_path / "wide.png")
+    (tmp_path / "m.yaml").write_text("image: wide.png\nresolution: 0.05\norigin: [0, 0, 0]\n"
+                                     "start: [1, 0.2]\ntarget: [2, 0.2]\n")
+    with pytest.raises(ArenaError, match="2001 x 8 pixels, more than 2000 per side; downsample it") as info:
+        load_map(tmp_path / "m.yaml")
+    assert "\n" not in str(info.value)
