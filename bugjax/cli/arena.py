@@ -13,8 +13,9 @@ import sys
 from pathlib import Path
 
 PROGRESS_MIN = 20  # show a progress bar from this many arenas on
-# Most arenas per call: each costs about 0.1 s and 60 kB of files here, so this bound is about
-# a quarter of an hour and 0.6 GB; larger sets belong in a sweep config, which generates lazily.
+# Most arenas per call: each takes 0.2-0.6 s (the MJCF load check included) and 20 kB of files
+# on the 2-core development machine, so this bound is about an hour and 0.2 GB; larger sets
+# belong in a sweep config, which generates its arenas as it needs them.
 MAX_COUNT = 10_000
 SEED_MAX = 2**31 - 1  # as the sweep configs' seeds
 
