@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from envgen.generate import generate
+from envgen.spec import BUGJAX_V1, ArenaSpec
 from bugjax import robot
 from bugjax.errors import BugjaxError
 from bugjax.physics import mjx_backend as mb
@@ -28,7 +29,9 @@ SCRIPT = command_script(300)  # straight runs and in-place turns: every arena ge
 
 @pytest.fixture(scope="module")
 def arenas():
-    return [generate(seed=seed) for seed in range(N_ARENAS)]
+    # The bugjax_v1 generator's arenas, on which the scripted runs hit walls and end apart; the
+    # study generator's 4 m clear square around the start keeps most of them in one place.
+    return [generate(ArenaSpec(**BUGJAX_V1), seed) for seed in range(N_ARENAS)]
 
 
 @pytest.fixture(scope="module")
