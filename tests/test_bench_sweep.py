@@ -29,7 +29,9 @@ chunk_size = 5
 
 [arenas]
 seeds = [0, 1]
-spec = { target = [4.0, -5.5] }  # arena 0: hits, no success in 30 s; arena 1: success at 24.4 s
+# The bugjax_v1 generator's arenas (envgen.spec.BUGJAX_V1) with the target moved:
+# arena 0: hits, no success in 30 s; arena 1: success at 24.4 s
+spec = { target = [4.0, -5.5], edge = "turn", walk = "agents", max_agent_ticks = 10000, clear_centre = "point", outline = "outer", room_split = "halve", door_fraction = 0.01, door_shape = "line", border_width = 0.1 }
 
 [noise]
 odometry_sigma = [0.0, 0.1]
