@@ -2,9 +2,9 @@
 
     python -m bugjax.experiments.arena_stats [--config TOML] [--out DIR] [--ablate] [--force]
 
-Generates the arenas of the config's ``[arenas] seeds`` (default: fig11_odometry's 200) with the
-shipped generator ("study", the ArenaSpec defaults) and with bugjax's earlier one ("bugjax_v1",
-``envgen.spec.BUGJAX_V1``), and prints the median, quartiles, min and max of each statistic.
+Generates the arenas of the config's ``[arenas] seeds`` (default: fig11_odometry's 200, with the
+config's ``[arenas] spec`` overrides) with the shipped generator ("study", the ArenaSpec
+defaults) and with bugjax's earlier one ("bugjax_v1", ``envgen.spec.BUGJAX_V1``), and prints the median, quartiles, min and max of each statistic.
 ``--ablate`` also runs the study generator with one earlier rule at a time, the measured effect
 of each row of ``results/generator_diff.md``. With ``--out`` it writes ``arena_stats.json``
 (summaries, and per-arena rows of the two generators) and ``arena_stats.png`` (histograms of the raw and padded paths).
@@ -16,7 +16,6 @@ import argparse
 import dataclasses
 import json
 import sys
-import tomllib
 from pathlib import Path
 
 # The study's 209 published maps, start (-5.5, -5.5), target (4, 4): the raw-grid A* and the
@@ -36,12 +35,15 @@ ABLATIONS = {"edge": {"edge": "turn"},
              "wall_thickness": {"wall_thickness": 0.2}}
 
 
-def seeds_of(config: Path) -> list[int]:
-    """The generator seeds of a sweep config's ``[arenas] seeds`` (a list or {start, count})."""
-    seeds = tomllib.loads(config.read_text())["arenas"]["seeds"]
-    if isinstance(seeds, dict):
-        return list(range(seeds.get("start", 0), seeds.get("start", 0) + seeds["count"]))
-    return list(seeds)
+def arenas_of(path: Path) -> tuple[list[int], dict]:
+    """The generator seeds and ArenaSpec overrides of a sweep config (read as ``bugjax sweep`` does)."""
+    from bugjax.errors import BugjaxError
+    from bugjax.sweep import config as sweep_config
+
+    config = sweep_config.load(path)
+    if any(ref.file for ref in config.arenas):
+        raise BugjaxError(f"{path}: arena files have no generator statistics; give a config of seeds")
+    return [ref.seed for ref in config.arenas], dict(config.spec)
 
 
 def run_variant(spec, seeds) -> dict:
@@ -113,9 +115,16 @@ def main(argv=None) -> int:
     if args.out and not args.force and any((args.out / f).exists() for f in ("arena_stats.json", "arena_stats.png")):
         print(f"error: {args.out}/arena_stats.* exist; pass --force", file=sys.stderr)
         return 2
-    seeds = seeds_of(args.config)
-    study = ArenaSpec()
-    variants = {"study": study, "bugjax_v1": ArenaSpec(**BUGJAX_V1)}
+    from bugjax.errors import BugjaxError
+    from envgen.errors import ArenaError
+
+    try:
+        seeds, overrides = arenas_of(args.config)
+        study = ArenaSpec.from_dict(overrides)
+    except (BugjaxError, ArenaError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    variants = {"study": study, "bugjax_v1": ArenaSpec.from_dict({**BUGJAX_V1, **overrides})}
     if args.ablate:
         variants |= {"study, " + ", ".join(f"{f}={x}" for f, x in v.items()): dataclasses.replace(study, **v)
                      for v in ABLATIONS.values()}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
 
 import numpy as np
 import pytest
@@ -356,3 +357,23 @@ def test_bad_specs_raise_one_line_errors(change, message):
 def test_bad_seeds_raise(seed):
     with pytest.raises(ArenaError, match="seed"):
         generate(SPEC, seed)
+
+
+def test_arena_stats_reads_the_sweeps_arenas(tmp_path):
+    # The statistics tool takes seeds and spec overrides from a sweep config as `bugjax sweep`
+    # does: fig11's 200 seeds, and a config's [arenas] spec applies to both generators.
+    from bugjax.experiments import arena_stats
+
+    seeds, overrides = arena_stats.arenas_of(arena_stats.CONFIG)
+    assert seeds == list(range(200)) and overrides == {}
+    config = tmp_path / "c.toml"
+    config.write_text('algorithms = ["com"]\n[arenas]\nseeds = [4, 9]\nspec = { door_fraction = 0.0 }\n')
+    out = tmp_path / "out"
+    assert arena_stats.main(["--config", str(config), "--out", str(out)]) == 0
+    result = json.loads((out / "arena_stats.json").read_text())["results"]
+    assert [r["seed"] for r in result["study"]["rows"]] == [4, 9]
+    assert all(r["doors"] == 0 for v in result.values() for r in v["rows"])
+    assert result["study"]["rows"][0] == stats.arena_stats(ArenaSpec(door_fraction=0.0), 4)
+    before = (out / "arena_stats.json").read_bytes()
+    assert arena_stats.main(["--config", str(config), "--out", str(out)]) == 2  # no overwrite
+    assert (out / "arena_stats.json").read_bytes() == before
