@@ -69,6 +69,10 @@ def test_json_holds_the_measured_fields(tiny):
     assert mjx["peak_memory"]["bytes"] > 0 and mjx["peak_memory"]["source"] in ("device", "process rss")
     assert result["best_cpu"] == "mujoco-c"
     assert result["ratio"] == pytest.approx(mjx["episodes_per_s"] / c["episodes_per_s"])
+    # cold: the run's own compile into an empty cache; warm: a fresh process that loaded it
+    cache = result["compile_cache"]
+    assert cache["cold_s"] == mjx["compile_s"] and cache["entries"] >= 1
+    assert cache["warm_cache_hits"] >= 1 and cache["warm_s"] > 0
 
 
 def test_mujoco_c_pool_gives_the_same_episodes_as_mjx(tiny):
@@ -180,6 +184,12 @@ def test_host_devices_only_before_jax_starts(tmp_path):
     [
         (["sweep", "--sample", "0"], "--sample must be >= 1"),
         (["sweep", "--processes", "0"], "--processes must be >= 1"),
+        (["sweep", "--processes", "100000"], "--processes must be <= "),
+        (["sweep", "--chunk-size", "2000000"], "--chunk-size must be <= 1048576, got 2000000"),
+        (["sweep", "--ticks", "1000000"], "--ticks must be <= 36000"),
+        (["scaling", "--batch", "1,4000000"], "--batch values must be <= 1048576"),
+        (["scaling", "--slots", "100000"], "--slots values must be <= 4096"),
+        (["parts", "--parity-ticks", "1000000"], "--parity-ticks must be <= 36000"),
         (["sweep", "--ticks", "0"], "--ticks must be >= 1"),
         (["sweep", "--config", "fig12_nothing"], "cannot read config"),
         (["scaling", "--batch", "1,x"], "--batch must be comma-separated integers"),

@@ -113,6 +113,9 @@ def test_force_replaces_the_folder(arena_file, tmp_path):
         (["--algorithm", "com", "--backend", "gpu"], "unknown backend"),
         (["--algorithm", "com", "--time-limit", "0"], "--time-limit"),
         (["--algorithm", "com", "--side", "up"], "wall-following side"),
+        (["--algorithm", "com", "--time-limit", "1e12"], "--time-limit must be <= 3600 (seconds per episode)"),
+        (["--algorithm", "com", "--time-limit", "inf"], "--time-limit must be a positive number"),
+        (["--algorithm", "com", "--episode-seed", "2147483648"], "--episode-seed must be <= 2147483647, got 2147483648"),
     ],
 )
 def test_bad_input_is_a_one_line_error(arena_file, tmp_path, capsys, extra, message):

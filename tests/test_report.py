@@ -9,6 +9,7 @@ import pyarrow.parquet as pq
 import pytest
 from scipy.stats import norm
 
+from bugjax.cli import main
 from bugjax.errors import BugjaxError
 from bugjax.report import analysis, build
 from bugjax.sweep import storage
@@ -40,11 +41,11 @@ def _spread(rng, sd, n):
     return rng.permutation(norm.ppf((np.arange(n) + 0.5) / n) * sd)
 
 
-def _rows(name, chash, algorithm, noise, success, length, arenas, fp_model="tick"):
+def _rows(name, chash, algorithm, noise, success, length, arenas, fp_model="tick", version="v1"):
     n = len(success)
     zeros = np.zeros(n)
     cols = {
-        "config_hash": [chash] * n, "package_version": ["test"] * n, "sweep": [name] * n, "backend": ["mjx"] * n,
+        "config_hash": [chash] * n, "code_version": [version] * n, "control": ["{}"] * n, "package_version": ["test"] * n, "sweep": [name] * n, "backend": ["mjx"] * n,
         "arena_index": arenas, "arena_seed": arenas.astype(np.int64), "arena_file": [""] * n,
         "algorithm": [algorithm] * n, "odometry_model": ["heading"] * n, "fp_model": [fp_model] * n,
         "seed": np.zeros(n, np.int64),
@@ -58,14 +59,15 @@ def _rows(name, chash, algorithm, noise, success, length, arenas, fp_model="tick
     return pd.DataFrame(cols)
 
 
-def _write_old_chunk(root, index, columns, info):
-    """A chunk as written before the fp_model column existed (the schema without it)."""
-    schema = pa.schema([f for f in storage.SCHEMA if f.name != "fp_model"]).with_metadata(info)
+def _write_old_chunk(root, index, columns, info, without=("fp_model",)):
+    """A chunk as written before the columns ``without`` existed (the schema without them)."""
+    schema = pa.schema([f for f in storage.SCHEMA if f.name not in without]).with_metadata(info)
     table = pa.Table.from_arrays([pa.array(columns[f.name], type=f.type) for f in schema], schema=schema)
     pq.write_table(table, storage.chunk_path(root, index))
 
 
-def _write_sweep(root, name, frames, old_schema=False):
+def _write_sweep(root, name, frames, old_schema=()):
+    """A sweep folder of ``frames``; ``old_schema`` names columns its tables predate."""
     df = pd.concat(frames, ignore_index=True)
     df["episode"] = np.arange(len(df))
     chash = df["config_hash"].iloc[0]
@@ -74,9 +76,12 @@ def _write_sweep(root, name, frames, old_schema=False):
     for c, start in enumerate(range(0, len(df), 1000)):
         part = df.iloc[start : start + 1000].copy()
         part["chunk"] = c
-        write = _write_old_chunk if old_schema else storage.write_chunk
         info = {"config_hash": chash, "wall_s": "1.5", "device": "cpu test"}
-        write(root, c, {k: part[k].to_numpy() for k in part}, info)
+        columns = {k: part[k].to_numpy() for k in part}
+        if old_schema:
+            _write_old_chunk(root, c, columns, info, without=old_schema)
+        else:
+            storage.write_chunk(root, c, columns, info)
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +105,7 @@ def sweeps(tmp_path_factory):
             spread = 0.3 + 0.4 * lv * (a == "alg2")
             frames.append(_rows("fig13", "hash13", a, {"p_fn": lv}, _outcomes(rng, fp[a][0], 100),
                                 rng.lognormal(1, spread, 100), arenas))
-    _write_sweep(root / "fig13", "fig13", frames, old_schema=True)  # a table from before fp_model
+    _write_sweep(root / "fig13", "fig13", frames, old_schema=("fp_model",))  # a table from before fp_model
 
     frames, arenas = [], np.arange(150, dtype=np.int32)  # more episodes than fig13's FP study
     for a in ("alg1", "alg2"):
@@ -212,7 +217,53 @@ def test_existing_report_is_kept_unless_forced(sweeps, report):
     assert sorted(p.read_bytes() for p in sweeps.rglob("manifest.json")) == manifests
 
 
-def test_bad_report_inputs(tmp_path):
+def _odometry_sweep(root, name, version="v1", old_schema=()):
+    """A small fig11-like sweep (two algorithms, two levels) of code version ``version``."""
+    rng = np.random.default_rng(1)
+    arenas = np.arange(20, dtype=np.int32)
+    frames = [_rows(name, f"hash-{name}", a, {"odometry_sigma": lv}, _outcomes(rng, p, 20),
+                    2.0 + _spread(rng, 0.3, 20), arenas, version=version)
+              for a in ("com", "alg2") for lv, p in ((0.0, 0.9), (0.1, 0.5))]
+    _write_sweep(root / name, name, frames, old_schema=old_schema)
+    return root / name
+
+
+def test_sweeps_of_two_code_versions_are_refused_unless_allowed(tmp_path):
+    a = _odometry_sweep(tmp_path, "a", version="1111aaaa")
+    b = _odometry_sweep(tmp_path, "b", version="2222bbbb")
+    with pytest.raises(BugjaxError, match=r"^the sweeps come from 2 code versions \(a 1111aaaa, b 2222bbbb\);.*"
+                                          r"--allow-mixed-versions$"):
+        build.build_report([a, b], tmp_path / "r", n_resamples=200)
+    assert not (tmp_path / "r").exists()
+    assert main(["report", str(a), str(b), "--out", str(tmp_path / "r"), "--resamples", "200"]) == 2
+    # one version alone is fine; told to, both go into one report, each sweep's version listed
+    build.build_report([a], tmp_path / "ra", n_resamples=200)
+    assert main(["report", str(a), str(b), "--out", str(tmp_path / "r"), "--resamples", "200",
+                 "--allow-mixed-versions"]) == 0
+    text = (tmp_path / "r" / "report.md").read_text()
+    assert "| a | `hash-a` | `1111aaaa` |" in text and "| b | `hash-b` | `2222bbbb` |" in text
+
+
+def test_tables_without_a_code_version_are_a_version_of_their_own(tmp_path):
+    old = _odometry_sweep(tmp_path, "old", old_schema=("code_version", "control"))
+    new = _odometry_sweep(tmp_path, "new", version="1111aaaa")
+    assert "code_version" not in pq.read_schema(storage.chunk_path(old, 0)).names
+    assert (storage.read_episodes(old)["code_version"] == "unversioned").all()
+    with pytest.raises(BugjaxError, match=r"\(new 1111aaaa, old unversioned\)"):
+        build.load([tmp_path])
+    df, summaries = build.load([tmp_path], allow_mixed_versions=True)
+    assert sorted(s["code_version"] for s in summaries) == ["1111aaaa", "unversioned"] and len(df) == 160
+    assert build.load([old])[1][0]["code_version"] == "unversioned"
+    assert new.exists()
+
+
+def test_bad_report_inputs(tmp_path, capsys):
+    for option, value, message in (("--resamples", "10000000", "--resamples must be <= 1000000"),
+                                   ("--resamples", "10", "--resamples must be >= 100"),
+                                   ("--seed", "-1", "--seed must be >= 0")):
+        assert main(["report", str(tmp_path), "--out", str(tmp_path / "r"), option, value]) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and "\n" not in err
     with pytest.raises(BugjaxError, match="no such folder"):
         build.build_report([tmp_path / "missing"], tmp_path / "r")
     with pytest.raises(BugjaxError, match="holds no sweep"):

@@ -1,5 +1,6 @@
 """Sweep configs: the study's grids expand as the paper's, bad input fails with one clear line."""
 
+import json
 import textwrap
 
 import pytest
@@ -94,15 +95,15 @@ def test_fp_model_in_noise_grids_and_points():
         (fp, 0.0, "paper") for fp in (0.0, 0.005, 0.01, 0.015, 0.02, 0.025)]
 
 
-def test_hash_is_unchanged_without_fp_model_and_changes_with_paper():
-    # the hashed noise points of configs without fp_model are those from before it existed
+def test_hash_covers_both_noise_models():
     grid = BASE + "[noise]\np_fp = [0.0, 0.01]\n"
     plain = _parse(grid)
     assert plain.canonical()["noise"] == [
-        {"odometry_sigma": 0.0, "odometry_model": "heading", "p_fp": fp, "p_fn": 0.0, "distance_sigma": 0.0}
-        for fp in (0.0, 0.01)]
-    assert _parse(grid + 'fp_model = "tick"\n').hash == plain.hash
+        {"odometry_sigma": 0.0, "odometry_model": "heading", "p_fp": fp, "p_fn": 0.0, "distance_sigma": 0.0,
+         "fp_model": "tick"} for fp in (0.0, 0.01)]
+    assert _parse(grid + 'fp_model = "tick"\n').hash == plain.hash  # the default, written out
     assert _parse(grid + 'fp_model = "paper"\n').hash != plain.hash
+    assert _parse(grid + 'odometry_model = "isotropic"\n').hash != plain.hash
 
 
 @pytest.mark.parametrize(
@@ -134,6 +135,18 @@ def test_hash_is_unchanged_without_fp_model_and_changes_with_paper():
         ("chunk_size = 2.5\n" + BASE, "chunk_size: must be an integer"),
         (BASE + "[trajectories]\narenas = [7]\n", "trajectories.arenas[0]: must be in [0, 3], got 7"),
         (BASE + '[trajectories]\nalgorithms = ["bug2"]\n', "'bug2' is not one of the sweep's algorithms"),
+        # every size, count and duration has an upper bound (bugjax.limits), checked before any allocation
+        ("time_limit = 1e12\n" + BASE, "time_limit: must be <= 3600 s per episode, got 1e+12"),
+        ("chunk_size = 2000000\n" + BASE, "chunk_size: must be in [1, 1048576], got 2000000"),
+        ('algorithms = ["com"]\n[arenas]\nseeds = { start = 0, count = 2000000000 }\n',
+         "arenas.seeds.count: must be in [1, 100000], got 2000000000"),
+        (BASE + "[episodes]\nseeds = { count = 1000000 }\n", "episodes.seeds.count: must be in [1, 100000]"),
+        ('algorithms = ["com", "com1", "bug2", "alg1", "alg2", "wf"]\n[arenas]\nseeds = { count = 100000 }\n'
+         "[noise]\nodometry_sigma = [0.0, 0.1, 0.2]\n[episodes]\nseeds = { count = 100 }\n",
+         "180000000 episodes is more than 50000000; split the sweep"),
+        ("time_limit = 3600.0\n" + BASE + "[episodes]\nseeds = { count = 1000 }\n[trajectories]\narenas = [0, 1, 2, 3]\n",
+         "trajectories: would record 42.9 GiB of ticks (more than 4 GiB)"),
+        (BASE + "[trajectories]\nevery = 20000\n", "trajectories.every: must be in [1, 10000]"),
     ],
 )
 def test_bad_config_names_the_key(text, message):
@@ -154,14 +167,55 @@ def test_unreadable_and_invalid_files(tmp_path):
 
 
 def test_control_table_sets_controller_tunables_and_enters_the_hash():
+    import dataclasses
+
+    from bugjax.control import ControlParams
+
     plain = _parse(BASE)
     reach = _parse(BASE + "\n[control]\ncorner_reach = 1.0\nd_ref = 0.45\n")
     assert plain.control == () and reach.control == (("corner_reach", 1.0), ("d_ref", 0.45))
-    assert "control" not in plain.canonical() and reach.hash != plain.hash
+    assert reach.hash != plain.hash and reach.control_params().d_ref == 0.45
     assert _parse(BASE + "\n[control]\n").hash == plain.hash  # an empty table changes nothing
+    # the hash covers values, not how they are written: a default set explicitly is the default
+    assert _parse(BASE + f"\n[control]\nd_ref = {ControlParams().d_ref!r}\n").hash == plain.hash
+    # every tunable is hashed, defaults included; the recognition noise comes from [noise]
+    hashed = plain.canonical()["control"]
+    assert set(hashed) == {f.name for f in dataclasses.fields(ControlParams)} - {"p_fp", "p_fn", "fp_model"}
+    json.dumps(plain.to_dict(), allow_nan=False)  # strict JSON, an infinite default included
     with pytest.raises(BugjaxError, match=r"control: unknown key 'corner_rech'.*'corner_reach'"):
         _parse(BASE + "\n[control]\ncorner_rech = 1.0\n")
     with pytest.raises(BugjaxError, match=r"unknown key 'p_fp'"):  # recognition rates belong to [noise]
         _parse(BASE + "\n[control]\np_fp = 0.01\n")
     with pytest.raises(BugjaxError, match=r"control.corner_reach: must be > 0"):
         _parse(BASE + "\n[control]\ncorner_reach = -1.0\n")
+
+
+def test_a_changed_controller_default_changes_the_hash(monkeypatch):
+    import dataclasses
+
+    import bugjax.control
+    from bugjax.control import ControlParams
+
+    before = _parse(BASE)
+    hashes = before.hash, before.trajectory_hash
+
+    @dataclasses.dataclass(frozen=True)
+    class Wider(ControlParams):
+        t_d: float = ControlParams().t_d + 0.05
+
+    monkeypatch.setattr(bugjax.control, "ControlParams", Wider)
+    after = _parse(BASE)
+    assert after.control == () and after.control_params().t_d == Wider().t_d
+    assert after.hash != hashes[0] and after.trajectory_hash != hashes[1]
+    monkeypatch.undo()
+    assert _parse(BASE).hash == hashes[0]
+
+
+def test_the_robot_model_enters_the_hash_by_content(monkeypatch):
+    from bugjax.physics import model
+
+    before = _parse(BASE).hash
+    assert _parse(BASE).canonical()["robot_model"] == "footbot.xml"
+    xml = model.robot_xml()
+    monkeypatch.setattr(model, "robot_xml", lambda name="footbot.xml": xml.replace('timestep="0.01"', 'timestep="0.005"'))
+    assert 'timestep="0.01"' in xml and _parse(BASE).hash != before

@@ -219,6 +219,21 @@ def test_bad_config_fails_before_any_compute(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()[-1]
         assert err.startswith("bugjax sweep: error: "), (name, err)
         assert not out.exists(), name  # nothing written
+    ok = tmp_path / "ok.toml"
+    ok.write_text('algorithms = ["com"]\n[arenas]\nseeds = [0]\n')
+    for flags, message in ((["--max-chunks", "0"], "--max-chunks must be >= 1"),
+                           (["--max-chunks", "99999999999"], "--max-chunks must be <= 50000000"),
+                           (["--devices", "0"], "--devices must be >= 1"),
+                           (["--backend", "mujoco", "--devices", "100000"], "--devices must be <= "),
+                           (["--chunk-size", "99999999"], "--chunk-size: must be in [1, 1048576]")):
+        out = tmp_path / "out_flags"
+        assert main(["sweep", str(ok), "--out", str(out), "--quiet", *flags]) == 2, flags
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert err.startswith("bugjax sweep: error: ") and message in err, (flags, err)
+        assert not out.exists(), flags
+    assert main(["reproduce", "--out", str(tmp_path / "r"), "--studies", str(ok), "--backend", "mujoco",
+                 "--devices", "100000"]) == 2
+    assert "--devices must be <= " in capsys.readouterr().err
     assert engine._CACHE == cached  # and nothing compiled
 
 

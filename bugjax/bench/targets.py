@@ -9,24 +9,36 @@ from __future__ import annotations
 
 import os
 
+from bugjax import limits
 from bugjax.errors import BugjaxError
 
+# The upper bound of each numeric option (bugjax.limits); processes are bounded by the cores.
+BOUNDS = {"batch": limits.MAX_BATCH, "max_batch": limits.MAX_BATCH, "slot_batch": limits.MAX_BATCH,
+          "chunk_size": limits.MAX_BATCH, "ticks": limits.MAX_TICKS, "warm": limits.MAX_TICKS,
+          "sample": limits.MAX_EPISODES, "cpu_sample": limits.MAX_EPISODES, "devices": limits.MAX_BATCH,
+          "slots": limits.MAX_WALL_SLOTS, "arenas": limits.MAX_ARENAS}
 
-def int_list(text: str, option: str, noun: str = "values") -> list[int]:
-    """Positive integers from a comma-separated option value (``--batch 1,8,64``); one-line errors."""
+
+def int_list(text: str, option: str, noun: str = "values", hi: int | None = None) -> list[int]:
+    """Positive integers (at most ``hi``) from a comma-separated option value (``--batch 1,8,64``);
+    one-line errors."""
     try:
         values = [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise BugjaxError(f"{option} must be comma-separated integers like 1,8,64, got {text!r}") from None
     if not values or min(values) < 1:
         raise BugjaxError(f"{option} {noun} must be >= 1, got {text!r}")
+    if hi is not None and max(values) > hi:
+        raise BugjaxError(f"{option} {noun} must be <= {hi}, got {max(values)}")
     return values
 
 
-def _positive(value, option: str):
-    if value is not None and value < 1:
-        raise BugjaxError(f"{option} must be >= 1, got {value}")
-    return value
+def bounded(value, option: str):
+    """``value`` (None passes) in ``[1, bound]``, the bound from :data:`BOUNDS` by option name."""
+    name = option.lstrip("-").replace("-", "_")
+    hi = limits.max_processes() if name == "processes" else BOUNDS.get(name, limits.MAX_EPISODES)
+    what = "2 per CPU core" if name == "processes" else ""
+    return limits.bound(value, option, hi, what=what)
 
 
 def _header(result: dict) -> None:
@@ -56,6 +68,7 @@ def sweep_arguments(p):
     p.add_argument("--mjx-cpu", action="store_true",
                    help="also run MJX on the host CPU (one device per process, 32 episodes each)")
     p.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo C process pool")
+    # --no-compile-cache (added by bugjax.cli.bench): no cold/warm compile measurement
 
 
 def _sweep_row(row: dict) -> None:
@@ -69,8 +82,27 @@ def _sweep_row(row: dict) -> None:
 
 
 def run_sweep(args) -> dict:
+    """The sweep benchmark; with the compilation cache on (the default) the MJX compile is timed
+    cold, into an empty temporary cache, and then warm, in a fresh process loading that cache."""
+    import shutil
+    import tempfile
+
+    from bugjax import compile_cache
+
     for option in ("sample", "cpu_sample", "processes", "ticks", "chunk_size", "devices"):
-        _positive(getattr(args, option), "--" + option.replace("_", "-"))
+        bounded(getattr(args, option), "--" + option.replace("_", "-"))
+    if not getattr(args, "compile_cache", True):
+        return _run_sweep(args, None)
+    folder = tempfile.mkdtemp(prefix="bugjax-bench-cache-")
+    try:
+        with compile_cache.using(folder) as cache:
+            return _run_sweep(args, cache)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _run_sweep(args, cache) -> dict:
+    from bugjax import compile_cache
     from bugjax.bench import host
 
     if args.mjx_cpu:
@@ -100,7 +132,19 @@ def run_sweep(args) -> dict:
     if "projected_full_s" in mjx:
         print(f"whole workload at the sample's rate: {mjx['projected_full_s']:,.0f} s of mjx run time "
               f"(+ {mjx['compile_s']:.0f} s compile)")
+    out["compile_cache"] = {"cold_s": mjx["compile_s"], "warm_s": None, "warm_cache_hits": None,
+                            "entries": None if cache is None else len(compile_cache.entries(cache))}
+    if cache is not None:
+        warm = workload.warm_compile_in_subprocess(config_name=args.config, ticks=args.ticks,
+                                                   chunk_size=args.chunk_size, devices=args.devices,
+                                                   sample=args.sample)
+        out["compile_cache"].update(warm_s=warm["compile_s"], warm_cache_hits=warm["cache_hits"])
+        print(f"mjx compile: cold {mjx['compile_s']:.1f} s (empty cache), warm {warm['compile_s']:.1f} s (a fresh "
+              f"process with the cache filled, {warm['cache_hits']} cache hit(s))")
+    else:
+        print(f"mjx compile: {mjx['compile_s']:.1f} s (compilation cache off: no warm compile measured)")
     return _finish({**result, **out})
+
 
 
 # --------------------------------------------------------------------------------- scaling
@@ -129,9 +173,9 @@ def _scaling_row(row: dict) -> None:
 
 def run_scaling(args) -> dict:
     for option in ("max_batch", "slot_batch", "ticks"):
-        _positive(getattr(args, option), "--" + option.replace("_", "-"))
-    batches = int_list(args.batch, "--batch") if args.batch else None
-    slots = int_list(args.slots, "--slots") if args.slots else None
+        bounded(getattr(args, option), "--" + option.replace("_", "-"))
+    batches = int_list(args.batch, "--batch", hi=limits.MAX_BATCH) if args.batch else None
+    slots = int_list(args.slots, "--slots", hi=limits.MAX_WALL_SLOTS) if args.slots else None
     import jax
 
     from bugjax.bench import host, scaling, workload
@@ -191,9 +235,8 @@ def run_parts(args) -> dict:
     from bugjax.errors import lookup
 
     for option in ("batch", "ticks", "warm"):
-        _positive(getattr(args, option), "--" + option)
-    if args.parity_ticks < 0:
-        raise BugjaxError(f"--parity-ticks must be >= 0, got {args.parity_ticks}")
+        bounded(getattr(args, option), "--" + option)
+    limits.bound(args.parity_ticks, "--parity-ticks", limits.MAX_TICKS, lo=0)
     from bugjax.bench import host, parts, workload
 
     names = [lookup({p: p for p in parts.PARTS}, n.strip(), "part") for n in args.parts.split(",") if n.strip()] \

@@ -150,6 +150,48 @@ def run_mujoco(config, plan, processes: int, substeps: int) -> tuple[dict, dict]
     return _rates(row, columns, int(np.sum(columns["ticks"])), substeps), columns
 
 
+def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, devices: int | None,
+                 sample: int | None) -> dict:
+    """Compile the MJX program of :func:`run_mjx` for these options once more, in this process.
+
+    Run in a fresh process whose compilation cache another run filled, it times a warm compile
+    (tracing, lowering and the load from the cache): ``{"compile_s", "cache_hits"}``, the hits
+    counted from JAX's monitoring events, so a miss shows as 0.
+    """
+    import jax
+
+    from bugjax import compile_cache
+    from bugjax.sweep import engine, shard
+
+    hits = []
+    jax.monitoring.register_event_listener(
+        lambda event, **_: hits.append(event) if event == compile_cache.HITS_EVENT else None)
+    config = load(config_name, ticks=ticks, chunk_size=chunk_size)
+    plan = sample_plan(config, sample)
+    devs = shard.local_devices(devices)
+    with jax.default_device(devs[0]):
+        backend = engine.MjxBackend(config, devs, size=min(chunk_size or config.chunk_size, len(plan)))
+        args = backend._inputs(plan.take(np.arange(min(len(plan), backend.size))))
+        _, seconds = host.compiled(backend.jitted, args)
+    return {"compile_s": seconds, "cache_hits": len(hits)}
+
+
+def warm_compile_in_subprocess(**options) -> dict:
+    """:func:`warm_compile` in a fresh Python process that inherits this one's environment (the
+    compilation cache folder and the XLA flags)."""
+    import json
+    import subprocess
+    import sys
+
+    code = ("import json, sys; from bugjax.bench import workload; "
+            "print(json.dumps(workload.warm_compile(**json.loads(sys.argv[1]))))")
+    done = subprocess.run([sys.executable, "-c", code, json.dumps(options)], capture_output=True, text=True)
+    if done.returncode != 0:
+        tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise BugjaxError(f"the warm-compile process failed ({tail}); rerun with --no-compile-cache to skip it")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c"), exact=EXACT,
               path_tol: float = 0.0, pairs: bool = True) -> dict:
     """How far ``other``'s metric columns match ``reference``'s on the same episodes (first rows).

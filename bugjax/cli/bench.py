@@ -17,6 +17,7 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
+from bugjax import compile_cache
 from bugjax.bench import targets as bench_targets
 
 CPU_MAX_BATCH = 1024  # default cap on the CPU: larger batches take minutes there
@@ -46,20 +47,18 @@ def _physics(args) -> dict:
     import jax
     import mujoco
 
+    from bugjax import limits
     from bugjax.errors import BugjaxError, lookup
     from bugjax.physics import benchmark as B
     from bugjax.physics import mjx_backend as mb
 
-    if args.ticks < 1:
-        raise BugjaxError(f"--ticks must be >= 1, got {args.ticks}")
-    if args.arenas < 1:
-        raise BugjaxError(f"--arenas must be >= 1, got {args.arenas}")
-    if args.max_batch is not None and args.max_batch < 1:
-        raise BugjaxError(f"--max-batch must be >= 1, got {args.max_batch}")
+    for option in ("--ticks", "--arenas", "--max-batch"):
+        bench_targets.bounded(getattr(args, option[2:].replace("-", "_")), option)
     methods = [lookup(mb.RAY_METHODS, m.strip(), "ray method") for m in args.rays.split(",") if m.strip()]
     if not methods:
         raise BugjaxError("--rays needs at least one of cast,mjx")
-    batches = bench_targets.int_list(args.batch, "--batch", "sizes") if args.batch else list(B.DEFAULT_BATCHES)
+    batches = (bench_targets.int_list(args.batch, "--batch", "sizes", hi=limits.MAX_BATCH) if args.batch
+               else list(B.DEFAULT_BATCHES))
     cap = args.max_batch
     if cap is None and args.batch is None and jax.devices()[0].platform == "cpu":
         cap = CPU_MAX_BATCH
@@ -138,6 +137,17 @@ TARGETS: dict[str, Target] = {
 }
 
 
+def _device_line(target: str) -> str:
+    """The ``device:`` line: the JAX device(s) the target ran on (``timestep`` runs MuJoCo C only)."""
+    if target == "timestep":
+        return f"cpu ({os.cpu_count()} cores), MuJoCo C"
+    import jax
+
+    from bugjax.sweep import shard
+
+    return shard.device_line(jax.local_devices())
+
+
 def register(sub):
     p = sub.add_parser("bench", help="measure throughput (physics, ...)",
                        description="Throughput benchmarks; rates are printed, never asserted.")
@@ -148,6 +158,7 @@ def register(sub):
         target.add_arguments(t)
         t.add_argument("--json", metavar="FILE", help="also write the results as JSON")
         t.add_argument("--force", action="store_true", help="overwrite an existing --json file")
+        compile_cache.add_flag(t)
         t.set_defaults(func=run)
 
 
@@ -160,7 +171,9 @@ def run(args) -> int:
             raise BugjaxError(f"{out} exists; pass --force to overwrite it or choose another --json file")
         if not out.parent.is_dir():
             raise BugjaxError(f"folder {out.parent} does not exist; create it or choose another --json file")
+    compile_cache.apply(args)
     result = {"target": args.target, **TARGETS[args.target].run(args)}
+    print(f"device: {_device_line(args.target)}")
     if out is not None:
         fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
         with os.fdopen(fd, "w") as f:

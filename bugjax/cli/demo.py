@@ -8,6 +8,8 @@ resumes the sweep instead of recomputing it.
 
 from __future__ import annotations
 
+from bugjax import compile_cache
+
 
 def register(sub):
     p = sub.add_parser("demo", help="run the embedded quick sweep and its report; print where results went",
@@ -17,6 +19,7 @@ def register(sub):
                    help="built-in config or TOML file to run instead of `quick`")
     p.add_argument("--force", action="store_true", help="replace results of a different config in DIR")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    compile_cache.add_flag(p)
     p.set_defaults(func=run)
 
 
@@ -27,6 +30,7 @@ def run(args) -> int:
     from bugjax.cli.reproduce import reproduce
 
     out = Path(args.out)
+    compile_cache.apply(args)
     report = reproduce([args.config], out, force=args.force, progress=not args.quiet)
     print(f"sweep results (Parquet, one folder per config): {out.resolve()}")
     print(f"report: {(report / 'report.md').resolve()}  (figures beside it)")

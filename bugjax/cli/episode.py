@@ -9,6 +9,8 @@ interactive viewer (needs a display). An existing non-empty DIR is refused unles
 
 from __future__ import annotations
 
+from bugjax import compile_cache
+
 
 def register(sub):
     p = sub.add_parser(
@@ -39,6 +41,7 @@ def register(sub):
     p.add_argument("--video", metavar="FILE.mp4", help="also render an MP4 video of the episode")
     p.add_argument("--viewer", action="store_true", help="show the episode in MuJoCo's viewer")
     p.add_argument("--force", action="store_true", help="replace an existing output folder / video")
+    compile_cache.add_flag(p)
     p.set_defaults(func=run)  # envgen ArenaErrors are reported by bugjax.cli.main like BugjaxError
 
 
@@ -53,8 +56,6 @@ def _arena(args):
         if not Path(args.arena).is_file():
             raise BugjaxError(f"arena file {args.arena} does not exist; write one with `bugjax arena`")
         return load(args.arena), str(args.arena)
-    if args.seed < 0:
-        raise BugjaxError(f"--seed must be >= 0, got {args.seed}")
     from envgen.generate import generate
 
     return generate(seed=args.seed), None
@@ -68,6 +69,7 @@ def run(args) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")  # MuJoCo picks its GL backend at import
     from pathlib import Path
 
+    from bugjax import limits
     from bugjax import noise as N
     from bugjax import robot
     from bugjax.control import algorithm_id
@@ -79,8 +81,9 @@ def run(args) -> int:
     side = lookup({"right": 1, "left": -1}, args.side, "wall-following side")
     if not (math.isfinite(args.time_limit) and args.time_limit > 0):
         raise BugjaxError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
-    if args.episode_seed < 0:
-        raise BugjaxError(f"--episode-seed must be >= 0, got {args.episode_seed}")
+    limits.bound(args.time_limit, "--time-limit", limits.MAX_TIME_LIMIT, lo=0, what="seconds per episode")
+    limits.bound(args.episode_seed, "--episode-seed", limits.SEED_MAX, lo=0)
+    limits.bound(args.seed, "--seed", limits.SEED_MAX, lo=0)
     noise = N.make_noise(args.odometry_noise, args.odometry_model, args.fp, args.fn, args.distance_noise,
                          args.fp_model)
     out = Path(args.out)
@@ -94,6 +97,7 @@ def run(args) -> int:
         V.require_display()
         viewer = V.LiveViewer() if backend == "mujoco" else None
     arena, arena_file = _arena(args)
+    compile_cache.apply(args)
     ticks = max(1, round(args.time_limit / robot.CONTROL_DT))
     try:
         outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, side=side, on_tick=viewer)

@@ -12,6 +12,8 @@ def register(sub):
     p.add_argument("--force", action="store_true", help="replace an existing report folder")
     p.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples (default 10000)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--allow-mixed-versions", action="store_true",
+                   help="report sweeps run by different code versions together (refused by default)")
     p.set_defaults(func=run)
 
 
@@ -19,12 +21,14 @@ def run(args) -> int:
     import sys
     from pathlib import Path
 
-    from bugjax.errors import BugjaxError
     from bugjax.report.build import build_report
 
-    if args.resamples < 100:
-        raise BugjaxError(f"--resamples must be >= 100, got {args.resamples}")
+    from bugjax import limits
+
+    limits.bound(args.resamples, "--resamples", limits.MAX_RESAMPLES, lo=100)
+    limits.bound(args.seed, "--seed", 2**32 - 1, lo=0)
     out = Path(args.out) if args.out else Path(args.dirs[0]) / "report"
-    build_report([Path(d) for d in args.dirs], out, force=args.force, n_resamples=args.resamples, seed=args.seed)
+    build_report([Path(d) for d in args.dirs], out, force=args.force, n_resamples=args.resamples, seed=args.seed,
+                 allow_mixed_versions=args.allow_mixed_versions)
     print(f"wrote {out / 'report.md'} and {out / 'figures'}", file=sys.stderr)
     return 0

@@ -6,6 +6,8 @@ report is written to DIR/report (regenerated from the sweeps each time).
 
 from __future__ import annotations
 
+from bugjax import compile_cache
+
 STUDIES = ("fig11_odometry", "fig13_recognition", "fig14_distance")
 
 
@@ -20,12 +22,14 @@ def register(sub):
     p.add_argument("--chunk-size", type=int, metavar="K", help="episodes per chunk for every study, as `sweep`")
     p.add_argument("--force", action="store_true", help="replace results of different configs")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    compile_cache.add_flag(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from pathlib import Path
 
+    compile_cache.apply(args)
     reproduce(args.studies, Path(args.out), backend=args.backend, devices=args.devices, force=args.force,
               progress=not args.quiet, chunk_size=args.chunk_size)
     return 0
@@ -41,7 +45,11 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
     from bugjax.report.build import build_report
     from bugjax.sweep import config as C
 
+    from bugjax.cli.sweep import check_devices
+
     configs = [C.load(s, backend=backend, chunk_size=chunk_size) for s in studies]  # all configs checked before any compute
+    for c in configs:
+        check_devices(devices, c.backend)
     names = [c.name for c in configs]
     if len(set(names)) != len(names):
         raise BugjaxError(f"two studies share the name {next(n for n in names if names.count(n) > 1)!r}; "

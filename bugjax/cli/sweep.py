@@ -7,6 +7,8 @@ holding another config's results is refused unless --force.
 
 from __future__ import annotations
 
+from bugjax import compile_cache, limits
+
 
 def register(sub):
     p = sub.add_parser("sweep", help="run a sweep config (TOML or built-in name) into DIR/episodes.parquet",
@@ -23,23 +25,29 @@ def register(sub):
     p.add_argument("--force", action="store_true", help="replace results of a different config in DIR")
     p.add_argument("--max-chunks", type=int, metavar="K", help="stop after K new chunks (resume later)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    compile_cache.add_flag(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from pathlib import Path
 
-    from bugjax.errors import BugjaxError
     from bugjax.sweep import config as C
 
-    if args.max_chunks is not None and args.max_chunks < 1:
-        raise BugjaxError(f"--max-chunks must be >= 1, got {args.max_chunks}")
-    if args.devices is not None and args.devices < 1:
-        raise BugjaxError(f"--devices must be >= 1, got {args.devices}")
+    limits.bound(args.max_chunks, "--max-chunks", limits.MAX_EPISODES)
     config = C.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
+    check_devices(args.devices, config.backend)
+    compile_cache.apply(args)
     out = Path(args.out) if args.out else Path("out") / config.name
     run_sweep(config, out, args.devices, args.force, not args.quiet, args.max_chunks)
     return 0
+
+
+def check_devices(devices, backend: str) -> None:
+    """``--devices``: at least 1; for MuJoCo C at most ``limits.max_processes()`` (an MJX count is
+    checked against the local devices when the sweep starts)."""
+    hi = limits.max_processes() if backend == "mujoco" else limits.MAX_BATCH
+    limits.bound(devices, "--devices", hi, what="worker processes: 2 per core" if backend == "mujoco" else "")
 
 
 def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None):
@@ -48,6 +56,7 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
 
     from bugjax.sweep import engine
 
+    print(f"device: {engine.device_line(config, devices)}", file=sys.stderr)
     print(f"{config.name}: {config.n_episodes} episodes ({len(config.arenas)} arenas x {len(config.algorithms)} "
           f"algorithms x {len(config.noise)} noise points x {len(config.seeds)} seeds), {config.ticks} ticks, "
           f"backend {config.backend}, config {config.hash} -> {out}", file=sys.stderr)

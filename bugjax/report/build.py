@@ -1,7 +1,9 @@
 """``bugjax report``: sweep folders -> figures (PNG, PDF) and ``report.md``.
 
 A report folder is assembled in a temporary sibling and renamed into place, so an existing
-report is replaced only whole and only with ``force``.
+report is replaced only whole and only with ``force``. Its findings compare sweeps with each other,
+so the sweeps must come from one code version (``bugjax.sweep.version``; tables from before code
+versions read as ``unversioned``); ``allow_mixed_versions`` (``--allow-mixed-versions``) lifts that.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ def _sweep_summary(root: Path, manifest: dict, df: pd.DataFrame) -> dict:
     return {
         "name": manifest["name"],
         "config_hash": manifest["config_hash"],
+        "code_version": ", ".join(sorted(df["code_version"].unique())),
         "backend": ", ".join(sorted(df["backend"].unique())),
         "episodes": f"{len(df)} of {manifest['n_episodes']}",
         "arenas": int(df["arena_index"].nunique()),
@@ -50,8 +53,18 @@ def _sweep_summary(root: Path, manifest: dict, df: pd.DataFrame) -> dict:
     }
 
 
-def load(folders: list[Path]) -> tuple[pd.DataFrame, list[dict]]:
-    """All episode rows of the sweeps under ``folders`` and one summary per sweep."""
+def check_versions(summaries: list[dict]) -> None:
+    """Refuse sweeps of more than one code version, naming each sweep's version and the flag."""
+    versions = sorted({v for s in summaries for v in s["code_version"].split(", ")})
+    if len(versions) > 1:
+        which = ", ".join(f"{s['name']} {s['code_version']}" for s in summaries)
+        raise BugjaxError(f"the sweeps come from {len(versions)} code versions ({which}); rerun them with one "
+                          "code version, report them apart, or pass --allow-mixed-versions")
+
+
+def load(folders: list[Path], allow_mixed_versions: bool = False) -> tuple[pd.DataFrame, list[dict]]:
+    """All episode rows of the sweeps under ``folders`` and one summary per sweep (one code
+    version unless ``allow_mixed_versions``)."""
     frames, summaries, seen = [], [], set()
     for folder in folders:
         for root in find_sweeps(folder):
@@ -62,6 +75,8 @@ def load(folders: list[Path]) -> tuple[pd.DataFrame, list[dict]]:
             df = storage.read_episodes(root)
             frames.append(df)
             summaries.append(_sweep_summary(root, manifest, df))
+    if not allow_mixed_versions:
+        check_versions(summaries)
     return pd.concat(frames, ignore_index=True), summaries
 
 
@@ -70,7 +85,8 @@ def _ours(verdicts) -> dict:
 
 
 def build_report(
-    folders: list[Path], out: Path, force: bool = False, n_resamples: int = stats.N_RESAMPLES, seed: int = 0
+    folders: list[Path], out: Path, force: bool = False, n_resamples: int = stats.N_RESAMPLES, seed: int = 0,
+    allow_mixed_versions: bool = False,
 ) -> Path:
     """Write ``out/report.md``, ``out/findings.json`` and ``out/figures/*`` from the sweeps; return ``out``."""
     out = Path(out)
@@ -78,7 +94,7 @@ def build_report(
         raise BugjaxError(f"{out} exists; pass --force to replace the report or choose another --out")
     if out.exists() and any(out.rglob("manifest.json")):
         raise BugjaxError(f"{out} holds sweep results, which --force would delete; choose another --out")
-    df, summaries = load(folders)
+    df, summaries = load(folders, allow_mixed_versions)
     results = analysis.analyse(df, n_resamples=n_resamples, seed=seed)
     if not results:
         raise BugjaxError("the sweeps vary no noise axis with the others at zero, so there is no study to report")

@@ -155,11 +155,12 @@ def findings_section(verdicts: list[Verdict]) -> str:
 
 
 def sweeps_section(sweeps: list[dict]) -> str:
-    rows = [[s["name"], f"`{s['config_hash']}`", s["backend"], s["episodes"], s["arenas"],
-             ", ".join(_name(a) for a in s["algorithms"]), s.get("wall_time", "n/a"), s.get("device", "n/a")]
+    rows = [[s["name"], f"`{s['config_hash']}`", f"`{s.get('code_version', 'n/a')}`", s["backend"], s["episodes"],
+             s["arenas"], ", ".join(_name(a) for a in s["algorithms"]), s.get("wall_time", "n/a"), s.get("device", "n/a")]
             for s in sweeps]
     return "\n".join(["## Sweeps", "", table(
-        ["sweep", "config hash", "backend", "episodes", "arenas", "algorithms", "wall time", "device"], rows), ""])
+        ["sweep", "config hash", "code version", "backend", "episodes", "arenas", "algorithms", "wall time",
+         "device"], rows), ""])
 
 
 def document(version: str, sweeps: list[dict], verdicts: list[Verdict], sections: list[str]) -> str:

@@ -16,6 +16,7 @@ loses at most the chunk in flight. A tqdm bar shows episodes done, episodes/s an
 
 from __future__ import annotations
 
+import json
 import os
 import time
 import uuid
@@ -24,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from bugjax import __version__
+from bugjax import __version__, limits
 from bugjax.sweep import arenas as arena_io
 from bugjax.sweep import plan as P
-from bugjax.sweep import storage
+from bugjax.sweep import storage, version
 from bugjax.sweep.config import SweepConfig
 
 
@@ -50,10 +51,14 @@ class SweepRun:
 
 
 def manifest(config: SweepConfig) -> dict:
+    """The sweep folder's manifest: the config and its hash, the code version, the full
+    ``ControlParams`` (defaults included) and the sizes."""
     return {
         "format": storage.FORMAT,
         "name": config.name,
         "config_hash": config.hash,
+        "code_version": version.code_version(),
+        "control": config.control_values(),
         "config": config.to_dict(),
         "package_version": __version__,
         "n_episodes": config.n_episodes,
@@ -100,6 +105,7 @@ class MjxBackend:
         self.sharding = shard.sharding(devices)
         self.arenas = R.prepare(arena_io.arenas(config)) if arenas is None else arenas
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
+        limits.check_batch_memory(self.size, devices)
         episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY)
         self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
         self.compiled = None
@@ -143,7 +149,7 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     """``bugjax.rollout.mjx.episode_fn``'s arguments for ``plan``'s episodes, host numpy with (B,)
     leaves: ``(arena_idx, algorithm, noise, episode_seed, side, cparams)``. ``arena_index`` maps
     the config's arena positions to rows of the prepared ``Arenas`` (identity when None)."""
-    from bugjax.control import ALGORITHMS, ControlParams
+    from bugjax.control import ALGORITHMS
     from bugjax.control.params import batched
 
     b = len(plan)
@@ -155,7 +161,7 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
         _noise_params(config, plan.noise),
         plan.seed.astype(np.int32),
         np.ones(b, np.int32),  # s_WF = +1: wall on the right, as the study
-        batched(ControlParams(**dict(config.control)), b),
+        batched(config.control_params(), b),
     )
 
 
@@ -243,11 +249,13 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     from tqdm import tqdm
 
     out = Path(out)
-    status = storage.check(out, manifest(config), force=force)
+    head = manifest(config)
+    code = head["code_version"]
+    status = storage.check(out, head, force=force)
     plan = P.flatten(config)
     ranges = P.chunk_ranges(len(plan), config.chunk_size)
     resume = status == "resume"
-    done = [i for i, r in enumerate(ranges) if resume and storage.chunk_done(out, i, config.hash, len(r))]
+    done = [i for i, r in enumerate(ranges) if resume and storage.chunk_done(out, i, config.hash, len(r), code)]
     todo = [i for i in range(len(ranges)) if i not in set(done)][:max_chunks]
     traj_rows = P.trajectory_rows(config, plan)
     traj_pending = len(traj_rows) > 0 and not (resume and storage.trajectories_done(out, config.trajectory_hash))
@@ -257,8 +265,9 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     arena_io.arenas(config)  # every arena is built (and checked) before any compute or write
     backend, result.device = _backend(config, devices)
     if not resume:
-        storage.create(out, manifest(config), replace=status == "replace")
+        storage.create(out, head, replace=status == "replace")
     run_id = uuid.uuid4().hex[:8]
+    control = json.dumps(head["control"], sort_keys=True, separators=(",", ":"))
     compiled_at_start = backend.compile_s  # a reused (cached) program does not compile again
     bar = tqdm(total=len(plan), initial=sum(len(ranges[i]) for i in done), unit="ep", desc=config.name,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
@@ -271,6 +280,8 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             wall = time.perf_counter() - t0 - (backend.compile_s - compiled_before)
             columns = {
                 "config_hash": np.full(len(rows), config.hash, dtype=object),
+                "code_version": np.full(len(rows), code, dtype=object),
+                "control": np.full(len(rows), control, dtype=object),
                 "package_version": np.full(len(rows), __version__, dtype=object),
                 "sweep": np.full(len(rows), config.name, dtype=object),
                 "backend": np.full(len(rows), config.backend, dtype=object),
@@ -279,7 +290,8 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
                 **metrics,
             }
             storage.write_chunk(out, i, columns, {
-                "config_hash": config.hash, "wall_s": f"{wall:.3f}", "run_id": run_id, "device": result.device,
+                "config_hash": config.hash, "code_version": code, "wall_s": f"{wall:.3f}", "run_id": run_id,
+                "device": result.device,
                 "compile_s": f"{backend.compile_s - compiled_at_start:.3f}", "package_version": __version__,
             })
             result.ran_chunks.append(i)
@@ -289,7 +301,7 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
         if traj_pending and len(done) + len(result.ran_chunks) == len(ranges):
             source = backend if config.backend == "mujoco" else _trajectory_backend(config, devices, len(traj_rows))
             table = source.trajectories(plan.take(traj_rows), traj_rows)
-            storage.write_trajectories(out, table, {"config_hash": config.hash,
+            storage.write_trajectories(out, table, {"config_hash": config.hash, "code_version": code,
                                                     "trajectory_hash": config.trajectory_hash,
                                                     "every": str(config.trajectories.every)})
     finally:
@@ -313,6 +325,15 @@ def _mjx(config: SweepConfig, devs, trajectories: bool = False, size: int | None
             _CACHE.pop(next(iter(_CACHE)))
         _CACHE[key] = MjxBackend(config, devs, trajectories=trajectories, size=size, arenas=shared)
     return _CACHE[key]
+
+
+def device_line(config: SweepConfig, devices: int | None = None) -> str:
+    """The device ``run`` would use, in words (``bugjax.sweep.shard.device_line``)."""
+    if config.backend == "mujoco":
+        return f"cpu ({os.cpu_count()} cores), {devices or os.cpu_count()} MuJoCo C processes"
+    from bugjax.sweep import shard
+
+    return shard.device_line(shard.local_devices(devices))
 
 
 def _backend(config: SweepConfig, devices: int | None):

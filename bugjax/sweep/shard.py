@@ -60,6 +60,17 @@ def put(tree, sharding_):
     return jax.tree.map(lambda x: jax.device_put(x, sharding_), tree)
 
 
+def device_line(devices) -> str:
+    """What a command ran on, for its ``device:`` line: ``'NVIDIA H100 80GB HBM3'``,
+    ``'4 x NVIDIA H100 80GB HBM3'``, ``'cpu (2 cores)'`` or ``'cpu (4 host devices, 16 cores)'``."""
+    import os
+
+    if devices[0].platform == "cpu":
+        return f"cpu ({f'{len(devices)} host devices, ' if len(devices) > 1 else ''}{os.cpu_count()} cores)"
+    kinds = ", ".join(sorted({getattr(d, "device_kind", d.platform) for d in devices}))
+    return f"{len(devices)} x {kinds}" if len(devices) > 1 else kinds
+
+
 def describe(devices) -> str:
     """E.g. ``'4 x cpu (TFRT_CPU_0 ...)'`` or ``'1 x NVIDIA H100 80GB HBM3'``."""
     kinds = sorted({getattr(d, "device_kind", d.platform) for d in devices})

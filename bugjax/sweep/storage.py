@@ -2,7 +2,7 @@
 
 Layout of a sweep folder ``DIR``::
 
-    DIR/manifest.json                       the validated config, its hash, sizes, package version
+    DIR/manifest.json                       the validated config, its hash, code version, sizes
     DIR/episodes.parquet/part-00000.parquet one file per chunk, one row per episode
     DIR/trajectories.parquet                optional per-tick trajectories of the chosen subset
 
@@ -10,10 +10,11 @@ Layout of a sweep folder ``DIR``::
 ``pyarrow.parquet.read_table`` read it as one table. Every file is written to a hidden
 temporary name in the same folder and renamed into place (atomic on POSIX), so an
 interrupted run leaves only whole chunks; hidden names are ignored by Parquet readers.
-A chunk counts as done when its file exists, carries the current config hash and has the
-expected number of rows; resuming skips done chunks. A folder holding another config's
-results is refused unless ``force``, which clears them first (only once the new sweep's
-arenas are built, so a bad config never costs old results).
+A chunk counts as done when its file exists, carries the current config hash and code version
+and has the expected number of rows; resuming skips done chunks. A folder holding another
+config's results, or results of another code version (``bugjax.sweep.version``), is refused
+with both hashes or versions named, unless ``force``, which clears them first (only once the new
+sweep's arenas are built, so a bad config never costs old results).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import pyarrow.parquet as pq
 
 from bugjax.errors import BugjaxError
 from bugjax.sweep.config import DEFAULT_FP_MODEL
+from bugjax.sweep.version import UNVERSIONED
 
 FORMAT = 1
 MANIFEST = "manifest.json"
@@ -53,6 +55,8 @@ METRIC_COLUMNS = (
 SCHEMA = pa.schema(
     [
         ("config_hash", pa.string()),
+        ("code_version", pa.string()),  # bugjax.sweep.version; absent from older tables: "unversioned"
+        ("control", pa.string()),  # JSON of every ControlParams value the episode ran with
         ("package_version", pa.string()),
         ("sweep", pa.string()),
         ("backend", pa.string()),
@@ -107,26 +111,44 @@ def chunk_path(root: Path, index: int) -> Path:
     return Path(root) / EPISODES / f"part-{index:05d}.parquet"
 
 
+def _versions(root: Path, manifest: dict) -> set[str]:
+    """The code versions of the manifest and of every chunk on disk (old ones: ``unversioned``)."""
+    found = {manifest.get("code_version", UNVERSIONED)}
+    for path in sorted((Path(root) / EPISODES).glob("part-*.parquet")):
+        try:
+            kv = pq.read_metadata(path).metadata or {}
+        except (OSError, pa.ArrowException):
+            continue  # an unreadable chunk is not done and runs again
+        found.add(kv.get(b"code_version", UNVERSIONED.encode()).decode())
+    return found
+
+
 def check(root: Path, manifest: dict, force: bool = False) -> str:
     """What writing ``manifest``'s sweep into ``root`` means, without writing anything.
 
-    ``"new"`` (no results there), ``"resume"`` (results of the same config hash) or
-    ``"replace"`` (another config's results, or files that are not a sweep, and ``force``);
-    without ``force`` the last case raises a BugjaxError naming both hashes.
+    ``"new"`` (no results there), ``"resume"`` (results of the same config hash and code version)
+    or ``"replace"`` (another config's or code version's results, or files that are not a sweep,
+    and ``force``); without ``force`` the last case raises a BugjaxError naming both hashes or
+    both code versions.
     """
     root = Path(root)
     if not any((root / name).exists() for name in (MANIFEST, EPISODES, TRAJECTORIES)):
         return "new"
     try:
         old = read_manifest(root)
-        if old["config_hash"] == manifest["config_hash"]:
+        if old["config_hash"] != manifest["config_hash"]:
+            why = f"holds results of another config (hash {old['config_hash']}, this one {manifest['config_hash']})"
+        elif others := sorted(_versions(root, old) - {manifest.get("code_version", UNVERSIONED)}):
+            why = (f"holds results of code version {', '.join(others)}, this code is version "
+                   f"{manifest.get('code_version', UNVERSIONED)} (the controller, rollout, physics or generator "
+                   "changed)")
+        else:
             if old.get("chunk_size") != manifest.get("chunk_size"):
                 raise BugjaxError(
                     f"{root} was run with chunk_size {old.get('chunk_size')}, this run asks for "
                     f"{manifest.get('chunk_size')}; pass --chunk-size {old.get('chunk_size')} to resume or --force "
                     "to start over")
             return "resume"
-        why = f"holds results of another config (hash {old['config_hash']}, this one {manifest['config_hash']})"
     except BugjaxError as exc:
         why = f"is not a resumable sweep ({exc})"
     if not force:
@@ -155,8 +177,8 @@ def prepare(root: Path, manifest: dict, force: bool = False) -> str:
     return status
 
 
-def chunk_done(root: Path, index: int, config_hash: str, n_rows: int) -> bool:
-    """Whether chunk ``index`` is on disk, whole, and from this config."""
+def chunk_done(root: Path, index: int, config_hash: str, n_rows: int, code_version: str) -> bool:
+    """Whether chunk ``index`` is on disk, whole, and from this config and code version."""
     path = chunk_path(root, index)
     if not path.exists():
         return False
@@ -165,7 +187,8 @@ def chunk_done(root: Path, index: int, config_hash: str, n_rows: int) -> bool:
     except (OSError, pa.ArrowException):
         return False
     kv = meta.metadata or {}
-    return meta.num_rows == n_rows and kv.get(b"config_hash", b"").decode() == config_hash
+    return (meta.num_rows == n_rows and kv.get(b"config_hash", b"").decode() == config_hash
+            and kv.get(b"code_version", b"").decode() == code_version)
 
 
 def write_chunk(root: Path, index: int, columns: dict[str, np.ndarray], info: dict) -> Path:
@@ -224,11 +247,14 @@ def read_episodes(root: Path):
     """All episode rows of the sweep in ``root`` as a pandas DataFrame, ordered by episode.
 
     Chunks written before a column existed read it as null; ``fp_model`` then becomes its
-    default ``"tick"``, the only model there was.
+    default ``"tick"``, the only model there was, and ``code_version`` becomes ``"unversioned"``
+    (a version of its own: ``bugjax report`` does not mix it with versioned tables).
     """
     folder = Path(root) / EPISODES
     if not folder.is_dir() or not any(folder.glob("part-*.parquet")):
         raise BugjaxError(f"{root}: no episode results yet; run `bugjax sweep CONFIG --out {root}`")
     df = pq.read_table(folder, schema=SCHEMA).to_pandas()
     df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
+    df["code_version"] = df["code_version"].fillna(UNVERSIONED)
+    df["control"] = df["control"].fillna("")
     return df.sort_values("episode", kind="stable").reset_index(drop=True)

@@ -1,0 +1,69 @@
+"""The persistent compilation cache: where it lives, that a second process loads what the first
+wrote, and that ``--no-compile-cache`` writes nothing."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bugjax import compile_cache
+from envgen.arena import from_boxes
+from envgen.io_json import save
+
+WALLS = [[0, 4.95, 5, 0.05], [0, -4.95, 5, 0.05], [4.95, 0, 0.05, 5], [-4.95, 0, 0.05, 5], [0, 0, 1, 1]]
+
+
+def test_folder_follows_the_environment(monkeypatch, tmp_path):
+    monkeypatch.setenv(compile_cache.ENV, str(tmp_path / "mine"))
+    assert compile_cache.folder() == tmp_path / "mine"
+    monkeypatch.delenv(compile_cache.ENV)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert compile_cache.folder() == tmp_path / "xdg" / "bugjax" / "jax"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert compile_cache.folder() == tmp_path / "home" / ".cache" / "bugjax" / "jax"
+
+
+# Runs `bugjax episode` in this process and prints how many programs came from the cache.
+COUNT_HITS = """
+import sys, jax
+from bugjax import compile_cache
+from bugjax.cli import main
+hits = []
+jax.monitoring.register_event_listener(lambda e, **_: hits.append(e) if e == compile_cache.HITS_EVENT else None)
+assert main(sys.argv[1:]) == 0
+print("hits", len(hits))
+"""
+
+
+def _episode(arena, out, folder, *extra, script=None):
+    env = {**os.environ, compile_cache.ENV: str(folder), "JAX_PLATFORMS": "cpu"}
+    env.pop(compile_cache.JAX_ENV, None)
+    argv = ["episode", "--arena", str(arena), "--algorithm", "com", "--time-limit", "1", "--out", str(out), *extra]
+    cmd = [sys.executable, "-c", script, *argv] if script else [sys.executable, "-m", "bugjax", *argv]
+    return subprocess.run(cmd, env=env, check=True, capture_output=True, text=True, timeout=600).stdout
+
+
+@pytest.fixture(scope="module")
+def arena(tmp_path_factory):
+    path = tmp_path_factory.mktemp("arena") / "box.json"
+    save(from_boxes(WALLS, [-4.0, -4.0], [4.0, 4.0], size=10.0), path)
+    return path
+
+
+def test_a_second_process_loads_the_first_ones_programs(arena, tmp_path):
+    off = tmp_path / "off"
+    _episode(arena, tmp_path / "e0", off, "--no-compile-cache")
+    assert compile_cache.entries(off) == []
+    on = tmp_path / "on"
+    _episode(arena, tmp_path / "e1", on)
+    advance = lambda: [p for p in compile_cache.entries(on) if p.name.startswith("jit_advance")]  # noqa: E731
+    written = advance()
+    stamp = written[0].stat().st_mtime_ns
+    assert len(written) == 1  # the per-tick controller program (the others may compile under the 1 s floor)
+    out = _episode(arena, tmp_path / "e2", on, script=COUNT_HITS)
+    assert int(out.split("hits")[-1]) >= 1
+    assert advance() == written and written[0].stat().st_mtime_ns == stamp  # loaded, not written again
+    assert Path(tmp_path / "e2" / "summary.json").read_text() == Path(tmp_path / "e1" / "summary.json").read_text()
