@@ -108,3 +108,12 @@ def test_manifest_records_the_version_and_every_controller_value():
     assert m["code_version"] == version.code_version() and len(m["code_version"]) == 16
     assert m["control"]["d_ref"] == 0.45 and m["control"]["t_d"] == ControlParams().t_d
     assert m["config"]["control"] == m["control"] and m["config"]["control_overrides"] == {"d_ref": 0.45}
+
+
+def test_config_hash_and_version_are_the_same_in_another_process():
+    config = C.load("fig11_odometry")
+    script = ("from bugjax.sweep import config, engine; m = engine.manifest(config.load('fig11_odometry')); "
+              "print(m['config_hash'], m['code_version'])")
+    out = subprocess.run([sys.executable, "-c", script], check=True, capture_output=True, text=True,
+                         timeout=300).stdout.split()
+    assert out == [config.hash, version.code_version()]
