@@ -2,7 +2,8 @@
 
 CONFIG is a TOML file or a built-in name (quick, fig11_odometry, fig13_recognition,
 fig13_fp_paper, fig14_distance). Re-running the same command skips the chunks already on disk; a folder
-holding another config's results is refused unless --force.
+holding another config's results, or results of another code version, is refused unless --force.
+The JAX compilation cache is on unless --no-compile-cache (bugjax.compile_cache).
 """
 
 from __future__ import annotations
