@@ -2,7 +2,8 @@
 
 CONFIG is a TOML file or a built-in name (quick, fig11_odometry, fig13_recognition,
 fig13_fp_paper, fig14_distance). Re-running the same command skips the chunks already on disk; a folder
-holding another config's results is refused unless --force.
+holding another config's results is refused unless --force. With --ray the chunks run on a Ray
+cluster (`ray start --head`, then --ray auto), written into the same table.
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ def register(sub):
                         "sweep keeps its chunk size")
     p.add_argument("--force", action="store_true", help="replace results of a different config in DIR")
     p.add_argument("--max-chunks", type=int, metavar="K", help="stop after K new chunks (resume later)")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run the chunks on the Ray cluster at ADDRESS ('auto': the one `ray start` began on "
+                        "this node; 'local': a new one); --devices is then the number of Ray workers (default "
+                        "one per GPU, else one per CPU); needs bugjax[ray]")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -38,22 +43,30 @@ def run(args) -> int:
         raise BugjaxError(f"--devices must be >= 1, got {args.devices}")
     config = C.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
     out = Path(args.out) if args.out else Path("out") / config.name
-    run_sweep(config, out, args.devices, args.force, not args.quiet, args.max_chunks)
+    run_sweep(config, out, args.devices, args.force, not args.quiet, args.max_chunks, ray=args.ray)
     return 0
 
 
-def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None):
+def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None, ray=None):
     """Run one sweep and print a one-line summary; returns the engine's ``SweepRun``."""
     import sys
+    import time
 
     from bugjax.sweep import engine
 
     print(f"{config.name}: {config.n_episodes} episodes ({len(config.arenas)} arenas x {len(config.algorithms)} "
           f"algorithms x {len(config.noise)} noise points x {len(config.seeds)} seeds), {config.ticks} ticks, "
           f"backend {config.backend}, config {config.hash} -> {out}", file=sys.stderr)
-    r = engine.run(config, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks)
+    t0 = time.perf_counter()
+    r = engine.run(config, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks, ray=ray)
+    elapsed = time.perf_counter() - t0
     if not r.ran_chunks:
         print(f"{config.name}: all {len(r.skipped_chunks)} chunks already in {out}; nothing to run", file=sys.stderr)
+    elif ray is not None:  # workers run at once: their chunk times add up to more than the run took
+        left = config.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
+        print(f"{config.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in {elapsed:.1f} s end "
+              f"to end on {r.device} ({r.wall_s:.1f} s of chunk time, {r.compile_s:.1f} s of compile, summed "
+              f"over workers); {len(r.skipped_chunks)} chunks resumed, {left} left", file=sys.stderr)
     else:
         left = config.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
         print(f"{config.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in {r.wall_s:.1f} s "

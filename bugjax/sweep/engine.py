@@ -20,6 +20,7 @@ import os
 import time
 import uuid
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -233,12 +234,14 @@ def _trajectory_table(config: SweepConfig, episodes: np.ndarray, records) -> dic
 
 
 def run(config: SweepConfig, out, devices: int | None = None, force: bool = False, progress: bool = True,
-        max_chunks: int | None = None) -> SweepRun:
+        max_chunks: int | None = None, ray: str | None = None) -> SweepRun:
     """Run (or resume) ``config`` into the folder ``out``; see the module docstring.
 
     ``devices``: MJX local devices to shard over (default all) or MuJoCo C worker processes
     (default one per core). ``max_chunks`` stops after that many new chunks (an interruption
-    on purpose, for tests and for splitting a long sweep over sessions).
+    on purpose, for tests and for splitting a long sweep over sessions). ``ray``: a Ray cluster
+    address (or ``"auto"``) to run the chunks on instead (``bugjax.sweep.ray_backend``; then
+    ``devices`` is the number of Ray workers).
     """
     from tqdm import tqdm
 
@@ -255,7 +258,7 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     if not todo and not traj_pending:
         return result
     arena_io.arenas(config)  # every arena is built (and checked) before any compute or write
-    backend, result.device = _backend(config, devices)
+    backend, result.device = _backend(config, devices, ray)
     if not resume:
         storage.create(out, manifest(config), replace=status == "replace")
     run_id = uuid.uuid4().hex[:8]
@@ -263,12 +266,9 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     bar = tqdm(total=len(plan), initial=sum(len(ranges[i]) for i in done), unit="ep", desc=config.name,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
     try:
-        for i in todo:
+        chunks = backend.run_chunks if hasattr(backend, "run_chunks") else partial(run_chunks, backend)
+        for i, metrics, wall in chunks(plan, ranges, todo):
             rows = np.arange(ranges[i].start, ranges[i].stop)
-            compiled_before = backend.compile_s
-            t0 = time.perf_counter()
-            metrics = backend.metrics(plan.take(rows))
-            wall = time.perf_counter() - t0 - (backend.compile_s - compiled_before)
             columns = {
                 "config_hash": np.full(len(rows), config.hash, dtype=object),
                 "package_version": np.full(len(rows), __version__, dtype=object),
@@ -287,17 +287,30 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             result.wall_s += wall
             bar.update(len(rows))
         if traj_pending and len(done) + len(result.ran_chunks) == len(ranges):
-            source = backend if config.backend == "mujoco" else _trajectory_backend(config, devices, len(traj_rows))
+            source = (backend if config.backend == "mujoco" or ray is not None
+                      else _trajectory_backend(config, devices, len(traj_rows)))
             table = source.trajectories(plan.take(traj_rows), traj_rows)
             storage.write_trajectories(out, table, {"config_hash": config.hash,
                                                     "trajectory_hash": config.trajectory_hash,
                                                     "every": str(config.trajectories.every)})
     finally:
         bar.close()
-        if isinstance(backend, MujocoBackend):
+        if hasattr(backend, "close"):
             backend.close()
     result.compile_s = backend.compile_s - compiled_at_start
     return result
+
+
+def run_chunks(backend, plan: P.Plan, ranges: list[range], todo: list[int]):
+    """``(chunk, metric columns, wall_s)`` of each chunk of ``todo`` in turn on this process's
+    ``backend``; ``wall_s`` leaves out the compile. A backend that schedules chunks elsewhere
+    has its own ``run_chunks`` (same arguments and yields, in the order chunks finish)."""
+    for i in todo:
+        rows = np.arange(ranges[i].start, ranges[i].stop)
+        compiled_before = backend.compile_s
+        t0 = time.perf_counter()
+        metrics = backend.metrics(plan.take(rows))
+        yield i, metrics, time.perf_counter() - t0 - (backend.compile_s - compiled_before)
 
 
 _CACHE: dict = {}  # compiled MJX programs of this process, by (config, devices, records, size)
@@ -315,7 +328,12 @@ def _mjx(config: SweepConfig, devs, trajectories: bool = False, size: int | None
     return _CACHE[key]
 
 
-def _backend(config: SweepConfig, devices: int | None):
+def _backend(config: SweepConfig, devices: int | None, ray: str | None = None):
+    if ray is not None:
+        from bugjax.sweep import ray_backend
+
+        b = ray_backend.RayBackend(config, ray, devices)
+        return b, b.device
     if config.backend == "mujoco":
         b = MujocoBackend(config, devices)
         return b, f"{b.workers} x MuJoCo C process ({os.cpu_count()} cores)"

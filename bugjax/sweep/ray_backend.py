@@ -1,0 +1,177 @@
+"""A sweep's chunks on a Ray cluster: one worker per GPU (one per CPU without GPUs), each
+compiling the sweep's program once and running chunk after chunk.
+
+``bugjax sweep CONFIG --ray ADDRESS|auto`` puts :class:`RayBackend` where the local backend
+would be; the engine still does everything else (manifest, resume and version checks, the
+row columns, the atomic chunk writes), so a Ray run writes the same table as a local one.
+A worker is a Ray actor holding a :class:`bugjax.sweep.engine.MjxBackend` on the device(s)
+Ray gave it. The driver keeps one chunk in flight per worker and hands out the next as each
+finishes, writing chunks in the order they finish; so a worker that dies loses only its
+chunk in flight. Ray restarts it (``max_restarts``) and runs that chunk again
+(``max_task_retries``); a worker that dies more often than :data:`RETRIES` times stops the
+sweep, keeping the chunks written (run again to resume).
+
+Every node needs the same bugjax installed (and the arena files, if any, are read by the
+driver and shipped, so only the driver needs them). Workers report their package and code
+versions and the driver refuses a mismatch, so one table never mixes two versions.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+
+from bugjax.errors import BugjaxError
+from bugjax.sweep import plan as P
+from bugjax.sweep.config import SweepConfig
+
+RETRIES = 3  # restarts of a dead worker, and runs again of the chunk it held
+
+
+def versions(config: SweepConfig) -> dict:
+    """The manifest's version fields on this process (the package, and the code if recorded)."""
+    from bugjax.sweep import engine
+
+    return {k: v for k, v in engine.manifest(config).items() if "version" in k}
+
+
+class ChunkWorker:
+    """One Ray worker: the sweep's MJX program on this process's devices, compiled on first use.
+
+    ``arenas`` are the sweep's ``envgen.arena.Arena`` objects, built once by the driver.
+    """
+
+    def __init__(self, config: SweepConfig, arenas: list):
+        from bugjax.rollout import mjx as R
+        from bugjax.sweep import engine, shard
+
+        self.config = config
+        self.plan = P.flatten(config)
+        self.ranges = P.chunk_ranges(len(self.plan), config.chunk_size)
+        devices = shard.local_devices()
+        self.backend = engine.MjxBackend(config, devices, arenas=R.prepare(arenas))
+        self.device = f"{socket.gethostname()}: {shard.describe(devices)}"
+
+    def info(self) -> dict:
+        return {"pid": os.getpid(), "device": self.device, "versions": versions(self.config)}
+
+    def chunk(self, index: int):
+        """``(index, metric columns, wall_s, compile_s)`` of chunk ``index``."""
+        from bugjax.sweep import engine
+
+        before = self.backend.compile_s
+        _, metrics, wall = next(engine.run_chunks(self.backend, self.plan, self.ranges, [index]))
+        return index, metrics, wall, self.backend.compile_s - before
+
+    def trajectories(self, episodes):
+        """The trajectory table of ``episodes`` (one more compile, with per-tick records)."""
+        from bugjax.sweep import engine
+
+        b = engine.MjxBackend(self.config, self.backend.devices, trajectories=True, size=len(episodes),
+                              arenas=self.backend.arenas)
+        return b.trajectories(self.plan.take(episodes), episodes)
+
+
+def connect(address: str) -> bool:
+    """Join the Ray cluster at ``address`` (``auto``: the one started on this node by ``ray start``;
+    ``local``: a new one for this run). Keeps an existing connection; True when it made one."""
+    try:
+        import ray
+    except ImportError:
+        raise BugjaxError("--ray needs Ray: pip install 'bugjax[ray]'") from None
+    if ray.is_initialized():
+        return False
+    try:
+        ray.init(address=address, log_to_driver=False, logging_level="WARNING")
+    except (ConnectionError, ValueError, RuntimeError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise BugjaxError(f"--ray {address}: cannot join a Ray cluster ({first}); start one with "
+                          "`ray start --head` and pass --ray auto, or pass its address") from None
+    return True
+
+
+class RayBackend:
+    """The engine's backend for ``--ray``: chunks fanned out over Ray workers (see the module doc).
+
+    ``workers``: how many (default one per GPU of the cluster, else one per CPU), never more
+    than the sweep has chunks.
+    """
+
+    def __init__(self, config: SweepConfig, address: str, workers: int | None = None):
+        if config.backend != "mjx":
+            raise BugjaxError(f"--ray runs the mjx backend, this sweep asks for {config.backend}; "
+                              "pass --backend mjx or drop --ray")
+        if workers is not None and workers < 1:
+            raise BugjaxError(f"--devices must be >= 1 Ray workers, got {workers}")
+        from bugjax.sweep import arenas as arena_io
+
+        self.config = config
+        self.compile_s = 0.0
+        self.owns_connection = connect(address)
+        import ray
+
+        resources = ray.cluster_resources()
+        gpus, cpus = int(resources.get("GPU", 0)), int(resources.get("CPU", 1))
+        n = min(workers or gpus or cpus, config.n_chunks)
+        actor = ray.remote(num_gpus=1 if gpus else 0, num_cpus=1, max_restarts=RETRIES,
+                           max_task_retries=RETRIES)(ChunkWorker)
+        try:
+            self._arenas = ray.put(arena_io.arenas(config))  # kept alive for restarted workers
+            self.workers = [actor.remote(config, self._arenas) for _ in range(n)]
+            infos = ray.get([w.info.remote() for w in self.workers])
+            mine = versions(config)
+            for info in infos:
+                if info["versions"] != mine:
+                    raise BugjaxError(f"Ray worker on {info['device']} runs {info['versions']}, this driver "
+                                      f"{mine}; install the same bugjax on every node")
+        except BaseException:
+            self.close()
+            raise
+        kinds = sorted({i["device"].split(": ", 1)[1] for i in infos})
+        self.device = f"Ray, {n} workers of {' / '.join(kinds)} ({len(ray.nodes())} nodes)"
+
+    def _submit(self, worker, index: int):
+        return worker.chunk.remote(index)
+
+    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int]):
+        """The engine's ``run_chunks`` on the workers: ``(chunk, metric columns, wall_s)`` in the
+        order chunks finish; ``wall_s`` is the worker's time on the chunk, compile excluded."""
+        import ray
+        from ray.exceptions import RayActorError
+
+        if len(ranges) != self.config.n_chunks:
+            raise ValueError(f"{len(ranges)} chunk ranges for a sweep of {self.config.n_chunks} chunks")
+        queue, flight = list(todo), {}
+
+        def hand_out(worker):
+            if queue:
+                i = queue.pop(0)
+                flight[self._submit(worker, i)] = (i, worker)
+
+        for w in self.workers:
+            hand_out(w)
+        while flight:
+            (ref,), _ = ray.wait(list(flight), num_returns=1)
+            i, worker = flight.pop(ref)
+            try:
+                _, metrics, wall, compile_s = ray.get(ref)
+            except RayActorError as exc:
+                raise BugjaxError(f"chunk {i}: its Ray worker died more than {RETRIES} times "
+                                  f"({type(exc).__name__}); the chunks written are kept, run again to resume") from None
+            self.compile_s += compile_s
+            hand_out(worker)
+            yield i, metrics, wall
+
+    def trajectories(self, plan: P.Plan, episodes):
+        import ray
+
+        return ray.get(self.workers[0].trajectories.remote(episodes))
+
+    def close(self):
+        """Stop the workers (and leave the cluster when this backend joined it)."""
+        import ray
+
+        for w in self.workers if hasattr(self, "workers") else []:
+            ray.kill(w, no_restart=True)
+        if self.owns_connection:
+            ray.shutdown()

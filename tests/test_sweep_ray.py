@@ -1,0 +1,105 @@
+"""The Ray backend on a local two-CPU cluster: its table equals the local engine's, also when
+a worker is killed mid-run, and it runs only where the versions and the backend agree.
+
+The local reference runs in a subprocess that fills a persistent compilation cache; the Ray
+workers read it, so the module pays for one compile.
+"""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import re
+import textwrap
+
+import pandas as pd
+import pytest
+
+ray = pytest.importorskip("ray")
+
+from bugjax import __version__  # noqa: E402
+from bugjax.cli import main  # noqa: E402
+from bugjax.errors import BugjaxError  # noqa: E402
+from bugjax.sweep import config as C  # noqa: E402
+from bugjax.sweep import engine, ray_backend, storage  # noqa: E402
+
+TINY = """
+name = "raytiny"
+algorithms = ["com", "bug2"]
+time_limit = 8.0
+chunk_size = 2
+
+[arenas]
+seeds = [0, 1, 2, 3]
+"""
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ray")
+    env = {"JAX_COMPILATION_CACHE_DIR": str(root / "jax-cache"), "JAX_PLATFORMS": "cpu"}
+    (root / "tiny.toml").write_text(TINY)
+    script = textwrap.dedent(f"""
+        from bugjax.sweep import config, engine
+        engine.run(config.load({str(root / 'tiny.toml')!r}), {str(root / 'local')!r}, progress=False)
+    """)
+    subprocess.run([sys.executable, "-c", script], env={**os.environ, **env}, check=True, timeout=900, cwd=root)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": env})
+    yield root, C.load(root / "tiny.toml")
+    ray.shutdown()
+
+
+def test_ray_table_equals_the_local_engine(cluster):
+    root, config = cluster
+    assert config.n_chunks == 4
+    run = engine.run(config, root / "ray", progress=False, ray="auto")
+    assert sorted(run.ran_chunks) == [0, 1, 2, 3]
+    pd.testing.assert_frame_equal(storage.read_episodes(root / "ray"), storage.read_episodes(root / "local"),
+                                  check_exact=True)
+    assert storage.read_manifest(root / "ray")["config_hash"] == config.hash
+    assert {i["device"] for i in storage.chunk_info(root / "ray")} == {"Ray, 2 workers of 1 x cpu (1 nodes)"}
+
+
+def test_killed_worker_loses_only_its_chunk(cluster, monkeypatch):
+    """Resume a folder holding chunk 0; the worker handed chunk 2 is SIGKILLed at once."""
+    root, config = cluster
+    out = root / "killed"
+    (out / storage.EPISODES).mkdir(parents=True)
+    shutil.copy(root / "local" / storage.MANIFEST, out / storage.MANIFEST)
+    shutil.copy(storage.chunk_path(root / "local", 0), storage.chunk_path(out, 0))
+    killed, handed, final = [], [], []
+    submit, close = ray_backend.RayBackend._submit, ray_backend.RayBackend.close
+
+    def submit_and_kill(self, worker, index):
+        handed.append(index)
+        pid = ray.get(worker.info.remote())["pid"]
+        ref = submit(self, worker, index)
+        if index == 2 and not killed:
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+        return ref
+
+    def close_and_look(self):
+        final.extend(ray.get(w.info.remote())["pid"] for w in self.workers)
+        close(self)
+
+    monkeypatch.setattr(ray_backend.RayBackend, "_submit", submit_and_kill)
+    monkeypatch.setattr(ray_backend.RayBackend, "close", close_and_look)
+    assert main(["sweep", str(root / "tiny.toml"), "--out", str(out), "--ray", "auto", "--quiet"]) == 0
+    assert sorted(handed) == [1, 2, 3]  # chunk 0 resumed; Ray, not the driver, ran chunk 2 again
+    assert len(killed) == 1 and killed[0] not in final and len(final) == 2  # a new process took over
+    pd.testing.assert_frame_equal(storage.read_episodes(out), storage.read_episodes(root / "local"),
+                                  check_exact=True)
+
+
+def test_version_mismatch_and_mujoco_are_refused_before_writing(cluster, monkeypatch, capsys):
+    root, config = cluster
+    mujoco = root / "mujoco"
+    assert main(["sweep", str(root / "tiny.toml"), "--out", str(mujoco), "--ray", "auto", "--backend", "mujoco",
+                 "--quiet"]) == 2
+    assert "--ray runs the mjx backend" in capsys.readouterr().err and not mujoco.exists()
+    monkeypatch.setattr(ray_backend, "versions", lambda config: {"package_version": "0.0.0"})
+    with pytest.raises(BugjaxError, match=rf"runs \{{'package_version': '{re.escape(__version__)}'.*install the same"):
+        engine.run(config, root / "mixed", progress=False, ray="auto")
+    assert not (root / "mixed").exists()
