@@ -8,6 +8,7 @@ workers read it, so the module pays for one compile.
 import os
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import re
@@ -15,14 +16,13 @@ import textwrap
 
 import pandas as pd
 import pytest
+import ray
 
-ray = pytest.importorskip("ray")
-
-from bugjax import __version__  # noqa: E402
-from bugjax.cli import main  # noqa: E402
-from bugjax.errors import BugjaxError  # noqa: E402
-from bugjax.sweep import config as C  # noqa: E402
-from bugjax.sweep import engine, ray_backend, storage  # noqa: E402
+from bugjax import __version__
+from bugjax.cli import main
+from bugjax.errors import BugjaxError
+from bugjax.sweep import config as C
+from bugjax.sweep import engine, ray_backend, storage
 
 TINY = """
 name = "raytiny"
@@ -35,17 +35,26 @@ seeds = [0, 1, 2, 3]
 """
 
 
+def _cache_env(root) -> dict:
+    return {"JAX_COMPILATION_CACHE_DIR": str(root / "jax-cache"), "JAX_PLATFORMS": "cpu"}
+
+
+def _run_local(root, toml: str, out: str) -> None:
+    """The local engine in a subprocess (the installed package), filling the compilation cache."""
+    script = textwrap.dedent(f"""
+        from bugjax.sweep import config, engine
+        engine.run(config.load({str(root / toml)!r}), {str(root / out)!r}, progress=False)
+    """)
+    env = {**os.environ, **_cache_env(root)}
+    subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=900, cwd=root)
+
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     root = tmp_path_factory.mktemp("ray")
-    env = {"JAX_COMPILATION_CACHE_DIR": str(root / "jax-cache"), "JAX_PLATFORMS": "cpu"}
     (root / "tiny.toml").write_text(TINY)
-    script = textwrap.dedent(f"""
-        from bugjax.sweep import config, engine
-        engine.run(config.load({str(root / 'tiny.toml')!r}), {str(root / 'local')!r}, progress=False)
-    """)
-    subprocess.run([sys.executable, "-c", script], env={**os.environ, **env}, check=True, timeout=900, cwd=root)
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": env})
+    _run_local(root, "tiny.toml", "local")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": _cache_env(root)})
     yield root, C.load(root / "tiny.toml")
     ray.shutdown()
 
@@ -101,5 +110,29 @@ def test_version_mismatch_and_mujoco_are_refused_before_writing(cluster, monkeyp
     assert "--ray runs the mjx backend" in capsys.readouterr().err and not mujoco.exists()
     monkeypatch.setattr(ray_backend, "versions", lambda config: {"package_version": "0.0.0"})
     with pytest.raises(BugjaxError, match=rf"runs \{{'package_version': '{re.escape(__version__)}'.*install the same"):
-        engine.run(config, root / "mixed", progress=False, ray="auto")
+        engine.run(config, root / "mixed", devices=1, progress=False, ray="auto")
     assert not (root / "mixed").exists()
+
+
+def test_an_address_where_nothing_listens_fails_fast():
+    with socket.socket() as listening:
+        listening.bind(("127.0.0.1", 0))
+        listening.listen()
+        ray_backend._check_reachable(f"127.0.0.1:{listening.getsockname()[1]}")
+        with socket.socket() as closed:
+            closed.bind(("127.0.0.1", 0))
+            port = closed.getsockname()[1]
+    with pytest.raises(BugjaxError, match=rf"--ray ray://127.0.0.1:{port}: nothing answers there"):
+        ray_backend._check_reachable(f"ray://127.0.0.1:{port}")
+
+
+@pytest.mark.slow
+def test_ray_trajectories_equal_the_local_engine(cluster):
+    """The trajectory subset runs on a worker, with its own program (one more compile)."""
+    root, _ = cluster
+    (root / "traj.toml").write_text(TINY + '[trajectories]\narenas = [1]\nalgorithms = ["bug2"]\nevery = 1\n')
+    _run_local(root, "traj.toml", "traj_local")
+    engine.run(C.load(root / "traj.toml"), root / "traj_ray", progress=False, ray="auto")
+    local, remote = (pd.read_parquet(root / d / storage.TRAJECTORIES) for d in ("traj_local", "traj_ray"))
+    assert local["episode"].nunique() == 1 and len(local) > 10
+    pd.testing.assert_frame_equal(remote, local, check_exact=True)

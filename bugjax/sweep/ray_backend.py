@@ -72,6 +72,18 @@ class ChunkWorker:
         return b.trajectories(self.plan.take(episodes), episodes)
 
 
+def _check_reachable(address: str) -> None:
+    """Fail fast on a ``host:port`` where nothing listens (Ray itself retries for minutes)."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=5).close()
+    except OSError as exc:
+        raise BugjaxError(f"--ray {address}: nothing answers there ({exc.strerror or exc}); start the head with "
+                          "`ray start --head` and pass the address it prints, or --ray auto on that node") from None
+
+
 def connect(address: str) -> bool:
     """Join the Ray cluster at ``address`` (``auto``: the one started on this node by ``ray start``;
     ``local``: a new one for this run). Keeps an existing connection; True when it made one."""
@@ -81,6 +93,7 @@ def connect(address: str) -> bool:
         raise BugjaxError("--ray needs Ray: pip install 'bugjax[ray]'") from None
     if ray.is_initialized():
         return False
+    _check_reachable(address)
     try:
         ray.init(address=address, log_to_driver=False, logging_level="WARNING")
     except (ConnectionError, ValueError, RuntimeError) as exc:
