@@ -9,6 +9,8 @@ different config unless ``force``), builds the arenas, then runs the chunks not 
   size, so the program is compiled once (ahead of time, timed separately).
 * ``mujoco``: ``bugjax.rollout.run_episode`` (MuJoCo C physics) in a process pool, one
   episode per task, ``workers`` processes (default: one per core).
+* ``ray``: the mjx program's chunks on a Ray cluster (``bugjax.sweep.ray_backend``), written
+  here by this same loop.
 
 Each finished chunk is written atomically (``bugjax.sweep.storage``), so an interruption
 loses at most the chunk in flight. A tqdm bar shows episodes done, episodes/s and the ETA.
