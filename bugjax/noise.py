@@ -9,6 +9,15 @@ episode is reproducible from its two seeds alone and does not depend on the batc
 - Odometry (``heading``, the study code): the estimate integrates the tick's true displacement
   plus ``N(0, sigma)`` metres along the true heading (kept as truth + summed drift). ``isotropic``: plus 2-D ``N(0, sigma I)``
   (the paper's Eq. 2 as written). Heading is exact. At sigma = 0 the estimate equals the truth.
+- Odometry (``encoders``, the wheeled robot): dead reckoning from the wheel joints' angles, read
+  through encoders of ``encoder_ticks`` per revolution (0: exact angles), with the robot's
+  *believed* geometry (``believed_geometry``), the UMBmark split of systematic errors: the right
+  wheel believed ``1 + radius_mismatch / 2`` and the left ``1 - radius_mismatch / 2`` times the
+  true radius (mean radius right), the half base ``1 + base_error`` times the true one; plus
+  per-episode calibration errors ``N(0, calibration_sigma)`` (fractions) on each of the three,
+  drawn from ``fold_in(episode key, CALIBRATION_TAG)``. Slip is not modelled here: it is the
+  physics' (the floor friction ``floor_friction`` and the accelerations), so the estimate drifts
+  where the wheels slide. The estimated heading drifts too, and the controller sees it.
 - Distance to target: ``N(d, sigma)`` each tick, ``d`` from the position estimate.
 - Hit-point recognition: ``p_fp`` and ``p_fn`` are drawn by the controller
   (``bugjax.control``, through ``recognition_draws``), which knows when a hit or a
@@ -33,9 +42,12 @@ import jax.numpy as jnp
 
 from bugjax.errors import BugjaxError, lookup
 
-ODOMETRY_MODELS: dict[str, int] = {"heading": 0, "isotropic": 1}
+from bugjax import robot
+
+ODOMETRY_MODELS: dict[str, int] = {"heading": 0, "isotropic": 1, "encoders": 2}
 FP_MODELS: dict[str, int] = {"tick": 0, "paper": 1}
 FP_PERIOD = 10  # control ticks between the paper model's FP draws: one per second at 10 Hz
+CALIBRATION_TAG = 0x7FFFFFFF  # fold_in tag of the per-episode calibration draw (no tick reaches it)
 
 
 @jax.tree_util.register_dataclass
@@ -50,6 +62,11 @@ class NoiseParams:
     dist_sigma  distance-to-target noise, metres (study: 0..5)
     fp_model    ``FP_MODELS`` id: 0 a draw every wall-following tick, reversal once per
                 obstacle (DESIGN.md); 1 a draw every second, every FP reverses (paper 5.3)
+    radius_mismatch    believed right minus left wheel radius over the true radius (encoders)
+    base_error         believed over true half base, minus 1 (encoders)
+    encoder_ticks      encoder ticks per wheel revolution, 0 = exact angles (encoders)
+    calibration_sigma  per-episode N(0, sigma) on each believed radius and the base (encoders)
+    floor_friction     the floor's sliding friction coefficient (wheeled robot's physics)
     """
 
     odo_sigma: jax.Array | float = 0.0
@@ -58,12 +75,31 @@ class NoiseParams:
     p_fn: jax.Array | float = 0.0
     dist_sigma: jax.Array | float = 0.0
     fp_model: jax.Array | int = 0
+    radius_mismatch: jax.Array | float = 0.0
+    base_error: jax.Array | float = 0.0
+    encoder_ticks: jax.Array | int = 0
+    calibration_sigma: jax.Array | float = 0.0
+    floor_friction: jax.Array | float = 1.0
+
+
+# dtype of each NoiseParams leaf (model ids and tick counts are integers)
+DTYPES = {"odo_model": jnp.int32, "fp_model": jnp.int32, "encoder_ticks": jnp.int32}
 
 
 def make_noise(
-    odo_sigma=0.0, odo_model="heading", p_fp=0.0, p_fn=0.0, dist_sigma=0.0, fp_model="tick"
+    odo_sigma=0.0, odo_model="heading", p_fp=0.0, p_fn=0.0, dist_sigma=0.0, fp_model="tick",
+    radius_mismatch=0.0, base_error=0.0, encoder_ticks=0, calibration_sigma=0.0, floor_friction=1.0,
 ) -> NoiseParams:
     """Validated NoiseParams from Python numbers; bad values raise a one-line BugjaxError."""
+    for name, value, lo in (("wheel radius mismatch", radius_mismatch, -0.5), ("base error", base_error, -0.5)):
+        if not (math.isfinite(value) and lo < value < 0.5):
+            raise BugjaxError(f"{name} must be a fraction in (-0.5, 0.5) (got {value}); pass e.g. 0.01 for 1 %")
+    if not (math.isfinite(calibration_sigma) and 0 <= calibration_sigma < 0.2):
+        raise BugjaxError(f"calibration sigma must be a fraction in [0, 0.2) (got {calibration_sigma})")
+    if isinstance(encoder_ticks, bool) or int(encoder_ticks) != encoder_ticks or encoder_ticks < 0:
+        raise BugjaxError(f"encoder ticks per revolution must be an integer >= 0 (got {encoder_ticks}); 0 = exact")
+    if not (math.isfinite(floor_friction) and 0.01 <= floor_friction <= 10):
+        raise BugjaxError(f"floor friction must be in [0.01, 10] (got {floor_friction}); pass e.g. 0.5")
     for name, value in (("odometry noise", odo_sigma), ("distance noise", dist_sigma)):
         if not (math.isfinite(value) and value >= 0):
             raise BugjaxError(f"{name} must be a finite number >= 0 (got {value}); pass e.g. 0.05")
@@ -80,6 +116,11 @@ def make_noise(
         p_fn=jnp.asarray(p_fn, f32),
         dist_sigma=jnp.asarray(dist_sigma, f32),
         fp_model=jnp.asarray(fp, jnp.int32),
+        radius_mismatch=jnp.asarray(radius_mismatch, f32),
+        base_error=jnp.asarray(base_error, f32),
+        encoder_ticks=jnp.asarray(int(encoder_ticks), jnp.int32),
+        calibration_sigma=jnp.asarray(calibration_sigma, f32),
+        floor_friction=jnp.asarray(floor_friction, f32),
     )
 
 
@@ -126,3 +167,34 @@ def recognition_draws(key, tick, p_fn, p_fp, fp_model):
     scheduled = (fp_model != FP_MODELS["paper"]) | (tick % FP_PERIOD == 0)
     fp = (jax.random.uniform(k_fp) < p_fp) & scheduled
     return fn, fp
+
+
+def believed_geometry(noise: NoiseParams, key):
+    """``(left radius, right radius, half base)`` the robot believes it has, metres: the
+    systematic errors plus this episode's calibration draw (same every tick: ``key`` is the
+    episode key, folded with ``CALIBRATION_TAG``)."""
+    e = noise.calibration_sigma * jax.random.normal(jax.random.fold_in(key, CALIBRATION_TAG), (3,), jnp.float32)
+    r_left = robot.WHEEL_RADIUS * (1.0 - noise.radius_mismatch / 2 + e[0])
+    r_right = robot.WHEEL_RADIUS * (1.0 + noise.radius_mismatch / 2 + e[1])
+    base = robot.HALF_WHEEL_BASE * (1.0 + noise.base_error + e[2])
+    return r_left, r_right, base
+
+
+def encoder_angles(noise: NoiseParams, angles):
+    """Wheel angles (2,) as the encoders count them: whole ticks of ``2 pi / encoder_ticks``
+    (floored, as a counter does), or exact at ``encoder_ticks = 0``."""
+    angles = jnp.asarray(angles, jnp.float32)
+    step = 2 * jnp.pi / jnp.maximum(noise.encoder_ticks, 1).astype(jnp.float32)
+    return jnp.where(noise.encoder_ticks > 0, jnp.floor(angles / step) * step, angles)
+
+
+def dead_reckon(pose, d_angles, geometry):
+    """Pose estimate (3,) after the wheels turned by ``d_angles`` (2,) (left, right), rad, with
+    the believed ``geometry`` (``believed_geometry``): arc length and turn from the wheels,
+    advanced along the mean heading of the step (exact for a constant-curvature step to second order)."""
+    r_left, r_right, base = geometry
+    s_left, s_right = r_left * d_angles[0], r_right * d_angles[1]
+    ds = (s_left + s_right) / 2
+    dyaw = (s_right - s_left) / (2 * base)
+    mid = pose[2] + dyaw / 2
+    return pose + jnp.stack([ds * jnp.cos(mid), ds * jnp.sin(mid), dyaw])

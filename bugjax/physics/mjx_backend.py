@@ -7,6 +7,7 @@ API (all pure; ``model`` is one arena's :class:`ArenaModel`, ``data`` an ``mujoc
     data = reset(model)                       # robot at the arena's start pose, at rest
     pose, ranges = observe(model, data)       # (3,) ground truth (x, y, yaw), (22,) ranges
     data = tick(model, data, command)         # command (2,) = (v, omega), one 0.1 s tick
+    angles = wheels(model, data)              # (2,) left, right wheel angles (wheeled robot)
 
 A sweep does, inside one jit, ``vmap`` over episodes of a ``lax.scan`` over ticks::
 
@@ -45,6 +46,12 @@ rangefinder to 1e-4 m at the same state (tests/test_physics_parity.py); on CPU t
 2 cm inside it, see footbot.xml), in [0, ``RANGE_MAX``]; no hit reads ``RANGE_MAX``. Sensing
 depends on ``data.qpos`` only, so it is valid right after ``reset`` or ``tick``.
 
+Robots. ``robot="planar"`` (default, ``footbot.xml``) or ``"wheeled"`` (``footbot_wheeled.xml``:
+two wheel hinges with velocity actuators, a caster, a floor plane with friction). The command maps
+to the wheels with the true radius and base; ``tick(..., friction=mu)`` writes the episode's floor
+friction into the floor geom (ignored by the planar robot, which has no floor contact). The wall
+handling, rays and pose are the same for both.
+
 State. ``data.qpos[:3]`` is the world pose (x, y, yaw unwrapped), so a pose can be set with
 ``data.replace(qpos=data.qpos.at[:3].set(pose))``. Precision: in float32 (JAX's default) MJX
 drifts ~2e-5 m from MuJoCo C (float64) over 300 ticks; with ``jax.enable_x64`` the two agree
@@ -79,7 +86,9 @@ class ArenaModel:
     the MJX model with all S slots (``rays="mjx"`` only, else None), ``ray_pos``/``ray_dir``
     (22, 3) rangefinder sites in the robot frame, ``ray_inset`` (22,) their depth inside the body. Static: ``rays``, ``substeps``, ``active_ids``
     and ``slot_ids`` (geom ids of the wall slots in ``physics`` / ``sensor``), ``qpos_ids`` (x, y,
-    yaw), ``actuator_ids`` (forward, lateral, yaw), ``sensor_ids`` (22 sensordata addresses).
+    yaw), ``actuator_ids`` (forward, lateral, yaw; or left, right wheel), ``sensor_ids`` (22
+    sensordata addresses), ``robot`` (``"planar"`` / ``"wheeled"``), ``wheel_ids`` (qpos of the
+    left, right wheel hinges; empty for planar), ``floor_id`` (floor geom, -1 for planar).
     """
 
     physics: mjx.Model
@@ -97,6 +106,9 @@ class ArenaModel:
     qpos_ids: tuple = dataclasses.field(metadata=dict(static=True))
     actuator_ids: tuple = dataclasses.field(metadata=dict(static=True))
     sensor_ids: tuple = dataclasses.field(metadata=dict(static=True))
+    robot: str = dataclasses.field(default="planar", metadata=dict(static=True))
+    wheel_ids: tuple = dataclasses.field(default=(), metadata=dict(static=True))
+    floor_id: int = dataclasses.field(default=-1, metadata=dict(static=True))
 
     @property
     def num_arenas(self) -> int:
@@ -119,12 +131,14 @@ def build(
     active_walls: int | None = None,
     rays: str = "cast",
     robot_xml: str | None = None,
+    robot: str = "planar",
 ) -> ArenaModel:
     """Batched :class:`ArenaModel` of ``arenas`` (objects with ``walls`` (N, 4), ``wall_height``,
     ``start`` (2,), ``heading``, e.g. ``envgen.arena.Arena``); host-side numpy work, no compile.
 
     ``active_walls=None`` steps the fewest nearest walls that is exact for every arena of the
-    batch (``walls.active_for``: 4 on all fig11 arenas); a number fixes it (checked per arena)."""
+    batch (``walls.active_for``: 4 on all fig11 arenas); a number fixes it (checked per arena).
+    ``robot`` names a ``bugjax.robot.ROBOTS`` model; ``robot_xml`` (MJCF text) overrides it."""
     rays = lookup(RAY_METHODS, rays, "ray method")
     arenas = list(arenas)
     if not arenas:
@@ -134,7 +148,10 @@ def build(
         active_walls = min(wallslots.active_for(arenas, wall_slots), wall_slots)
     if not 1 <= active_walls <= wall_slots:
         raise BugjaxError(f"active_walls must be in 1..wall_slots ({wall_slots}), got {active_walls}")
-    xml = robot_model.robot_xml() if robot_xml is None else robot_xml
+    from bugjax.robot import ROBOTS
+
+    robot = lookup(ROBOTS, robot, "robot")
+    xml = robot_model.robot_xml(robot) if robot_xml is None else robot_xml
     physics_mj = robot_model.with_wall_slots(xml, active_walls)
     lay = robot_model.layout(physics_mj)
     # Substeps never read sensors (sense() casts its own rays): skipping them saves ~30 %.
@@ -169,6 +186,9 @@ def build(
         qpos_ids=tuple(int(i) for i in lay.qpos),
         actuator_ids=tuple(int(i) for i in lay.actuators),
         sensor_ids=tuple(int(i) for i in lay.sensors),
+        robot=lay.kind,
+        wheel_ids=tuple(int(i) for i in lay.wheel_qpos),
+        floor_id=lay.floor,
     )
 
 
@@ -224,18 +244,31 @@ def local_physics(model: ArenaModel, data: mjx.Data) -> mjx.Model:
     return _with_walls(model.physics, model.active_ids, model.wall_pos[nearest], model.wall_size[nearest])
 
 
-def tick(model: ArenaModel, data: mjx.Data, command) -> mjx.Data:
-    """Advance one control tick: ``substeps`` MJX steps under the clipped command (v, omega)."""
+def tick(model: ArenaModel, data: mjx.Data, command, friction=None) -> mjx.Data:
+    """Advance one control tick: ``substeps`` MJX steps under the clipped command (v, omega).
+
+    ``friction``: the floor's sliding friction coefficient for this episode (wheeled robot; None
+    keeps the model's)."""
     command = jnp.asarray(command, dtype=data.qpos.dtype)
-    ctrl = robot_model.control(command[0], command[1], jnp)
+    ctrl = robot_model.control(command[0], command[1], jnp, model.robot)
     data = data.replace(ctrl=data.ctrl.at[jnp.array(model.actuator_ids)].set(ctrl))
     physics = local_physics(model, data)
+    if model.floor_id >= 0 and friction is not None:
+        mu = jnp.asarray(friction, physics.geom_friction.dtype)
+        physics = physics.replace(geom_friction=physics.geom_friction.at[model.floor_id, 0].set(mu))
 
     def substep(d, _):
         return mjx.step(physics, d), None
 
     data, _ = jax.lax.scan(substep, data, None, length=model.substeps)
     return data
+
+
+def wheels(model: ArenaModel, data: mjx.Data) -> jax.Array:
+    """(2,) left and right wheel joint angles, rad (zeros for the planar robot, which has none)."""
+    if not model.wheel_ids:
+        return jnp.zeros(2, data.qpos.dtype)
+    return data.qpos[jnp.array(model.wheel_ids)]
 
 
 def _sense_cast(model: ArenaModel, data: mjx.Data) -> jax.Array:

@@ -1,6 +1,7 @@
 """The robot MJCF as a MuJoCo model with wall slots, and the timing both backends share.
 
-``models/footbot.xml`` (package data ``bugjax.models``) is the one robot description. The MJX
+``models/footbot.xml`` (package data ``bugjax.models``) is the planar robot, ``footbot_wheeled.xml``
+the wheeled one (``bugjax.robot.ROBOTS``); both share the rays, collider and wall class. The MJX
 backend compiles it with a fixed number of box geoms of class ``wall`` (``wall_<i>``, parked far
 below the floor) through ``mujoco.MjSpec``; arenas then write their boxes into those slots. The
 MuJoCo C backend compiles the arena's own MJCF (``envgen.mjcf.arena_to_mjcf``), which uses the same
@@ -29,23 +30,38 @@ ROBOT_BODY = "robot"
 WALL_CLASS = "wall"
 PARK_Z = -100.0  # m: z of unused wall slots, far below the floor and out of every ray's reach
 WALL_SLOTS = 128  # default wall slots per arena in a batch
-ACTUATORS = ("forward", "lateral", "yaw")
+ACTUATORS = ("forward", "lateral", "yaw")  # planar: body-frame velocity actuators
+WHEELS = ("wheel_left", "wheel_right")  # wheeled: hinge joints and their velocity actuators
+FLOOR = "ground"  # wheeled: the collidable floor plane whose friction is swept
 
 
 def robot_xml(name: str = "footbot.xml") -> str:
-    """Text of a robot MJCF shipped in ``bugjax.models``."""
+    """Text of a robot MJCF shipped in ``bugjax.models`` (a file name, or a ``robot.ROBOTS`` key)."""
+    name = robot.ROBOTS.get(name, name)
     resource = importlib.resources.files("bugjax.models").joinpath(name)
     if not resource.is_file():
-        raise BugjaxError(f"robot model {name!r} is not in bugjax.models; use 'footbot.xml'")
+        known = ", ".join(robot.ROBOTS)
+        raise BugjaxError(f"robot model {name!r} is not in bugjax.models; use one of {known}")
     return resource.read_text()
+
+
+def floor_contacts(model: mujoco.MjModel) -> int:
+    """How many robot geoms can touch a plane of the world body (contype/conaffinity match)."""
+    planes = [g for g in range(model.ngeom)
+              if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE and model.geom_bodyid[g] == 0]
+    movers = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
+    return sum(bool((model.geom_contype[p] & model.geom_conaffinity[g])
+                    | (model.geom_contype[g] & model.geom_conaffinity[p])) for p in planes for g in movers)
 
 
 def with_wall_slots(xml: str, slots: int) -> mujoco.MjModel:
     """Compile ``xml`` (a robot or arena MJCF) plus ``slots`` parked wall boxes named ``slot_<i>``.
 
-    The MJX custom numerics ``max_geom_pairs`` / ``max_contact_points`` are set to the slot count,
-    so MJX collides the collider with every slot (no culling by bounding spheres) and keeps one
-    contact per slot.
+    The MJX custom numerics ``max_geom_pairs`` / ``max_contact_points`` are set to the slot count
+    (plus the floor contacts for the wheeled robot), so MJX collides the collider with every slot
+    (no culling by bounding spheres) and keeps one contact per slot and per wheel or caster: MJX
+    caps contacts per condim group, and the caster's frictionless contact shares condim 1 with the
+    walls; plane pairs are never culled by ``max_geom_pairs``.
     """
     if slots < 1:
         raise BugjaxError(f"wall slots must be >= 1, got {slots}")
@@ -59,12 +75,13 @@ def with_wall_slots(xml: str, slots: int) -> mujoco.MjModel:
         geom.type = mujoco.mjtGeom.mjGEOM_BOX
         geom.size = [0.05, 0.05, 0.05]
         geom.pos = [0.0, 0.0, PARK_Z - i]
-    for name in ("max_geom_pairs", "max_contact_points"):
+    extra = floor_contacts(spec.compile())
+    for name, count in (("max_geom_pairs", slots), ("max_contact_points", slots + extra)):
         numeric = spec.numeric(name)
         if numeric is None:
             numeric = spec.add_numeric()
             numeric.name = name
-        numeric.data = [float(slots)]
+        numeric.data = [float(count)]
     return spec.compile()
 
 
@@ -83,8 +100,11 @@ def substeps(model: mujoco.MjModel) -> int:
 class Layout:
     """Indices into a compiled robot model that both backends read (all numpy, static).
 
-    ``qpos``: (3,) qpos addresses of slide x, slide y, hinge yaw; ``actuators``: (3,) ids of
-    forward, lateral, yaw; ``sensors``: (22,) sensordata addresses in ray order; ``ray_pos`` and
+    ``kind``: ``"planar"`` or ``"wheeled"`` (a model with ``WHEELS`` actuators); ``qpos``: (3,)
+    qpos addresses of slide x, slide y, hinge yaw; ``actuators``: ids of forward, lateral, yaw
+    (planar, (3,)) or of the left and right wheel (wheeled, (2,)); ``wheel_qpos``: (2,) qpos
+    addresses of the left and right wheel hinges (empty for planar); ``floor``: geom id of the
+    ``FLOOR`` plane (-1 for planar); ``sensors``: (22,) sensordata addresses in ray order; ``ray_pos`` and
     ``ray_dir``: (22, 3) site positions and z-axes in the robot frame; ``ray_inset``: (22,) how far
     inside the body perimeter each ray starts (footbot.xml: 0.02 m); ``slots``: geom ids of the
     ``slot_<i>`` wall slots (empty for an arena MJCF); ``body``: robot body id.
@@ -98,6 +118,9 @@ class Layout:
     ray_dir: np.ndarray
     ray_inset: np.ndarray
     slots: np.ndarray
+    kind: str = "planar"
+    wheel_qpos: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, int))
+    floor: int = -1
 
 
 def layout(model: mujoco.MjModel) -> Layout:
@@ -111,7 +134,10 @@ def layout(model: mujoco.MjModel) -> Layout:
 
     body = ident(mujoco.mjtObj.mjOBJ_BODY, ROBOT_BODY)
     joints = [ident(mujoco.mjtObj.mjOBJ_JOINT, n) for n in ("x", "y", "yaw")]
-    acts = [ident(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in ACTUATORS]
+    wheeled = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, WHEELS[0]) >= 0
+    acts = [ident(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in (WHEELS if wheeled else ACTUATORS)]
+    wheel_qpos = [model.jnt_qposadr[ident(mujoco.mjtObj.mjOBJ_JOINT, n)] for n in WHEELS] if wheeled else []
+    floor = ident(mujoco.mjtObj.mjOBJ_GEOM, FLOOR) if wheeled else -1
     sensors = [ident(mujoco.mjtObj.mjOBJ_SENSOR, f"ray_{i:02d}") for i in range(robot.N_RAYS)]
     sites = [ident(mujoco.mjtObj.mjOBJ_SITE, f"ray_{i:02d}") for i in range(robot.N_RAYS)]
     if model.sensor_type[sensors].tolist() != [mujoco.mjtSensor.mjSENS_RANGEFINDER] * robot.N_RAYS:
@@ -138,6 +164,9 @@ def layout(model: mujoco.MjModel) -> Layout:
         ray_dir=ray_dir,
         ray_inset=inset,
         slots=np.array(slots, dtype=int),
+        kind="wheeled" if wheeled else "planar",
+        wheel_qpos=np.array(wheel_qpos, dtype=int),
+        floor=int(floor),
     )
 
 
@@ -149,7 +178,10 @@ def ranges(raw, inset, xp=np):
     return xp.where(hit, xp.clip(raw - inset, 0.0, robot.RANGE_MAX), robot.RANGE_MAX)
 
 
-def control(v, omega, xp=np):
-    """Actuator controls (forward, lateral, yaw) for the command ``(v, omega)`` after clipping."""
+def control(v, omega, xp=np, kind: str = "planar"):
+    """Actuator controls for the command ``(v, omega)`` after clipping: (forward, lateral, yaw)
+    for the planar robot, (left, right) wheel angular speeds (true radius and base) for the wheeled."""
     v, omega = robot.clip_command(v, omega, xp)
+    if kind == "wheeled":
+        return xp.stack(robot.wheel_speeds(v, omega, xp), axis=-1)
     return xp.stack([v, xp.zeros_like(v), omega], axis=-1)

@@ -4,6 +4,8 @@
     pose, ranges = episode.observe()             # (3,) ground truth (x, y, yaw), (22,) ranges
     episode.tick((v, omega))                     # one 0.1 s control tick of mj_step substeps
     episode.model, episode.data                  # the live MjModel / MjData, inspect any time
+    episode.wheels()                             # (2,) wheel angles (wheeled robot; zeros if planar)
+    episode.set_floor_friction(0.5)              # the wheeled robot's floor friction
 
 The tick structure is the MJX backend's: the command is clipped through
 ``bugjax.robot.clip_command`` and written as actuator controls (forward v, lateral 0, yaw omega),
@@ -55,11 +57,27 @@ class Episode:
         self.reset()
 
     @classmethod
-    def from_arena(cls, arena) -> "Episode":
-        """Episode on ``envgen.mjcf.arena_to_mjcf(arena)``: the arena's own complete MJCF."""
+    def from_arena(cls, arena, robot: str = "planar") -> "Episode":
+        """Episode on ``envgen.mjcf.arena_to_mjcf(arena)``: the arena's own complete MJCF, with the
+        ``bugjax.robot.ROBOTS`` model ``robot``."""
         from envgen.mjcf import arena_to_mjcf
 
-        return cls(arena_to_mjcf(arena))
+        from bugjax.errors import lookup
+        from bugjax.robot import ROBOTS
+
+        lookup(ROBOTS, robot, "robot")
+        return cls(arena_to_mjcf(arena, robot=robot_model.robot_xml(robot)))
+
+    def set_floor_friction(self, mu: float) -> None:
+        """Sliding friction of the floor (wheeled robot; the planar robot has no floor contact)."""
+        if self.layout.floor >= 0:
+            self.model.geom_friction[self.layout.floor, 0] = float(mu)
+
+    def wheels(self) -> np.ndarray:
+        """(2,) left and right wheel joint angles, rad (zeros for the planar robot)."""
+        if len(self.layout.wheel_qpos) == 0:
+            return np.zeros(2)
+        return self.data.qpos[self.layout.wheel_qpos].copy()
 
     def reset(self, start=None) -> None:
         """Back to rest at the model's initial pose, or at ``start`` = (x, y, yaw) in the world."""
@@ -82,7 +100,7 @@ class Episode:
         v, omega = (float(c) for c in command)
         if not (np.isfinite(v) and np.isfinite(omega)):
             raise BugjaxError(f"command ({v}, {omega}) is not finite; pass finite (v, omega)")
-        self.data.ctrl[self.layout.actuators] = robot_model.control(v, omega)
+        self.data.ctrl[self.layout.actuators] = robot_model.control(v, omega, np, self.layout.kind)
         flags = self.model.opt.disableflags
         self.model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_SENSOR  # read once, below
         try:

@@ -1,8 +1,8 @@
 """One control tick of an episode, shared by both backends: truth -> noisy obs -> controller.
 
-``advance(cparams, noise, es, pose, ranges, gap)`` takes the ground-truth pose and ranges the
-physics backend observed at this tick (and the collider's clearance, for the collision count),
-updates the odometry estimate and the distance measurement, runs the controller and the metrics,
+``advance(cparams, noise, es, pose, ranges, gap, wheels)`` takes the ground-truth pose and ranges
+the physics backend observed at this tick (and the collider's clearance, for the collision count,
+and the wheel joints' angles for the ``encoders`` odometry model), updates the odometry estimate and the distance measurement, runs the controller and the metrics,
 and returns the command for the next physics tick. Finished episodes freeze: once the target is
 reached the controller, estimate and metrics stop changing and the command is zero.
 
@@ -30,6 +30,8 @@ class EpisodeState:
     ctrl     ControlState    the controller's memory
     odo_err  (2,) float32    odometry error: estimate = true position + odo_err
     prev_xy  (2,) float32    true position at the previous tick (for the displacement)
+    enc_pose (3,) float32    encoder dead-reckoning estimate (x, y, yaw), yaw unwrapped
+    enc_prev (2,) float32    encoder-counted wheel angles at the previous tick
     key      (2,) uint32     the episode key (never consumed directly: ticks fold it in)
     tick     () int32        ticks observed so far
     metrics  Metrics         running per-episode metrics
@@ -38,6 +40,8 @@ class EpisodeState:
     ctrl: ControlState
     odo_err: jax.Array
     prev_xy: jax.Array
+    enc_pose: jax.Array
+    enc_prev: jax.Array
     key: jax.Array
     tick: jax.Array
     metrics: M.Metrics
@@ -80,6 +84,8 @@ def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAP
         ctrl=init_state(algorithm, start, target_xy, side, capacity, heading),
         odo_err=jnp.zeros(2, jnp.float32),
         prev_xy=start,
+        enc_pose=jnp.concatenate([start, jnp.asarray(heading, jnp.float32)[None]]),
+        enc_prev=jnp.zeros(2, jnp.float32),
         key=key,
         tick=jnp.asarray(0, jnp.int32),
         metrics=M.empty(),
@@ -91,8 +97,19 @@ def with_recognition(cparams: ControlParams, noise: N.NoiseParams) -> ControlPar
     return dataclasses.replace(cparams, p_fp=noise.p_fp, p_fn=noise.p_fn, fp_model=noise.fp_model)
 
 
-def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap):
-    """One tick: ``(next EpisodeState, command (2,), TickRecord)``."""
+def encoder_estimate(noise: N.NoiseParams, es: EpisodeState, wheels):
+    """``(pose estimate (3,), counted angles (2,))`` of the ``encoders`` model at this tick: the
+    previous estimate advanced by the counted wheel turns since the previous tick (the start
+    pose exactly at tick 0, whatever the wheels read then)."""
+    counted = N.encoder_angles(noise, wheels)
+    moved = N.dead_reckon(es.enc_pose, counted - es.enc_prev, N.believed_geometry(noise, es.key))
+    return jnp.where(es.tick == 0, es.enc_pose, moved), counted
+
+
+def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap, wheels=None):
+    """One tick: ``(next EpisodeState, command (2,), TickRecord)``. ``wheels``: (2,) left and right
+    wheel angles (needed by the ``encoders`` odometry model; zeros when None)."""
+    wheels = jnp.zeros(2, jnp.float32) if wheels is None else jnp.asarray(wheels, jnp.float32)
     pose = jnp.asarray(pose, jnp.float32)
     ranges = jnp.asarray(ranges, jnp.float32)
     xy, yaw = pose[:2], pose[2]
@@ -100,10 +117,13 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     dxy = xy - es.prev_xy
     # No travel before the first tick: the start is known exactly (DESIGN.md section 5).
     err = jnp.where(es.tick == 0, 0.0, es.odo_err + N.odometry_drift(noise, k_odo, yaw))
-    est = xy + err
+    enc_pose, counted = encoder_estimate(noise, es, wheels)
+    encoders = noise.odo_model == N.ODOMETRY_MODELS["encoders"]
+    est = jnp.where(encoders, enc_pose[:2], xy + err)
+    est_yaw = jnp.where(encoders, enc_pose[2], yaw)
     target = es.ctrl.target_xy
     distance = N.measured_distance(noise, k_dist, est, target)
-    obs = make_obs(ranges, est, yaw, target, distance)
+    obs = make_obs(ranges, est, est_yaw, target, distance)
     ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl)
     hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)
     metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow)
@@ -115,6 +135,8 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
         ctrl=ctrl,
         odo_err=jnp.where(es.done, es.odo_err, err),
         prev_xy=jnp.where(es.done, es.prev_xy, xy),
+        enc_pose=jnp.where(es.done, es.enc_pose, enc_pose),
+        enc_prev=jnp.where(es.done, es.enc_prev, counted),
         key=es.key,
         tick=es.tick + 1,
         metrics=metrics,

@@ -4,6 +4,8 @@
     run = make_rollout(arenas, ticks=3000)            # jitted; trajectories=True to record ticks
     result = run(arena_idx, algorithm, noise, episode_seed)   # all (B,) / NoiseParams of (B,)
     rows = summarise(result.metrics, arenas.optimal[arena_idx])  # bugjax.metrics.summarise
+    arenas = prepare(list_of_envgen_arenas, robot="wheeled")   # the wheeled robot (floor friction
+                                                      # and encoder errors come from ``noise``)
 
 Each episode is given by an arena index, an algorithm id (``bugjax.control.ALGORITHMS``), its
 noise (``bugjax.noise.NoiseParams`` with (B,) leaves) and an episode seed; its key is
@@ -89,8 +91,9 @@ def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int):
         def body(carry, _):
             data, es = carry
             pose, ranges = P.observe(model, data)
-            nxt, command, record = core.advance(cparams, noise, es, pose, ranges, _gap(model, pose[:2]))
-            moved = P.tick(model, data, command)
+            nxt, command, record = core.advance(cparams, noise, es, pose, ranges, _gap(model, pose[:2]),
+                                                P.wheels(model, data))
+            moved = P.tick(model, data, command, noise.floor_friction)
             data = jax.tree.map(lambda a, b: jnp.where(nxt.done, b, a), moved, data)
             return (data, nxt), (record if trajectories else None)
 
@@ -130,13 +133,7 @@ def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = Fals
 
 
 def broadcast_noise(noise: N.NoiseParams, b: int) -> N.NoiseParams:
-    """``noise`` with every leaf broadcast to (b,) and cast to its dtype (model ids int32)."""
-    f = lambda x, dt: jnp.broadcast_to(jnp.asarray(x, dt), (b,))  # noqa: E731
-    return N.NoiseParams(
-        odo_sigma=f(noise.odo_sigma, jnp.float32),
-        odo_model=f(noise.odo_model, jnp.int32),
-        p_fp=f(noise.p_fp, jnp.float32),
-        p_fn=f(noise.p_fn, jnp.float32),
-        dist_sigma=f(noise.dist_sigma, jnp.float32),
-        fp_model=f(noise.fp_model, jnp.int32),
-    )
+    """``noise`` with every leaf broadcast to (b,) and cast to its dtype (``noise.DTYPES``)."""
+    return N.NoiseParams(**{
+        f.name: jnp.broadcast_to(jnp.asarray(getattr(noise, f.name), N.DTYPES.get(f.name, jnp.float32)), (b,))
+        for f in dataclasses.fields(N.NoiseParams)})

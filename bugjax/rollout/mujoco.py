@@ -46,12 +46,14 @@ def _gap(walls: np.ndarray, xy) -> float:
 
 def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_seed: int = 0,
                 ticks: int = 3000, cparams: ControlParams | None = None, side: int = 1,
-                capacity: int = S.HIT_CAPACITY, on_tick=None) -> EpisodeResult:
-    """Run one episode of ``algorithm`` (name or id) in ``arena`` (``envgen.arena.Arena``)."""
+                capacity: int = S.HIT_CAPACITY, on_tick=None, robot: str = "planar") -> EpisodeResult:
+    """Run one episode of ``algorithm`` (name or id) in ``arena`` (``envgen.arena.Arena``) with the
+    ``bugjax.robot.ROBOTS`` model ``robot`` (its floor friction from ``noise.floor_friction``)."""
     alg = algorithm_id(algorithm) if isinstance(algorithm, str) else int(algorithm)
     noise = N.make_noise() if noise is None else noise
     cparams = ControlParams() if cparams is None else cparams
-    episode = P.Episode.from_arena(arena)
+    episode = P.Episode.from_arena(arena, robot)
+    episode.set_floor_friction(float(np.asarray(noise.floor_friction)))
     walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
     key = N.episode_key(int(arena.seed or 0), int(episode_seed))
     es = core.begin(alg, np.asarray(arena.start, np.float32), np.asarray(arena.target, np.float32),
@@ -59,7 +61,7 @@ def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_se
     records = []
     for _ in range(int(ticks)):
         pose, ranges = episode.observe()
-        es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2]))
+        es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2]), episode.wheels())
         record = jax.tree.map(np.asarray, record)
         records.append(record)
         if on_tick is not None:

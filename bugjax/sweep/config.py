@@ -7,6 +7,7 @@ Format (every key optional unless marked; units SI)::
     algorithms = ["com", "com1", "bug2"]    # required; names of bugjax.control.ALGORITHMS
     time_limit = 300.0                      # s per episode (control ticks of 0.1 s)
     backend = "mjx"                         # "mjx" (batched JAX) or "mujoco" (MuJoCo C, a process pool)
+    robot = "planar"                        # or "wheeled" (bugjax.robot.ROBOTS; "encoders" odometry)
     chunk_size = 1024                       # episodes per compiled batch and per Parquet file
 
     [arenas]                                # required: generated seeds and/or arena JSON files
@@ -22,6 +23,11 @@ Format (every key optional unless marked; units SI)::
                                             #   "paper": a draw per second, every FP reverses
     p_fn = 0.0                              # per obstacle encounter, in [0, 1]
     distance_sigma = 0.0                    # m, >= 0
+    wheel_radius_mismatch = [0.0, 0.01]     # encoders: believed right - left wheel radius / true
+    wheel_base_error = 0.0                  # encoders: believed / true half base - 1
+    encoder_ticks = 0                       # encoders: ticks per wheel revolution, 0 = exact
+    calibration_sigma = 0.0                 # encoders: per-episode N(0, s) on radii and base
+    floor_friction = 1.0                    # wheeled robot: the floor's sliding friction
     [[noise.grid]]                          # more grids: the sweep is the union of all grids
     p_fp = [0.0, 0.005]                     #   (axes not named are 0, models "heading", "tick")
     [[noise.points]]                        # explicit combinations (one value per axis)
@@ -44,12 +50,15 @@ hash is the SHA-256 of the canonical JSON of everything that changes episode res
 files by content, the packaged robot model by content; not name, description, chunk size or the
 trajectory subset) and goes into every result row. A noise point's ``fp_model`` enters the
 hashed form only when it is not the default ``"tick"``, so configs written before the FP models
-existed keep their hash (and their results); the same holds for an empty ``[control]``.
+existed keep their hash (and their results); the same holds for an empty ``[control]``, for the
+wheel axes at their defaults and for ``robot = "planar"``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
+import itertools
 import json
 import math
 import tomllib
@@ -65,15 +74,19 @@ DEFAULT_ODOMETRY_MODEL = "heading"
 DEFAULT_FP_MODEL = "tick"
 SEED_MAX = 2**31 - 1
 MAX_EPISODES = 50_000_000
+# Wheeled-robot axes of a noise point: (default, lowest, highest); encoder_ticks is an integer.
+WHEEL_AXES = {"wheel_radius_mismatch": (0.0, -0.4, 0.4), "wheel_base_error": (0.0, -0.4, 0.4),
+              "encoder_ticks": (0, 0, 1_000_000), "calibration_sigma": (0.0, 0.0, 0.1),
+              "floor_friction": (1.0, 0.01, 10.0)}
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
-        "episodes", "trajectories", "control")
+        "episodes", "trajectories", "control", "robot")
 # Controller tunables a config may set ([control]); the recognition rates come from [noise].
 _NOT_CONTROL = ("p_fp", "p_fn", "fp_model")
 _ARENAS = ("seeds", "files", "spec")
 _MODELS = ("odometry_model", "fp_model")
-_NOISE = (*NOISE_AXES, *_MODELS, "grid", "points")
-_GRID = (*NOISE_AXES, *_MODELS)
+_NOISE = (*NOISE_AXES, *_MODELS, *WHEEL_AXES, "grid", "points")
+_GRID = (*NOISE_AXES, *_MODELS, *WHEEL_AXES)
 _EPISODES = ("seeds",)
 _TRAJECTORIES = ("arenas", "algorithms", "every")
 
@@ -88,12 +101,20 @@ class NoisePoint:
     p_fn: float = 0.0
     distance_sigma: float = 0.0
     fp_model: str = DEFAULT_FP_MODEL
+    wheel_radius_mismatch: float = 0.0
+    wheel_base_error: float = 0.0
+    encoder_ticks: int = 0
+    calibration_sigma: float = 0.0
+    floor_friction: float = 1.0
 
     def canonical(self) -> dict:
-        """The hashed form: every field, ``fp_model`` only where it is not the default."""
+        """The hashed form: every field, ``fp_model`` and the wheel axes only where not default."""
         out = dict(vars(self))
         if self.fp_model == DEFAULT_FP_MODEL:
             del out["fp_model"]
+        for axis, (default, _, _) in WHEEL_AXES.items():
+            if out[axis] == default:
+                del out[axis]
         return out
 
 
@@ -130,6 +151,7 @@ class SweepConfig:
     trajectories: Trajectories = field(default_factory=Trajectories)
     source: str = ""
     control: tuple[tuple[str, float], ...] = ()  # ControlParams overrides, sorted by name
+    robot: str = "planar"  # bugjax.robot.ROBOTS key
 
     @property
     def ticks(self) -> int:
@@ -160,7 +182,8 @@ class SweepConfig:
             "seeds": list(self.seeds),
             "time_limit": self.time_limit,
             "backend": self.backend,
-            "robot_model_sha256": _robot_model_sha256(),
+            "robot_model_sha256": _robot_model_sha256(self.robot),
+            **({"robot": self.robot} if self.robot != "planar" else {}),
             # Left out when empty, so configs without [control] keep their hashes.
             **({"control": dict(self.control)} if self.control else {}),
         }
@@ -186,11 +209,11 @@ class SweepConfig:
         return out
 
 
-def _robot_model_sha256() -> str:
+def _robot_model_sha256(robot: str = "planar") -> str:
     """Content hash of the packaged robot MJCF (its physics options included)."""
     from bugjax.physics.model import robot_xml
 
-    return hashlib.sha256(robot_xml().encode()).hexdigest()[:16]
+    return hashlib.sha256(robot_xml(robot).encode()).hexdigest()[:16]
 
 
 def _digest(obj) -> str:
@@ -313,6 +336,18 @@ def _grid(table: dict, where: str, as_list: bool = True) -> list[NoisePoint]:
         if not as_list and isinstance(raw, list):
             _fail(f"{where}.{key}", "a point takes one model; use [[noise.grid]] for lists")
         models[key] = _models(raw, f"{where}.{key}", key)
+    wheel = {}
+    for axis, (default, lo, hi) in WHEEL_AXES.items():
+        raw = table.get(axis, default)
+        if not as_list and isinstance(raw, list):
+            _fail(f"{where}.{axis}", "a point takes one value per axis; use [[noise.grid]] for lists")
+        items = _list(raw, f"{where}.{axis}")
+        if axis == "encoder_ticks":
+            wheel[axis] = [_int(v, f"{where}.{axis}", lo, hi) for v in items]
+        else:
+            wheel[axis] = [_number(v, f"{where}.{axis}", lo=lo, hi=hi) for v in items]
+        if len(set(wheel[axis])) != len(wheel[axis]):
+            _fail(f"{where}.{axis}", "lists a value twice")
     points = []
     for fp_model in models["fp_model"]:
         for model in models["odometry_model"]:
@@ -321,7 +356,8 @@ def _grid(table: dict, where: str, as_list: bool = True) -> list[NoisePoint]:
                     for fn in axes["p_fn"]:
                         for d in axes["distance_sigma"]:
                             points.append(NoisePoint(o, model, fp, fn, d, fp_model))
-    return points
+    combos = list(itertools.product(*wheel.values()))
+    return [dataclasses.replace(p, **dict(zip(wheel, c))) for p in points for c in combos]
 
 
 def _noise(table, where: str = "noise") -> tuple[NoisePoint, ...]:
@@ -411,11 +447,28 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
                  f"{source}: chunk_size" if chunk_size is None else "--chunk-size", 1, 10_000_000)
     traj = _trajectories(data.get("trajectories", {}), len(arenas), algorithms, f"{source}: trajectories")
     control = _control(data.get("control", {}), f"{source}: control")
+    robot = _robot(data.get("robot", "planar"), noise, f"{source}: robot")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source, control)
+                         traj, source, control, robot)
     if config.n_episodes > MAX_EPISODES:
         _fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
     return config
+
+
+def _robot(value, noise, where: str) -> str:
+    """``robot``: a ``bugjax.robot.ROBOTS`` name; the ``encoders`` odometry needs the wheeled one."""
+    from bugjax.errors import lookup
+    from bugjax.robot import ROBOTS
+
+    if not isinstance(value, str):
+        _fail(where, f"must be a robot name, got {value!r}")
+    try:
+        lookup(ROBOTS, value, "robot")
+    except BugjaxError as exc:
+        _fail(where, str(exc))
+    if value != "wheeled" and any(p.odometry_model == "encoders" for p in noise):
+        _fail(where, 'odometry_model "encoders" reads wheel joints; set robot = "wheeled"')
+    return value
 
 
 def _control(table, where: str) -> tuple[tuple[str, float], ...]:

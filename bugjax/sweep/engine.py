@@ -76,6 +76,11 @@ def _noise_params(config: SweepConfig, noise_idx: np.ndarray):
         p_fn=column([p.p_fn for p in pts], np.float32),
         dist_sigma=column([p.distance_sigma for p in pts], np.float32),
         fp_model=column([FP_MODELS[p.fp_model] for p in pts], np.int32),
+        radius_mismatch=column([p.wheel_radius_mismatch for p in pts], np.float32),
+        base_error=column([p.wheel_base_error for p in pts], np.float32),
+        encoder_ticks=column([p.encoder_ticks for p in pts], np.int32),
+        calibration_sigma=column([p.calibration_sigma for p in pts], np.float32),
+        floor_friction=column([p.floor_friction for p in pts], np.float32),
     )
 
 
@@ -98,7 +103,7 @@ class MjxBackend:
         self.config = config
         self.devices = devices
         self.sharding = shard.sharding(devices)
-        self.arenas = R.prepare(arena_io.arenas(config)) if arenas is None else arenas
+        self.arenas = R.prepare(arena_io.arenas(config), robot=config.robot) if arenas is None else arenas
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY)
         self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
@@ -161,16 +166,17 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
 
 def _episode_task(task):
     """Worker side of the MuJoCo C backend: one episode -> (summary dict, records or None)."""
-    ref, spec, algorithm, point, seed, ticks, keep_records, control = task
+    ref, spec, algorithm, point, seed, ticks, keep_records, control, robot = task
     from bugjax.control import ControlParams
     from bugjax.noise import make_noise
     from bugjax.rollout import run_episode
 
     arena = arena_io._arena(ref, spec)
     noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
-                       point.fp_model)
+                       point.fp_model, point.wheel_radius_mismatch, point.wheel_base_error, point.encoder_ticks,
+                       point.calibration_sigma, point.floor_friction)
     result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks,
-                         cparams=ControlParams(**dict(control)))
+                         cparams=ControlParams(**dict(control)), robot=robot)
     return result.summary, (result.records if keep_records else None)
 
 
@@ -192,7 +198,7 @@ class MujocoBackend:
 
     def _map(self, plan: P.Plan, keep_records: bool):
         c = self.config
-        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control)
+        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control, c.robot)
                  for a, g, n, s in zip(plan.arena, plan.algorithm, plan.noise, plan.seed)]
         return list(self.pool.map(_episode_task, tasks))
 

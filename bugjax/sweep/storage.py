@@ -37,6 +37,9 @@ EPISODES = "episodes.parquet"
 TRAJECTORIES = "trajectories.parquet"
 
 NOISE_COLUMNS = ("odometry_sigma", "p_fp", "p_fn", "distance_sigma")
+# Wheeled-robot columns and the defaults that tables written before them are read with.
+WHEEL_DEFAULTS = {"robot": "planar", "wheel_radius_mismatch": 0.0, "wheel_base_error": 0.0, "encoder_ticks": 0.0,
+                  "calibration_sigma": 0.0, "floor_friction": 1.0}
 METRIC_COLUMNS = (
     ("success", pa.bool_()),
     ("time_to_goal", pa.float64()),  # s; NaN when the goal was not reached
@@ -65,6 +68,8 @@ SCHEMA = pa.schema(
         ("odometry_model", pa.string()),
         ("fp_model", pa.string()),  # absent from tables written before it existed: read as "tick"
         *[(c, pa.float64()) for c in NOISE_COLUMNS],
+        ("robot", pa.string()),
+        *[(c, pa.float64()) for c in list(WHEEL_DEFAULTS)[1:]],
         ("seed", pa.int64()),  # episode seed
         *METRIC_COLUMNS,
     ]
@@ -231,4 +236,6 @@ def read_episodes(root: Path):
         raise BugjaxError(f"{root}: no episode results yet; run `bugjax sweep CONFIG --out {root}`")
     df = pq.read_table(folder, schema=SCHEMA).to_pandas()
     df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
+    for column, default in WHEEL_DEFAULTS.items():
+        df[column] = df[column].fillna(default)
     return df.sort_values("episode", kind="stable").reset_index(drop=True)
