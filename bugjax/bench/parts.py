@@ -60,8 +60,8 @@ def tick_fn(arenas):
         model = P.select_arena(arenas.model, idx)
         data, es, _ = carry
         pose, ranges = P.observe(model, data)
-        nxt, command, _ = core.advance(cparams, noise, es, pose, ranges, gap(model, pose[:2]))
-        moved = P.tick(model, data, command)
+        nxt, command, _ = core.advance(cparams, noise, es, pose, ranges, gap(model, pose[:2]), P.wheels(model, data))
+        moved = P.tick(model, data, command, noise.floor_friction)
         data = jax.tree.map(lambda a, b: jnp.where(nxt.done, b, a), moved, data)
         return data, nxt, command
 
@@ -126,7 +126,7 @@ def snapshot(config, batch: int, warm: int, k: int) -> tuple[Snapshot, object]:
     from bugjax.rollout import mjx as R
     from bugjax.sweep import arenas as arena_io
 
-    arenas = R.prepare(arena_io.arenas(config))
+    arenas = R.prepare(arena_io.arenas(config), robot=config.robot)
     idx, alg, noise, seed, side, cparams = E.arguments(config, E.spread(config, batch))
     ep = (idx, noise, cparams)
     carry = jax.jit(jax.vmap(begin_fn(arenas)))(idx, alg, noise, seed, side, cparams)
@@ -189,7 +189,7 @@ def programs(arenas, k: int) -> dict:
         data, walls, commands = c  # only the per-episode wall fields: the rest of the model stays shared
         ph = arenas.model.physics.replace(**dict(zip(WALL_FIELDS, walls)))
         cmd = commands[i].astype(data.qpos.dtype)
-        ctrl = robot_model.control(cmd[0], cmd[1], jnp)
+        ctrl = robot_model.control(cmd[0], cmd[1], jnp, arenas.model.robot)
         data = data.replace(ctrl=data.ctrl.at[jnp.array(arenas.model.actuator_ids)].set(ctrl))
         data, _ = jax.lax.scan(lambda d, _: (mjx.step(ph, d), None), data, None, length=arenas.model.substeps)
         return data, walls, commands

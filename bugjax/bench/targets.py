@@ -171,6 +171,7 @@ def parts_arguments(p):
     p.add_argument("--warm", type=int, default=300, metavar="W",
                    help="real ticks run before the snapshot the parts start from (default 300)")
     p.add_argument("--parts", metavar="LIST", help="parts to time (default all: %s)" % ",".join(PARTS))
+    p.add_argument("--robot", metavar="NAME", help="robot model: planar or wheeled (default the config's)")
     p.add_argument("--levers", action="store_true", help="also time the physics under other settings")
     p.add_argument("--parity-ticks", type=int, default=0, metavar="T",
                    help="with --levers: run the batch T ticks under each setting and count the episodes whose "
@@ -198,9 +199,10 @@ def run_parts(args) -> dict:
 
     names = [lookup({p: p for p in parts.PARTS}, n.strip(), "part") for n in args.parts.split(",") if n.strip()] \
         if args.parts else list(parts.PARTS)
-    config = workload.load(args.config)
+    config = workload.load(args.config, robot_name=args.robot)
     result = host.describe()
     _header(result)
+    print(f"robot {config.robot}")
     snap, _ = parts.snapshot(config, args.batch, args.warm, args.ticks)
     stats = parts.snapshot_stats(snap)
     print(f"workload {config.name}: {args.batch} episodes after {snap.ticks} ticks ({stats['done']} done, "
@@ -229,5 +231,5 @@ def run_parts(args) -> dict:
         print(f"MuJoCo C episode loop over {mujoco[0]['ticks']} ticks of episode 0: " + ", ".join(
             f"{r['part']} {r['us_per_tick']:.0f} us ({100 * r['share']:.0f}%)" for r in mujoco)
             + f"; {sum(r['us_per_tick'] for r in mujoco):.0f} us per tick")
-    return _finish({**result, "config": config.name, "batch": args.batch, "ticks": args.ticks,
+    return _finish({**result, "config": config.name, "robot": config.robot, "batch": args.batch, "ticks": args.ticks,
                     "warm_ticks": snap.ticks, "snapshot": stats, "rows": rows, "levers": levers, "mujoco_loop": mujoco})

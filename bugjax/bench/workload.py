@@ -42,13 +42,19 @@ EXACT = ("success", "ticks", "hit_count", "collision_count")  # compared exactly
 MJX_CPU_PER_DEVICE = 32  # episodes per host CPU device of the mjx-cpu row
 
 
-def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None = None):
+def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None = None, robot_name: str | None = None):
     """The sweep config ``name`` (file or built-in) on the MJX backend, ``ticks`` overriding its
-    time limit."""
+    time limit, ``robot_name`` its robot (``bugjax.robot.ROBOTS``)."""
     from bugjax import robot
+    from bugjax.errors import lookup
     from bugjax.sweep import config as C
 
     config = C.load(name, backend="mjx", chunk_size=chunk_size)
+    if robot_name is not None:
+        lookup(robot.ROBOTS, robot_name, "robot")
+        if robot_name != "wheeled" and any(p.odometry_model == "encoders" for p in config.noise):
+            raise BugjaxError(f"{config.name} uses the encoders odometry model, which needs --robot wheeled")
+        config = dataclasses.replace(config, robot=robot_name)
     if ticks is not None:
         if ticks < 1:
             raise BugjaxError(f"--ticks must be >= 1, got {ticks}")

@@ -23,7 +23,7 @@ def register(sub):
     p.add_argument("--odometry-noise", type=float, default=0.0, metavar="SIGMA",
                    help="odometry drift, m per tick (study: 0..0.2)")
     p.add_argument("--odometry-model", default="heading", metavar="MODEL",
-                   help="heading (study: along the true heading; default) or isotropic")
+                   help="heading (study: along the true heading; default), isotropic or encoders (wheeled robot)")
     p.add_argument("--fp", type=float, default=0.0, metavar="P", help="false-positive rate per draw (see --fp-model)")
     p.add_argument("--fp-model", default="tick", metavar="MODEL",
                    help="tick (a draw every wall-following tick, one reversal per obstacle; default) or paper "
@@ -31,6 +31,16 @@ def register(sub):
     p.add_argument("--fn", type=float, default=0.0, metavar="P", help="false-negative rate per obstacle encounter")
     p.add_argument("--distance-noise", type=float, default=0.0, metavar="SIGMA",
                    help="distance-to-target noise, m")
+    p.add_argument("--robot", default="planar", metavar="NAME",
+                   help="planar (default: the study's kinematic base) or wheeled (two wheels on a floor)")
+    p.add_argument("--wheel-mismatch", type=float, default=0.0, metavar="FRAC",
+                   help="encoders odometry: believed right - left wheel radius over the true (0.01 = 1 %%)")
+    p.add_argument("--base-error", type=float, default=0.0, metavar="FRAC",
+                   help="encoders odometry: believed over true half base, minus 1")
+    p.add_argument("--encoder-ticks", type=int, default=0, metavar="N",
+                   help="encoders odometry: ticks per wheel revolution (0 = exact angles)")
+    p.add_argument("--floor-friction", type=float, default=1.0, metavar="MU",
+                   help="wheeled robot: the floor's sliding friction (default 1.0)")
     p.add_argument("--episode-seed", type=int, default=0, metavar="K", help="episode seed (noise draws)")
     p.add_argument("--side", default="right", metavar="SIDE",
                    help="wall-following direction: right (s_WF=+1, default) or left")
@@ -81,8 +91,15 @@ def run(args) -> int:
         raise BugjaxError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
     if args.episode_seed < 0:
         raise BugjaxError(f"--episode-seed must be >= 0, got {args.episode_seed}")
+    from bugjax.robot import ROBOTS
+
+    lookup(ROBOTS, args.robot, "robot")
+    robot_name = args.robot
+    if args.odometry_model == "encoders" and robot_name != "wheeled":
+        raise BugjaxError("--odometry-model encoders reads wheel joints; pass --robot wheeled")
     noise = N.make_noise(args.odometry_noise, args.odometry_model, args.fp, args.fn, args.distance_noise,
-                         args.fp_model)
+                         args.fp_model, args.wheel_mismatch, args.base_error, args.encoder_ticks, 0.0,
+                         args.floor_friction)
     out = Path(args.out)
     E.check_target(out, args.force)
     if args.video is not None and Path(args.video).exists() and not args.force:
@@ -96,7 +113,8 @@ def run(args) -> int:
     arena, arena_file = _arena(args)
     ticks = max(1, round(args.time_limit / robot.CONTROL_DT))
     try:
-        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, side=side, on_tick=viewer)
+        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, side=side, on_tick=viewer,
+                             robot=robot_name)
     finally:
         if viewer is not None:
             viewer.close()
@@ -106,9 +124,11 @@ def run(args) -> int:
         V.replay(arena, outcome.records)
     config = dict(
         arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
-        episode_seed=args.episode_seed, time_limit=args.time_limit, side=args.side,
+        episode_seed=args.episode_seed, time_limit=args.time_limit, side=args.side, robot=robot_name,
         noise=dict(odometry_sigma=args.odometry_noise, odometry_model=args.odometry_model,
-                   p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise, fp_model=args.fp_model),
+                   p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise, fp_model=args.fp_model,
+                   wheel_radius_mismatch=args.wheel_mismatch, wheel_base_error=args.base_error,
+                   encoder_ticks=args.encoder_ticks, floor_friction=args.floor_friction),
     )
     E.write_outputs(out, arena, outcome, config, video=args.video, force=args.force)
     s = outcome.summary

@@ -43,8 +43,9 @@ class Outcome:
 
 def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | None = None,
              episode_seed: int = 0, ticks: int = 3000, cparams: ControlParams | None = None,
-             side: int = 1, on_tick=None) -> Outcome:
-    """Run one episode of ``algorithm`` (name or id) for at most ``ticks`` ticks."""
+             side: int = 1, on_tick=None, robot: str = "planar") -> Outcome:
+    """Run one episode of ``algorithm`` (name or id) for at most ``ticks`` ticks with the
+    ``bugjax.robot.ROBOTS`` model ``robot``."""
     from bugjax import metrics
 
     alg = algorithm_id(algorithm) if isinstance(algorithm, str) else int(algorithm)
@@ -52,13 +53,13 @@ def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | N
     if backend == "mujoco":
         from bugjax.rollout.mujoco import run_episode
 
-        result = run_episode(arena, alg, noise, episode_seed, ticks, cparams, side, on_tick=on_tick)
+        result = run_episode(arena, alg, noise, episode_seed, ticks, cparams, side, on_tick=on_tick, robot=robot)
         return Outcome(result.summary, result.records, ALGORITHM_NAMES[alg], backend)
     if backend != "mjx":
         raise BugjaxError(f"unknown backend {backend!r}; known: mjx, mujoco")
     from bugjax.rollout import mjx as R
 
-    arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls)))
+    arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls)), robot=robot)
     run = R.make_rollout(arenas, ticks, trajectories=True)
     res = run([0], [alg], noise, [episode_seed], side=[side], cparams=cparams)
     n = int(res.metrics.ticks[0])
