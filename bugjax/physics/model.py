@@ -40,7 +40,7 @@ def robot_xml(name: str = "footbot.xml") -> str:
     name = robot.ROBOTS.get(name, name)
     resource = importlib.resources.files("bugjax.models").joinpath(name)
     if not resource.is_file():
-        known = ", ".join(robot.ROBOTS)
+        known = ", ".join(f"{k} ({v})" for k, v in robot.ROBOTS.items())
         raise BugjaxError(f"robot model {name!r} is not in bugjax.models; use one of {known}")
     return resource.read_text()
 
