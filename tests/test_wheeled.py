@@ -163,3 +163,77 @@ def test_wheeled_pose_parity_mjx_vs_mujoco_c(c_run, room):
     for poses in (pm, pc):
         depth = max(timing.penetration(room.walls, p[:2]) for p in poses)
         assert 0 < depth < 0.01
+
+
+def test_wheeled_robot_never_tunnels_or_sinks_a_centimetre(c_run, room):
+    # The room script (wall hit, slide, corner turn) and 30 s at full wheel speed straight at a
+    # 2 cm wall, on MuJoCo C (the MJX side is in the slow parity test).
+    depth = max(timing.penetration(room.walls, p[:2]) for p in c_run[0])
+    assert 0 < depth < 0.01
+    thin = from_boxes(timing.THIN_WALL, start=(0.0, 0.0), target=(-1.0, -1.0), heading=0.0, size=6.0)
+    poses = Episode.from_arena(thin, "wheeled").run(np.tile([timing.FULL_SPEED, 0.0], (300, 1)))[0]
+    face = timing.THIN_WALL[0][0] - timing.THIN_WALL[0][2]
+    assert poses[:, 0].max() < face - robot.BODY_RADIUS + 0.01
+    assert poses[-1, 0] == pytest.approx(face - robot.BODY_RADIUS, abs=3e-3)  # pressed, stopped
+
+
+# --------------------------------------------------------------------------------- sweep configs
+def test_config_robot_and_wheel_axes():
+    from bugjax.errors import BugjaxError
+    from bugjax.sweep import config as C
+
+    base = {"algorithms": ["com"], "arenas": {"seeds": [0]}}
+    plain = C.parse(base)
+    # Wheel axes at their defaults and robot = "planar" leave the hash of older configs alone.
+    same = C.parse({**base, "robot": "planar", "noise": {"floor_friction": 1.0, "wheel_radius_mismatch": 0.0}})
+    assert same.hash == plain.hash
+    wheeled = C.parse({**base, "robot": "wheeled", "noise": {"odometry_model": "encoders",
+                                                             "wheel_radius_mismatch": [0.0, 0.02],
+                                                             "floor_friction": [1.0, 0.2]}})
+    assert wheeled.hash != plain.hash and len(wheeled.noise) == 4
+    assert {(p.wheel_radius_mismatch, p.floor_friction) for p in wheeled.noise} == {
+        (0.0, 1.0), (0.0, 0.2), (0.02, 1.0), (0.02, 0.2)}
+    with pytest.raises(BugjaxError, match='robot = "wheeled"'):
+        C.parse({**base, "noise": {"odometry_model": "encoders"}})
+    with pytest.raises(BugjaxError, match="did you mean 'wheeled'"):
+        C.parse({**base, "robot": "wheel"})
+    with pytest.raises(BugjaxError, match="floor_friction"):
+        C.parse({**base, "robot": "wheeled", "noise": {"floor_friction": 0.0}})
+
+
+# ------------------------------------------------------------------------------ rollout parity
+BOX = from_boxes([[0, 4.95, 5, 0.05], [0, -4.95, 5, 0.05], [4.95, 0, 0.05, 5], [-4.95, 0, 0.05, 5],
+                  [0.0, 0.0, 1.0, 1.0]], [-4.0, -4.0], [4.0, 4.0], size=10.0)
+ROLLOUT = [("com", 0.02, 0.5), ("bug2", 0.02, 0.5), ("com1", 0.0, 1.0), ("wf", 0.04, 0.2)]
+
+
+@pytest.mark.slow
+def test_wheeled_episodes_agree_on_mjx_and_mujoco_c():
+    from bugjax import metrics as M
+    from bugjax.control import ALGORITHMS
+    from bugjax.rollout import mjx as R
+    from bugjax.rollout.mujoco import run_episode
+
+    ticks = 900
+    arenas = R.prepare([BOX], wall_slots=8, robot="wheeled")
+    run = R.make_rollout(arenas, ticks, trajectories=True)
+    noise = N.NoiseParams(odo_model=N.ODOMETRY_MODELS["encoders"], radius_mismatch=np.array([m for _, m, _ in ROLLOUT]),
+                          floor_friction=np.array([f for *_, f in ROLLOUT]))
+    res = run(np.zeros(len(ROLLOUT), np.int32), [ALGORITHMS[a] for a, _, _ in ROLLOUT], noise,
+              np.zeros(len(ROLLOUT), np.int32))
+    rows = M.summarise(res.metrics, arenas.optimal[[0] * len(ROLLOUT)])
+    records = jax.tree.map(np.asarray, res.records)
+    for i, (alg, m, mu) in enumerate(ROLLOUT):
+        n = rows[i]["ticks"]
+        rec = jax.tree.map(lambda x: x[i, :n], records)
+        c = run_episode(BOX, alg, N.make_noise(odo_model="encoders", radius_mismatch=m, floor_friction=mu),
+                        ticks=ticks, robot="wheeled")
+        assert c.summary["success"] == rows[i]["success"] and c.summary["hit_count"] == rows[i]["hit_count"]
+        np.testing.assert_array_equal(c.records.mode, rec.mode)
+        assert np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max() < 0.01
+        # The path length is the true path (the physics' poses), not the estimate's.
+        true_path = np.hypot(*np.diff(rec.pose[:, :2], axis=0).T).sum()
+        assert rows[i]["path_length"] == pytest.approx(true_path, rel=0.02)
+        if m > 0:
+            assert np.abs(rec.est_xy - rec.pose[:, :2]).max() > 0.05  # the estimate drifted
+    assert rows[0]["success"] and rows[2]["success"]  # Com and Com1 get around the box
