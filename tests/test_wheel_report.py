@@ -19,9 +19,13 @@ def _rows(robot, model, n, success, **axes):
     return [dict(base, success=i < k) for i in range(n)]
 
 
-def table(gauss, phys, n=20):
-    """``gauss``: {alg: {sigma: success}}; ``phys``: {alg: {(friction, mismatch): success}}."""
+def table(gauss, phys, n=20, exact=None):
+    """``gauss``: {alg: {sigma: success}}; ``phys``: {alg: {(friction, mismatch): success}};
+    ``exact``: {alg: {friction: success}} of the wheeled robot with exact odometry."""
     rows = []
+    for alg, floors in (exact or {}).items():
+        for mu, s in floors.items():
+            rows += [dict(r, algorithm=alg) for r in _rows("wheeled", "heading", n, s, floor_friction=mu)]
     for alg, curve in gauss.items():
         for sigma, s in curve.items():
             rows += [dict(r, algorithm=alg) for r in _rows("planar", "heading", n, s, odometry_sigma=sigma)]
@@ -48,6 +52,20 @@ def test_equivalent_sigma_interpolates_each_algorithms_gaussian_curve():
     assert eq[("bug2", 1.0, 0.04)] == pytest.approx(0.05)  # 0.75 halfway between 1.0 and 0.5
     assert eq[("bug2", 0.2, 0.0)] == pytest.approx(0.15)
     assert eq[("wf", 0.2, 0.04)] == 0.0  # WF never uses the estimate: flat curve, no drop
+
+
+def test_equivalent_sigma_measures_the_drop_below_the_exact_odometry_baseline():
+    # On friction 0.2 the wheeled robot with exact odometry already loses 30 points (slip, no
+    # estimate error): Com's 0.7 there is no drop at all, and 0.4 is a 30-point drop, which the
+    # Gaussian curve reaches at sigma 0.15 (1.0 - 0.3 = 0.7, halfway between 0.8 and 0.6).
+    exact = {"com": {1.0: 1.0, 0.2: 0.7}, "bug2": {1.0: 1.0, 0.2: 0.35}, "wf": {1.0: 0.5, 0.2: 0.5}}
+    eq = wheel.equivalent_sigma(table(GAUSS, PHYS, exact=exact))
+    assert eq["sigma"][("com", 0.2, 0.0)] == 0.0
+    assert eq["sigma"][("com", 0.2, 0.04)] == pytest.approx(0.15)
+    assert eq["baseline"][("com", 0.2, 0.04)] == pytest.approx(0.7)
+    assert eq["sigma"][("com", 1.0, 0.04)] == pytest.approx(0.05)  # baseline 1.0: as without it
+    # Bug2: 0.35 -> 0.1 on friction 0.2 is a 25-point drop; Gaussian 1.0 -> 0.75 at sigma 0.05.
+    assert eq["sigma"][("bug2", 0.2, 0.04)] == pytest.approx(0.05)
 
 
 def test_sigma_for_reads_a_non_monotone_curve_by_its_running_minimum():

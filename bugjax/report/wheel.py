@@ -1,13 +1,17 @@
 """The wheel-odometry study's report section: physical drift against the study's Gaussian drift.
 
 Input rows: the wheeled robot with ``odometry_model = "encoders"`` (``experiments/wheel_odometry``:
-wheel-radius mismatch x floor friction) and, for the comparison, the planar robot's ``heading``
-model at odometry sigma levels with every other noise axis at zero (``fig11_odometry``).
+wheel-radius mismatch x floor friction), the wheeled robot with exact odometry (``heading`` at
+sigma 0) on each floor, its drift-free baseline: the same slip and dynamics, no estimate error,
+and, for the comparison, the planar robot's ``heading`` model at odometry sigma levels with
+every other noise axis at zero (``fig11_odometry``).
 
 - ``physical_success``: success rate per (algorithm, floor friction, mismatch).
 - ``gaussian_success``: success rate per (algorithm, sigma) of the study's model.
 - ``equivalent_sigma``: for each physical setting, the sigma of the study's model with the same
-  success, i.e. the same drop below the noise-free robot's success. The Gaussian curve is made
+  success drop: the physical drop is below the wheeled robot's exact-odometry success on the same
+  floor (without those rows: below the planar robot's sigma = 0 success, i.e. the same success),
+  the Gaussian drop below the planar robot's sigma = 0 success. The Gaussian curve is made
   non-increasing (running minimum: the drop is read as monotone in sigma) and interpolated
   linearly; a setting at or above the sigma = 0 success reads 0, one below the largest sigma's
   success reads ``inf`` (beyond the study's range).
@@ -36,6 +40,16 @@ def _quiet(df: pd.DataFrame) -> pd.DataFrame:
 
 def physical_rows(df: pd.DataFrame) -> pd.DataFrame:
     return _quiet(df[(df["robot"] == "wheeled") & (df["odometry_model"] == "encoders")])
+
+
+def exact_rows(df: pd.DataFrame) -> pd.DataFrame:
+    rows = df[(df["robot"] == "wheeled") & (df["odometry_model"] == "heading") & (df["odometry_sigma"] == 0)]
+    return _quiet(rows)
+
+
+def exact_success(df: pd.DataFrame) -> pd.Series:
+    """The wheeled robot's success with exact odometry, index (algorithm, floor_friction)."""
+    return exact_rows(df).groupby(["algorithm", "floor_friction"])["success"].mean()
 
 
 def gaussian_rows(df: pd.DataFrame) -> pd.DataFrame:
@@ -70,16 +84,21 @@ def sigma_for(success: float, sigmas: np.ndarray, curve: np.ndarray) -> float:
 
 
 def equivalent_sigma(df: pd.DataFrame) -> pd.DataFrame:
-    """Per physical setting: success, Gaussian-equivalent sigma (NaN without that algorithm's curve)."""
-    phys, gauss = physical_success(df), gaussian_success(df)
+    """Per physical setting: success, exact-odometry baseline (NaN without it), and the
+    Gaussian-equivalent sigma (NaN without that algorithm's Gaussian curve)."""
+    phys, gauss, exact = physical_success(df), gaussian_success(df), exact_success(df)
     out = phys.copy()
-    sig = []
-    for (alg, _, _), row in phys.iterrows():
+    sig, base = [], []
+    for (alg, mu, _), row in phys.iterrows():
+        b = exact.get((alg, mu), float("nan"))
+        base.append(b)
         if alg in gauss.index:
             curve = gauss.loc[alg].dropna()
-            sig.append(sigma_for(row["success"], curve.index.to_numpy(), curve.to_numpy()))
+            target = row["success"] if np.isnan(b) else curve.iloc[0] - (b - row["success"])
+            sig.append(sigma_for(target, curve.index.to_numpy(), curve.to_numpy()))
         else:
             sig.append(float("nan"))
+    out["baseline"] = base
     out["sigma"] = sig
     return out
 
@@ -95,11 +114,13 @@ def rankings(df: pd.DataFrame) -> dict:
     phys_mean = phys.groupby(level=0).mean()[algos]
     drifted = [s for s in gauss.columns if s > 0]
     gauss_mean = gauss.loc[algos, drifted].mean(axis=1)
-    # Robustness: the drop from the algorithm's own drift-free success (mismatch 0 on the
-    # grippiest floor; sigma 0).
-    grip = phys.index.get_level_values(1).max()
-    phys_base = phys.xs(grip, level=1).xs(0.0, level=1)[algos] if 0.0 in set(phys.index.get_level_values(2)) \
-        else phys_mean
+    # Robustness: the drop from the algorithm's own drift-free success (exact odometry on each
+    # floor, else mismatch 0 on each floor; sigma 0).
+    exact = exact_success(df)
+    if len(exact) and all(a in exact.index.get_level_values(0) for a in algos):
+        phys_base = exact.groupby(level=0).mean()[algos]
+    else:
+        phys_base = phys.xs(0.0, level=2).groupby(level=0).mean()[algos]
     phys_drop = phys_base - phys_mean
     gauss_drop = gauss.loc[algos, 0.0] - gauss_mean if 0.0 in gauss.columns else -gauss_mean
     tau, p = kendalltau(phys_mean.to_numpy(), gauss_mean.to_numpy())
@@ -149,11 +170,15 @@ def section(df: pd.DataFrame, figures: list[str]) -> str:
     for (alg, mu, m), row in eq.iterrows():
         sig = row["sigma"]
         text = "n/a" if not np.isfinite(sig) and np.isnan(sig) else ("> study range" if np.isinf(sig) else f"{sig:.3f}")
-        rows.append([paper.NAMES.get(alg, alg), f"{mu:g}", f"{100 * m:g}", f"{100 * row['success']:.1f}", text])
+        base = "n/a" if np.isnan(row["baseline"]) else f"{100 * row['baseline']:.1f}"
+        rows.append([paper.NAMES.get(alg, alg), f"{mu:g}", f"{100 * m:g}", f"{100 * row['success']:.1f}", base, text])
     parts = ["## Wheel odometry: physical drift (wheeled robot, encoders)", "",
-             "Success per algorithm, floor friction and wheel-radius mismatch, and the odometry sigma "
-             "(m per tick, the study's Gaussian model on the planar robot) with the same success.", "",
-             table(["algorithm", "friction", "mismatch %", "success %", "equivalent sigma"], rows), ""]
+             "Success per algorithm, floor friction and wheel-radius mismatch; the wheeled robot's success "
+             "with exact odometry on the same floor (slip and dynamics, no estimate error); and the odometry "
+             "sigma (m per tick, the study's Gaussian model on the planar robot) whose drop below the planar "
+             "robot's noise-free success equals the physical drop below that exact-odometry success.", "",
+             table(["algorithm", "friction", "mismatch %", "success %", "exact odometry %", "equivalent sigma"],
+                   rows), ""]
     parts += [f"![wheel odometry]({f})" for f in figures if f.endswith(".png")] + [""]
     r = rankings(df)
     if r:
