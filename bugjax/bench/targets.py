@@ -200,6 +200,8 @@ def run_parts(args) -> dict:
     names = [lookup({p: p for p in parts.PARTS}, n.strip(), "part") for n in args.parts.split(",") if n.strip()] \
         if args.parts else list(parts.PARTS)
     config = workload.load(args.config, robot_name=args.robot)
+    if config.robot != "planar" and (args.levers or args.mujoco):
+        raise BugjaxError("--levers and --mujoco time the planar robot's physics only; drop them for --robot wheeled")
     result = host.describe()
     _header(result)
     print(f"robot {config.robot}")
