@@ -39,6 +39,9 @@ EPISODES = "episodes.parquet"
 TRAJECTORIES = "trajectories.parquet"
 
 NOISE_COLUMNS = ("odometry_sigma", "p_fp", "p_fn", "distance_sigma")
+# Wheeled-robot columns and the defaults that tables written before them are read with.
+WHEEL_DEFAULTS = {"robot": "planar", "wheel_radius_mismatch": 0.0, "wheel_base_error": 0.0, "encoder_ticks": 0.0,
+                  "calibration_sigma": 0.0, "floor_friction": 1.0}
 METRIC_COLUMNS = (
     ("success", pa.bool_()),
     ("time_to_goal", pa.float64()),  # s; NaN when the goal was not reached
@@ -69,6 +72,8 @@ SCHEMA = pa.schema(
         ("odometry_model", pa.string()),
         ("fp_model", pa.string()),  # absent from tables written before it existed: read as "tick"
         *[(c, pa.float64()) for c in NOISE_COLUMNS],
+        ("robot", pa.string()),
+        *[(c, pa.float64()) for c in list(WHEEL_DEFAULTS)[1:]],
         ("seed", pa.int64()),  # episode seed
         *METRIC_COLUMNS,
     ]
@@ -257,4 +262,6 @@ def read_episodes(root: Path):
     df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
     df["code_version"] = df["code_version"].fillna(UNVERSIONED)
     df["control"] = df["control"].fillna("")
+    for column, default in WHEEL_DEFAULTS.items():
+        df[column] = df[column].fillna(default)
     return df.sort_values("episode", kind="stable").reset_index(drop=True)
