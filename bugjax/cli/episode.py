@@ -32,8 +32,8 @@ def register(sub):
     p.add_argument("--distance-noise", type=float, default=0.0, metavar="SIGMA",
                    help="distance-to-target noise, m")
     p.add_argument("--episode-seed", type=int, default=0, metavar="K", help="episode seed (noise draws)")
-    p.add_argument("--side", default="right", metavar="SIDE",
-                   help="wall-following direction: right (s_WF=+1, default) or left")
+    p.add_argument("--side", default="left", metavar="SIDE",
+                   help="wall-following direction: left (s_WF=-1, the study's, default) or right")
     p.add_argument("--time-limit", type=float, default=300.0, metavar="SECONDS", help="episode length (default 300)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be new or empty)")
     p.add_argument("--video", metavar="FILE.mp4", help="also render an MP4 video of the episode")

@@ -3,6 +3,12 @@
 The controller never sees the arena or the true pose: only the 22 ranges, the (noisy) position
 estimate, the exact heading, the (noisy) distance to the target and the bearing to the target
 computed from the estimate (DESIGN.md sections 4 and 5).
+
+The hit test's wall distance is the study's (``receive_rostopics.py``): a robust straight-line fit
+of range against lateral offset over the front wedge's in-range rays, the wall's angle from its
+slope, and the mean range projected on that direction. The study drew random RANSAC trials;
+``wall_distance`` tries every pair of rays instead (190 lines, cheap next to the physics), so
+the same readings always give the same distance.
 """
 
 from __future__ import annotations
@@ -11,12 +17,17 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from bugjax import robot
 from bugjax.control.params import ControlParams
 
 # Readings at or above this count as "nothing within range" (no-hit reads exactly RANGE_MAX).
 LOST = robot.RANGE_MAX - 1e-3
+FAR = 1e3  # wall distance when the wedge sees too little wall for a line (study: 1000)
+MIN_FIT_RAYS = 6  # the study fits a line only to more than 5 in-range rays
+_FRONT_ANGLES = robot.RAY_ANGLES[robot.FRONT]
+_PAIRS = np.array([(i, j) for i in range(robot.N_FRONT) for j in range(i + 1, robot.N_FRONT)])
 
 
 @jax.tree_util.register_dataclass
@@ -62,18 +73,65 @@ class Features:
     """Range features for wall following on side ``s`` (+1 wall on the right, -1 on the left).
 
     r_s, r_f     side ray and wall-side front ray, measured from the robot's centre
+    raw_f        the wall-side front ray's reading (from the perimeter)
     f_lost       the wall-side front ray sees nothing within range (outer corner)
     h            distance to the wall from the triangle of r_s, r_f (paper Eq. C.5)
     aligned      ``|r_s - r_f cos(beta)| < align_tol`` with r_f in range
-    front_min    nearest front-wedge reading, from the centre (hit and inner-corner tests)
+    front_min    nearest front-wedge reading, from the centre (inner-corner test, ``wf``'s hit)
+    wall_dist    the study's wall distance from the front wedge (``wall_distance``), from the centre
     """
 
     r_s: jax.Array
     r_f: jax.Array
+    raw_f: jax.Array
     f_lost: jax.Array
     h: jax.Array
     aligned: jax.Array
     front_min: jax.Array
+    wall_dist: jax.Array
+
+
+def _median(x, valid, n):
+    """Median of the ``valid`` entries of ``x`` (``n`` of them, n >= 1), as numpy's."""
+    s = jnp.sort(jnp.where(valid, x, jnp.inf))
+    lo, hi = (n - 1) // 2, n // 2
+    return 0.5 * (s[lo] + s[hi])
+
+
+def wall_distance(front, ray_offset):
+    """The study's perpendicular wall distance from the 20 front readings (perimeter, ``front``).
+
+    With r the ranges from the centre and x = r sin(angle) their lateral offsets, fit r = a x + b
+    to the in-range rays robustly: of the lines through every pair of rays, take the one with the
+    most rays within the median absolute deviation of r (sklearn's RANSAC threshold; first on
+    ties), refit it by least squares to those rays, and read the wall angle as atan(a). The
+    distance is the mean over all in-range rays of r cos(atan(a) + angle). ``FAR`` when fewer
+    than ``MIN_FIT_RAYS`` rays are in range.
+    """
+    valid = front < LOST
+    n = jnp.sum(valid)
+    r = front + ray_offset
+    ang = jnp.asarray(_FRONT_ANGLES, jnp.float32)
+    x = r * jnp.sin(ang)
+    n1 = jnp.maximum(n, 1)
+    thresh = _median(jnp.abs(r - _median(r, valid, n1)), valid, n1)
+    i, j = _PAIRS[:, 0], _PAIRS[:, 1]
+    dx = x[j] - x[i]
+    ok = valid[i] & valid[j] & (jnp.abs(dx) > 1e-6)
+    a = (r[j] - r[i]) / jnp.where(ok, dx, 1.0)
+    b = r[i] - a * x[i]
+    inl = valid[None, :] & (jnp.abs(r[None, :] - (a[:, None] * x[None, :] + b[:, None])) <= thresh)
+    count = jnp.where(ok, jnp.sum(inl, axis=1), -1)
+    best = inl[jnp.argmax(count)]
+    m = jnp.maximum(jnp.sum(best), 1)
+    mx = jnp.sum(jnp.where(best, x, 0.0)) / m
+    my = jnp.sum(jnp.where(best, r, 0.0)) / m
+    sxx = jnp.sum(jnp.where(best, (x - mx) ** 2, 0.0))
+    sxy = jnp.sum(jnp.where(best, (x - mx) * (r - my), 0.0))
+    slope = sxy / jnp.where(sxx > 1e-12, sxx, 1.0)
+    wall = jnp.arctan(slope)
+    dist = jnp.sum(jnp.where(valid, r * jnp.cos(wall + ang), 0.0)) / n1
+    return jnp.where(n >= MIN_FIT_RAYS, dist, FAR)
 
 
 def features(params: ControlParams, ranges, side) -> Features:
@@ -90,4 +148,6 @@ def features(params: ControlParams, ranges, side) -> Features:
     h = r_s * r_f * jnp.sin(params.beta) / denom
     aligned = (~f_lost) & (jnp.abs(r_s - r_f * cos_b) < params.align_tol)
     front_min = jnp.min(ranges[robot.FRONT]) + params.ray_offset
-    return Features(r_s=r_s, r_f=r_f, f_lost=f_lost, h=h, aligned=aligned, front_min=front_min)
+    wall_dist = wall_distance(ranges[robot.FRONT], params.ray_offset)
+    return Features(r_s=r_s, r_f=r_f, raw_f=raw_f, f_lost=f_lost, h=h, aligned=aligned,
+                    front_min=front_min, wall_dist=wall_dist)

@@ -1,7 +1,8 @@
 """The one controller state shared by every bug algorithm, its mode codes and event codes.
 
 Direction convention: ``side`` is the paper's ``s_WF``: +1 right-sided (wall on the robot's
-right), -1 left-sided. Commands are bugjax's (``omega`` counter-clockwise positive), so the
+right), -1 left-sided; the study ran left-sided (its ``direction = 1`` reads the left rays), the
+default of ``ControlParams.wall_side``. Commands are bugjax's (``omega`` counter-clockwise positive), so the
 paper's ``omega = -s_WF c_omega`` ("turn away from the wall", clockwise-positive) is
 ``omega = +side * c_omega`` here.
 """
@@ -72,6 +73,12 @@ class ControlState:
     corner      (2,) float32  wall end: last wall-side front hit, robot frame (x fwd, y left)
     prev_yaw    () float32  heading at the previous tick (carries ``corner``)
     prev_v      () float32  forward command of the previous tick (carries ``corner``)
+    prev_rs     () float32  side range (from the centre) at the previous tick
+    man         (3,) float32  corner or leave manoeuvre: straight distance, arc radius, heading
+                            before the wall was lost (corner_model 0)
+    timer       () int32    ticks since the current mode / wall-following sub-mode began
+    comp        () int32    ticks turned on after the reversal turn reached ``reverse_angle``
+    first_turn  () bool     still in the initial turn toward the target
     hit_xy      (2,) float32  current hit point H (estimated position at the hit)
     d_hit       () float32  d(H, T): measured distance to target at the hit
     leave_xy    (2,) float32  where the last leave was started
@@ -98,6 +105,11 @@ class ControlState:
     corner: jax.Array
     prev_yaw: jax.Array
     prev_v: jax.Array
+    prev_rs: jax.Array
+    man: jax.Array
+    timer: jax.Array
+    comp: jax.Array
+    first_turn: jax.Array
     hit_xy: jax.Array
     d_hit: jax.Array
     leave_xy: jax.Array
@@ -129,10 +141,8 @@ def mline_fraction(start_xy, target_xy, xy):
 
 def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPACITY,
                heading=0.0) -> ControlState:
-    """Fresh state at t = 0: turning toward the target (the study code starts there); ``wf``
-    (wall following only, no target) starts driving along its start heading, the pseudo-code's
-    initial "forward" (the study's wf first turned to the target, which in an open arena reaches it
-    without ever following a wall)."""
+    """Fresh state at t = 0: turning toward the target, as the study code starts every algorithm
+    (``wf`` with ``ControlParams.wf_start`` 1 switches to FORWARD on its first tick)."""
     f32 = jnp.float32
     start = jnp.asarray(start_xy, f32)
     target = jnp.asarray(target_xy, f32)
@@ -140,7 +150,7 @@ def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPAC
     zero2 = jnp.zeros(2, f32)
     return ControlState(
         algorithm=jnp.asarray(algorithm, jnp.int32),
-        mode=jnp.where(jnp.asarray(algorithm) == WF_ALGORITHM, FORWARD, ROTATE_TO_TARGET).astype(jnp.int32),
+        mode=jnp.asarray(ROTATE_TO_TARGET, jnp.int32),
         wf_mode=jnp.asarray(WF_ALIGN, jnp.int32),
         side=side,
         init_side=side,
@@ -149,6 +159,11 @@ def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPAC
         corner=zero2,
         prev_yaw=jnp.asarray(heading, f32),
         prev_v=jnp.asarray(0.0, f32),
+        prev_rs=jnp.asarray(0.0, f32),
+        man=jnp.zeros(3, f32),
+        timer=jnp.asarray(0, jnp.int32),
+        comp=jnp.asarray(0, jnp.int32),
+        first_turn=jnp.asarray(True),
         hit_xy=start,
         d_hit=jnp.asarray(jnp.inf, f32),
         leave_xy=start + 1e3,

@@ -43,7 +43,7 @@ class Outcome:
 
 def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | None = None,
              episode_seed: int = 0, ticks: int = 3000, cparams: ControlParams | None = None,
-             side: int = 1, on_tick=None) -> Outcome:
+             side: int | None = None, on_tick=None) -> Outcome:
     """Run one episode of ``algorithm`` (name or id) for at most ``ticks`` ticks."""
     from bugjax import metrics
 
@@ -60,7 +60,7 @@ def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | N
 
     arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls)))
     run = R.make_rollout(arenas, ticks, trajectories=True)
-    res = run([0], [alg], noise, [episode_seed], side=[side], cparams=cparams)
+    res = run([0], [alg], noise, [episode_seed], side=None if side is None else [side], cparams=cparams)
     n = int(res.metrics.ticks[0])
     records = jax.tree.map(lambda x: np.asarray(x[0, :n]), res.records)
     summary = metrics.summarise(res.metrics, arenas.optimal[:1])[0]

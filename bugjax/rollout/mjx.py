@@ -8,7 +8,7 @@
 Each episode is given by an arena index, an algorithm id (``bugjax.control.ALGORITHMS``), its
 noise (``bugjax.noise.NoiseParams`` with (B,) leaves) and an episode seed; its key is
 ``noise.episode_key(arena seed, episode seed)`` with the arena's recorded seed (0 for hand-made
-arenas), so results do not depend on batch layout. ``side`` (s_WF, default +1) and ``cparams``
+arenas), so results do not depend on batch layout. ``side`` (s_WF, default ``cparams.wall_side``) and ``cparams``
 (``ControlParams``, scalars or (B,) leaves) are optional; everything numeric is an array
 argument, so new algorithms, noise levels, seeds or tunables never recompile for the same B.
 Finished episodes freeze (physics and controller masked). ``RolloutResult.metrics`` is a
@@ -115,8 +115,9 @@ def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = Fals
             cparams: ControlParams | None = None) -> RolloutResult:
         arena_idx = jnp.asarray(arena_idx, jnp.int32)
         b = arena_idx.shape[0]
-        side = jnp.ones(b, jnp.int32) if side is None else jnp.asarray(side, jnp.int32)
         cparams = ControlParams() if cparams is None else cparams
+        side = (jnp.full(b, cparams.wall_side, jnp.int32) if side is None
+                else jnp.asarray(side, jnp.int32))
         cparams = CP.batched(cparams, b, jnp)
         noise = broadcast_noise(noise, b)
         final, records = batched(

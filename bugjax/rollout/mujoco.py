@@ -45,12 +45,14 @@ def _gap(walls: np.ndarray, xy) -> float:
 
 
 def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_seed: int = 0,
-                ticks: int = 3000, cparams: ControlParams | None = None, side: int = 1,
+                ticks: int = 3000, cparams: ControlParams | None = None, side: int | None = None,
                 capacity: int = S.HIT_CAPACITY, on_tick=None) -> EpisodeResult:
-    """Run one episode of ``algorithm`` (name or id) in ``arena`` (``envgen.arena.Arena``)."""
+    """Run one episode of ``algorithm`` (name or id) in ``arena`` (``envgen.arena.Arena``); ``side``
+    defaults to ``cparams.wall_side``."""
     alg = algorithm_id(algorithm) if isinstance(algorithm, str) else int(algorithm)
     noise = N.make_noise() if noise is None else noise
     cparams = ControlParams() if cparams is None else cparams
+    side = int(cparams.wall_side) if side is None else side
     episode = P.Episode.from_arena(arena)
     walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
     key = N.episode_key(int(arena.seed or 0), int(episode_seed))

@@ -37,7 +37,8 @@ Format (every key optional unless marked; units SI)::
     every = 5                               # keep every 5th tick
 
     [control]                               # optional: controller tunables (bugjax.control.ControlParams)
-    corner_reach = 1.0                      #   by field name, positive numbers; default: the study's
+    corner_reach = 1.0                      #   by field name: numbers >= 0, model switches and
+                                            #   wall_side as listed ints; default: the study's
 
 Identical noise points from several grids are kept once, in first-seen order. The config
 hash is the SHA-256 of the canonical JSON of everything that changes episode results (arena
@@ -419,14 +420,25 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
 
 
 def _control(table, where: str) -> tuple[tuple[str, float], ...]:
-    """``[control]``: ControlParams fields (bugjax.control.params) -> positive numbers."""
+    """``[control]``: ControlParams fields (bugjax.control.params) -> numbers: the int fields one of
+    their listed values (``INT_VALUES``), the others finite and >= 0 (0 switches a margin off)."""
     import dataclasses
 
     from bugjax.control import ControlParams
+    from bugjax.control.params import INT_VALUES
 
     known = tuple(f.name for f in dataclasses.fields(ControlParams) if f.name not in _NOT_CONTROL)
     _keys(table, known, where)
-    return tuple(sorted((k, _number(v, f"{where}.{k}", positive=True)) for k, v in table.items()))
+
+    def value(k, v):
+        if k not in INT_VALUES:
+            return _number(v, f"{where}.{k}", lo=0)
+        allowed = INT_VALUES[k]
+        if isinstance(v, bool) or not isinstance(v, int) or v not in allowed:
+            _fail(f"{where}.{k}", f"must be one of {', '.join(map(str, allowed))}, got {v!r}")
+        return float(v)
+
+    return tuple(sorted((k, value(k, v)) for k, v in table.items()))
 
 
 def load(path, backend: str | None = None, chunk_size: int | None = None) -> SweepConfig:

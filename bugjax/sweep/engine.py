@@ -149,13 +149,14 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     b = len(plan)
     arenas = plan.arena if arena_index is None else np.asarray(arena_index)[plan.arena]
     alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
+    params = ControlParams(**dict(config.control))
     return (
         arenas.astype(np.int32),
         alg_ids[plan.algorithm],
         _noise_params(config, plan.noise),
         plan.seed.astype(np.int32),
-        np.ones(b, np.int32),  # s_WF = +1: wall on the right, as the study
-        batched(ControlParams(**dict(config.control)), b),
+        np.full(b, params.wall_side, np.int32),  # s_WF: -1 (wall on the left) unless [control] says
+        batched(params, b),
     )
 
 
