@@ -1,6 +1,7 @@
-"""Controller behaviour on synthetic range readings (no physics): wall triangle, hit, wall-following
-steering, leave rules, hit-point memory and reversal, recognition errors and the two FP models,
-one compiled program."""
+"""Controller behaviour on synthetic range readings (no physics): wall triangle, the study's wall-line
+hit test, wall-following steering, the study's corner and leave manoeuvres, leave rules (slope
+M-line), hit-point memory and reversal (TURN_COMP), recognition errors and the two FP models, one
+compiled program."""
 
 from __future__ import annotations
 
@@ -110,6 +111,17 @@ def test_following_steers_back_into_the_band(side):
     np.testing.assert_allclose(cmd[:, 1], [toward, away, away], atol=1e-6)
 
 
+def test_too_close_with_a_far_front_reading_steers_toward_the_wall():
+    side = 1
+    ranges = wall_ranges([(-np.pi / 2, 0.28)])
+    ranges[robot.FRONT_RIGHT] = 1.9  # the wall-side front ray reads beyond front_far (1.8)
+    st = state("wf", mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, side=side)
+    _, cmd = run([(st, obs_at(ranges), KEY)])
+    assert cmd[0][1] == -side * P.omega_follow  # study: toward the wall
+    _, cmd = run([(st, obs_at(ranges), KEY)], dataclasses.replace(P, front_far=100.0))
+    assert cmd[0][1] == side * P.omega_follow  # ours: away
+
+
 def test_wall_ahead_is_an_inner_corner_and_lost_front_ray_an_outer_corner():
     st = state("wf", mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW)
     corner = wall_ranges([(-np.pi / 2, 0.4), (0.0, 0.45)])
@@ -161,12 +173,16 @@ def test_stored_hit_point_reverses_alg1_once_per_obstacle():
     assert [n.mode for n in new[1:]] == [S.WALL_FOLLOWING] * 3
 
 
-def test_reversal_turn_ends_after_half_a_turn():
+def test_reversal_turn_ends_after_half_a_turn_and_one_tick_of_turn_comp():
     st = state("alg1", mode=S.ROTATE_180, side=-1, yaw_ref=0.0)
-    (mid, done), _ = run([(st, obs_at(np.full(22, 2.0), yaw=2.0), KEY),
-                          (st, obs_at(np.full(22, 2.0), yaw=3.1), KEY)])
-    assert mid.mode == S.ROTATE_180
+    open_ = np.full(22, 2.0)
+    (mid, comp), cmd = run([(st, obs_at(open_, yaw=2.0), KEY), (st, obs_at(open_, yaw=3.1), KEY)])
+    assert mid.mode == S.ROTATE_180 and comp.mode == S.ROTATE_180  # past 3.04 rad: TURN_COMP
+    assert comp.comp == 1 and cmd[1][0] == 0 and cmd[1][1] == P.c_omega  # still turning
+    (done,), _ = run([(comp, obs_at(open_, yaw=-3.1), KEY)])
     assert done.mode == S.WALL_FOLLOWING and done.event == S.EV_REVERSED and done.side == -1
+    (direct,), _ = run([(st, obs_at(open_, yaw=3.1), KEY)], dataclasses.replace(P, turn_comp=0))
+    assert direct.mode == S.WALL_FOLLOWING  # without TURN_COMP it ends at once
 
 
 def test_hit_at_stored_point_reverses_direction_at_once():
@@ -234,9 +250,21 @@ def test_paper_fp_model_reverses_on_every_drawn_fp_and_keeps_the_known_limit():
             assert new[1].event == new[2].event == S.EV_REVERSE_FP and new[1].side == -1
 
 
+def test_first_turn_goes_away_from_the_wall_side_then_the_short_way():
+    open_ = np.full(22, 2.0)
+    target_left = obs_at(open_, yaw=-0.5)  # bearing +0.5: the short way is counter-clockwise
+    items = [(state(a, side=side, init_side=side), target_left, KEY) for a in ("com", "bug2") for side in (1, -1)]
+    items.append((state("com", side=-1, first_turn=False), target_left, KEY))
+    new, cmd = run(items)
+    np.testing.assert_allclose(cmd[:4, 1], [P.c_omega, -P.c_omega] * 2)  # study: away from the wall
+    assert cmd[4, 1] == P.c_omega  # after the first turn: toward the target
+    _, short = run(items[:4], dataclasses.replace(P, first_turn=1))
+    np.testing.assert_allclose(short[:, 1], P.c_omega)
+
+
 def test_rotate_to_target_turns_toward_it_and_goes_forward_when_facing():
     open_ = np.full(22, 2.0)
-    st = state("bug2", mode=S.ROTATE_TO_TARGET, side=-1, init_side=1, reversed=True)
+    st = state("bug2", mode=S.ROTATE_TO_TARGET, side=-1, init_side=1, reversed=True, first_turn=False)
     target_left = obs_at(open_, yaw=-0.5)
     facing = obs_at(open_, yaw=0.02)
     (turning, ahead), cmd = run([(st, target_left, KEY), (st, facing, KEY)])
@@ -278,15 +306,128 @@ def test_corner_reach_arcs_at_once_around_a_far_wall_end():
     assert np.isclose(v, capped.c_v) and np.isclose(w, -capped.c_v / 0.4)  # capped: the arc at once
 
 
-def test_wall_following_leaves_the_wall_at_a_far_corner_unless_capped():
-    """Arena seed 10 (fig11): WF 'reaches' the target by driving 1.6 m toward a wall end it lost
-    while turning in place; with corner_reach = 1 m it stays on the wall and never arrives."""
+def test_wall_line_hit_sees_an_oblique_wall_the_nearest_reading_misses():
+    from bugjax.control.obs import FAR, wall_distance
+
+    head_on = wall_ranges([(0.0, 0.45)])
+    oblique = wall_ranges([(1.2, 0.45)])  # wall 69 deg to the left: the wedge sees it at a slant
+    glimpse = wall_ranges([(1.75, 0.45)])  # only a few rays of the wedge reach it
+    d = [float(wall_distance(jnp.asarray(r[robot.FRONT]), P.ray_offset)) for r in (head_on, oblique, glimpse)]
+    assert abs(d[0] - 0.45) < 0.01 and d[1] < P.d_ref + P.hit_margin and d[2] == FAR
+    assert oblique[robot.FRONT].min() + P.ray_offset > P.d_ref + P.hit_margin  # nearest reading: no hit
+    st = state("com", mode=S.FORWARD, first_turn=False)
+    items = [(st, obs_at(r), KEY) for r in (oblique, glimpse)]
+    (study, few), _ = run(items)
+    (nearest, _), _ = run(items, dataclasses.replace(P, hit_model=1))
+    assert study.event == S.EV_HIT and few.mode == S.FORWARD and nearest.mode == S.FORWARD
+    # bug2 hits only below d_ref (study bug_2_controller), the others below d_ref + 0.1
+    mid = obs_at(wall_ranges([(0.0, P.d_ref + 0.05)]))
+    new, _ = run([(state(a, mode=S.FORWARD, first_turn=False), mid, KEY) for a in ("bug2", "alg1")])
+    assert [n.mode for n in new] == [S.FORWARD, S.WALL_FOLLOWING]
+
+
+def test_study_corner_goes_straight_then_arcs_with_the_side_reading_plus_a_quarter():
+    side = -1  # wall on the left, as the study
+    rs = 0.42
+    lost = np.full(22, 2.0)
+    lost[robot.LEFT] = rs + 0.03 - robot.BODY_RADIUS
+    st = state("wf", mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, side=side, prev_rs=rs, prev_yaw=0.2)
+    (corner,), cmd = run([(st, obs_at(lost, yaw=0.2), KEY)])
+    assert corner.wf_mode == S.WF_CORNER and corner.event == S.EV_OUTER_CORNER
+    np.testing.assert_allclose(corner.man, [P.corner_straight, rs + P.corner_extra, 0.2], atol=1e-6)
+    assert corner.timer == 0 and tuple(cmd[0]) == (P.c_v, 0.0)  # straight first
+    n_straight = int(np.ceil(P.corner_straight / (P.c_v * 0.1) - 1e-6))
+    later = [dataclasses.replace(jax.tree.map(jnp.asarray, corner), timer=jnp.int32(t)) for t in (n_straight - 2, n_straight)]
+    _, cmd = run([(s_, obs_at(lost, yaw=0.2), KEY) for s_ in later])
+    assert cmd[0][1] == 0.0  # still straight after 0.77 m
+    np.testing.assert_allclose(cmd[1], [P.c_v, P.c_v / (rs + P.corner_extra)], rtol=1e-5)  # arc toward the wall
+    # the ours variant tracks the wall end instead: E behind the robot -> the arc at once
+    tracked = dataclasses.replace(P, corner_model=1)
+    _, cmd = run([(st, obs_at(lost, yaw=0.2), KEY)], tracked)
+    np.testing.assert_allclose(cmd[0], [P.c_v, P.c_v / P.corner_radius], rtol=1e-5)
+
+
+def test_study_corner_realigns_only_within_its_heading_window():
+    side = -1
+    aligned = obs_at(wall_ranges([(np.pi / 2, 0.4)]), yaw=1.0)
+    base = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_CORNER, side=side)
+    items = [(state("wf", man=[0.8, 0.65, 1.0 - turn], **base), aligned, KEY) for turn in (1.3, 1.7)]
+    new, _ = run(items)
+    assert [n.wf_mode for n in new] == [S.WF_FOLLOW, S.WF_CORNER]
+    new, _ = run(items, dataclasses.replace(P, corner_turn_max=10.0))
+    assert [n.wf_mode for n in new] == [S.WF_FOLLOW, S.WF_FOLLOW]
+
+
+def test_leave_manoeuvre_per_algorithm():
+    side = -1
+    lost = np.full(22, 2.0)
+    lost[robot.LEFT] = 0.4 - robot.BODY_RADIUS
+    common = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, side=side, init_side=side, hit_xy=[1.0, -1.0],
+                  d_hit=20.0, first_turn=False)
+    wall_side = obs_at(lost, (3.0, 0.0), yaw=-0.6)  # target 0.6 rad to the left: on the wall side
+    on_line = obs_at(lost, (3.0, 0.0), yaw=-0.6)
+    items = [(state(a, **common), wall_side, KEY) for a in ("com", "com1", "alg2")]
+    items.append((state("bug2", **common), on_line, KEY))
+    new, cmd = run(items)
+    assert all(n.mode == S.ROTATE_TO_TARGET for n in new)
+    assert [bool(n.arc) for n in new] == [True, True, True, False]
+    radii = [n.man[1] for n in new[:3]]
+    np.testing.assert_allclose(radii, [P.leave_radius_com, P.leave_radius_com1, P.leave_radius_alg2])
+    np.testing.assert_allclose([n.man[0] for n in new[:3]], [0.805, 0.7, 0.805], atol=1e-6)
+    assert all(tuple(c) == (P.c_v, 0.0) for c in cmd[:3])  # straight first
+    assert cmd[3][0] == 0 and cmd[3][1] > 0  # bug2 turns in place toward the target
+    # bug2 ignores walls while turning; com goes back to following without a new hit point
+    wall = obs_at(wall_ranges([(0.0, 0.42)]), (3.0, 0.0), yaw=-0.6)
+    rot = dict(mode=S.ROTATE_TO_TARGET, side=side, hit_xy=[1.0, -1.0], d_hit=20.0, first_turn=False)
+    (b2, com), _ = run([(state("bug2", **rot), wall, KEY), (state("com", **rot), wall, KEY)])
+    assert b2.mode == S.ROTATE_TO_TARGET
+    assert com.mode == S.WALL_FOLLOWING and com.event == S.EV_BLOCKED
+    np.testing.assert_allclose(com.hit_xy, [1.0, -1.0])
+    assert com.d_hit == 20.0
+
+
+def test_study_m_line_is_a_slope_window_tighter_for_alg1():
+    lost = np.full(22, 2.0)
+    lost[robot.RIGHT] = 0.4 - robot.BODY_RADIUS
+    common = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hit_xy=[1.0, -1.0], d_hit=9.0, first_turn=False)
+    # TARGET (10, 0) from START (0, 0): slope 0. At (3, y) the slope to the target is -y / 7.
+    at = {y: obs_at(lost, (3.0, y)) for y in (0.35, 0.08, -0.05)}  # slopes -0.05, -0.011, +0.007
+    items = [(state(a, **common), at[y], KEY) for a in ("bug2", "alg1") for y in (0.35, 0.08, -0.05)]
+    items.append((state("bug2", **common), obs_at(lost, (10.5, 0.0)), KEY))  # past the target along x
+    new, _ = run(items)
+    left = [n.mode == S.ROTATE_TO_TARGET for n in new]
+    assert left == [True, True, True, False, True, True, False]
+    # ours: within mline_tol (0.1 m) of the segment
+    new, _ = run(items, dataclasses.replace(P, mline_model=1))
+    assert [n.mode == S.ROTATE_TO_TARGET for n in new] == [False, True, True, False, True, True, False]
+
+
+def test_alg1_reversal_wins_over_a_leave_and_alg2_leave_wins_over_a_reversal():
+    lost = np.full(22, 2.0)
+    lost[robot.RIGHT] = 0.4 - robot.BODY_RADIUS
+    mem = np.zeros((S.HIT_CAPACITY, 2), np.float32)
+    mem[0] = [3.2, 0.1]
+    common = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hits=mem, n_hits=1, hit_xy=[0.0, -2.0],
+                  d_hit=9.0, first_turn=False)
+    here = obs_at(lost, (3.0, 0.0))  # on the M-line, closer, free, and at a stored hit point
+    (alg1, alg2), _ = run([(state("alg1", **common), here, KEY), (state("alg2", **common), here, KEY)])
+    assert alg1.mode == S.ROTATE_180 and alg1.event == S.EV_REVERSE_KNOWN
+    assert alg2.mode == S.ROTATE_TO_TARGET and alg2.n_hits == 2
+
+
+def test_wall_following_stays_on_the_wall_with_the_study_corner():
+    """Arena seed 10 (fig11): with the shipped controller before the study-code pass (ours: the
+    tracked corner, wall on the right, forward start), WF reached the target by driving 1.6 m toward
+    a wall end it lost while turning in place; the study's corner (straight 0.805 m, then the arc)
+    keeps it on the wall."""
     from envgen.generate import generate
 
     from bugjax.rollout import run_episode
 
     arena = generate(seed=10)
-    shipped = run_episode(arena, "wf", ticks=800)
-    capped = run_episode(arena, "wf", ticks=800, cparams=dataclasses.replace(ControlParams(), corner_reach=1.0))
-    assert shipped.summary["success"] and not capped.summary["success"]
-    assert capped.summary["final_distance"] > 1.5
+    ours = dataclasses.replace(P, corner_model=1, wall_side=1, wf_start=1, beta=np.pi / 2 - 0.52,
+                               omega_follow=0.3, align_bias=0.0, front_far=100.0, corner_turn_max=100.0)
+    before = run_episode(arena, "wf", ticks=800, cparams=ours)
+    study = run_episode(arena, "wf", ticks=800)
+    assert before.summary["success"] and not study.summary["success"]
+    assert study.summary["final_distance"] > 1.5

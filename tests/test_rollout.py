@@ -5,12 +5,17 @@ Arenas (each closed by a border wall):
 - empty: nothing between start and target;
 - box: one 2 x 2 m box across the straight line;
 - cup: a U opening toward the start with the target behind it (Com loops inside it);
-- doorway: two walls at a corridor entrance copied from generated arena 13, where Alg1/Alg2 meet a
-  stored hit point and reverse (Bug2 and Com1 go on and succeed);
+- doorway: two walls at a corridor entrance copied from generated arena 13, where, with our
+  earlier right-sided controller (``OURS``), Alg1/Alg2 meet a stored hit point and reverse (Bug2
+  and Com1 go on and succeed);
 - wall: one 10 m straight wall for the wall-following band (and repeated FP reversals).
+The behaviour batch runs the defaults (the study's code); the variant batch runs per-episode
+``ControlParams`` (``OURS`` and single switches) in the same compiled program.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import jax
 import numpy as np
@@ -26,6 +31,14 @@ from envgen.arena import from_boxes
 
 TICKS = 1200
 P = ControlParams()
+# Every switch back to ours: the controller before the study-code pass (its doorway arena).
+OURS = dataclasses.replace(P, wall_side=1, beta=np.pi / 2 - 0.52, omega_follow=0.3, align_bias=0.0,
+                           front_far=100.0, corner_model=1, corner_turn_max=100.0, hit_model=1,
+                           hit_margin_bug2=0.1, first_turn=1, wf_start=1, leave_radius_com=0.7,
+                           leave_radius_com1=0.7, mline_rotate=1, leave_guard=1, free_box=0.0,
+                           mline_model=1, turn_comp=0)
+# bug2 with alg1's M-line window and hit margin: alg1 without its memory
+BUG2_AS_ALG1 = dataclasses.replace(P, mline_slope_bug2=P.mline_slope_alg1, hit_margin_bug2=P.hit_margin)
 
 
 def border(size, t=0.1):
@@ -65,16 +78,19 @@ FP_EPISODES = [("wall", "alg1", 1.0, "tick"), ("wall", "alg1", 1.0, "paper"), ("
 FP_EPISODES += [("doorway", a, 1.0, m) for a in ("bug2", "com1") for m in ("tick", "paper")]
 FP_EPISODES += [("empty", "com", 0.0, "tick")] * (BATCH - len(FP_EPISODES))
 
-# Tick-model runs with p_FP = 0.05 recorded on MuJoCo C before the FP models existed (commit
-# 496d35c): (arena, algorithm, episode seed) -> (success, ticks, final pose, nonzero (tick, event)).
+# Tick-model runs with p_FP = 0.05 recorded on MuJoCo C with the study-code defaults (re-recorded
+# when those replaced ours): (arena, algorithm, episode seed) -> (success, ticks, final pose,
+# nonzero (tick, event)).
 RECORDED = {
-    ("box", "alg1", 1): (True, 490, [3.3092, 3.313, 0.8113], [
-        (9, 7), (117, 1), (126, 10), (129, 11), (130, 10), (166, 6), (202, 9), (216, 12), (249, 10), (288, 12),
-        (325, 10), (362, 12), (390, 4), (407, 7)]),
-    ("doorway", "alg2", 0): (False, 1200, [2.4417, 6.5115, 0.02], [
-        (9, 7), (70, 1), (77, 12), (78, 3), (105, 7), (151, 1), (177, 10), (197, 6), (233, 9), (263, 11), (277, 10),
-        (303, 11), (317, 10), (343, 11), (348, 10), (349, 12), (380, 10), (464, 11), (479, 10), (551, 11), (566, 10),
-        (932, 11), (946, 10)]),
+    ("box", "alg1", 1): (True, 539, [3.3571, 3.2469, 0.7483], [
+        (64, 7), (172, 1), (179, 10), (183, 11), (184, 10), (197, 11), (198, 10), (203, 6), (240, 9), (241, 11),
+        (242, 12), (247, 11), (248, 12), (259, 11), (261, 12), (263, 11), (267, 12), (269, 11), (274, 12), (276, 11),
+        (281, 12), (283, 11), (287, 12), (290, 11), (295, 12), (299, 10), (322, 12), (388, 11), (397, 10), (419, 12),
+        (447, 4), (459, 7)]),
+    ("doorway", "alg2", 0): (True, 938, [3.3092, 3.3201, 0.9858], [
+        (64, 7), (126, 1), (152, 10), (170, 6), (207, 9), (217, 12), (227, 3), (268, 7), (293, 1), (300, 10), (318, 6),
+        (355, 9), (401, 11), (417, 10), (434, 12), (543, 11), (554, 10), (575, 12), (648, 11), (659, 10), (781, 3),
+        (792, 7)]),
 }
 
 
@@ -105,13 +121,38 @@ def get(behaviour, arena, alg, p_fn=0.0):
     return behaviour[(arena, alg, p_fn)]
 
 
-def test_empty_arena_straight_to_target_and_wf_never_leaves(behaviour):
-    for alg in LEAVING:
+# (arena, algorithm, p_fn, params name) of the variant batch, padded to BATCH.
+PARAMS = {"ours": OURS, "bug2_as_alg1": BUG2_AS_ALG1, "default": P}
+VARIANTS = [("doorway", a, 0.0, "ours") for a in ("alg1", "alg2", "bug2", "com1")]
+VARIANTS += [("doorway", a, 1.0, "ours") for a in ("alg1", "alg2")]
+VARIANTS += [("doorway", "alg1", 1.0, "default"), ("doorway", "bug2", 0.0, "bug2_as_alg1"),
+             ("box", "alg1", 1.0, "default"), ("box", "bug2", 0.0, "bug2_as_alg1"), ("wall", "wf", 0.0, "ours")]
+VARIANTS += [("empty", "com", 0.0, "default")] * (BATCH - len(VARIANTS))
+
+
+@pytest.fixture(scope="module")
+def variants(rollout):
+    arenas, run = rollout
+    idx = [NAMES.index(a) for a, *_ in VARIANTS]
+    alg = [ALGORITHMS[g] for _, g, _, _ in VARIANTS]
+    params = [PARAMS[n] for *_, n in VARIANTS]
+    cparams = jax.tree.map(lambda *xs: np.stack(xs), *params)
+    noise = N.NoiseParams(odo_sigma=0.0, odo_model=0, p_fp=0.0, p_fn=np.array([f for _, _, f, _ in VARIANTS]),
+                          dist_sigma=0.0)
+    res = run(idx, alg, noise, np.zeros(BATCH, np.int32), side=[p.wall_side for p in params], cparams=cparams)
+    rows = M.summarise(res.metrics, arenas.optimal[idx])
+    records = jax.tree.map(np.asarray, res.records)
+    return {key: (rows[i], jax.tree.map(lambda x: x[i, : rows[i]["ticks"]], records))
+            for i, key in enumerate(VARIANTS[:11])}
+
+
+def test_empty_arena_straight_to_target_and_wf_never_leaves_its_first_wall(behaviour):
+    for alg in LEAVING + ("wf",):  # wf, too, turns to the target first (study code)
         row, rec = get(behaviour, "empty", alg)
         assert row["success"] and row["hit_count"] == 0, alg
         assert row["normalised_length"] < 1.05, alg  # a near-straight path (optimal is padded)
         assert row["collision_count"] == 0
-    row, rec = get(behaviour, "empty", "wf")
+    row, rec = get(behaviour, "box", "wf")
     assert not row["success"] and row["hit_count"] == 1
     first = np.argmax(rec.mode == S.WALL_FOLLOWING)
     assert first > 0 and np.all(rec.mode[first:] == S.WALL_FOLLOWING)  # never leaves the wall
@@ -142,18 +183,18 @@ def test_bug2_and_alg1_leave_only_on_the_m_line(behaviour):
         assert not np.any(rec.event == S.EV_LEAVE_FREE)
         at = rec.event == S.EV_LEAVE_MLINE
         leaves += at.sum()
-        d = a.target - a.start
-        rel = rec.est_xy[at] - a.start
-        off = np.abs(d[0] * rel[:, 1] - d[1] * rel[:, 0]) / np.linalg.norm(d)
-        assert np.all(off < P.mline_tol + P.c_v * 0.1), (arena, alg, off)
-        frac = rel @ d / (d @ d)
-        assert np.all((frac >= 0) & (frac <= 1))
+        d0 = a.target - a.start
+        dn = a.target - rec.est_xy[at]
+        window = P.mline_slope_alg1 if alg == "alg1" else P.mline_slope_bug2
+        slope = np.abs(dn[:, 1] / dn[:, 0] - d0[1] / d0[0])
+        assert np.all(slope < window), (arena, alg, slope)  # the study's slope window
+        assert np.all(dn[:, 0] * d0[0] > 0)  # the target still ahead along x
     assert leaves >= 3
 
 
-def test_alg1_and_alg2_reverse_at_a_revisited_hit_point(behaviour):
+def test_alg1_and_alg2_reverse_at_a_revisited_hit_point(variants):
     for alg in ("alg1", "alg2"):
-        row, rec = get(behaviour, "doorway", alg)
+        row, rec = variants[("doorway", alg, 0.0, "ours")]
         hits = np.nonzero(np.isin(rec.event, (S.EV_HIT, S.EV_HIT_KNOWN)))[0]
         rev = np.nonzero(rec.event == S.EV_REVERSE_KNOWN)[0]
         assert len(rev) >= 1, alg
@@ -164,32 +205,48 @@ def test_alg1_and_alg2_reverse_at_a_revisited_hit_point(behaviour):
         assert near.any(), alg  # at a stored (earlier, not the current) hit point
         assert rec.mode[t] == S.ROTATE_180 and rec.side[t] == -1 and rec.side[t - 1] == 1
         ancestor = {"alg1": "bug2", "alg2": "com1"}[alg]
-        assert get(behaviour, "doorway", ancestor)[0]["success"]
-        assert not np.any(get(behaviour, "doorway", ancestor)[1].event == S.EV_REVERSE_KNOWN)
+        anc_row, anc_rec = variants[("doorway", ancestor, 0.0, "ours")]
+        assert anc_row["success"] and not np.any(anc_rec.event == S.EV_REVERSE_KNOWN)
 
 
-def test_full_false_negative_rate_makes_alg1_bug2_and_alg2_com1(behaviour):
-    for alg, ancestor in (("alg1", "bug2"), ("alg2", "com1")):
-        row, rec = get(behaviour, "doorway", alg, 1.0)
-        row0, rec0 = get(behaviour, "doorway", ancestor)
-        assert row["success"] == row0["success"] and row["ticks"] == row0["ticks"]
+def test_full_false_negative_rate_makes_alg1_bug2_and_alg2_com1(variants):
+    pairs = [(("doorway", "alg1", 1.0, "ours"), ("doorway", "bug2", 0.0, "ours")),
+             (("doorway", "alg2", 1.0, "ours"), ("doorway", "com1", 0.0, "ours")),
+             # the study's alg1 is bug2 with a tighter M-line window and hit margin, plus the memory
+             (("doorway", "alg1", 1.0, "default"), ("doorway", "bug2", 0.0, "bug2_as_alg1")),
+             (("box", "alg1", 1.0, "default"), ("box", "bug2", 0.0, "bug2_as_alg1"))]
+    for key, ancestor in pairs:
+        row, rec = variants[key]
+        row0, rec0 = variants[ancestor]
+        assert row["success"] == row0["success"] and row["ticks"] == row0["ticks"], key
         np.testing.assert_array_equal(rec.pose, rec0.pose)
         np.testing.assert_array_equal(rec.mode, rec0.mode)
-        # ...while at p_FN = 0 the memory changes the episode
-        assert not np.array_equal(get(behaviour, "doorway", alg)[1].mode[: len(rec0.mode)], rec0.mode)
+    # ...while at p_FN = 0 the memory changes the episode
+    rec0 = variants[("doorway", "bug2", 0.0, "ours")][1]
+    assert not np.array_equal(variants[("doorway", "alg1", 0.0, "ours")][1].mode[: len(rec0.mode)], rec0.mode)
 
 
-def test_wall_following_holds_the_band_on_a_long_straight_wall(behaviour):
-    row, rec = get(behaviour, "wall", "wf")
+def _band(rec):
     gap = np.abs(rec.pose[:, 1]) - 0.05  # centre to the wall's face
     x = rec.pose[:, 0]
     following = (rec.mode == S.WALL_FOLLOWING) & (rec.wf_mode == S.WF_FOLLOW)
     beside = np.abs(x) < 4.3  # along the straight part, not around its ends
     straight = following & beside & (np.arange(len(x)) > np.argmax(following) + 60)
     assert straight.sum() > 200
+    return gap[straight]
+
+
+def test_wall_following_holds_the_band_on_a_long_straight_wall(behaviour, variants):
     lo, hi = P.d_ref - P.t_d, P.d_ref + P.t_d
-    assert np.all((gap[straight] > lo) & (gap[straight] < hi)), (gap[straight].min(), gap[straight].max())
-    assert abs(np.mean(gap[straight]) - P.d_ref) < 0.03
+    # ours: centred on d_ref
+    gap = _band(variants[("wall", "wf", 0.0, "ours")][1])
+    assert np.all((gap > lo) & (gap < hi)), (gap.min(), gap.max())
+    assert abs(np.mean(gap) - P.d_ref) < 0.03
+    # the study's: inside the band its alignment test turns away while r_s > r_f cos(beta) - 0.05,
+    # so the robot rides the band's outer edge, leaving it only by the slow correction's overshoot
+    gap = _band(get(behaviour, "wall", "wf")[1])
+    assert np.all((gap > P.d_ref) & (gap < hi + 0.03)), (gap.min(), gap.max())
+    assert np.mean(gap) > P.d_ref + 0.05
 
 
 def test_zero_noise_estimate_is_the_truth(behaviour):
@@ -294,5 +351,9 @@ def test_mujoco_c_and_mjx_run_the_same_episode(behaviour, arena, alg):
     assert c.summary["success"] == row["success"] and c.summary["hit_count"] == row["hit_count"]
     assert len(c.records.mode) == len(rec.mode)
     np.testing.assert_array_equal(c.records.mode, rec.mode)
-    np.testing.assert_array_equal(c.records.event, rec.event)
-    assert np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max() < 0.01  # float32 MJX vs float64 C
+    # the same mode changes in the same order; a threshold crossing may fall one tick apart
+    # (float32 MJX vs float64 C: the slow wall-following correction grazes its thresholds)
+    ec, em = np.nonzero(c.records.event)[0], np.nonzero(rec.event)[0]
+    np.testing.assert_array_equal(c.records.event[ec], rec.event[em])
+    assert np.abs(ec - em).max() <= 2
+    assert np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max() < 0.05  # about one tick's travel

@@ -2,6 +2,7 @@
 
 import textwrap
 
+import numpy as np
 import pytest
 
 from bugjax.errors import BugjaxError
@@ -163,5 +164,24 @@ def test_control_table_sets_controller_tunables_and_enters_the_hash():
         _parse(BASE + "\n[control]\ncorner_rech = 1.0\n")
     with pytest.raises(BugjaxError, match=r"unknown key 'p_fp'"):  # recognition rates belong to [noise]
         _parse(BASE + "\n[control]\np_fp = 0.01\n")
-    with pytest.raises(BugjaxError, match=r"control.corner_reach: must be > 0"):
+    with pytest.raises(BugjaxError, match=r"control.corner_reach: must be >= 0"):
         _parse(BASE + "\n[control]\ncorner_reach = -1.0\n")
+
+
+def test_control_table_takes_zero_margins_and_listed_model_switches():
+    from bugjax.control import ControlParams
+    from bugjax.sweep.engine import program_args
+    from bugjax.sweep.plan import flatten
+
+    c = _parse(BASE + "\n[control]\nfree_box = 0.0\ncorner_model = 1\nwall_side = 1\n")
+    assert dict(c.control) == {"free_box": 0.0, "corner_model": 1.0, "wall_side": 1.0}
+    *_, side, params = program_args(c, flatten(c))
+    assert set(side) == {1} and params.corner_model.dtype == np.int32 and set(params.corner_model) == {1}
+    default = _parse(BASE)
+    *_, side, _ = program_args(default, flatten(default))
+    assert set(side) == {ControlParams().wall_side} == {-1}  # the study's left wall
+    for bad, match in (("wall_side = 0", "must be one of -1, 1, got 0"),
+                       ("corner_model = 1.0", r"must be one of 0, 1, got 1\.0"),
+                       ("hit_model = 2", "must be one of 0, 1, got 2")):
+        with pytest.raises(BugjaxError, match=match):
+            _parse(BASE + "\n[control]\n" + bad + "\n")
