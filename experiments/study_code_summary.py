@@ -21,7 +21,7 @@ def summary(root: Path, base: str = "defaults"):
     import pandas as pd
 
     frames = {d.name: pd.read_parquet(d / "episodes.parquet") for d in sorted(root.iterdir())
-              if (d / "episodes.parquet").exists()}
+              if (d / "episodes.parquet").is_file() or any((d / "episodes.parquet").glob("*.parquet"))}
     ref = frames.get(base)
     rows = []
     for name, df in frames.items():

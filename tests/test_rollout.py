@@ -356,4 +356,6 @@ def test_mujoco_c_and_mjx_run_the_same_episode(behaviour, arena, alg):
     ec, em = np.nonzero(c.records.event)[0], np.nonzero(rec.event)[0]
     np.testing.assert_array_equal(c.records.event[ec], rec.event[em])
     assert np.abs(ec - em).max() <= 2
-    assert np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max() < 0.05  # about one tick's travel
+    # a toggle of the 0.052 rad/s correction a tick apart bends the path by 0.005 rad: after 1200
+    # ticks along walls the two backends are up to ~0.1 m apart on the same route
+    assert np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max() < 0.15
