@@ -44,8 +44,8 @@ def register(sub):
     p.add_argument("--floor-friction", type=float, default=1.0, metavar="MU",
                    help="wheeled robot: the floor's sliding friction (default 1.0)")
     p.add_argument("--episode-seed", type=int, default=0, metavar="K", help="episode seed (noise draws)")
-    p.add_argument("--side", default="right", metavar="SIDE",
-                   help="wall-following direction: right (s_WF=+1, default) or left")
+    p.add_argument("--side", default="left", metavar="SIDE",
+                   help="wall-following direction: left (s_WF=-1, the study's, default) or right")
     p.add_argument("--time-limit", type=float, default=300.0, metavar="SECONDS", help="episode length (default 300)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be new or empty)")
     p.add_argument("--video", metavar="FILE.mp4", help="also render an MP4 video of the episode")
