@@ -101,7 +101,8 @@ def test_hash_covers_both_noise_models():
     plain = _parse(grid)
     assert plain.canonical()["noise"] == [
         {"odometry_sigma": 0.0, "odometry_model": "heading", "p_fp": fp, "p_fn": 0.0, "distance_sigma": 0.0,
-         "fp_model": "tick"} for fp in (0.0, 0.01)]
+         "fp_model": "tick", "wheel_radius_mismatch": 0.0, "wheel_base_error": 0.0, "encoder_ticks": 0,
+         "calibration_sigma": 0.0, "floor_friction": 1.0} for fp in (0.0, 0.01)]
     assert _parse(grid + 'fp_model = "tick"\n').hash == plain.hash  # the default, written out
     assert _parse(grid + 'fp_model = "paper"\n').hash != plain.hash
     assert _parse(grid + 'odometry_model = "isotropic"\n').hash != plain.hash

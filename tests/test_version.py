@@ -68,8 +68,7 @@ def _folder_with_chunk(root: Path, config, chunk_version: str) -> Path:
     """A sweep folder of ``config`` whose one chunk claims ``chunk_version`` (no compute)."""
     storage.create(root, engine.manifest(config))
     columns = {f.name: np.zeros(1, dtype=object if str(f.type) == "string" else None) for f in storage.SCHEMA}
-    strings = ("config_hash", "code_version", "control", "package_version", "sweep", "backend", "arena_file",
-               "algorithm", "odometry_model", "fp_model")
+    strings = [f.name for f in storage.SCHEMA if str(f.type) == "string"]
     columns.update({k: np.array([""], dtype=object) for k in strings})
     columns["success"] = columns["unstable"] = columns["overflow"] = np.zeros(1, bool)
     storage.write_chunk(root, 0, columns, {"config_hash": config.hash, "code_version": chunk_version})
