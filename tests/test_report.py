@@ -59,8 +59,9 @@ def _rows(name, chash, algorithm, noise, success, length, arenas, fp_model="tick
 
 
 def _write_old_chunk(root, index, columns, info):
-    """A chunk as written before the fp_model column existed (the schema without it)."""
-    schema = pa.schema([f for f in storage.SCHEMA if f.name != "fp_model"]).with_metadata(info)
+    """A chunk as written before the fp_model column existed (the schema without it, nor the wheel columns)."""
+    schema = pa.schema([f for f in storage.SCHEMA if f.name != "fp_model" and f.name not in storage.WHEEL_DEFAULTS])
+    schema = schema.with_metadata(info)
     table = pa.Table.from_arrays([pa.array(columns[f.name], type=f.type) for f in schema], schema=schema)
     pq.write_table(table, storage.chunk_path(root, index))
 

@@ -174,7 +174,11 @@ def chunk_done(root: Path, index: int, config_hash: str, n_rows: int) -> bool:
 
 
 def write_chunk(root: Path, index: int, columns: dict[str, np.ndarray], info: dict) -> Path:
-    """Write one chunk's rows (``columns`` as in :data:`SCHEMA`) atomically; ``info`` goes in its metadata."""
+    """Write one chunk's rows (``columns`` as in :data:`SCHEMA`) atomically; ``info`` goes in its metadata.
+    The wheeled-robot columns may be left out: they are then the defaults (the planar robot)."""
+    n = len(next(iter(columns.values()))) if columns else 0
+    columns = {**{k: np.full(n, v, dtype=object if isinstance(v, str) else np.float64)
+                  for k, v in WHEEL_DEFAULTS.items() if k not in columns}, **columns}
     missing = [f.name for f in SCHEMA if f.name not in columns]
     if missing:
         raise ValueError(f"chunk {index} lacks columns {missing}")
