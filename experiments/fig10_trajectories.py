@@ -16,8 +16,8 @@ import json
 import sys
 from pathlib import Path
 
-PANELS = ("wf", "com", "com1", "bug2", "alg1", "alg2")
-LABELS = {"wf": "WF", "com": "Com", "com1": "Com1", "bug2": "Bug2", "alg1": "Alg1", "alg2": "Alg2"}
+from bugjax.control.algorithms import ALGORITHM_NAMES as PANELS  # every registered algorithm
+from bugjax.control.algorithms import NAMES as LABELS
 DEFAULT_OUT = Path("experiments/results/fig10")
 
 
@@ -57,10 +57,13 @@ def figure(arena, results, path_png: Path, path_pdf: Path) -> None:
 
     from bugjax.episode import plot
 
-    fig, axes = plt.subplots(2, 3, figsize=(12, 8.8))
+    rows = -(-len(PANELS) // 3)
+    fig, axes = plt.subplots(rows, 3, figsize=(12, 4.4 * rows), squeeze=False)
+    for ax in axes.ravel()[len(PANELS):]:
+        ax.set_visible(False)
     for k, (ax, name) in enumerate(zip(axes.ravel(), PANELS)):
         summary, records = results[name]
-        title = f"{'abcdef'[k]}) " + plot.episode_title(LABELS[name], summary)
+        title = f"{chr(ord('a') + k)}) " + plot.episode_title(LABELS[name], summary)
         plot.draw(ax, arena, records, title, legend=(k == 0))
     fig.suptitle(f"Arena seed {arena.seed}: every algorithm, zero noise, 300 s limit (cf. paper Fig. 10)")
     fig.tight_layout()

@@ -21,7 +21,7 @@ def loop_rows(config, ticks: int, episode: int = 0) -> list[dict]:
     import jax
 
     from bugjax import noise as N
-    from bugjax.control import ALGORITHMS, ControlParams
+    from bugjax.control import ControlParams
     from bugjax.control.state import HIT_CAPACITY
     from bugjax.physics.mujoco_backend import Episode
     from bugjax.rollout import core
@@ -36,13 +36,14 @@ def loop_rows(config, ticks: int, episode: int = 0) -> list[dict]:
                          point.fp_model)
     sim = Episode.from_arena(arena)
     walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
-    es = core.begin(ALGORITHMS[config.algorithms[int(plan.algorithm[0])]], np.asarray(arena.start, np.float32),
+    registry = config.registry
+    es = core.begin(registry.ids[config.algorithms[int(plan.algorithm[0])]], np.asarray(arena.start, np.float32),
                     np.asarray(arena.target, np.float32), N.episode_key(int(arena.seed or 0), int(plan.seed[0])),
-                    1, HIT_CAPACITY, float(arena.heading))
+                    1, HIT_CAPACITY, float(arena.heading), registry)
     cparams = ControlParams()
     clock = dict.fromkeys(("observe", "clearance", "advance", "record", "physics"), 0.0)
     pose, ranges = sim.observe()
-    RM._advance(cparams, noise, es, pose, ranges, RM._gap(walls, pose[:2]))  # compile outside the clock
+    RM._advance(cparams, noise, es, pose, ranges, RM._gap(walls, pose[:2]), registry=registry)  # compile outside the clock
     n = 0
     for n in range(1, ticks + 1):
         t0 = time.perf_counter()
@@ -50,7 +51,7 @@ def loop_rows(config, ticks: int, episode: int = 0) -> list[dict]:
         t1 = time.perf_counter()
         g = RM._gap(walls, pose[:2])
         t2 = time.perf_counter()
-        es, command, record = RM._advance(cparams, noise, es, pose, ranges, g)
+        es, command, record = RM._advance(cparams, noise, es, pose, ranges, g, registry=registry)
         t3 = time.perf_counter()
         jax.tree.map(np.asarray, record)
         done = bool(es.done)

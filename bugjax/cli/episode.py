@@ -18,7 +18,9 @@ def register(sub):
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--arena", metavar="FILE.json", help="arena file (bugjax arena ... writes one)")
     src.add_argument("--seed", type=int, metavar="S", help="generate the arena of this seed")
-    p.add_argument("--algorithm", required=True, metavar="NAME", help="wf, com, com1, bug2, alg1 or alg2")
+    p.add_argument("--algorithm", required=True, metavar="NAME",
+                   help="a registered algorithm (wf, com, com1, bug2, alg1, alg2, ...; an unknown name lists "
+                        "them), or FILE.py:SPEC for an AlgorithmSpec in your own file")
     p.add_argument("--backend", default="mujoco", help="mujoco (C, CPU; default) or mjx")
     p.add_argument("--odometry-noise", type=float, default=0.0, metavar="SIGMA",
                    help="odometry drift, m per tick (study: 0..0.2)")
@@ -70,11 +72,12 @@ def run(args) -> int:
 
     from bugjax import noise as N
     from bugjax import robot
-    from bugjax.control import algorithm_id
+    from bugjax.control.user import registry_for
     from bugjax.episode import run as E
     from bugjax.errors import BugjaxError, lookup
 
-    alg = algorithm_id(args.algorithm)
+    registry, (name,) = registry_for([args.algorithm])
+    alg = registry.id(name)
     backend = lookup(E.BACKENDS, args.backend, "backend")
     side = lookup({"right": 1, "left": -1}, args.side, "wall-following side")
     if not (math.isfinite(args.time_limit) and args.time_limit > 0):
@@ -96,7 +99,8 @@ def run(args) -> int:
     arena, arena_file = _arena(args)
     ticks = max(1, round(args.time_limit / robot.CONTROL_DT))
     try:
-        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, side=side, on_tick=viewer)
+        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, side=side, on_tick=viewer,
+                             registry=registry)
     finally:
         if viewer is not None:
             viewer.close()

@@ -55,7 +55,6 @@ EVENTS = (
 ) = range(len(EVENTS))
 
 HIT_CAPACITY = 32  # default number of stored hit points (static array size)
-WF_ALGORITHM = 0  # id of "wf" in bugjax.control.ALGORITHMS
 
 
 @jax.tree_util.register_dataclass
@@ -63,7 +62,7 @@ WF_ALGORITHM = 0  # id of "wf" in bugjax.control.ALGORITHMS
 class ControlState:
     """Controller memory; every field is an array (shapes for one episode, K = hit capacity).
 
-    algorithm   () int32    id from ``ALGORITHMS``
+    algorithm   () int32    id in the run's algorithm registry (``bugjax.control.algorithms``)
     mode        () int32    FORWARD / WALL_FOLLOWING / ROTATE_TO_TARGET / ROTATE_180
     wf_mode     () int32    WF_ALIGN / WF_FOLLOW / WF_CORNER while wall following
     side        () int32    wall-following direction s_WF (+1 wall right, -1 wall left)
@@ -123,6 +122,7 @@ class ControlState:
     mline_prev: jax.Array
     event: jax.Array
     tick: jax.Array
+    extra: dict = dataclasses.field(default_factory=dict)
 
 
 def mline_signed(start_xy, target_xy, xy):
@@ -140,9 +140,17 @@ def mline_fraction(start_xy, target_xy, xy):
 
 
 def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPACITY,
-               heading=0.0) -> ControlState:
+               heading=0.0, registry=None) -> ControlState:
     """Fresh state at t = 0: turning toward the target, as the study code starts every algorithm
-    (``wf`` with ``ControlParams.wf_start`` 1 switches to FORWARD on its first tick)."""
+    (``wf`` with ``ControlParams.wf_start`` 1 switches to FORWARD on its first tick).
+
+    ``algorithm`` is an id of ``registry`` (default the built-ins) and ``side`` -1 or +1; host
+    values out of range raise BugjaxError (traced values are checked where they entered)."""
+    from bugjax.control.algorithms import BUILTIN, check_side
+
+    registry = BUILTIN if registry is None else registry
+    registry.check_ids(algorithm)
+    check_side(side)
     f32 = jnp.float32
     start = jnp.asarray(start_xy, f32)
     target = jnp.asarray(target_xy, f32)
@@ -177,4 +185,5 @@ def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPAC
         mline_prev=mline_signed(start, target, start),
         event=jnp.asarray(EV_NONE, jnp.int32),
         tick=jnp.asarray(0, jnp.int32),
+        extra=registry.init_extra(start, target),
     )

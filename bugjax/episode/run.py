@@ -22,7 +22,7 @@ import numpy as np
 
 from bugjax import __version__
 from bugjax import noise as N
-from bugjax.control import ALGORITHM_NAMES, ControlParams, algorithm_id
+from bugjax.control import BUILTIN, ControlParams, Registry
 from bugjax.errors import BugjaxError
 from bugjax.episode import plot, table, transitions
 
@@ -43,28 +43,30 @@ class Outcome:
 
 def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | None = None,
              episode_seed: int = 0, ticks: int = 3000, cparams: ControlParams | None = None,
-             side: int | None = None, on_tick=None) -> Outcome:
-    """Run one episode of ``algorithm`` (name or id) for at most ``ticks`` ticks."""
+             side: int | None = None, on_tick=None, registry: Registry = BUILTIN) -> Outcome:
+    """Run one episode of ``algorithm`` (name or id of ``registry``) for at most ``ticks`` ticks."""
     from bugjax import metrics
 
-    alg = algorithm_id(algorithm) if isinstance(algorithm, str) else int(algorithm)
+    alg = registry.id(algorithm) if isinstance(algorithm, str) else int(algorithm)
+    registry.check_ids(alg)
     noise = N.make_noise() if noise is None else noise
     if backend == "mujoco":
         from bugjax.rollout.mujoco import run_episode
 
-        result = run_episode(arena, alg, noise, episode_seed, ticks, cparams, side, on_tick=on_tick)
-        return Outcome(result.summary, result.records, ALGORITHM_NAMES[alg], backend)
+        result = run_episode(arena, alg, noise, episode_seed, ticks, cparams, side, on_tick=on_tick,
+                             registry=registry)
+        return Outcome(result.summary, result.records, registry.names[alg], backend)
     if backend != "mjx":
         raise BugjaxError(f"unknown backend {backend!r}; known: mjx, mujoco")
     from bugjax.rollout import mjx as R
 
     arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls)))
-    run = R.make_rollout(arenas, ticks, trajectories=True)
+    run = R.make_rollout(arenas, ticks, trajectories=True, registry=registry)
     res = run([0], [alg], noise, [episode_seed], side=None if side is None else [side], cparams=cparams)
     n = int(res.metrics.ticks[0])
     records = jax.tree.map(lambda x: np.asarray(x[0, :n]), res.records)
     summary = metrics.summarise(res.metrics, arenas.optimal[:1])[0]
-    return Outcome(summary, records, ALGORITHM_NAMES[alg], backend)
+    return Outcome(summary, records, registry.names[alg], backend)
 
 
 def _jsonable(value):

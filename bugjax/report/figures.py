@@ -12,10 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from bugjax.control.algorithms import COLORS  # from the algorithm registry
 from bugjax.report import paper
 from bugjax.report.analysis import StudyResult
-
-COLORS = {"wf": "#7f7f7f", "com": "#1f77b4", "com1": "#ff7f0e", "bug2": "#2ca02c", "alg1": "#d62728", "alg2": "#9467bd"}
 
 
 def _offsets(n: int, width: float) -> np.ndarray:

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-NAMES = {"wf": "WF", "com": "Com", "com1": "Com1", "bug2": "Bug2", "alg1": "Alg1", "alg2": "Alg2"}
+from bugjax.control.algorithms import NAMES  # report names from the algorithm registry
+
 BUG_ALGORITHMS = ("com", "com1", "bug2", "alg1", "alg2")  # the five compared in Appendix D
 ANGLE_BUGS = ("com", "com1", "alg2")  # leave toward the target whenever free (section 5.2)
 MLINE_BUGS = ("bug2", "alg1")  # leave only on the M-line

@@ -18,7 +18,7 @@ import jax.numpy as jnp
 
 from bugjax import metrics as M
 from bugjax import noise as N
-from bugjax.control import ControlParams, ControlState, init_state, make_obs, step
+from bugjax.control import BUILTIN, ControlParams, ControlState, Registry, init_state, make_obs, step
 from bugjax.control import state as S
 
 
@@ -73,11 +73,11 @@ class TickRecord:
 
 
 def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAPACITY,
-          heading=0.0) -> EpisodeState:
-    """Episode state at t = 0 (start and target known exactly)."""
+          heading=0.0, registry: Registry = BUILTIN) -> EpisodeState:
+    """Episode state at t = 0 (start and target known exactly); ``algorithm`` an id of ``registry``."""
     start = jnp.asarray(start_xy, jnp.float32)
     return EpisodeState(
-        ctrl=init_state(algorithm, start, target_xy, side, capacity, heading),
+        ctrl=init_state(algorithm, start, target_xy, side, capacity, heading, registry),
         odo_err=jnp.zeros(2, jnp.float32),
         prev_xy=start,
         key=key,
@@ -91,8 +91,10 @@ def with_recognition(cparams: ControlParams, noise: N.NoiseParams) -> ControlPar
     return dataclasses.replace(cparams, p_fp=noise.p_fp, p_fn=noise.p_fn, fp_model=noise.fp_model)
 
 
-def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap):
-    """One tick: ``(next EpisodeState, command (2,), TickRecord)``."""
+def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap,
+            registry: Registry = BUILTIN):
+    """One tick: ``(next EpisodeState, command (2,), TickRecord)``; ``registry`` (static) holds
+    the episode's algorithm."""
     pose = jnp.asarray(pose, jnp.float32)
     ranges = jnp.asarray(ranges, jnp.float32)
     xy, yaw = pose[:2], pose[2]
@@ -104,7 +106,7 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     target = es.ctrl.target_xy
     distance = N.measured_distance(noise, k_dist, est, target)
     obs = make_obs(ranges, est, yaw, target, distance)
-    ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl)
+    ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl, registry)
     hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)
     metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow)
     stop = metrics.success  # reached now or before: freeze

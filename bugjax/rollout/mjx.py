@@ -27,7 +27,8 @@ import numpy as np
 
 from bugjax import metrics as M
 from bugjax import noise as N
-from bugjax.control import ControlParams
+from bugjax.control import BUILTIN, ControlParams, Registry
+from bugjax.control.algorithms import check_side
 from bugjax.control import params as CP
 from bugjax.control import state as S
 from bugjax.physics import mjx_backend as P
@@ -77,19 +78,20 @@ def _gap(model: P.ArenaModel, xy):
     return M.clearance(model.wall_pos[:, :2], model.wall_size[:, :2], live, xy)
 
 
-def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int):
-    """The single-episode program (not batched, not jitted): for vmap/jit by ``make_rollout``."""
+def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, registry: Registry = BUILTIN):
+    """The single-episode program (not batched, not jitted): for vmap/jit by ``make_rollout``;
+    ``algorithm`` is an id of ``registry``."""
 
     def episode(idx, algorithm, noise, episode_seed, side, cparams):
         model = P.select_arena(arenas.model, idx)
         target = arenas.target[idx]
         key = N.episode_key(arenas.seed[idx], episode_seed)
-        es = core.begin(algorithm, model.start[:2], target, key, side, capacity, model.start[2])
+        es = core.begin(algorithm, model.start[:2], target, key, side, capacity, model.start[2], registry)
 
         def body(carry, _):
             data, es = carry
             pose, ranges = P.observe(model, data)
-            nxt, command, record = core.advance(cparams, noise, es, pose, ranges, _gap(model, pose[:2]))
+            nxt, command, record = core.advance(cparams, noise, es, pose, ranges, _gap(model, pose[:2]), registry)
             moved = P.tick(model, data, command)
             data = jax.tree.map(lambda a, b: jnp.where(nxt.done, b, a), moved, data)
             return (data, nxt), (record if trajectories else None)
@@ -101,14 +103,14 @@ def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int):
 
 
 def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = False,
-                 capacity: int = S.HIT_CAPACITY):
+                 capacity: int = S.HIT_CAPACITY, registry: Registry = BUILTIN):
     """Jitted ``run(arena_idx, algorithm, noise, episode_seed, side=None, cparams=None)``.
 
     Shapes: ``arena_idx``, ``algorithm``, ``episode_seed``, ``side`` (B,) int; ``noise`` a
     ``NoiseParams`` with (B,) leaves (``broadcast_noise`` makes one); ``cparams`` a
     ``ControlParams`` (scalar leaves are broadcast). Returns a ``RolloutResult``.
     """
-    episode = episode_fn(arenas, ticks, trajectories, capacity)
+    episode = episode_fn(arenas, ticks, trajectories, capacity, registry)
     batched = jax.jit(jax.vmap(episode))
 
     def run(arena_idx, algorithm, noise: N.NoiseParams, episode_seed, side=None,
@@ -116,8 +118,10 @@ def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = Fals
         arena_idx = jnp.asarray(arena_idx, jnp.int32)
         b = arena_idx.shape[0]
         cparams = ControlParams() if cparams is None else cparams
-        side = (jnp.full(b, cparams.wall_side, jnp.int32) if side is None
-                else jnp.asarray(side, jnp.int32))
+        registry.check_ids(algorithm)
+        side = jnp.full(b, cparams.wall_side, jnp.int32) if side is None else side
+        check_side(side)
+        side = jnp.asarray(side, jnp.int32)
         cparams = CP.batched(cparams, b, jnp)
         noise = broadcast_noise(noise, b)
         final, records = batched(

@@ -20,13 +20,12 @@ import numpy as np
 from bugjax import metrics as M
 from bugjax import robot
 from bugjax import noise as N
-from bugjax.control import ControlParams
-from bugjax.control import algorithm_id
+from bugjax.control import BUILTIN, ControlParams, Registry
 from bugjax.control import state as S
 from bugjax.physics import mujoco_backend as P
 from bugjax.rollout import core
 
-_advance = jax.jit(core.advance)
+_advance = jax.jit(core.advance, static_argnames=("registry",))
 
 
 @dataclasses.dataclass
@@ -46,10 +45,10 @@ def _gap(walls: np.ndarray, xy) -> float:
 
 def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_seed: int = 0,
                 ticks: int = 3000, cparams: ControlParams | None = None, side: int | None = None,
-                capacity: int = S.HIT_CAPACITY, on_tick=None) -> EpisodeResult:
-    """Run one episode of ``algorithm`` (name or id) in ``arena`` (``envgen.arena.Arena``); ``side``
-    defaults to ``cparams.wall_side``."""
-    alg = algorithm_id(algorithm) if isinstance(algorithm, str) else int(algorithm)
+                capacity: int = S.HIT_CAPACITY, on_tick=None, registry: Registry = BUILTIN) -> EpisodeResult:
+    """Run one episode of ``algorithm`` (name or id of ``registry``) in ``arena``
+    (``envgen.arena.Arena``); ``side`` defaults to ``cparams.wall_side``."""
+    alg = registry.id(algorithm) if isinstance(algorithm, str) else int(algorithm)
     noise = N.make_noise() if noise is None else noise
     cparams = ControlParams() if cparams is None else cparams
     side = int(cparams.wall_side) if side is None else side
@@ -57,11 +56,11 @@ def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_se
     walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
     key = N.episode_key(int(arena.seed or 0), int(episode_seed))
     es = core.begin(alg, np.asarray(arena.start, np.float32), np.asarray(arena.target, np.float32),
-                    key, side, capacity, float(arena.heading))
+                    key, side, capacity, float(arena.heading), registry)
     records = []
     for _ in range(int(ticks)):
         pose, ranges = episode.observe()
-        es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2]))
+        es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2]), registry=registry)
         record = jax.tree.map(np.asarray, record)
         records.append(record)
         if on_tick is not None:

@@ -4,7 +4,9 @@ Format (every key optional unless marked; units SI)::
 
     name = "fig11_odometry"                 # default: the file's stem
     description = "..."
-    algorithms = ["com", "com1", "bug2"]    # required; names of bugjax.control.ALGORITHMS
+    algorithms = ["com", "com1", "bug2"]    # required; names of bugjax.control.ALGORITHMS, or
+                                            #   "./my_bug.py:MyBug": an AlgorithmSpec in a file
+                                            #   relative to the config (bugjax.control.user)
     time_limit = 300.0                      # s per episode (control ticks of 0.1 s)
     backend = "mjx"                         # "mjx" (batched JAX) or "mujoco" (MuJoCo C, a process pool)
     chunk_size = 1024                       # episodes per compiled batch and per Parquet file
@@ -45,7 +47,8 @@ hash is the SHA-256 of the canonical JSON of everything that changes episode res
 files by content, the packaged robot model by content; not name, description, chunk size or the
 trajectory subset) and goes into every result row. A noise point's ``fp_model`` enters the
 hashed form only when it is not the default ``"tick"``, so configs written before the FP models
-existed keep their hash (and their results); the same holds for an empty ``[control]``.
+existed keep their hash (and their results); the same holds for an empty ``[control]``. A
+user algorithm enters the hash by its file's content (``user_algorithms``).
 """
 
 from __future__ import annotations
@@ -131,6 +134,19 @@ class SweepConfig:
     trajectories: Trajectories = field(default_factory=Trajectories)
     source: str = ""
     control: tuple[tuple[str, float], ...] = ()  # ControlParams overrides, sorted by name
+    user_algorithms: tuple[tuple[str, str, str], ...] = ()  # (name, "file:attr", file sha256)
+
+    @property
+    def registry(self):
+        """The run's algorithm registry: the built-ins, then the user algorithms (loaded; a file
+        changed since the config was read is refused, so what runs is what the hash names)."""
+        from bugjax.control import user
+
+        for _, ref, sha in self.user_algorithms:
+            if user.file_sha256(ref) != sha:
+                raise BugjaxError(f"algorithm file {user.split(ref)[0]}: changed since the config was read; "
+                                  "load the config again")
+        return user.registry_for([ref for _, ref, _ in self.user_algorithms])[0]
 
     @property
     def ticks(self) -> int:
@@ -164,6 +180,9 @@ class SweepConfig:
             "robot_model_sha256": _robot_model_sha256(),
             # Left out when empty, so configs without [control] keep their hashes.
             **({"control": dict(self.control)} if self.control else {}),
+            # Left out when empty, so configs of built-ins only keep their hashes.
+            **({"user_algorithms": [{"name": n, "file_sha256": h} for n, _, h in self.user_algorithms]}
+               if self.user_algorithms else {}),
         }
 
     @property
@@ -255,22 +274,34 @@ def _seeds(value, where: str) -> tuple[int, ...]:
     return seeds
 
 
-def _algorithms(value, where: str) -> tuple[str, ...]:
+def _algorithms(value, where: str, base: Path | None = None):
+    """(names, user algorithms): built-in names, and ``file.py:NAME`` references (relative to
+    ``base``) loaded and named by their spec, each with its file's SHA-256."""
     from bugjax.control import ALGORITHMS
+    from bugjax.control import user
     from bugjax.errors import lookup
 
-    names = []
+    names, users = [], []
     for i, a in enumerate(_list(value, where)):
         if not isinstance(a, str):
             _fail(f"{where}[{i}]", f"must be an algorithm name, got {a!r}")
         try:
-            lookup(ALGORITHMS, a, "algorithm")
+            if user.is_reference(a):
+                spec = user.load(a, base)
+                path, attr = user.split(a, base)
+                if spec.name in ALGORITHMS:
+                    raise BugjaxError(f"algorithm file {path}: name {spec.name!r} is a built-in algorithm's; "
+                                      "give the spec another name")
+                users.append((spec.name, f"{path}:{attr}", user.file_sha256(a, base)))
+                a = spec.name
+            else:
+                lookup(ALGORITHMS, a, "algorithm")
         except BugjaxError as exc:
             _fail(f"{where}[{i}]", str(exc))
         if a in names:
             _fail(where, f"algorithm {a!r} is listed twice")
         names.append(a)
-    return tuple(names)
+    return tuple(names), tuple(users)
 
 
 def _models(value, where: str, key: str) -> list[str]:
@@ -375,10 +406,13 @@ def _trajectories(table, n_arenas: int, algorithms, where: str = "trajectories")
         return Trajectories()
     raw = table.get("arenas", [0])
     arenas = tuple(_int(a, f"{where}.arenas[{i}]", 0, n_arenas - 1) for i, a in enumerate(_list(raw, f"{where}.arenas")))
-    algos = _algorithms(table["algorithms"], f"{where}.algorithms") if "algorithms" in table else tuple(algorithms)
+    algos = tuple(_list(table["algorithms"], f"{where}.algorithms")) if "algorithms" in table else tuple(algorithms)
     for a in algos:
         if a not in algorithms:
-            _fail(f"{where}.algorithms", f"{a!r} is not one of the sweep's algorithms {list(algorithms)}")
+            _fail(f"{where}.algorithms", f"{a!r} is not one of the sweep's algorithms {list(algorithms)}"
+                  f"{closest(str(a), algorithms)}")
+    if len(set(algos)) != len(algos):
+        _fail(f"{where}.algorithms", "an algorithm is listed twice")
     every = _int(table.get("every", 1), f"{where}.every", 1, 10_000)
     return Trajectories(tuple(sorted(set(arenas))), algos, every)
 
@@ -399,7 +433,7 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
         _fail(source, 'needs algorithms = [...] (e.g. ["com", "com1", "bug2", "alg1", "alg2", "wf"])')
     if "arenas" not in data:
         _fail(source, "needs an [arenas] table with seeds or files")
-    algorithms = _algorithms(data["algorithms"], f"{source}: algorithms")
+    algorithms, users = _algorithms(data["algorithms"], f"{source}: algorithms", base)
     arenas, spec = _arenas(data["arenas"], base, f"{source}: arenas")
     noise = _noise(data.get("noise", {}), f"{source}: noise")
     seeds = _seeds(_keys(data.get("episodes", {}), _EPISODES, f"{source}: episodes").get("seeds", [0]),
@@ -413,7 +447,7 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     traj = _trajectories(data.get("trajectories", {}), len(arenas), algorithms, f"{source}: trajectories")
     control = _control(data.get("control", {}), f"{source}: control")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source, control)
+                         traj, source, control, users)
     if config.n_episodes > MAX_EPISODES:
         _fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
     return config

@@ -100,7 +100,7 @@ class MjxBackend:
         self.sharding = shard.sharding(devices)
         self.arenas = R.prepare(arena_io.arenas(config)) if arenas is None else arenas
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
-        episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY)
+        episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY, config.registry)
         self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
         self.compiled = None
         self.compile_s = 0.0
@@ -143,12 +143,13 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     """``bugjax.rollout.mjx.episode_fn``'s arguments for ``plan``'s episodes, host numpy with (B,)
     leaves: ``(arena_idx, algorithm, noise, episode_seed, side, cparams)``. ``arena_index`` maps
     the config's arena positions to rows of the prepared ``Arenas`` (identity when None)."""
-    from bugjax.control import ALGORITHMS, ControlParams
+    from bugjax.control import ControlParams
     from bugjax.control.params import batched
 
     b = len(plan)
     arenas = plan.arena if arena_index is None else np.asarray(arena_index)[plan.arena]
-    alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
+    ids = config.registry.ids
+    alg_ids = np.array([ids[a] for a in config.algorithms], np.int32)
     params = ControlParams(**dict(config.control))
     return (
         arenas.astype(np.int32),
@@ -162,8 +163,9 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
 
 def _episode_task(task):
     """Worker side of the MuJoCo C backend: one episode -> (summary dict, records or None)."""
-    ref, spec, algorithm, point, seed, ticks, keep_records, control = task
+    ref, spec, algorithm, point, seed, ticks, keep_records, control, users = task
     from bugjax.control import ControlParams
+    from bugjax.control.user import registry_for
     from bugjax.noise import make_noise
     from bugjax.rollout import run_episode
 
@@ -171,7 +173,7 @@ def _episode_task(task):
     noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
                        point.fp_model)
     result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks,
-                         cparams=ControlParams(**dict(control)))
+                         cparams=ControlParams(**dict(control)), registry=registry_for([u[1] for u in users])[0])
     return result.summary, (result.records if keep_records else None)
 
 
@@ -193,7 +195,8 @@ class MujocoBackend:
 
     def _map(self, plan: P.Plan, keep_records: bool):
         c = self.config
-        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control)
+        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control,
+                  c.user_algorithms)
                  for a, g, n, s in zip(plan.arena, plan.algorithm, plan.noise, plan.seed)]
         return list(self.pool.map(_episode_task, tasks))
 

@@ -1,0 +1,183 @@
+"""The algorithm registry: the built-in specs in id order, and the dispatch tables built from them.
+
+A ``Registry`` is the tuple of ``AlgorithmSpec`` a compiled program runs; an episode's algorithm
+is its position (``state.algorithm``). ``BUILTIN`` holds the study's six; a run with user
+algorithms (``bugjax.control.user``) uses ``BUILTIN.extended(...)``, ids after the built-ins.
+Report names, colours, CLI choices and figure panels all read ``BUILTIN`` (adding an algorithm:
+its module here, one line in ``_SPECS``, its tests).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from bugjax.control import state as S
+from bugjax.control.algorithms import alg1, alg2, bug2, com, com1, wf
+from bugjax.control.spec import AlgorithmSpec
+from bugjax.errors import BugjaxError, lookup
+
+_SPECS = (
+    wf.SPEC,
+    com.SPEC,
+    com1.SPEC,
+    bug2.SPEC,
+    alg1.SPEC,
+    alg2.SPEC,
+)
+
+_HOOKS = ("leave", "hit", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal")
+_FLAGS = ("memory", "reversal_wins", "facing_wins")
+_HOOK_DTYPES = {"leave": jnp.bool_, "hit": jnp.bool_, "watch_turn": jnp.bool_, "skip_first_turn": jnp.bool_,
+                "hit_side": jnp.int32, "leave_arc": jnp.float32, "motion_to_goal": jnp.float32}
+
+
+def _check(spec, where: str) -> AlgorithmSpec:
+    """``spec`` if it is a well-formed AlgorithmSpec, else a one-line BugjaxError naming ``where``."""
+    if not isinstance(spec, AlgorithmSpec):
+        raise BugjaxError(f"{where}: is a {type(spec).__name__}, not a bugjax.control.spec.AlgorithmSpec")
+    if not isinstance(spec.name, str) or not spec.name.isidentifier():
+        raise BugjaxError(f"{where}: name must be an identifier string, got {spec.name!r}")
+    for h in (*_HOOKS, "init_extra", "track"):
+        if not callable(getattr(spec, h)):
+            raise BugjaxError(f"{where}: {h} must be a function, got {type(getattr(spec, h)).__name__}")
+    for flag in _FLAGS:
+        if not isinstance(getattr(spec, flag), bool):
+            raise BugjaxError(f"{where}: {flag} must be True or False, got {getattr(spec, flag)!r}")
+    if not isinstance(spec.events, tuple) or not all(isinstance(e, str) for e in spec.events):
+        raise BugjaxError(f"{where}: events must be a tuple of strings, got {spec.events!r}")
+    ev = spec.leave_event
+    if not ((isinstance(ev, int) and 0 <= ev < len(S.EVENTS)) or (isinstance(ev, str) and ev in spec.events)):
+        raise BugjaxError(f"{where}: leave_event must be a code of bugjax.control.state.EVENTS or one of "
+                          f"its events {list(spec.events)}, got {ev!r}")
+    if not isinstance(spec.extra, dict):
+        raise BugjaxError(f"{where}: extra must be a dict of field -> (shape, dtype), got {spec.extra!r}")
+    for k, v in spec.extra.items():
+        ok = isinstance(k, str) and isinstance(v, tuple) and len(v) == 2 and isinstance(v[0], tuple)
+        if not ok:
+            raise BugjaxError(f"{where}: extra[{k!r}] must be (shape tuple, dtype), got {v!r}")
+    return spec
+
+
+@dataclasses.dataclass(frozen=True)
+class Registry:
+    """The algorithms one compiled program runs, in id order (hashable: a static argument)."""
+
+    specs: tuple
+
+    def __post_init__(self):
+        names = [s.name for s in self.specs]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise BugjaxError(f"algorithm name {dup[0]!r} is used twice; give the spec another name")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.specs)
+
+    @property
+    def ids(self) -> dict[str, int]:
+        return {s.name: i for i, s in enumerate(self.specs)}
+
+    def id(self, name: str) -> int:
+        """The id of ``name``; an unknown name raises BugjaxError with the closest match."""
+        return lookup(self.ids, name, "algorithm")
+
+    def spec(self, name: str) -> AlgorithmSpec:
+        return self.specs[self.id(name)]
+
+    def extended(self, specs) -> Registry:
+        """This registry with ``specs`` appended (ids after these)."""
+        return Registry(self.specs + tuple(specs))
+
+    @property
+    def events(self) -> tuple[str, ...]:
+        """Every event name: the built-in ``state.EVENTS``, then each algorithm's own in id order."""
+        return S.EVENTS + tuple(e for s in self.specs for e in s.events)
+
+    def event_code(self, spec: AlgorithmSpec, event) -> int:
+        """Code of ``event`` (a built-in code, or a name from ``spec.events``)."""
+        if isinstance(event, int):
+            return event
+        base = len(S.EVENTS)
+        for s in self.specs:
+            if s is spec:
+                return base + s.events.index(event)
+            base += len(s.events)
+        raise KeyError(spec.name)
+
+    def check_ids(self, ids) -> None:
+        """BugjaxError unless every id in ``ids`` (host values; tracers are skipped) is registered."""
+        a = _host(ids)
+        if a is None:
+            return
+        bad = a[(a < 0) | (a >= len(self.specs))] if a.size else a
+        if bad.size:
+            raise BugjaxError(f"algorithm id {int(bad.flat[0])} is out of range: ids are 0..{len(self.specs) - 1} "
+                              f"({', '.join(self.names)})")
+
+    # Dispatch: every hook through one lax.switch on the algorithm id.
+    def call(self, hook: str, alg, *args):
+        """``hook`` of algorithm ``alg`` applied to ``args``, results cast to the hook's dtype."""
+        dtype = _HOOK_DTYPES[hook]
+
+        def cast(fn):
+            return lambda *a: jax.tree.map(lambda x: jnp.asarray(x).astype(dtype), fn(*a))
+
+        return jax.lax.switch(alg, [cast(getattr(s, hook)) for s in self.specs], *args)
+
+    def table(self, field: str, alg):
+        return jnp.asarray([getattr(s, field) for s in self.specs])[alg]
+
+    def leave_event(self, alg):
+        return jnp.asarray([self.event_code(s, s.leave_event) for s in self.specs], jnp.int32)[alg]
+
+    def init_extra(self, start, target) -> dict:
+        return {s.name: s.init_extra(start, target) for s in self.specs if s.extra}
+
+    def track(self, params, st, obs, f) -> dict:
+        """Every algorithm's extra state after this tick; only the episode's own algorithm's
+        ``track`` applies (the others keep theirs)."""
+        out = {}
+        for i, s in enumerate(self.specs):
+            if s.extra:
+                new = s.track(params, st, obs, f)
+                new = st.extra[s.name] if new is None else new
+                out[s.name] = jax.tree.map(lambda a, b: jnp.where(st.algorithm == i, a, b), new, st.extra[s.name])
+        return out
+
+
+def _host(x):
+    """``x`` as a host array, or None while tracing (validated where it entered)."""
+    try:
+        return np.asarray(x)
+    except jax.errors.ConcretizationTypeError:
+        return None
+    except jax.errors.TracerArrayConversionError:
+        return None
+
+
+def check_side(side) -> None:
+    """BugjaxError unless the wall-following side (host values; tracers are skipped) is -1 or +1."""
+    a = _host(side)
+    if a is None:
+        return
+    bad = a[(a != -1) & (a != 1)] if a.size else a
+    if bad.size:
+        raise BugjaxError(f"wall-following side must be -1 (wall on the left) or +1 (wall on the right), "
+                          f"got {bad.flat[0]!r}")
+
+
+BUILTIN = Registry(tuple(_check(s, f"bugjax.control.algorithms.{s.name}") for s in _SPECS))
+ALGORITHMS: dict[str, int] = BUILTIN.ids
+ALGORITHM_NAMES = BUILTIN.names  # id -> name
+NAMES = {s.name: s.display for s in BUILTIN.specs}  # report names
+COLORS = {s.name: s.color for s in BUILTIN.specs}
+
+
+def algorithm_id(name: str) -> int:
+    """The id of built-in algorithm ``name``; an unknown name raises BugjaxError with the closest."""
+    return BUILTIN.id(name)

@@ -1,0 +1,16 @@
+"""NearCom: Com, but it leaves the wall only once the target is within 3 m."""
+
+from bugjax.control import AlgorithmSpec
+
+
+def leave(params, state, obs, ctx):
+    # ctx.free: the way toward the target is free (Com's rule); obs.distance: measured, noisy.
+    return ctx.free & (obs.distance < 3.0)
+
+
+def leave_arc(params):
+    # After a free leave toward the wall side, go around the corner as Com does.
+    return params.leave_straight_com, params.leave_radius_com
+
+
+NearCom = AlgorithmSpec(name="near_com", label="NearCom", color="#17becf", leave=leave, leave_arc=leave_arc)

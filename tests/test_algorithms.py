@@ -1,0 +1,168 @@
+"""The algorithm registry and user-written algorithms: ids and sides validated where they enter,
+the README's example (``tests/data/user_algorithm/near_com.py``) loaded from its file and run in
+the same compiled step as the built-ins, one-line errors for a broken user module."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from bugjax import robot
+from bugjax.control import BUILTIN, AlgorithmSpec, ControlParams, init_state, make_obs, step
+from bugjax.control import state as S
+from bugjax.control import user
+from bugjax.control.algorithms import COLORS, NAMES
+from bugjax.errors import BugjaxError
+
+DATA = Path(__file__).parent / "data" / "user_algorithm"
+EXAMPLE = DATA / "near_com.py"
+README = Path(__file__).parent.parent / "README.md"
+START, TARGET = np.array([0.0, 0.0]), np.array([10.0, 0.0])
+KEY = jax.random.PRNGKey(0)
+
+
+def test_readme_example_is_the_tested_file():
+    text = README.read_text()
+    block = re.search(r"\*\*Write your own algorithm\*\*.*?```python\n(.*?)```", text, re.S)
+    assert block is not None and block.group(1) == EXAMPLE.read_text()
+
+
+def test_report_names_and_colours_come_from_the_registry():
+    assert tuple(NAMES) == BUILTIN.names == ("wf", "com", "com1", "bug2", "alg1", "alg2")
+    assert NAMES["bug2"] == "Bug2" and len(set(COLORS.values())) == len(BUILTIN.names)
+
+
+@pytest.mark.parametrize("bad", [6, -1])
+def test_out_of_range_ids_are_refused(bad):
+    with pytest.raises(BugjaxError, match=f"algorithm id {bad} is out of range: ids are 0..5"):
+        init_state(bad, START, TARGET)
+    with pytest.raises(BugjaxError, match="out of range"):
+        BUILTIN.check_ids(np.array([0, 3, bad]))
+
+
+@pytest.mark.parametrize("side", [0, 2, -3])
+def test_a_side_other_than_plus_or_minus_one_is_refused(side):
+    with pytest.raises(BugjaxError, match="side must be -1 .* or \\+1"):
+        init_state(1, START, TARGET, side=side)
+
+
+def _write(tmp_path, text, name="bug.py"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("text, attr, message", [
+    (None, "X", "no such file"),
+    ("def f(:\n", "X", "syntax error at line 1"),
+    ("raise RuntimeError('boom')\n", "X", "importing it raised RuntimeError: boom"),
+    ("X = 1\n", "Y", "has no attribute 'Y'"),
+    ("X = 1\n", "X", "X: is a int, not a bugjax.control.spec.AlgorithmSpec"),
+    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=3)\n", "X",
+     "leave must be a function"),
+    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='x y', leave=print)\n", "X",
+     "name must be an identifier"),
+    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=print, memory=1)\n", "X",
+     "memory must be True or False"),
+    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=print, extra={'q': 2})\n",
+     "X", "extra\\['q'\\] must be \\(shape tuple, dtype\\)"),
+    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='com', leave=print)\n", "X",
+     "name 'com' is a built-in"),
+])
+def test_broken_user_modules_are_one_line_errors_naming_the_file(tmp_path, text, attr, message):
+    path = tmp_path / "bug.py" if text is None else _write(tmp_path, text)
+    with pytest.raises(BugjaxError, match=message) as err:
+        user.registry_for(["alg2", f"bug.py:{attr}"], base=tmp_path)
+    assert str(path) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_broken_user_module_exits_2_from_the_cli(tmp_path, capsys):
+    from bugjax.cli import main
+
+    code = main(["episode", "--seed", "0", "--algorithm", str(tmp_path / "none.py") + ":X",
+                 "--out", str(tmp_path / "ep")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "none.py: no such file" in err and "\n" not in err
+    assert not (tmp_path / "ep").exists()
+
+
+def test_registry_refuses_a_name_twice():
+    with pytest.raises(BugjaxError, match="'com' is used twice"):
+        BUILTIN.extended([BUILTIN.spec("com")])
+
+
+def test_user_ids_come_after_the_builtins_and_loading_twice_gives_one_spec():
+    reg, names = user.registry_for(["alg2", f"{EXAMPLE}:NearCom", "wf"])
+    assert names == ("alg2", "near_com", "wf") and reg.names[:6] == BUILTIN.names and reg.id("near_com") == 6
+    again, _ = user.registry_for([f"{EXAMPLE}:NearCom"])
+    assert again == reg and hash(again) == hash(reg)  # the same static argument: no new compile
+
+
+def test_near_com_leaves_only_within_three_metres_in_the_same_program_as_com():
+    reg, _ = user.registry_for([f"{EXAMPLE}:NearCom"])
+    batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0, None)), static_argnums=4)
+    lost = np.full(22, 2.0)
+    lost[robot.RIGHT] = 0.4 - robot.BODY_RADIUS  # wall beside, front ray lost: the way is free
+
+    def case(name, xy):
+        st = init_state(reg.id(name), START, TARGET, registry=reg)
+        st = dataclasses.replace(st, mode=jnp.int32(S.WALL_FOLLOWING), wf_mode=jnp.int32(S.WF_FOLLOW),
+                                 hit_xy=jnp.array([1.0, -1.0], jnp.float32), d_hit=jnp.float32(9.5))
+        d = float(np.linalg.norm(TARGET - np.asarray(xy)))
+        return st, make_obs(jnp.asarray(lost, jnp.float32), jnp.asarray(xy, jnp.float32), 0.0,
+                            jnp.asarray(TARGET, jnp.float32), d)
+
+    items = [case("com", (3.0, 1.0)), case("near_com", (3.0, 1.0)), case("near_com", (8.0, 1.0))]
+    st = jax.tree.map(lambda *xs: jnp.stack(xs), *[s for s, _ in items])
+    ob = jax.tree.map(lambda *xs: jnp.stack(xs), *[o for _, o in items])
+    new, _ = batched(ControlParams(), st, ob, jnp.stack([KEY] * 3), reg)
+    assert [int(m) for m in new.mode] == [S.ROTATE_TO_TARGET, S.WALL_FOLLOWING, S.ROTATE_TO_TARGET]
+    assert int(new.event[2]) == S.EV_LEAVE_FREE
+
+
+def test_extra_state_is_declared_tracked_and_its_events_get_codes():
+    """A spec with state of its own (the closest distance so far) and an event of its own."""
+    def track(p, st, obs, f):
+        return {"closest": jnp.minimum(st.extra["closest_bug"]["closest"], obs.distance)}
+
+    spec = AlgorithmSpec(name="closest_bug", leave=lambda p, st, obs, ctx: ctx.free, events=("closest left",),
+                         leave_event="closest left", extra={"closest": ((), "float32")},
+                         init_extra=lambda s, t: {"closest": jnp.float32(jnp.inf)}, track=track)
+    reg = BUILTIN.extended([spec])
+    assert reg.events[-1] == "closest left" and reg.leave_event(6) == len(S.EVENTS)
+
+    st = init_state(6, START, TARGET, registry=reg)
+    ranges = jnp.full(22, robot.RANGE_MAX, jnp.float32)
+    for d in (7.0, 5.0, 6.0):
+        st, _ = step(ControlParams(), st, make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), d), KEY, reg)
+    assert float(st.extra["closest_bug"]["closest"]) == 5.0
+    com, _ = step(ControlParams(), init_state(1, START, TARGET, registry=reg),
+                  make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), 4.0), KEY, reg)
+    assert float(com.extra["closest_bug"]["closest"]) == np.inf  # only its own algorithm tracks it
+
+
+def test_a_sweep_config_names_a_user_algorithm_relative_to_itself_and_hashes_its_content(tmp_path):
+    from bugjax.sweep import config as C
+
+    (tmp_path / "algos").mkdir()
+    bug = tmp_path / "algos" / "near.py"
+    bug.write_text(EXAMPLE.read_text())
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text('algorithms = ["alg2", "./algos/near.py:NearCom"]\n[arenas]\nseeds = [0]\n')
+    first = C.load(str(cfg))
+    assert first.algorithms == ("alg2", "near_com") and first.registry.id("near_com") == 6
+    spec = first.registry.spec("near_com")
+    bug.write_text(EXAMPLE.read_text().replace("3.0", "2.0"))
+    with pytest.raises(BugjaxError, match="near.py: changed since the config was read"):
+        first.registry
+    second = C.load(str(cfg))
+    assert second.hash != first.hash and second.registry.spec("near_com") is not spec
+    bug.unlink()
+    with pytest.raises(BugjaxError, match=r"algorithms\[1\]: algorithm file .*near.py: no such file"):
+        C.load(str(cfg))
