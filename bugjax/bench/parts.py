@@ -123,9 +123,13 @@ def snapshot(config, batch: int, warm: int, k: int) -> tuple[Snapshot, object]:
     and the jitted ``k``-tick program that took them there (returning (carry, commands))."""
     import jax
 
+    from bugjax.errors import BugjaxError
     from bugjax.rollout import mjx as R
     from bugjax.sweep import arenas as arena_io
 
+    if config.user_algorithms:  # the part programs are built for the built-in registry
+        raise BugjaxError(f"bench parts profiles built-in algorithms only; {config.source} names "
+                          f"{', '.join(n for n, _, _ in config.user_algorithms)}")
     arenas = R.prepare(arena_io.arenas(config))
     idx, alg, noise, seed, side, cparams = E.arguments(config, E.spread(config, batch))
     ep = (idx, noise, cparams)

@@ -91,3 +91,13 @@ def registry_for(names, base=None) -> tuple[Registry, tuple[str, ...]]:
         else:
             resolved.append(BUILTIN.names[BUILTIN.id(n)])
     return BUILTIN.extended(extra), tuple(resolved)
+
+
+def registry_of(users) -> Registry:
+    """The registry of a sweep's ``user_algorithms`` rows ``(name, "file:attr", sha256)``; a file
+    whose content changed since it was hashed is refused, so what runs is what the hash names."""
+    for _, ref, sha in users:
+        if file_sha256(ref) != sha:
+            raise BugjaxError(f"algorithm file {split(ref)[0]}: changed since the config was read; "
+                              "load the config again")
+    return registry_for([ref for _, ref, _ in users])[0]

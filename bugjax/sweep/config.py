@@ -140,13 +140,9 @@ class SweepConfig:
     def registry(self):
         """The run's algorithm registry: the built-ins, then the user algorithms (loaded; a file
         changed since the config was read is refused, so what runs is what the hash names)."""
-        from bugjax.control import user
+        from bugjax.control.user import registry_of
 
-        for _, ref, sha in self.user_algorithms:
-            if user.file_sha256(ref) != sha:
-                raise BugjaxError(f"algorithm file {user.split(ref)[0]}: changed since the config was read; "
-                                  "load the config again")
-        return user.registry_for([ref for _, ref, _ in self.user_algorithms])[0]
+        return registry_of(self.user_algorithms)
 
     @property
     def ticks(self) -> int:

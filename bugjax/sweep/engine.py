@@ -165,7 +165,7 @@ def _episode_task(task):
     """Worker side of the MuJoCo C backend: one episode -> (summary dict, records or None)."""
     ref, spec, algorithm, point, seed, ticks, keep_records, control, users = task
     from bugjax.control import ControlParams
-    from bugjax.control.user import registry_for
+    from bugjax.control.user import registry_of
     from bugjax.noise import make_noise
     from bugjax.rollout import run_episode
 
@@ -173,7 +173,7 @@ def _episode_task(task):
     noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
                        point.fp_model)
     result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks,
-                         cparams=ControlParams(**dict(control)), registry=registry_for([u[1] for u in users])[0])
+                         cparams=ControlParams(**dict(control)), registry=registry_of(users))
     return result.summary, (result.records if keep_records else None)
 
 
