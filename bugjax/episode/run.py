@@ -33,12 +33,14 @@ FILES = ("trajectory.csv", "summary.json", "trajectory.png", "transitions.log")
 @dataclasses.dataclass
 class Outcome:
     """One finished episode: ``summary`` (``bugjax.metrics.summarise`` row), ``records``
-    (numpy ``TickRecord``, one row per tick run), the algorithm name and backend."""
+    (numpy ``TickRecord``, one row per tick run), the algorithm name and backend, and the
+    names of the run's event codes."""
 
     summary: dict
     records: object
     algorithm: str
     backend: str
+    events: tuple = BUILTIN.events
 
 
 def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | None = None,
@@ -55,7 +57,7 @@ def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | N
 
         result = run_episode(arena, alg, noise, episode_seed, ticks, cparams, side, on_tick=on_tick,
                              registry=registry)
-        return Outcome(result.summary, result.records, registry.names[alg], backend)
+        return Outcome(result.summary, result.records, registry.names[alg], backend, registry.events)
     if backend != "mjx":
         raise BugjaxError(f"unknown backend {backend!r}; known: mjx, mujoco")
     from bugjax.rollout import mjx as R
@@ -66,7 +68,7 @@ def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | N
     n = int(res.metrics.ticks[0])
     records = jax.tree.map(lambda x: np.asarray(x[0, :n]), res.records)
     summary = metrics.summarise(res.metrics, arenas.optimal[:1])[0]
-    return Outcome(summary, records, registry.names[alg], backend)
+    return Outcome(summary, records, registry.names[alg], backend, registry.events)
 
 
 def _jsonable(value):
@@ -116,12 +118,12 @@ def write_outputs(out, arena, outcome: Outcome, config: dict, video=None, force:
     tmp.mkdir()
     try:
         records = outcome.records
-        table.write_csv(records, tmp / "trajectory.csv")
+        table.write_csv(records, tmp / "trajectory.csv", outcome.events)
         doc = summary_document(arena, outcome, config)
         (tmp / "summary.json").write_text(json.dumps(doc, indent=2) + "\n")
         plot.save_png(tmp / "trajectory.png", arena, records,
                       plot.episode_title(outcome.algorithm, outcome.summary))
-        log = transitions.format_log(transitions.transitions(records), outcome.summary)
+        log = transitions.format_log(transitions.transitions(records, outcome.events), outcome.summary)
         (tmp / "transitions.log").write_text(log)
         tmp_video = None
         if video is not None:

@@ -15,8 +15,9 @@ from bugjax import robot
 from bugjax.control import state as S
 
 
-def frame(records) -> pd.DataFrame:
-    """DataFrame of a ``TickRecord`` with numpy (T, ...) leaves."""
+def frame(records, events=S.EVENTS) -> pd.DataFrame:
+    """DataFrame of a ``TickRecord`` with numpy (T, ...) leaves; ``events`` names the event codes
+    (the run's ``Registry.events``)."""
     r = records
     event = np.asarray(r.event)
     data = {
@@ -28,7 +29,7 @@ def frame(records) -> pd.DataFrame:
         "mode": [S.MODE_NAMES[m] for m in np.asarray(r.mode)],
         "wf_mode": [S.WF_NAMES[m] for m in np.asarray(r.wf_mode)],
         "side": np.asarray(r.side),
-        "event": [S.EVENTS[e] if e else "" for e in event],
+        "event": [events[e] if e else "" for e in event],
         "v": r.command[:, 0], "omega": r.command[:, 1],
         "hit_x": r.hit_xy[:, 0], "hit_y": r.hit_xy[:, 1],
         "n_hits": np.asarray(r.n_hits),
@@ -38,5 +39,5 @@ def frame(records) -> pd.DataFrame:
     return pd.DataFrame(data)
 
 
-def write_csv(records, path) -> None:
-    frame(records).to_csv(path, index=False, float_format="%.6g")
+def write_csv(records, path, events=S.EVENTS) -> None:
+    frame(records, events).to_csv(path, index=False, float_format="%.6g")

@@ -27,9 +27,10 @@ def label(mode: int, wf_mode: int) -> str:
     return f"{name}/{S.WF_NAMES[wf_mode]}" if mode == S.WALL_FOLLOWING else name
 
 
-def transitions(records) -> list[Transition]:
+def transitions(records, events_names=S.EVENTS) -> list[Transition]:
     """Transitions in tick order (at tick 0 only a change with a reason: the initial mode is the
-    algorithm's, rotate_to_target or, for wf, forward)."""
+    algorithm's, rotate_to_target or, for wf, forward); ``events_names`` names the event codes
+    (the run's ``Registry.events``)."""
     modes = np.asarray(records.mode)
     wf = np.asarray(records.wf_mode)
     events = np.asarray(records.event)
@@ -43,7 +44,7 @@ def transitions(records) -> list[Transition]:
         now = label(int(modes[i]), int(wf[i]))
         if (prev is not None and now != prev) or events[i]:
             before = prev if prev is not None else label(S.ROTATE_TO_TARGET, S.WF_ALIGN)
-            out.append(Transition(int(ticks[i]), before, now, S.EVENTS[int(events[i])]))
+            out.append(Transition(int(ticks[i]), before, now, events_names[int(events[i])]))
         prev = now
     return out
 
