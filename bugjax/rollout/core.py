@@ -18,7 +18,7 @@ import jax.numpy as jnp
 
 from bugjax import metrics as M
 from bugjax import noise as N
-from bugjax.control import ControlParams, ControlState, init_state, make_obs, step
+from bugjax.control import BUILTIN, ControlParams, ControlState, Registry, init_state, make_obs, step
 from bugjax.control import state as S
 
 
@@ -77,11 +77,11 @@ class TickRecord:
 
 
 def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAPACITY,
-          heading=0.0) -> EpisodeState:
-    """Episode state at t = 0 (start and target known exactly)."""
+          heading=0.0, registry: Registry = BUILTIN) -> EpisodeState:
+    """Episode state at t = 0 (start and target known exactly); ``algorithm`` an id of ``registry``."""
     start = jnp.asarray(start_xy, jnp.float32)
     return EpisodeState(
-        ctrl=init_state(algorithm, start, target_xy, side, capacity, heading),
+        ctrl=init_state(algorithm, start, target_xy, side, capacity, heading, registry),
         odo_err=jnp.zeros(2, jnp.float32),
         prev_xy=start,
         enc_pose=jnp.concatenate([start, jnp.asarray(heading, jnp.float32)[None]]),
@@ -106,9 +106,11 @@ def encoder_estimate(noise: N.NoiseParams, es: EpisodeState, wheels):
     return jnp.where(es.tick == 0, es.enc_pose, moved), counted
 
 
-def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap, wheels=None):
+def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap, wheels=None,
+            registry: Registry = BUILTIN):
     """One tick: ``(next EpisodeState, command (2,), TickRecord)``. ``wheels``: (2,) left and right
-    wheel angles (needed by the ``encoders`` odometry model; zeros when None)."""
+    wheel angles (needed by the ``encoders`` odometry model; zeros when None); ``registry``
+    (static) holds the episode's algorithm."""
     wheels = jnp.zeros(2, jnp.float32) if wheels is None else jnp.asarray(wheels, jnp.float32)
     pose = jnp.asarray(pose, jnp.float32)
     ranges = jnp.asarray(ranges, jnp.float32)
@@ -124,7 +126,7 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     target = es.ctrl.target_xy
     distance = N.measured_distance(noise, k_dist, est, target)
     obs = make_obs(ranges, est, est_yaw, target, distance)
-    ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl)
+    ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl, registry)
     hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)
     metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow)
     stop = metrics.success  # reached now or before: freeze

@@ -4,7 +4,9 @@ Format (every key optional unless marked; units SI)::
 
     name = "fig11_odometry"                 # default: the file's stem
     description = "..."
-    algorithms = ["com", "com1", "bug2"]    # required; names of bugjax.control.ALGORITHMS
+    algorithms = ["com", "com1", "bug2"]    # required; names of bugjax.control.ALGORITHMS, or
+                                            #   "./my_bug.py:MyBug": an AlgorithmSpec in a file
+                                            #   relative to the config (bugjax.control.user)
     time_limit = 300.0                      # s per episode (control ticks of 0.1 s), at most 3600
     backend = "mjx"                         # "mjx" (batched JAX) or "mujoco" (MuJoCo C, a process pool)
     robot = "planar"                        # or "wheeled" (bugjax.robot.ROBOTS; "encoders" odometry)
@@ -58,7 +60,8 @@ overrides, so a changed default changes the hash) and the robot (``robot``) and 
 Name, description, chunk size and the trajectory subset are left out. The code that turns a config
 into episodes has its own hash, the code version (``bugjax.sweep.version``). Both go into the
 manifest and every result row; resuming needs both to match, and ``bugjax report`` refuses to mix
-code versions unless ``--allow-mixed-versions``.
+code versions unless ``--allow-mixed-versions``. A user algorithm enters the hash by its
+file's content (``user_algorithms``).
 """
 
 from __future__ import annotations
@@ -154,6 +157,7 @@ class SweepConfig:
     source: str = ""
     control: tuple[tuple[str, float], ...] = ()  # ControlParams overrides, sorted by name
     robot: str = "planar"  # bugjax.robot.ROBOTS key
+    user_algorithms: tuple[tuple[str, str, str], ...] = ()  # (name, "file:attr", file sha256)
 
     @property
     def robot_model(self) -> str:
@@ -176,6 +180,14 @@ class SweepConfig:
         params = self.control_params()
         return {f.name: _json_number(getattr(params, f.name)) for f in dataclasses.fields(params)
                 if f.name not in _NOT_CONTROL}
+
+    @property
+    def registry(self):
+        """The run's algorithm registry: the built-ins, then the user algorithms (loaded; a file
+        changed since the config was read is refused, so what runs is what the hash names)."""
+        from bugjax.control.user import registry_of
+
+        return registry_of(self.user_algorithms)
 
     @property
     def ticks(self) -> int:
@@ -210,6 +222,9 @@ class SweepConfig:
             "robot_model": self.robot_model,
             "robot_model_sha256": robot_model_sha256(self.robot_model),
             "control": self.control_values(),
+            # Left out when empty, so configs of built-ins only keep their hashes.
+            **({"user_algorithms": [{"name": n, "file_sha256": h} for n, _, h in self.user_algorithms]}
+               if self.user_algorithms else {}),
         }
 
     @property
@@ -313,22 +328,34 @@ def _seeds(value, where: str, most: int) -> tuple[int, ...]:
     return seeds
 
 
-def _algorithms(value, where: str) -> tuple[str, ...]:
+def _algorithms(value, where: str, base: Path | None = None):
+    """(names, user algorithms): built-in names, and ``file.py:NAME`` references (relative to
+    ``base``) loaded and named by their spec, each with its file's SHA-256."""
     from bugjax.control import ALGORITHMS
+    from bugjax.control import user
     from bugjax.errors import lookup
 
-    names = []
+    names, users = [], []
     for i, a in enumerate(_list(value, where)):
         if not isinstance(a, str):
             _fail(f"{where}[{i}]", f"must be an algorithm name, got {a!r}")
         try:
-            lookup(ALGORITHMS, a, "algorithm")
+            if user.is_reference(a):
+                spec = user.load(a, base)
+                path, attr = user.split(a, base)
+                if spec.name in ALGORITHMS:
+                    raise BugjaxError(f"algorithm file {path}: name {spec.name!r} is a built-in algorithm's; "
+                                      "give the spec another name")
+                users.append((spec.name, f"{path}:{attr}", user.file_sha256(a, base)))
+                a = spec.name
+            else:
+                lookup(ALGORITHMS, a, "algorithm")
         except BugjaxError as exc:
             _fail(f"{where}[{i}]", str(exc))
         if a in names:
             _fail(where, f"algorithm {a!r} is listed twice")
         names.append(a)
-    return tuple(names)
+    return tuple(names), tuple(users)
 
 
 def _models(value, where: str, key: str) -> list[str]:
@@ -447,10 +474,13 @@ def _trajectories(table, n_arenas: int, algorithms, where: str = "trajectories")
         return Trajectories()
     raw = table.get("arenas", [0])
     arenas = tuple(_int(a, f"{where}.arenas[{i}]", 0, n_arenas - 1) for i, a in enumerate(_list(raw, f"{where}.arenas")))
-    algos = _algorithms(table["algorithms"], f"{where}.algorithms") if "algorithms" in table else tuple(algorithms)
+    algos = tuple(_list(table["algorithms"], f"{where}.algorithms")) if "algorithms" in table else tuple(algorithms)
     for a in algos:
         if a not in algorithms:
-            _fail(f"{where}.algorithms", f"{a!r} is not one of the sweep's algorithms {list(algorithms)}")
+            _fail(f"{where}.algorithms", f"{a!r} is not one of the sweep's algorithms {list(algorithms)}"
+                  f"{closest(str(a), algorithms)}")
+    if len(set(algos)) != len(algos):
+        _fail(f"{where}.algorithms", "an algorithm is listed twice")
     every = _int(table.get("every", 1), f"{where}.every", 1, 10_000)
     return Trajectories(tuple(sorted(set(arenas))), algos, every)
 
@@ -471,7 +501,7 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
         _fail(source, 'needs algorithms = [...] (e.g. ["com", "com1", "bug2", "alg1", "alg2", "wf"])')
     if "arenas" not in data:
         _fail(source, "needs an [arenas] table with seeds or files")
-    algorithms = _algorithms(data["algorithms"], f"{source}: algorithms")
+    algorithms, users = _algorithms(data["algorithms"], f"{source}: algorithms", base)
     arenas, spec = _arenas(data["arenas"], base, f"{source}: arenas")
     noise = _noise(data.get("noise", {}), f"{source}: noise")
     seeds = _seeds(_keys(data.get("episodes", {}), _EPISODES, f"{source}: episodes").get("seeds", [0]),
@@ -488,7 +518,7 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     control = _control(data.get("control", {}), f"{source}: control")
     robot = _robot(data.get("robot", "planar"), noise, f"{source}: robot")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source, control, robot)
+                         traj, source, control, robot, users)
     if config.n_episodes > MAX_EPISODES:
         _fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
     if len(arenas) > limits.MAX_ARENAS:

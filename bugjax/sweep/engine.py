@@ -114,7 +114,7 @@ class MjxBackend:
         self.arenas = R.prepare(arena_io.arenas(config), robot=config.robot) if arenas is None else arenas
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         limits.check_batch_memory(self.size, devices)
-        episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY)
+        episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY, config.registry)
         self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
         self.compiled = None
         self.compile_s = 0.0
@@ -157,12 +157,12 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     """``bugjax.rollout.mjx.episode_fn``'s arguments for ``plan``'s episodes, host numpy with (B,)
     leaves: ``(arena_idx, algorithm, noise, episode_seed, side, cparams)``. ``arena_index`` maps
     the config's arena positions to rows of the prepared ``Arenas`` (identity when None)."""
-    from bugjax.control import ALGORITHMS
     from bugjax.control.params import batched
 
     b = len(plan)
     arenas = plan.arena if arena_index is None else np.asarray(arena_index)[plan.arena]
-    alg_ids = np.array([ALGORITHMS[a] for a in config.algorithms], np.int32)
+    ids = config.registry.ids
+    alg_ids = np.array([ids[a] for a in config.algorithms], np.int32)
     params = config.control_params()
     return (
         arenas.astype(np.int32),
@@ -176,8 +176,9 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
 
 def _episode_task(task):
     """Worker side of the MuJoCo C backend: one episode -> (summary dict, records or None)."""
-    ref, spec, algorithm, point, seed, ticks, keep_records, control, robot = task
+    ref, spec, algorithm, point, seed, ticks, keep_records, control, robot, users = task
     from bugjax.control import ControlParams
+    from bugjax.control.user import registry_of
     from bugjax.noise import make_noise
     from bugjax.rollout import run_episode
 
@@ -186,7 +187,7 @@ def _episode_task(task):
                        point.fp_model, point.wheel_radius_mismatch, point.wheel_base_error, point.encoder_ticks,
                        point.calibration_sigma, point.floor_friction)
     result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks,
-                         cparams=ControlParams(**dict(control)), robot=robot)
+                         cparams=ControlParams(**dict(control)), robot=robot, registry=registry_of(users))
     return result.summary, (result.records if keep_records else None)
 
 
@@ -208,7 +209,8 @@ class MujocoBackend:
 
     def _map(self, plan: P.Plan, keep_records: bool):
         c = self.config
-        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control, c.robot)
+        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control, c.robot,
+                  c.user_algorithms)
                  for a, g, n, s in zip(plan.arena, plan.algorithm, plan.noise, plan.seed)]
         return list(self.pool.map(_episode_task, tasks))
 
