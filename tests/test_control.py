@@ -416,15 +416,16 @@ def test_alg1_reversal_wins_over_a_leave_and_alg2_leave_wins_over_a_reversal():
 
 
 def test_wall_following_stays_on_the_wall_with_the_study_corner():
-    """Arena seed 10 (fig11): with the shipped controller before the study-code pass (ours: the
-    tracked corner, wall on the right, forward start), WF reached the target by driving 1.6 m toward
-    a wall end it lost while turning in place; the study's corner (straight 0.805 m, then the arc)
-    keeps it on the wall."""
+    """Arena seed 10 of the earlier generator (``envgen.spec.BUGJAX_V1``): with the shipped
+    controller before the study-code pass (ours: the tracked corner, wall on the right, forward
+    start), WF reached the target by driving 1.6 m toward a wall end it lost while turning in place;
+    the study's corner (straight 0.805 m, then the arc) keeps it on the wall."""
     from envgen.generate import generate
+    from envgen.spec import BUGJAX_V1, ArenaSpec
 
     from bugjax.rollout import run_episode
 
-    arena = generate(seed=10)
+    arena = generate(ArenaSpec(**BUGJAX_V1), 10)
     ours = dataclasses.replace(P, corner_model=1, wall_side=1, wf_start=1, beta=np.pi / 2 - 0.52,
                                omega_follow=0.3, align_bias=0.0, front_far=100.0, corner_turn_max=100.0)
     before = run_episode(arena, "wf", ticks=800, cparams=ours)
