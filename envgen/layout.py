@@ -19,13 +19,7 @@ _SQUARE = np.ones((3, 3), dtype=bool)
 def layout(spec: ArenaSpec, corridors: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Fine (H, W) bool wall grid from the coarse corridor mask, drawing the doors from ``rng``."""
     res = spec.resolution
-    k = round(spec.cell_size / res)
-    free = np.kron(corridors, np.ones((k, k), dtype=bool))
-    grow = round((spec.corridor_width - spec.cell_size) / 2 / res)
-    if grow > 0:
-        free = ndimage.binary_dilation(free, structure=np.ones((2 * grow + 1, 2 * grow + 1), bool))
-    for point in (spec.start, spec.target):
-        free |= clear_square(spec, point, free.shape[0])
+    free = corridor_space(spec, corridors)
 
     if spec.outline == "inner":
         outline = inner_outline(free)
@@ -86,6 +80,18 @@ def inner_outline(free: np.ndarray) -> np.ndarray:
         rows, cols = np.nonzero(moved & diagonal[dr, 1])
         outline[rows + dr, cols + 1] = True
     return outline
+
+
+def corridor_space(spec: ArenaSpec, corridors: np.ndarray) -> np.ndarray:
+    """Fine (H, W) mask of the widened corridors and the two clear squares."""
+    k = round(spec.cell_size / spec.resolution)
+    free = np.kron(corridors, np.ones((k, k), dtype=bool))
+    grow = round((spec.corridor_width - spec.cell_size) / 2 / spec.resolution)
+    if grow > 0:
+        free = ndimage.binary_dilation(free, structure=np.ones((2 * grow + 1, 2 * grow + 1), bool))
+    for point in (spec.start, spec.target):
+        free |= clear_square(spec, point, free.shape[0])
+    return free
 
 
 def clear_square(spec: ArenaSpec, point, n: int) -> np.ndarray:

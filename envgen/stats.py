@@ -26,7 +26,7 @@ from skimage.graph import MCP_Geometric
 
 from envgen import paths
 from envgen.generate import generate_with_corridors
-from envgen.layout import clear_square
+from envgen.layout import corridor_space
 from envgen.spec import ArenaSpec
 
 ROOM_MIN_AREA = 1.0  # m^2
@@ -49,19 +49,6 @@ def dead_ends(corridors: np.ndarray) -> int:
     cross = np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]])
     neighbours = ndimage.convolve(corridors.astype(int), cross, mode="constant", cval=0)
     return int((corridors & (neighbours == 1)).sum())
-
-
-def corridor_space(spec: ArenaSpec, corridors: np.ndarray) -> np.ndarray:
-    """Fine (H, W) mask of the widened corridors and the two clear squares."""
-    res = spec.resolution
-    k = round(spec.cell_size / res)
-    free = np.kron(corridors, np.ones((k, k), dtype=bool))
-    grow = round((spec.corridor_width - spec.cell_size) / 2 / res)
-    if grow > 0:
-        free = ndimage.binary_dilation(free, structure=np.ones((2 * grow + 1, 2 * grow + 1), bool))
-    for point in (spec.start, spec.target):
-        free |= clear_square(spec, point, free.shape[0])
-    return free
 
 
 def arena_stats(spec: ArenaSpec, seed: int) -> dict:
