@@ -109,7 +109,7 @@ def test_version_mismatch_and_mujoco_are_refused_before_writing(cluster, monkeyp
                  "--quiet"]) == 2
     assert "--ray runs the mjx backend" in capsys.readouterr().err and not mujoco.exists()
     monkeypatch.setattr(ray_backend, "versions", lambda config: {"package_version": "0.0.0"})
-    with pytest.raises(BugjaxError, match=rf"runs \{{'package_version': '{re.escape(__version__)}'.*install the same"):
+    with pytest.raises(BugjaxError, match=rf"runs \{{.*'code_version': '\w+'.*'package_version': '{re.escape(__version__)}'.*install the same"):
         engine.run(config, root / "mixed", devices=1, progress=False, ray="auto")
     assert not (root / "mixed").exists()
 
