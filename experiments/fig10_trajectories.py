@@ -49,7 +49,8 @@ def simulate_all(arena, backend: str, ticks: int):
     return out
 
 
-def figure(arena, results, path_png: Path, path_pdf: Path) -> None:
+def figure(arena, results, path_png: Path, path_pdf: Path, title: str | None = None) -> None:
+    """One panel per algorithm (every registered one), titled like the paper's."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -65,7 +66,7 @@ def figure(arena, results, path_png: Path, path_pdf: Path) -> None:
         summary, records = results[name]
         title = f"{chr(ord('a') + k)}) " + plot.episode_title(LABELS[name], summary)
         plot.draw(ax, arena, records, title, legend=(k == 0))
-    fig.suptitle(f"Arena seed {arena.seed}: every algorithm, zero noise, 300 s limit (cf. paper Fig. 10)")
+    fig.suptitle(title or f"Arena seed {arena.seed}: every algorithm, zero noise, 300 s limit (cf. paper Fig. 10)")
     fig.tight_layout()
     fig.savefig(path_png, dpi=120)
     fig.savefig(path_pdf)

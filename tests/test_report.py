@@ -291,3 +291,23 @@ def test_compare_sweeps_counts_the_episodes_that_differ(tmp_path, capsys):
     assert got["by_algorithm"]["alg1"]["success_b"] == 0.4
     assert cmp.main([str(tmp_path / "missing"), str(tmp_path)]) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_a_zoo_sweep_has_its_own_section_and_never_decides_a_finding(sweeps, report, tmp_path):
+    """An odometry sweep with an algorithm beyond the six (more episodes than fig11) is a zoo: its
+    section lists every algorithm, and the findings stay fig11's."""
+    rng = np.random.default_rng(1)
+    arenas = np.arange(300, dtype=np.int32)
+    rates = {**ODO_SUCCESS, "bug1": [0.97, 0.2, 0.1, 0.05, 0.0], "com": [0.1, 0.9, 0.9, 0.9, 0.9]}
+    frames = [_rows("zoo", "hashzoo", a, {"odometry_sigma": lv}, _outcomes(rng, p, 300),
+                    2.0 + _spread(rng, 0.5, 300), arenas)
+              for a, r in rates.items() for lv, p in zip(LEVELS, r)]
+    _write_sweep(tmp_path / "zoo", "zoo", frames)
+    df, _ = build.load([tmp_path / "zoo"])
+    (zoo,) = [r for r in analysis.analyse(df) if r.study.key == "odometry"]
+    assert zoo.zoo and "bug1" in zoo.algorithms and zoo.rate("bug1", 0.0) == pytest.approx(0.97, abs=0.005)
+    out = build.build_report([sweeps, tmp_path / "zoo"], tmp_path / "report", n_resamples=2000)
+    text = (out / "report.md").read_text()
+    zoo_part = text[text.index("## Zoo: every algorithm under odometry drift"):]
+    assert "| bug1 | 97.0 (n=300)" in zoo_part.lower() or "97.0 (n=300)" in zoo_part
+    assert json.loads((out / "findings.json").read_text()) == report[1]

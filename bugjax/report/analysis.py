@@ -5,7 +5,9 @@ values among the rows whose other noise axes are all zero (the paper varies one 
 at a time; fig13's union of grids yields two studies, p_FP at p_FN = 0 and p_FN at p_FP = 0).
 Studies are found per sweep and per (odometry model, FP model) within it, never across sweeps,
 so arenas shared by two sweeps are not counted twice and two models are never pooled. A study
-of a model other than the default is labelled with it (``StudyResult.variant``).
+of a model other than the default is labelled with it (``StudyResult.variant``). An odometry
+study that runs algorithms beyond the study's six is a *zoo* (``StudyResult.zoo``): it gets its
+own report section and never stands in for the paper's Fig. 11 in the findings.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ class StudyResult:
     bootstrap: dict[str, tuple[pd.DataFrame, pd.DataFrame]] = field(default_factory=dict)
     odometry_model: str = "heading"
     fp_model: str = DEFAULT_FP_MODEL
+    zoo: bool = False  # an odometry study with algorithms beyond the study's six
 
     @property
     def variant(self) -> str:
@@ -98,13 +101,14 @@ def analyse_study(
     result = StudyResult(
         sweep=str(df["sweep"].iloc[0]), config_hash=str(df["config_hash"].iloc[0]), study=study, rows=rows,
         levels=levels, algorithms=algorithms, success=success, counts=counts, length=length,
+        zoo=study.key == "odometry" and not set(algorithms) <= set(paper.STUDY_ALGORITHMS),
     )
     for a in algorithms:
         sub = rows[rows["algorithm"] == a]
         x = sub[study.axis].to_numpy() * study.regression_scale
         result.linear[a] = stats.linear_regression(x, sub["normalised_length"].to_numpy())
         result.logistic[a] = stats.logistic_regression(x, sub["success"].to_numpy())
-    if study.key == "odometry":
+    if study.key == "odometry" and not result.zoo:
         zero = rows[rows[study.axis] == 0.0]
         present = [a for a in paper.BOOTSTRAP_ORDER if a in set(zero["algorithm"])]
         if len(present) >= 2:
@@ -135,7 +139,8 @@ def analyse(df: pd.DataFrame, n_resamples: int = stats.N_RESAMPLES, seed: int = 
 
 
 def best_by_study(results: list[StudyResult]) -> dict[str, StudyResult]:
-    """For each study key, the result with the most episodes (the full study over a quick one).
+    """For each study key, the result with the most episodes (the full study over a quick one);
+    zoo studies are not the paper's and never count.
 
     A default-FP-model result wins over any other FP model's, which stands in only where no
     default one exists; each other FP model's best is also kept under ``"<key>/<model>"``
@@ -144,6 +149,8 @@ def best_by_study(results: list[StudyResult]) -> dict[str, StudyResult]:
     best: dict[str, StudyResult] = {}
     rank = lambda r: (r.fp_model == DEFAULT_FP_MODEL, len(r.rows))  # noqa: E731
     for r in results:
+        if r.zoo:
+            continue
         keys = [r.study.key] + ([f"{r.study.key}/{r.fp_model}"] if r.fp_model != DEFAULT_FP_MODEL else [])
         for key in keys:
             if key not in best or rank(r) > rank(best[key]):

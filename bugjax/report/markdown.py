@@ -100,6 +100,8 @@ def bootstrap_table(r: StudyResult, name: str) -> str:
 
 
 def study_section(r: StudyResult, figures: list[str]) -> str:
+    if r.zoo:
+        return zoo_section(r, figures)
     s = r.study
     parts = [
         f"## {s.figure}: {s.title}{f', {r.variant}' if r.variant else ''} (sweep `{r.sweep}`, {r.n_arenas} arenas, "
@@ -187,3 +189,34 @@ def document(version: str, sweeps: list[dict], verdicts: list[Verdict], sections
         "",
     ]
     return "\n".join(head + [sweeps_section(sweeps), findings_section(verdicts)] + sections + notes)
+
+
+def zoo_section(r: StudyResult, figures: list[str]) -> str:
+    """Every algorithm of an odometry sweep beyond the study's six: success, length, regressions."""
+    names = ", ".join(paper.NAMES.get(a, a) for a in r.algorithms)
+    return "\n".join([
+        f"## Zoo: every algorithm under odometry drift (sweep `{r.sweep}`, {r.n_arenas} arenas, {len(r.rows)} episodes)",
+        "",
+        *[f"![zoo]({f})" for f in figures if f.endswith(".png")],
+        "",
+        f"Algorithms: {names}. Noise axis `{r.study.axis}` ({r.label}); every other noise source at zero. "
+        "The study's six are the paper's; the others are ours (`bugjax/control/algorithms/`), so the paper "
+        "columns stay empty for them. Success within 1 m of the target; lengths include failed runs.",
+        "",
+        "### Success rate",
+        "",
+        success_table(r),
+        "",
+        "### Normalised trajectory length",
+        "",
+        length_table(r),
+        "",
+        f"### Linear regression of the normalised length on {r.label}",
+        "",
+        linear_table(r),
+        "",
+        f"### Logistic regression of success on {r.label}",
+        "",
+        logistic_table(r),
+        "",
+    ])

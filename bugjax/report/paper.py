@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from bugjax.control.algorithms import NAMES  # report names from the algorithm registry
 
 BUG_ALGORITHMS = ("com", "com1", "bug2", "alg1", "alg2")  # the five compared in Appendix D
+STUDY_ALGORITHMS = ("wf", *BUG_ALGORITHMS)  # the six the study ran; an odometry study of others is a zoo
 ANGLE_BUGS = ("com", "com1", "alg2")  # leave toward the target whenever free (section 5.2)
 MLINE_BUGS = ("bug2", "alg1")  # leave only on the M-line
 
