@@ -36,6 +36,8 @@ class Metrics:
     final_distance () float32 true distance to the target at the last tick run (m)
     unstable     () bool     the pose became NaN/inf or left the arena by UNSTABLE_EXTENT
     overflow     () bool     the hit-point memory overflowed (a point was dropped)
+    stopped      () bool     the controller gave up (mode ``STOPPED``, e.g. Bug1 found the target
+                             unreachable): the episode ended there, not a success
     """
 
     success: jax.Array
@@ -48,6 +50,12 @@ class Metrics:
     final_distance: jax.Array
     unstable: jax.Array
     overflow: jax.Array
+    stopped: jax.Array
+
+    @property
+    def ended(self):
+        """Reached the target or gave up: the episode is over (frozen from the next tick)."""
+        return self.success | self.stopped
 
 
 def empty() -> Metrics:
@@ -63,6 +71,7 @@ def empty() -> Metrics:
         final_distance=jnp.asarray(jnp.inf, jnp.float32),
         unstable=jnp.asarray(False),
         overflow=jnp.asarray(False),
+        stopped=jnp.asarray(False),
     )
 
 
@@ -76,9 +85,10 @@ def clearance(centres, halves, live, xy):
     return jnp.min(jnp.where(live, dist, jnp.inf)) - robot.BODY_RADIUS
 
 
-def update(m: Metrics, tick, xy, dxy, target_xy, hit_event, gap, overflow) -> Metrics:
-    """Fold in one tick observed at true position ``xy`` after moving ``dxy`` (frozen once done)."""
-    active = ~m.success
+def update(m: Metrics, tick, xy, dxy, target_xy, hit_event, gap, overflow, stopped=False) -> Metrics:
+    """Fold in one tick observed at true position ``xy`` after moving ``dxy`` (frozen once done);
+    ``stopped``: the controller gave up at this tick (counted as run, then frozen)."""
+    active = ~m.ended
     d = jnp.sqrt(jnp.sum((target_xy - xy) ** 2))
     reached = active & (d < SUCCESS_RADIUS)
     touching = gap < CONTACT_TOL
@@ -95,6 +105,7 @@ def update(m: Metrics, tick, xy, dxy, target_xy, hit_event, gap, overflow) -> Me
         final_distance=jnp.where(active, d, m.final_distance),
         unstable=m.unstable | (active & bad),
         overflow=m.overflow | overflow,
+        stopped=m.stopped | (active & ~reached & stopped),
     )
 
 
@@ -102,7 +113,7 @@ def summarise(m: Metrics, optimal_length) -> list[dict]:
     """Plain per-episode dicts from (batched or single) metrics and the arenas' optimal lengths.
 
     Keys: success, time_to_goal (s, NaN when failed), path_length, optimal_length,
-    normalised_length, hit_count, collision_count, final_distance, unstable, ticks, overflow.
+    normalised_length, hit_count, collision_count, final_distance, unstable, ticks, overflow, stopped.
     """
     host = jax.tree.map(lambda x: np.atleast_1d(np.asarray(x)), m)
     optimal = np.broadcast_to(np.asarray(optimal_length, np.float64), host.success.shape)
@@ -124,6 +135,7 @@ def summarise(m: Metrics, optimal_length) -> list[dict]:
                 unstable=bool(host.unstable[i]),
                 ticks=int(host.ticks[i]),
                 overflow=bool(host.overflow[i]),
+                stopped=bool(host.stopped[i]),
             )
         )
     return rows

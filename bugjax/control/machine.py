@@ -24,6 +24,12 @@ with our variants selectable in ``ControlParams``. Modes (``bugjax.control.state
   (the others turn on regardless). Reaching the target heading restores the initial direction.
 - ROTATE_180: the reversal turn, away from the old wall, until turned ``reverse_angle``, then
   ``turn_comp`` ticks more (the study's TURN_COMP).
+- STOPPED: an algorithm's ``stop`` rule gave up (Bug1 on an unreachable target); the command
+  is zero and the rollout ends the episode (not a success).
+
+An algorithm's ``recognise`` filters the hit-point recognition (known point, FP draw) before it
+is used, and its ``turn_back`` reverses the direction like a recognised hit point (without using
+up the once-per-obstacle allowance).
 
 Initial mode is ROTATE_TO_TARGET (study code; the pseudo-code's "forward" would drive off along
 the start heading); ``skip_first_turn`` drives off at once. Random draws (hit-point recognition
@@ -50,6 +56,7 @@ from bugjax.noise import FP_MODELS, recognition_draws
 def _record_hit(reg: Registry, params: ControlParams, st: S.ControlState, obs: Obs, fn_draw, memory):
     """Mode change of a hit in FORWARD (new encounter: H, d(H, T), FN draw, reversal at a known H)."""
     known = memory & ~fn_draw & hitpoints.matches(st.hits, st.n_hits, obs.xy, params.match_box)
+    known = memory & reg.call("recognise", st.algorithm, params, st, obs, known, jnp.asarray(False))[0]
     return dataclasses.replace(
         st,
         mode=jnp.int32(S.WALL_FOLLOWING),
@@ -89,13 +96,16 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
     ctx = LeaveContext(f=f, e=e, closer=closer, away_h=away_h, away_l=away_l, free=free)
     leave = reg.call("leave", alg, params, st, obs, ctx)
     known = hitpoints.matches(st.hits, st.n_hits, obs.xy, params.match_box) & ~st.fn
+    known, fp_seen = reg.call("recognise", alg, params, st, obs, known, fp_draw)
     # A true recognition reverses once per obstacle; an FP too (tick model), or every time (paper).
     by_known = ~st.reversed & known
-    by_fp = fp_draw & (paper_fp | ~st.reversed)
+    by_fp = fp_seen & (paper_fp | ~st.reversed)
     reverse = memory & away_h & (by_known | by_fp)
     reverse = reverse & (reg.table("reversal_wins", alg) | ~leave)
-    leave = leave & ~reverse
+    own = reg.call("turn_back", alg, params, st, obs, ctx)  # the algorithm's own reversal
     counted = reverse & (by_known | ~paper_fp)  # paper-model FP reversals leave ``reversed`` alone
+    reverse = reverse | own
+    leave = leave & ~reverse
     hits, n_hits, overflow = hitpoints.append(st.hits, st.n_hits, st.overflow, st.hit_xy, leave)
     wall_side_target = (st.side * obs.bearing) < 0
     watch = reg.call("watch_turn", alg, params)
@@ -115,8 +125,8 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
         yaw_ref=jnp.where(reverse, obs.yaw, st.yaw_ref),
         comp=jnp.int32(0),
         event=jnp.select(
-            [leave, reverse & by_known, reverse],
-            [reg.leave_event(alg), S.EV_REVERSE_KNOWN, S.EV_REVERSE_FP],
+            [leave, own, reverse & by_known, reverse],
+            [reg.leave_event(alg), reg.event_table("turn_back_event", alg), S.EV_REVERSE_KNOWN, S.EV_REVERSE_FP],
             S.EV_NONE,
         ).astype(jnp.int32),
     )
@@ -159,8 +169,11 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
     )
     from_forward = jax.tree.map(lambda a, b: jnp.where(hit, a, b), from_forward, st)
 
-    options = (from_forward, from_wall, from_rotate, from_180)
+    options = (from_forward, from_wall, from_rotate, from_180, st)  # STOPPED stays
     new = jax.tree.map(lambda *xs: jnp.stack(xs)[st.mode], *options)
+    stop = reg.call("stop", alg, params, new, obs, f) & (new.mode != S.STOPPED)
+    new = dataclasses.replace(new, mode=jnp.where(stop, S.STOPPED, new.mode).astype(jnp.int32),
+                              event=jnp.where(stop, reg.event_table("stop_event", alg), new.event).astype(jnp.int32))
     return dataclasses.replace(new, mline_prev=e, extra=reg.track(params, new, obs, f))
 
 
@@ -186,6 +199,10 @@ def _act_180(params, st, obs, f):
     return jnp.float32(0.0), jnp.asarray(-st.side * params.c_omega, jnp.float32)
 
 
+def _act_stopped(params, st, obs, f):
+    return jnp.float32(0.0), jnp.float32(0.0)
+
+
 def step(params: ControlParams, state: S.ControlState, obs: Obs, key, registry: Registry = BUILTIN):
     """One control tick: ``(new_state, command)`` with ``command = [v, omega]`` (omega CCW +).
 
@@ -204,6 +221,6 @@ def step(params: ControlParams, state: S.ControlState, obs: Obs, key, registry: 
         v, w = registry.call("motion_to_goal", st.algorithm, params, st, obs)
         return jnp.asarray(v, jnp.float32), jnp.asarray(w, jnp.float32)
 
-    v, w = jax.lax.switch(st.mode, (act_forward, _act_wall, _act_rotate, _act_180), params, st, obs, f)
+    v, w = jax.lax.switch(st.mode, (act_forward, _act_wall, _act_rotate, _act_180, _act_stopped), params, st, obs, f)
     st = dataclasses.replace(st, prev_yaw=obs.yaw, prev_v=v, prev_rs=f.r_s, tick=state.tick + 1)
     return st, jnp.stack([v, w])

@@ -151,3 +151,16 @@ def features(params: ControlParams, ranges, side) -> Features:
     wall_dist = wall_distance(ranges[robot.FRONT], params.ray_offset)
     return Features(r_s=r_s, r_f=r_f, raw_f=raw_f, f_lost=f_lost, h=h, aligned=aligned,
                     front_min=front_min, wall_dist=wall_dist)
+
+
+_FRONT_SPACING = float(_FRONT_ANGLES[1] - _FRONT_ANGLES[0])
+
+
+def free_range(params: ControlParams, ranges, bearing):
+    """F: the free range toward the target, from the robot's centre: the front ray nearest the
+    target bearing (``RANGE_MAX`` + offset when it sees nothing), 0 when the bearing is outside the
+    front wedge (the rays see nothing there). DistBug's leave rule and Bug1's blocked test."""
+    ang = jnp.asarray(_FRONT_ANGLES, jnp.float32)
+    nearest = jnp.argmin(jnp.abs(ang - bearing))
+    inside = jnp.abs(bearing) <= robot.FRONT_HALF_ANGLE + _FRONT_SPACING / 2
+    return jnp.where(inside, ranges[robot.FRONT][nearest] + params.ray_offset, 0.0)

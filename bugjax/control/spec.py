@@ -25,6 +25,20 @@ one compiled program runs any mix side by side. The hooks (``p`` a ``ControlPara
 - ``events``                           the algorithm's own event names; ``leave_event`` is a
                                        built-in code (``bugjax.control.state``) or one of them
 - ``reversal_wins``, ``facing_wins``   the order of Alg1's and Alg2's tests (study code)
+
+Optional hooks for rules the six do not have (their defaults leave the six unchanged):
+
+- ``recognise(p, st, obs, known, fp) -> (known, fp)``  filter the hit-point recognition: ``known``
+                                       the memory's match (after the FN draw), ``fp`` this tick's
+                                       false-positive draw (False at a hit); e.g. cross-check
+                                       them against other memories
+- ``turn_back(p, st, obs, ctx) -> bool``  reverse the wall-following direction now (the reversal
+                                       turn of ``ROTATE_180``), whatever the memory says; its
+                                       event is ``turn_back_event``
+- ``stop(p, st, obs, f) -> bool``      give up: the episode ends in mode ``STOPPED`` with the
+                                       event ``stop_event`` (e.g. the target is unreachable);
+                                       tested every tick on the state after this tick's mode
+                                       change (``st.extra`` still the previous tick's)
 """
 
 from __future__ import annotations
@@ -88,6 +102,10 @@ def drive_straight(p, st, obs):
     return jnp.asarray(p.c_v, jnp.float32), jnp.float32(0.0)
 
 
+def same_recognition(p, st, obs, known, fp):
+    return known, fp
+
+
 def _no_extra(start, target):
     return {}
 
@@ -121,6 +139,11 @@ class AlgorithmSpec:
     track: Callable = _same_extra
     events: tuple = ()
     description: str = ""
+    recognise: Callable = same_recognition
+    turn_back: Callable = never
+    turn_back_event: int | str = S.EV_REVERSE_KNOWN
+    stop: Callable = never
+    stop_event: int | str = S.EV_NONE
 
     @property
     def display(self) -> str:

@@ -14,9 +14,10 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-# Bug-level modes (paper Appendix A; ROTATE_180 is Alg1/Alg2's reversal, study code).
-FORWARD, WALL_FOLLOWING, ROTATE_TO_TARGET, ROTATE_180 = 0, 1, 2, 3
-MODE_NAMES = ("forward", "wall_following", "rotate_to_target", "rotate_180")
+# Bug-level modes (paper Appendix A; ROTATE_180 is Alg1/Alg2's reversal, study code; STOPPED:
+# an algorithm gave up, e.g. Bug1 on an unreachable target, and the episode ends).
+FORWARD, WALL_FOLLOWING, ROTATE_TO_TARGET, ROTATE_180, STOPPED = 0, 1, 2, 3, 4
+MODE_NAMES = ("forward", "wall_following", "rotate_to_target", "rotate_180", "stopped")
 
 # Wall-following sub-modes (paper Appendix C, Algorithm C.1).
 WF_ALIGN, WF_FOLLOW, WF_CORNER = 0, 1, 2
@@ -63,7 +64,7 @@ class ControlState:
     """Controller memory; every field is an array (shapes for one episode, K = hit capacity).
 
     algorithm   () int32    id in the run's algorithm registry (``bugjax.control.algorithms``)
-    mode        () int32    FORWARD / WALL_FOLLOWING / ROTATE_TO_TARGET / ROTATE_180
+    mode        () int32    FORWARD / WALL_FOLLOWING / ROTATE_TO_TARGET / ROTATE_180 / STOPPED
     wf_mode     () int32    WF_ALIGN / WF_FOLLOW / WF_CORNER while wall following
     side        () int32    wall-following direction s_WF (+1 wall right, -1 wall left)
     init_side   () int32    s_WF restored on every leave (study code)

@@ -55,7 +55,9 @@ def format_log(items: list[Transition], summary: dict | None = None) -> str:
     for t in items:
         lines.append(f"{t.tick:>6} {t.tick * robot.CONTROL_DT:>8.1f}  {t.from_mode:<44} {t.to_mode:<44} {t.reason}")
     if summary is not None:
+        seconds = summary['ticks'] * robot.CONTROL_DT
         outcome = (f"target reached at {summary['time_to_goal']:.1f} s" if summary["success"]
-                   else f"target not reached in {summary['ticks'] * robot.CONTROL_DT:.1f} s")
+                   else f"stopped at {seconds:.1f} s, target not reached" if summary.get("stopped")
+                   else f"target not reached in {seconds:.1f} s")
         lines.append(f"# {outcome}; path {summary['path_length']:.2f} m, hits {summary['hit_count']}")
     return "\n".join(lines) + "\n"

@@ -4,7 +4,8 @@
 the physics backend observed at this tick (and the collider's clearance, for the collision count,
 and the wheel joints' angles for the ``encoders`` odometry model), updates the odometry estimate and the distance measurement, runs the controller and the metrics,
 and returns the command for the next physics tick. Finished episodes freeze: once the target is
-reached the controller, estimate and metrics stop changing and the command is zero.
+reached (or the controller stopped, mode ``STOPPED``) the controller, estimate and metrics stop
+changing and the command is zero.
 
 Per-tick keys: ``noise.tick_keys(es.key, es.tick)`` -> odometry, distance, controller.
 """
@@ -48,7 +49,8 @@ class EpisodeState:
 
     @property
     def done(self):
-        return self.metrics.success
+        """Reached the target or stopped (``Metrics.ended``): frozen from here on."""
+        return self.metrics.ended
 
 
 @jax.tree_util.register_dataclass
@@ -128,8 +130,9 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     obs = make_obs(ranges, est, est_yaw, target, distance)
     ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl, registry)
     hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)
-    metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow)
-    stop = metrics.success  # reached now or before: freeze
+    metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow,
+                       ctrl.mode == S.STOPPED)
+    stop = metrics.ended  # reached (or gave up) now or before: freeze
     keep = lambda new, old: jax.tree.map(lambda a, b: jnp.where(stop, b, a), new, old)  # noqa: E731
     ctrl = keep(ctrl, es.ctrl)
     command = jnp.where(stop, 0.0, command)

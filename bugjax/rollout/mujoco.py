@@ -7,7 +7,7 @@
 
 ``core.advance`` is compiled once per process (``jax.jit``) and shared with every episode; the
 physics is ``mujoco_backend.Episode``. ``on_tick(record, episode)`` is called after every tick
-(for viewers and video). The loop stops at success or after ``ticks`` ticks.
+(for viewers and video). The loop stops at success, when the controller stops, or after ``ticks`` ticks.
 """
 
 from __future__ import annotations

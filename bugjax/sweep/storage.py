@@ -54,6 +54,7 @@ METRIC_COLUMNS = (
     ("unstable", pa.bool_()),  # NaN state or physics instability seen
     ("ticks", pa.int32()),  # control ticks run (until success or the time limit)
     ("overflow", pa.bool_()),  # the hit-point memory overflowed
+    ("stopped", pa.bool_()),  # the controller gave up (Bug1: target unreachable); null in older tables
 )
 SCHEMA = pa.schema(
     [
@@ -266,6 +267,7 @@ def read_episodes(root: Path):
     df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
     df["code_version"] = df["code_version"].fillna(UNVERSIONED)
     df["control"] = df["control"].fillna("")
+    df["stopped"] = df["stopped"].fillna(False).astype(bool)
     for column, default in WHEEL_DEFAULTS.items():
         df[column] = df[column].fillna(default)
     return df.sort_values("episode", kind="stable").reset_index(drop=True)
