@@ -89,6 +89,18 @@ class ControlParams:
       fp_model       ``bugjax.noise.FP_MODELS`` id (int): 0 ``tick``, a draw every wall-following
                      tick and at most one reversal per obstacle (DESIGN.md); 1 ``paper``, a draw
                      every 10th tick (once per second) and every FP reverses (paper section 5.3)
+    Algorithms beyond the study's six (ours; each module says where its rule comes from):
+      distbug_step   DistBug's Step: leave when d(x, T) - F <= d_min - Step (0.7 m: the hit
+                     distance ``d_ref + hit_margin`` the robot cannot drive of F, plus 0.2 m of
+                     progress)
+      bug1_q_tol     Bug1 on its way back reaches Q within this distance (or by arc length)
+      fused_k        fused: the distance cross-check's tolerance widens by this many estimated
+                     distance-noise sigmas
+      fused_sigma_max  fused: above this estimated distance-noise sigma (m) the distance memory
+                     is not trusted and the hit-point memory decides alone
+      fused_box      fused: a hit inside this box (half size, m) around a stored hit point whose
+                     recorded distance matches counts as that point even when the recognition
+                     missed it (a false negative)
     """
 
     wall_side: int = -1
@@ -137,6 +149,11 @@ class ControlParams:
     p_fp: float = 0.0
     p_fn: float = 0.0
     fp_model: int = 0
+    distbug_step: float = 0.7
+    bug1_q_tol: float = 0.2
+    fused_k: float = 3.0
+    fused_sigma_max: float = 0.5
+    fused_box: float = 1.0
 
 
 # Int fields and the values each may take (a sweep's ``[control]`` table checks them).

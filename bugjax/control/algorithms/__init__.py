@@ -4,7 +4,8 @@ A ``Registry`` is the tuple of ``AlgorithmSpec`` a compiled program runs; an epi
 is its position (``state.algorithm``). ``BUILTIN`` holds the study's six; a run with user
 algorithms (``bugjax.control.user``) uses ``BUILTIN.extended(...)``, ids after the built-ins.
 Report names, colours, CLI choices and figure panels all read ``BUILTIN`` (adding an algorithm:
-its module here, one line in ``_SPECS``, its tests).
+its module here, one line in ``_SPECS``, its tests). After the study's six (ids 0-5, pinned) come
+the survey's Bug1, DistBug, Rev1, Rev2 and the paper's proposal, the fused loop detection.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from bugjax.control import state as S
-from bugjax.control.algorithms import alg1, alg2, bug2, com, com1, wf
+from bugjax.control.algorithms import alg1, alg2, bug1, bug2, com, com1, distbug, fused, rev1, rev2, wf
 from bugjax.control.spec import AlgorithmSpec
 from bugjax.errors import BugjaxError, lookup
 
@@ -27,12 +28,20 @@ _SPECS = (
     bug2.SPEC,
     alg1.SPEC,
     alg2.SPEC,
+    bug1.SPEC,
+    distbug.SPEC,
+    rev1.SPEC,
+    rev2.SPEC,
+    fused.SPEC,
 )
 
-_HOOKS = ("leave", "hit", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal")
+_HOOKS = ("leave", "hit", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal", "recognise",
+          "turn_back", "stop")
 _FLAGS = ("memory", "reversal_wins", "facing_wins")
 _HOOK_DTYPES = {"leave": jnp.bool_, "hit": jnp.bool_, "watch_turn": jnp.bool_, "skip_first_turn": jnp.bool_,
-                "hit_side": jnp.int32, "leave_arc": jnp.float32, "motion_to_goal": jnp.float32}
+                "hit_side": jnp.int32, "leave_arc": jnp.float32, "motion_to_goal": jnp.float32,
+                "recognise": jnp.bool_, "turn_back": jnp.bool_, "stop": jnp.bool_}
+_EVENT_FIELDS = ("leave_event", "turn_back_event", "stop_event")
 
 
 def _check(spec, where: str) -> AlgorithmSpec:
@@ -49,10 +58,11 @@ def _check(spec, where: str) -> AlgorithmSpec:
             raise BugjaxError(f"{where}: {flag} must be True or False, got {getattr(spec, flag)!r}")
     if not isinstance(spec.events, tuple) or not all(isinstance(e, str) for e in spec.events):
         raise BugjaxError(f"{where}: events must be a tuple of strings, got {spec.events!r}")
-    ev = spec.leave_event
-    if not ((isinstance(ev, int) and 0 <= ev < len(S.EVENTS)) or (isinstance(ev, str) and ev in spec.events)):
-        raise BugjaxError(f"{where}: leave_event must be a code of bugjax.control.state.EVENTS or one of "
-                          f"its events {list(spec.events)}, got {ev!r}")
+    for field in _EVENT_FIELDS:
+        ev = getattr(spec, field)
+        if not ((isinstance(ev, int) and 0 <= ev < len(S.EVENTS)) or (isinstance(ev, str) and ev in spec.events)):
+            raise BugjaxError(f"{where}: {field} must be a code of bugjax.control.state.EVENTS or one of "
+                              f"its events {list(spec.events)}, got {ev!r}")
     if not isinstance(spec.extra, dict):
         raise BugjaxError(f"{where}: extra must be a dict of field -> (shape, dtype), got {spec.extra!r}")
     for k, v in spec.extra.items():
@@ -133,7 +143,11 @@ class Registry:
         return jnp.asarray([getattr(s, field) for s in self.specs])[alg]
 
     def leave_event(self, alg):
-        return jnp.asarray([self.event_code(s, s.leave_event) for s in self.specs], jnp.int32)[alg]
+        return self.event_table("leave_event", alg)
+
+    def event_table(self, field: str, alg):
+        """The event code of ``field`` (``leave_event``, ``turn_back_event``, ``stop_event``) of ``alg``."""
+        return jnp.asarray([self.event_code(s, getattr(s, field)) for s in self.specs], jnp.int32)[alg]
 
     def init_extra(self, start, target) -> dict:
         return {s.name: s.init_extra(start, target) for s in self.specs if s.extra}
