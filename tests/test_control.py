@@ -66,8 +66,10 @@ KEY = jax.random.PRNGKey(0)
 
 
 def test_registry_and_closest_match():
-    assert set(ALGORITHMS) == {"wf", "com", "com1", "bug2", "alg1", "alg2"}
-    assert len(set(ALGORITHMS.values())) == 6
+    six = ("wf", "com", "com1", "bug2", "alg1", "alg2")
+    assert [ALGORITHMS[a] for a in six] == list(range(6))  # the study's six keep their ids
+    assert set(ALGORITHMS) == set(six) | {"bug1", "distbug", "rev1", "rev2", "fused"}
+    assert len(set(ALGORITHMS.values())) == len(ALGORITHMS)
     with pytest.raises(BugjaxError, match="did you mean 'bug2'"):
         algorithm_id("bug_2")
 

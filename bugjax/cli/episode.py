@@ -139,7 +139,9 @@ def run(args) -> int:
     )
     E.write_outputs(out, arena, outcome, config, video=args.video, force=args.force)
     s = outcome.summary
-    result = f"reached the target in {s['time_to_goal']:.1f} s" if s["success"] else "did not reach the target"
+    result = (f"reached the target in {s['time_to_goal']:.1f} s" if s["success"]
+              else f"stopped after {s['ticks'] * robot.CONTROL_DT:.1f} s, target not reached" if s.get("stopped")
+              else "did not reach the target")
     print(f"{outcome.algorithm} on {backend}: {result}; path {s['path_length']:.2f} m "
           f"(optimal {s['optimal_length']:.2f} m), {s['hit_count']} hits -> {out}")
     return 0

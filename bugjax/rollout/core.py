@@ -133,8 +133,9 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow,
                        ctrl.mode == S.STOPPED)
     stop = metrics.ended  # reached (or gave up) now or before: freeze
-    keep = lambda new, old: jax.tree.map(lambda a, b: jnp.where(stop, b, a), new, old)  # noqa: E731
-    ctrl = keep(ctrl, es.ctrl)
+    # The controller freezes at the reaching tick, but keeps the tick it stopped at (mode STOPPED).
+    frozen = metrics.success | es.metrics.stopped
+    ctrl = jax.tree.map(lambda a, b: jnp.where(frozen, b, a), ctrl, es.ctrl)
     command = jnp.where(stop, 0.0, command)
     nxt = EpisodeState(
         ctrl=ctrl,
@@ -155,7 +156,7 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
         mode=ctrl.mode,
         wf_mode=ctrl.wf_mode,
         side=ctrl.side,
-        event=jnp.where(stop, S.EV_NONE, ctrl.event).astype(jnp.int32),
+        event=jnp.where(frozen, S.EV_NONE, ctrl.event).astype(jnp.int32),
         command=command,
         hit_xy=ctrl.hit_xy,
         n_hits=ctrl.n_hits,
