@@ -218,10 +218,17 @@ class ArenaSpec:
         return round(self.size / self.resolution)
 
     def with_size(self, size: float) -> "ArenaSpec":
-        """This spec for an arena of side ``size``, start and target scaled with the arena."""
+        """This spec for an arena of side ``size``: start, target and the clear squares scale with
+        the side (the clear side rounded to whole grid cells), the wall limit with the area.
+
+        Corridor width, cells, doors and walls keep their metric sizes (the robot does not grow),
+        so a larger arena has more cells and more walls, not wider corridors.
+        """
         scale = float(size) / self.size
+        cells = max(1, round(self.clear_size * scale / self.resolution))
+        walls = min(MAX_COUNTS["max_walls"], max(self.max_walls, math.ceil(self.max_walls * scale**2)))
         return dataclasses.replace(
-            self, size=float(size),
+            self, size=float(size), clear_size=round(cells * self.resolution, 10), max_walls=walls,
             start=(self.start[0] * scale, self.start[1] * scale),
             target=(self.target[0] * scale, self.target[1] * scale))
 

@@ -240,3 +240,53 @@ def test_control_table_takes_zero_margins_and_listed_model_switches():
                        ("hit_model = 2", "must be one of 0, 1, got 2")):
         with pytest.raises(BugjaxError, match=match):
             _parse(BASE + "\n[control]\n" + bad + "\n")
+
+
+def test_arena_sizes_cross_the_seeds_and_scale_the_spec():
+    from bugjax.sweep import arenas as arena_io
+
+    c = _parse(BASE + "sizes = [10.0, 28.0]\n")
+    assert [(a.seed, a.size) for a in c.arenas] == [(s, z) for z in (10.0, 28.0) for s in (3, 4, 5, 6)]
+    small, big = arena_io.arena(c, 0), arena_io.arena(c, 4)
+    assert small.grid.shape == (100, 100) and big.grid.shape == (280, 280)
+    np.testing.assert_allclose(big.start, np.array(c.arena_spec(c.arenas[4]).start))
+    assert c.arena_spec(c.arenas[4]).clear_size == pytest.approx(8.0)
+    # The sizes enter the hash; a config without sizes keeps its form (no size key).
+    assert c.hash != _parse(BASE + "sizes = [10.0, 20.0]\n").hash
+    assert _parse(BASE).canonical()["arenas"][0] == {"seed": 3}
+
+
+@pytest.mark.parametrize("extra, message", [
+    ("sizes = [9.0]\n", r"sizes\[0\].*whole number of cell_size"),
+    ("sizes = [10.0, 10.0]\n", "lists a size twice"),
+    ("sizes = [0.0]\n", "must be > 0"),
+    ("sizes = [400.0]\n", "must be <= 200 m"),
+])
+def test_bad_arena_sizes_fail_in_one_line(extra, message):
+    with pytest.raises(BugjaxError, match=message) as info:
+        _parse(BASE + extra)
+    assert "\n" not in str(info.value)
+
+
+def test_time_limit_scales_with_the_optimal_path():
+    text = BASE.replace("[arenas]", "time_limit = { per_metre = 20.0, min = 60.0, max = 900.0 }\n[arenas]")
+    c = _parse(text)
+    assert c.limit.seconds(1.0) == 60.0 and c.limit.seconds(20.0) == 400.0 and c.limit.seconds(100.0) == 900.0
+    assert c.limit.ticks(20.0) == 4000 and c.ticks == 9000
+    assert c.hash != _parse(text.replace("20.0", "25.0")).hash
+    # A number is the fixed limit it always was, with the hash it always had.
+    fixed = _parse(BASE)
+    assert fixed.limit.ticks(5.0) == fixed.limit.ticks(50.0) == 3000
+    assert fixed.canonical()["time_limit"] == 300.0
+
+
+@pytest.mark.parametrize("value, message", [
+    ("{ min = 5.0 }", "needs per_metre"),
+    ("{ per_metre = -1.0 }", "per_metre: must be > 0"),
+    ("{ per_metre = 10.0, min = 100.0, max = 50.0 }", "min 100 s is above max 50 s"),
+    ("{ per_metre = 10.0, max = 1e6 }", r"time_limit.max: must be <= 3600"),
+    ("{ per_metre = 10.0, most = 5.0 }", "unknown key 'most'"),
+])
+def test_bad_scaling_time_limits_fail_in_one_line(value, message):
+    with pytest.raises(BugjaxError, match=message):
+        _parse(BASE.replace("[arenas]", f"time_limit = {value}\n[arenas]"))

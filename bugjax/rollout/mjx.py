@@ -45,12 +45,15 @@ class Arenas:
     target   (A, 2) float32 target positions
     seed     (A,) int32 recorded arena seeds (0 where an arena has none)
     optimal  (A,) float64 optimal path lengths (host numpy, for ``metrics.summarise``)
+    limit    (A,) int32 ticks an episode in the arena may run (its time limit; an episode freezes
+             there like a finished one); None: the scan length alone
     """
 
     model: P.ArenaModel
     target: jax.Array
     seed: jax.Array
     optimal: np.ndarray
+    limit: jax.Array | None = None
 
     def __len__(self) -> int:
         return int(self.target.shape[0])
@@ -63,8 +66,9 @@ class RolloutResult:
     final: core.EpisodeState
 
 
-def prepare(arenas: Sequence, **build_kwargs) -> Arenas:
-    """``Arenas`` from ``envgen.arena.Arena`` objects; ``build_kwargs`` go to ``mjx_backend.build``."""
+def prepare(arenas: Sequence, limit=None, **build_kwargs) -> Arenas:
+    """``Arenas`` from ``envgen.arena.Arena`` objects; ``limit`` (A,) ticks per arena (a time
+    limit scaling with the arena) or None; ``build_kwargs`` go to ``mjx_backend.build``."""
     arenas = list(arenas)
     model = P.build(arenas, **build_kwargs)
     return Arenas(
@@ -72,6 +76,7 @@ def prepare(arenas: Sequence, **build_kwargs) -> Arenas:
         target=jnp.asarray(np.array([a.target for a in arenas]), jnp.float32),
         seed=jnp.asarray([int(a.seed or 0) for a in arenas], jnp.int32),
         optimal=np.array([float(a.optimal_length) for a in arenas]),
+        limit=None if limit is None else jnp.asarray(np.asarray(limit, np.int32)),
     )
 
 
@@ -95,8 +100,15 @@ def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, re
             pose, ranges = P.observe(model, data)
             nxt, command, record = core.advance(cparams, noise, es, pose, ranges, _gap(model, pose[:2]),
                                                 P.wheels(model, data), registry)
+            if arenas.limit is not None:  # past the arena's own time limit: frozen as it stands
+                over = es.tick >= arenas.limit[idx]
+                nxt = jax.tree.map(lambda a, b: jnp.where(over, b, a), nxt, es)
+                record = dataclasses.replace(record, done=record.done | over)
+                frozen = nxt.done | over
+            else:
+                frozen = nxt.done
             moved = P.tick(model, data, command, noise.floor_friction)
-            data = jax.tree.map(lambda a, b: jnp.where(nxt.done, b, a), moved, data)
+            data = jax.tree.map(lambda a, b: jnp.where(frozen, b, a), moved, data)
             return (data, nxt), (record if trajectories else None)
 
         (_, final), records = jax.lax.scan(body, (P.reset(model), es), None, length=ticks)

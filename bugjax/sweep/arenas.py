@@ -1,4 +1,5 @@
-"""The sweep's arenas: generated from seeds with the config's spec overrides, or read from files.
+"""The sweep's arenas: generated from seeds with the config's spec overrides (at each of the
+config's sizes), or read from files.
 
 Runs before any compute, so a seed that cannot be generated or a malformed arena file stops
 the sweep with a one-line error naming it.
@@ -21,9 +22,11 @@ def _arena(ref: ArenaRef, spec: tuple):
     try:
         if ref.file:
             return io_json.load(ref.file)
-        return gen.generate(ArenaSpec.from_dict(dict(spec)), ref.seed)
+        base = ArenaSpec.from_dict(dict(spec))
+        return gen.generate(base.with_size(ref.size) if ref.size else base, ref.seed)
     except ArenaError as exc:
         what = f"arena file {ref.file}" if ref.file else f"arena seed {ref.seed}"
+        what += f" at size {ref.size:g} m" if ref.size else ""
         raise BugjaxError(f"{what}: {exc}") from None
 
 

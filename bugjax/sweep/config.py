@@ -7,7 +7,10 @@ Format (every key optional unless marked; units SI)::
     algorithms = ["com", "com1", "bug2"]    # required; names of bugjax.control.ALGORITHMS, or
                                             #   "./my_bug.py:MyBug": an AlgorithmSpec in a file
                                             #   relative to the config (bugjax.control.user)
-    time_limit = 300.0                      # s per episode (control ticks of 0.1 s), at most 3600
+    time_limit = 300.0                      # s per episode (control ticks of 0.1 s), at most 3600, or
+                                            #   a table: the limit scales with each arena's optimal
+                                            #   path, clip(per_metre * optimal_length, min, max):
+    # time_limit = { per_metre = 16.0, min = 60.0, max = 1200.0 }
     backend = "mjx"                         # "mjx" (batched JAX) or "mujoco" (MuJoCo C, a process pool)
     robot = "planar"                        # or "wheeled" (bugjax.robot.ROBOTS; "encoders" odometry)
     chunk_size = 1024                       # episodes per compiled batch and per Parquet file (<= 2^20)
@@ -16,6 +19,9 @@ Format (every key optional unless marked; units SI)::
     seeds = { start = 0, count = 200 }      # or a list: [3, 7, 11]; at most 100,000 arenas
     files = ["my_arena.json"]               # relative to the config file
     spec = { size = 14.0 }                  # envgen.ArenaSpec overrides for generated arenas
+    sizes = [10.0, 14.0, 20.0, 28.0]        # optional: every seed at each side (m), the spec
+                                            #   scaled by ArenaSpec.with_size (start, target, clear
+                                            #   squares, wall limit); arenas ordered size-major
 
     [noise]                                 # each axis a number or a list; the axes form a grid
     odometry_sigma = [0.0, 0.05, 0.1]       # m per tick, >= 0
@@ -94,7 +100,8 @@ _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_siz
         "episodes", "trajectories", "control", "robot")
 # Controller tunables a config may set ([control]); the recognition rates come from [noise].
 _NOT_CONTROL = ("p_fp", "p_fn", "fp_model")
-_ARENAS = ("seeds", "files", "spec")
+_ARENAS = ("seeds", "files", "spec", "sizes")
+_TIME_LIMIT = ("per_metre", "min", "max")
 _MODELS = ("odometry_model", "fp_model")
 _NOISE = (*NOISE_AXES, *_MODELS, *WHEEL_AXES, "grid", "points")
 _GRID = (*NOISE_AXES, *_MODELS, *WHEEL_AXES)
@@ -125,11 +132,46 @@ class NoisePoint:
 
 @dataclass(frozen=True)
 class ArenaRef:
-    """One arena of the sweep: generated from ``seed`` with the spec overrides, or read from ``file``."""
+    """One arena of the sweep: generated from ``seed`` with the spec overrides (at side ``size``
+    when it is not 0, ``ArenaSpec.with_size``), or read from ``file``."""
 
     seed: int | None = None
     file: str = ""  # absolute path
     file_sha256: str = ""
+    size: float = 0.0  # m; 0: the spec's own size
+
+    def canonical(self) -> dict:
+        """The hashed form (``size`` only when given, so configs without sizes keep their hashes)."""
+        if self.file:
+            return {"file_sha256": self.file_sha256}
+        return {"seed": self.seed, **({"size": self.size} if self.size else {})}
+
+
+@dataclass(frozen=True)
+class TimeLimit:
+    """An episode time limit that scales with the arena: ``clip(per_metre * optimal_length, lo, hi)``
+    seconds (``per_metre`` 0: a fixed ``hi``)."""
+
+    per_metre: float = 0.0
+    lo: float = 0.0
+    hi: float = 300.0
+
+    def seconds(self, optimal_length: float) -> float:
+        if not self.per_metre:
+            return self.hi
+        return float(min(max(self.per_metre * optimal_length, self.lo), self.hi))
+
+    def ticks(self, optimal_length: float) -> int:
+        """Control ticks (0.1 s) of the limit for an arena of that optimal length."""
+        from bugjax.robot import CONTROL_DT
+
+        return int(math.ceil(self.seconds(optimal_length) / CONTROL_DT - 1e-9))
+
+    def canonical(self):
+        """The hashed form: the number alone for a fixed limit (the hashes of fixed-limit configs)."""
+        if not self.per_metre:
+            return self.hi
+        return {"per_metre": self.per_metre, "min": self.lo, "max": self.hi}
 
 
 @dataclass(frozen=True)
@@ -158,6 +200,19 @@ class SweepConfig:
     control: tuple[tuple[str, float], ...] = ()  # ControlParams overrides, sorted by name
     robot: str = "planar"  # bugjax.robot.ROBOTS key
     user_algorithms: tuple[tuple[str, str, str], ...] = ()  # (name, "file:attr", file sha256)
+    scaling: TimeLimit | None = None  # a time limit scaling with the optimal path (None: fixed)
+
+    @property
+    def limit(self) -> TimeLimit:
+        """The time limit rule (a fixed one when the config gives a number)."""
+        return self.scaling or TimeLimit(hi=self.time_limit)
+
+    def arena_spec(self, ref: ArenaRef):
+        """The ``envgen.ArenaSpec`` that generates ``ref`` (the overrides, at the ref's size)."""
+        from envgen import ArenaSpec
+
+        spec = ArenaSpec.from_dict(dict(self.spec))
+        return spec.with_size(ref.size) if ref.size else spec
 
     @property
     def robot_model(self) -> str:
@@ -191,7 +246,8 @@ class SweepConfig:
 
     @property
     def ticks(self) -> int:
-        """Control ticks per episode (0.1 s each)."""
+        """Control ticks per episode (0.1 s each); with a scaling limit, the most any episode gets
+        (each episode stops at its own arena's limit, ``limit.ticks(optimal_length)``)."""
         from bugjax.robot import CONTROL_DT
 
         return int(math.ceil(self.time_limit / CONTROL_DT - 1e-9))
@@ -212,11 +268,11 @@ class SweepConfig:
         """
         return {
             "algorithms": list(self.algorithms),
-            "arenas": [{"seed": a.seed} if a.file == "" else {"file_sha256": a.file_sha256} for a in self.arenas],
+            "arenas": [a.canonical() for a in self.arenas],
             "spec": {k: v for k, v in self.spec},
             "noise": [p.canonical() for p in self.noise],
             "seeds": list(self.seeds),
-            "time_limit": self.time_limit,
+            "time_limit": self.limit.canonical(),
             "backend": self.backend,
             "robot": self.robot,
             "robot_model": self.robot_model,
@@ -240,7 +296,7 @@ class SweepConfig:
     def to_dict(self) -> dict:
         """The canonical form plus layout, trajectories, name, description and source (for manifests)."""
         out = self.canonical()
-        out["arenas"] = [{"seed": a.seed} if a.file == "" else {"file": a.file, "file_sha256": a.file_sha256}
+        out["arenas"] = [a.canonical() if a.file == "" else {"file": a.file, "file_sha256": a.file_sha256}
                          for a in self.arenas]
         t = self.trajectories
         out.update(name=self.name, description=self.description, source=self.source, chunk_size=self.chunk_size,
@@ -448,12 +504,16 @@ def _arenas(table, base: Path, where: str = "arenas") -> tuple[tuple[ArenaRef, .
     if "seeds" not in table and "files" not in table:
         _fail(where, "needs seeds (e.g. seeds = { start = 0, count = 20 }) or files = [...]")
     seeds = _seeds(table["seeds"], f"{where}.seeds", limits.MAX_ARENAS) if "seeds" in table else ()
-    refs = [ArenaRef(seed=s) for s in seeds]
     spec = table.get("spec", {})
     try:
-        ArenaSpec.from_dict(spec, where=f"{where}.spec").check_generator()
+        generator = ArenaSpec.from_dict(spec, where=f"{where}.spec")
+        generator.check_generator()
     except ArenaError as exc:
         raise BugjaxError(str(exc)) from None
+    sizes = _sizes(table["sizes"], generator, f"{where}.sizes") if "sizes" in table else (0.0,)
+    if "sizes" in table and not seeds:
+        _fail(f"{where}.sizes", "applies to generated arenas; give seeds too")
+    refs = [ArenaRef(seed=s, size=z) for z in sizes for s in seeds]
     for i, f in enumerate(_list(table.get("files", []), f"{where}.files") if "files" in table else []):
         if not isinstance(f, str):
             _fail(f"{where}.files[{i}]", f"must be a path, got {f!r}")
@@ -466,6 +526,46 @@ def _arenas(table, base: Path, where: str = "arenas") -> tuple[tuple[ArenaRef, .
     if len(set(refs)) != len(refs):
         _fail(where, "lists the same arena twice")
     return tuple(refs), tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in spec.items()))
+
+
+def _sizes(value, base, where: str) -> tuple[float, ...]:
+    """Arena sides (m) for ``[arenas] sizes``: each one the generator can lay out from ``base``."""
+    from envgen import ArenaError
+    from envgen.spec import MAX_LENGTH
+
+    items = _list(value, where)
+    sizes = tuple(_number(v, f"{where}[{i}]", positive=True, hi=None) for i, v in enumerate(items))
+    for i, z in enumerate(sizes):
+        if z > MAX_LENGTH:
+            _fail(f"{where}[{i}]", f"must be <= {MAX_LENGTH:g} m, got {z:g}")
+        try:
+            base.with_size(z).check_generator()
+        except ArenaError as exc:
+            _fail(f"{where}[{i}]", str(exc))
+    if len(set(sizes)) != len(sizes):
+        _fail(where, "lists a size twice")
+    return sizes
+
+
+def _time_limit(value, where: str) -> tuple[float, TimeLimit | None]:
+    """``time_limit``: seconds, or ``{per_metre, min, max}`` (the limit scaling with the optimal
+    path); returns (the most seconds an episode gets, the scaling rule or None)."""
+    if not isinstance(value, dict):
+        seconds = _number(value, where, positive=True)
+        rule = None
+    else:
+        _keys(value, _TIME_LIMIT, where)
+        if "per_metre" not in value:
+            _fail(where, "needs per_metre (s per metre of optimal path), e.g. { per_metre = 16.0, max = 1200.0 }")
+        per = _number(value["per_metre"], f"{where}.per_metre", positive=True)
+        lo = _number(value.get("min", 0.0), f"{where}.min", lo=0)
+        seconds = _number(value.get("max", limits.MAX_TIME_LIMIT), f"{where}.max", positive=True)
+        if lo > seconds:
+            _fail(where, f"min {lo:g} s is above max {seconds:g} s")
+        rule = TimeLimit(per, lo, seconds)
+    if seconds > limits.MAX_TIME_LIMIT:
+        _fail(where + (".max" if rule else ""), f"must be <= {limits.MAX_TIME_LIMIT:g} s per episode, got {seconds:g}")
+    return seconds, rule
 
 
 def _trajectories(table, n_arenas: int, algorithms, where: str = "trajectories") -> Trajectories:
@@ -506,9 +606,7 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     noise = _noise(data.get("noise", {}), f"{source}: noise")
     seeds = _seeds(_keys(data.get("episodes", {}), _EPISODES, f"{source}: episodes").get("seeds", [0]),
                    f"{source}: episodes.seeds", limits.MAX_EPISODE_SEEDS)
-    time_limit = _number(data.get("time_limit", 300.0), f"{source}: time_limit", positive=True)
-    if time_limit > limits.MAX_TIME_LIMIT:
-        _fail(f"{source}: time_limit", f"must be <= {limits.MAX_TIME_LIMIT:g} s per episode, got {time_limit:g}")
+    time_limit, scaling = _time_limit(data.get("time_limit", 300.0), f"{source}: time_limit")
     chosen = backend if backend is not None else data.get("backend", "mjx")
     if chosen not in BACKENDS:
         _fail(f"{source}: backend", f"unknown backend {chosen!r}{closest(str(chosen), BACKENDS)}; known: {', '.join(BACKENDS)}")
@@ -518,7 +616,7 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     control = _control(data.get("control", {}), f"{source}: control")
     robot = _robot(data.get("robot", "planar"), noise, f"{source}: robot")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source, control, robot, users)
+                         traj, source, control, robot, users, scaling)
     if config.n_episodes > MAX_EPISODES:
         _fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
     if len(arenas) > limits.MAX_ARENAS:

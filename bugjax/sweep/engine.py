@@ -111,10 +111,11 @@ class MjxBackend:
         self.config = config
         self.devices = devices
         self.sharding = shard.sharding(devices)
-        self.arenas = R.prepare(arena_io.arenas(config), robot=config.robot) if arenas is None else arenas
+        self.arenas = prepare(config) if arenas is None else arenas
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         limits.check_batch_memory(self.size, devices)
-        episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY, config.registry)
+        episode = R.episode_fn(self.arenas, scan_ticks(config, self.arenas), trajectories, HIT_CAPACITY,
+                               config.registry)
         self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
         self.compiled = None
         self.compile_s = 0.0
@@ -153,6 +154,24 @@ class MjxBackend:
         return _columns(summarise(final.metrics, self.arenas.optimal[plan.arena]))
 
 
+def prepare(config: SweepConfig, arenas=None, **build_kwargs):
+    """``bugjax.rollout.mjx.Arenas`` of the config's arenas (or of ``arenas``), with the per-arena
+    tick limits when the time limit scales with the optimal path."""
+    from bugjax.rollout import mjx as R
+
+    arenas = arena_io.arenas(config) if arenas is None else list(arenas)
+    limit = None
+    if config.scaling is not None:
+        limit = [config.limit.ticks(a.optimal_length) for a in arenas]
+    build_kwargs.setdefault("robot", config.robot)
+    return R.prepare(arenas, limit=limit, **build_kwargs)
+
+
+def scan_ticks(config: SweepConfig, arenas) -> int:
+    """Ticks the compiled program scans: the config's, or the longest per-arena limit."""
+    return config.ticks if arenas.limit is None else int(np.max(np.asarray(arenas.limit)))
+
+
 def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     """``bugjax.rollout.mjx.episode_fn``'s arguments for ``plan``'s episodes, host numpy with (B,)
     leaves: ``(arena_idx, algorithm, noise, episode_seed, side, cparams)``. ``arena_index`` maps
@@ -176,13 +195,14 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
 
 def _episode_task(task):
     """Worker side of the MuJoCo C backend: one episode -> (summary dict, records or None)."""
-    ref, spec, algorithm, point, seed, ticks, keep_records, control, robot, users = task
+    ref, spec, algorithm, point, seed, limit, keep_records, control, robot, users = task
     from bugjax.control import ControlParams
     from bugjax.control.user import registry_of
     from bugjax.noise import make_noise
     from bugjax.rollout import run_episode
 
     arena = arena_io._arena(ref, spec)
+    ticks = limit.ticks(arena.optimal_length)
     noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
                        point.fp_model, point.wheel_radius_mismatch, point.wheel_base_error, point.encoder_ticks,
                        point.calibration_sigma, point.floor_friction)
@@ -209,7 +229,7 @@ class MujocoBackend:
 
     def _map(self, plan: P.Plan, keep_records: bool):
         c = self.config
-        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control, c.robot,
+        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.limit, keep_records, c.control, c.robot,
                   c.user_algorithms)
                  for a, g, n, s in zip(plan.arena, plan.algorithm, plan.noise, plan.seed)]
         return list(self.pool.map(_episode_task, tasks))

@@ -42,14 +42,13 @@ class ChunkWorker:
     """
 
     def __init__(self, config: SweepConfig, arenas: list):
-        from bugjax.rollout import mjx as R
         from bugjax.sweep import engine, shard
 
         self.config = config
         self.plan = P.flatten(config)
         self.ranges = P.chunk_ranges(len(self.plan), config.chunk_size)
         devices = shard.local_devices()
-        self.backend = engine.MjxBackend(config, devices, arenas=R.prepare(arenas))
+        self.backend = engine.MjxBackend(config, devices, arenas=engine.prepare(config, arenas))
         self.device = f"{socket.gethostname()}: {shard.describe(devices)}"
 
     def info(self) -> dict:
