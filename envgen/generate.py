@@ -17,6 +17,9 @@ machine. With the default spec each step is the study generator's (argos_bridge
 6. A ``border_width`` border wall closes the arena; the wall cells are merged into boxes, and the
    arena must give the robot its clearance and a collision-free start-target path (else redraw
    from step 1).
+7. Only when the spec asks for them (not the study's): ``boxes`` furniture boxes and ``pillars``
+   round pillars are placed in the rooms (``envgen.obstacles.furnish``); a set that blocks the
+   start-target path is drawn again, up to ``max_attempts`` times, before the arena is redrawn.
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ import numpy as np
 from envgen import boxes, paths
 from envgen.arena import Arena, from_grid
 from envgen.errors import ArenaError
-from envgen.layout import layout
+from envgen import obstacles
+from envgen.layout import corridor_space, layout
 from envgen.spec import ArenaSpec
 from envgen.walk import connected, start_cells, walk_corridors
 
@@ -61,9 +65,28 @@ def generate_with_corridors(spec: ArenaSpec | None = None, seed: int = 0) -> tup
         if not np.isfinite(paths.optimal_length(grid, origin, spec.resolution, spec.start,
                                                 spec.target, spec.robot_radius)):
             continue
+        shapes = (None, None)
+        if spec.obstacles:
+            shapes = _furnish(spec, grid, corridors, origin, rng)
+            if shapes is None:
+                continue
         return from_grid(grid, origin, spec.resolution, spec.start, spec.target, spec.heading,
-                         spec=spec, seed=seed, source="generated", walls=walls), corridors
+                         spec=spec, seed=seed, source="generated", walls=walls, obstacles=shapes[0],
+                         pillars=shapes[1]), corridors
     raise ArenaError(f"seed {seed}: no valid arena in max_attempts={spec.max_attempts} draws; "
                      "raise max_attempts or corridor_fraction")
+
+
+def _furnish(spec: ArenaSpec, grid: np.ndarray, corridors: np.ndarray, origin, rng):
+    """(boxes, pillars) in the rooms that keep the start and target clear and connected, or None."""
+    rooms = ~grid & ~corridor_space(spec, corridors)
+    for _ in range(spec.max_attempts):
+        found = obstacles.furnish(spec, grid, rooms, origin, rng)
+        full = grid | obstacles.rasterise(*found, grid.shape, origin, spec.resolution)
+        gap = min(obstacles.clearance(*found, spec.start), obstacles.clearance(*found, spec.target))
+        if gap >= spec.robot_radius and np.isfinite(paths.optimal_length(
+                full, origin, spec.resolution, spec.start, spec.target, spec.robot_radius)):
+            return found
+    return None
 
 

@@ -4,7 +4,8 @@ A file is one JSON object (units: metres, radians; world x right, y up)::
 
     {
       "format": "bugjax-arena",        # required, this exact string
-      "version": 1,                    # optional, default 1
+      "version": 2,                    # optional, default 1: files without it are version 1
+                                       #   (no obstacles); envgen writes 2 and reads 1 and 2
       "walls": [[cx, cy, hx, hy], ...],# required: box centres and half sizes
       "start": [x, y],                 # required
       "target": [x, y],                # required
@@ -19,7 +20,10 @@ A file is one JSON object (units: metres, radians; world x right, y up)::
       "spec": {...},                   # optional ArenaSpec fields (partial is fine; exactly the
                                        #   fields of envgen before its rule fields reads as
                                        #   envgen.spec.BUGJAX_V1 for those rules)
-      "optimal_length": 17.2           # written for reference; always recomputed on load
+      "optimal_length": 17.2,          # written for reference; always recomputed on load
+      "obstacles": [[cx, cy, hx, hy, yaw], ...],  # version 2, optional: free-standing boxes
+                                       #   turned by yaw (rad) about z
+      "pillars": [[cx, cy, r], ...]    # version 2, optional: round pillars (upright cylinders)
     }
 
 Loading rasterises the walls into the grid (the cells whose interior a box overlaps) and runs
@@ -44,14 +48,16 @@ from envgen.errors import ArenaError
 from envgen.spec import BUGJAX_V1, MAX_GRID_CELLS, ArenaSpec
 
 FORMAT = "bugjax-arena"
-VERSION = 1
+VERSION = 2
+VERSIONS = (1, 2)  # readable: 1 (walls only) and 2 (obstacles and pillars)
+_V2_KEYS = ("obstacles", "pillars")
 # The spec fields envgen wrote before its rule fields existed.
 _V1_SPEC_FIELDS = {"size", "cell_size", "resolution", "p_straight", "p_left", "p_right", "corridor_fraction",
                    "max_agent_ticks", "corridor_width", "clear_size", "room_max", "door_fraction",
                    "door_width", "wall_height", "start", "target", "heading", "robot_radius", "max_walls",
                    "max_attempts"}
 _KEYS = ("format", "version", "walls", "start", "target", "heading", "size", "origin", "shape",
-         "resolution", "seed", "source", "spec", "optimal_length", "wall_height")
+         "resolution", "seed", "source", "spec", "optimal_length", "wall_height", *_V2_KEYS)
 
 
 def to_dict(arena: Arena) -> dict:
@@ -71,16 +77,19 @@ def to_dict(arena: Arena) -> dict:
         "target": arena.target.tolist(),
         "optimal_length": arena.optimal_length,
         "walls": arena.walls.tolist(),
+        "obstacles": arena.obstacles.tolist(),
+        "pillars": arena.pillars.tolist(),
     }
 
 
 def dumps(arena: Arena) -> str:
     """JSON text of an arena: one key per line, one wall per line."""
     data = to_dict(arena)
-    walls = data.pop("walls")
+    listed = {key: data.pop(key) for key in ("walls", *_V2_KEYS)}
     lines = [f" {json.dumps(k)}: {json.dumps(v)}" for k, v in data.items()]
-    rows = ",\n  ".join(json.dumps(w) for w in walls)
-    lines.append(f' "walls": [\n  {rows}\n ]' if walls else ' "walls": []')
+    for key, values in listed.items():
+        rows = ",\n  ".join(json.dumps(w) for w in values)
+        lines.append(f' "{key}": [\n  {rows}\n ]' if values else f' "{key}": []')
     return "{\n" + ",\n".join(lines) + "\n}\n"
 
 
@@ -139,8 +148,13 @@ def from_dict(data, where: str = "arena JSON") -> Arena:
             raise ArenaError(f"{where}: unknown key {key!r}{hint}")
     if data.get("format") != FORMAT:
         raise ArenaError(f"{where}: 'format' must be {FORMAT!r}, got {data.get('format')!r}")
-    if data.get("version", VERSION) != VERSION:
-        raise ArenaError(f"{where}: unsupported version {data.get('version')!r}; this envgen reads {VERSION}")
+    version = data.get("version", 1)
+    if isinstance(version, bool) or version not in VERSIONS:
+        raise ArenaError(f"{where}: unsupported version {version!r}; this envgen reads "
+                         f"{', '.join(map(str, VERSIONS))}")
+    for key in _V2_KEYS:
+        if key in data and version < 2:
+            raise ArenaError(f"{where}: {key!r} needs \"version\": 2 (version 1 files hold walls only)")
     for key in ("walls", "start", "target"):
         if key not in data:
             raise ArenaError(f"{where}: missing required key {key!r}")
@@ -191,9 +205,11 @@ def from_dict(data, where: str = "arena JSON") -> Arena:
         raise ArenaError(f"{where}: the grid would be {shape[0]} x {shape[1]} cells, more than "
                          f"{MAX_GRID_CELLS} per side; raise 'resolution' or lower 'size'")
     grid = boxes.rasterise(walls, shape, origin, res)
+    shapes = {key: _rows(data.get(key, []), width, key, form, where)
+              for key, width, form in (("obstacles", 5, " [cx, cy, hx, hy, yaw]"), ("pillars", 3, " [cx, cy, r]"))}
     try:
         return from_grid(grid, origin, res, start, target, heading, spec=spec, seed=seed,
-                         source=source, walls=walls)
+                         source=source, walls=walls, **shapes)
     except ArenaError as exc:
         raise ArenaError(f"{where}: {exc}") from None
 
@@ -207,6 +223,12 @@ def _walls(value, where: str) -> np.ndarray:
         return _wall_array(value)
     except ArenaError as exc:
         raise ArenaError(f"{where}: {exc}") from None
+
+
+def _rows(value, width: int, key: str, form: str, where: str) -> list:
+    if not isinstance(value, list):
+        raise ArenaError(f"{where}: {key!r} must be a list of{form}, got {type(value).__name__}")
+    return [_numbers(row, width, f"{key}[{i}]", where, hint=form) for i, row in enumerate(value)]
 
 
 def _numbers(value, n: int, name: str, where: str, hint: str = "") -> list[float]:

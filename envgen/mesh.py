@@ -1,6 +1,7 @@
 """Mesh writer: the arena's wall boxes as one triangle mesh (trimesh), for other simulators.
 
-Each wall box becomes a closed box mesh from the floor (z = 0) to the wall height, in world
+Each wall box (and each free-standing box, turned by its yaw, and each round pillar, a
+64-sided cylinder) becomes a closed mesh from the floor (z = 0) to the wall height, in world
 metres; the boxes are concatenated into one mesh and exported as OBJ, STL or GLB. OBJ and STL
 keep the world frame (z up); GLB follows the glTF convention (+Y up): world (x, y, z) is
 written as (x, z, -y).
@@ -25,6 +26,14 @@ def walls_mesh(arena: Arena) -> trimesh.Trimesh:
     for cx, cy, hx, hy in arena.walls:
         transform = trimesh.transformations.translation_matrix([cx, cy, arena.wall_height / 2])
         parts.append(trimesh.creation.box(extents=[2 * hx, 2 * hy, arena.wall_height], transform=transform))
+    for cx, cy, hx, hy, yaw in arena.obstacles:
+        transform = trimesh.transformations.compose_matrix(angles=[0.0, 0.0, yaw],
+                                                           translate=[cx, cy, arena.wall_height / 2])
+        parts.append(trimesh.creation.box(extents=[2 * hx, 2 * hy, arena.wall_height], transform=transform))
+    for cx, cy, r in arena.pillars:
+        transform = trimesh.transformations.translation_matrix([cx, cy, arena.wall_height / 2])
+        parts.append(trimesh.creation.cylinder(radius=r, height=arena.wall_height, sections=64,
+                                               transform=transform))
     if not parts:
         return trimesh.Trimesh(vertices=np.zeros((0, 3)), faces=np.zeros((0, 3), dtype=np.int64))
     return trimesh.util.concatenate(parts)

@@ -6,7 +6,9 @@ physics and a ``wall`` material. ``arena_to_mjcf`` places the robot at the arena
 heading, adds a visual floor and one ``<geom class="wall" type="box" name="wall_<i>">`` per wall
 box. With ``wall_slots=K`` there are exactly K wall geoms, ``wall_0`` .. ``wall_{K-1}`` in order;
 the unused ones are parked far below the floor with a tiny size, so a batched backend can give
-each arena its own wall positions and sizes in one model structure.
+each arena its own wall positions and sizes in one model structure. Free-standing obstacles
+follow the walls: ``obstacle_<i>`` boxes turned by their yaw (``euler="0 0 yaw"``) and
+``pillar_<i>`` cylinders, all of class ``wall`` (same contact physics) and full wall height.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ import copy
 import functools
 import importlib.resources
 import xml.etree.ElementTree as ET
+
+import numpy as np
 
 from envgen.arena import Arena
 from envgen.errors import ArenaError
@@ -59,6 +63,8 @@ def arena_to_mjcf(arena: Arena, wall_slots: int | None = None, robot: str | None
     more walls than ``wall_slots``.
     """
     walls = arena.walls
+    obstacles = getattr(arena, "obstacles", np.zeros((0, 5)))
+    pillars = getattr(arena, "pillars", np.zeros((0, 3)))
     if wall_slots is not None:
         if isinstance(wall_slots, bool) or not isinstance(wall_slots, int) or wall_slots < 0:
             raise ArenaError(f"wall_slots must be a non-negative integer, got {wall_slots!r}")
@@ -106,5 +112,12 @@ def arena_to_mjcf(arena: Arena, wall_slots: int | None = None, robot: str | None
             pos, size = _vec(0.0, 0.0, PARK_Z), _vec(PARK_HALF, PARK_HALF, PARK_HALF)
         ET.SubElement(worldbody, "geom", {"name": f"wall_{i}", "class": "wall", "type": "box",
                                           "pos": pos, "size": size})
+    for i, (ox, oy, hx, hy, yaw) in enumerate(obstacles):
+        ET.SubElement(worldbody, "geom", {"name": f"obstacle_{i}", "class": "wall", "type": "box",
+                                          "pos": _vec(ox, oy, half_z), "size": _vec(hx, hy, half_z),
+                                          "euler": _vec(0.0, 0.0, yaw)})
+    for i, (px, py, r) in enumerate(pillars):
+        ET.SubElement(worldbody, "geom", {"name": f"pillar_{i}", "class": "wall", "type": "cylinder",
+                                          "pos": _vec(px, py, half_z), "size": _vec(r, half_z)})
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"

@@ -24,6 +24,7 @@ CHOICES = {
     "outline": ("inner", "outer"),
     "room_split": ("once", "halve"),
     "door_shape": ("square", "line"),
+    "obstacle_yaw": ("axis", "any"),
 }
 # Upper bounds. A grid of MAX_GRID_CELLS^2 cells takes about 0.4 GB in the path search (MCP's
 # float64 costs, cumulative costs and offsets); MAX_LENGTH is that many cells at the default
@@ -32,8 +33,11 @@ CHOICES = {
 MAX_LENGTH = 200.0
 MAX_GRID_CELLS = 2000
 MAX_COUNTS = {"max_walls": 1024, "max_attempts": 10_000, "max_agent_ticks": 1_000_000}
+# Free-standing obstacles per arena (each is one collider slot and one placement test).
+MAX_OBSTACLES = 256
 _LENGTHS = ("size", "cell_size", "resolution", "corridor_width", "clear_size", "room_max",
-            "door_width", "border_width", "wall_thickness", "wall_height", "robot_radius")
+            "door_width", "border_width", "wall_thickness", "wall_height", "robot_radius",
+            "box_min", "box_max", "pillar_min", "pillar_max", "obstacle_gap")
 
 
 @dataclass(frozen=True)
@@ -90,6 +94,14 @@ class ArenaSpec:
         max_walls: most wall boxes an arena may have (the physics backends' wall slots);
             an arena needing more raises ArenaError instead of dropping walls.
         max_attempts: redraws (from the same seed stream) before generation gives up.
+    Free-standing obstacles in the rooms (not in the study; none by default, which draws nothing
+    from the stream, so the study's arenas are unchanged)
+        boxes: furniture boxes per arena, sides uniform in [box_min, box_max] (m).
+        pillars: round pillars (upright cylinders) per arena, radii uniform in
+            [pillar_min, pillar_max] (m).
+        obstacle_yaw: "axis" (boxes axis-aligned) or "any" (each box turned by a uniform yaw).
+        obstacle_gap: free gap kept between an obstacle and any wall or other obstacle (m), so
+            the robot can pass around it.
 
     Every length is at most MAX_LENGTH, a grid at most MAX_GRID_CELLS cells per side, and the
     counts at most their MAX_* bounds, so a mistyped value fails here in one line instead of
@@ -124,6 +136,14 @@ class ArenaSpec:
     robot_radius: float = 0.085
     max_walls: int = 96
     max_attempts: int = 100
+    boxes: int = 0
+    box_min: float = 0.3
+    box_max: float = 1.0
+    pillars: int = 0
+    pillar_min: float = 0.1
+    pillar_max: float = 0.3
+    obstacle_yaw: str = "axis"
+    obstacle_gap: float = 0.4
 
     def __post_init__(self):
         for name in ("start", "target"):
@@ -166,6 +186,12 @@ class ArenaSpec:
         for name, most in MAX_COUNTS.items():
             if getattr(self, name) > most:
                 raise ArenaError(f"spec {name} must be <= {most}, got {getattr(self, name)}")
+        for name in ("boxes", "pillars"):
+            if not 0 <= getattr(self, name) <= MAX_OBSTACLES:
+                raise ArenaError(f"spec {name} must be in [0, {MAX_OBSTACLES}], got {getattr(self, name)}")
+        for lo, hi in (("box_min", "box_max"), ("pillar_min", "pillar_max")):
+            if getattr(self, lo) > getattr(self, hi):
+                raise ArenaError(f"spec {lo} {getattr(self, lo):g} must be <= {hi} {getattr(self, hi):g}")
         if self.size / self.resolution > MAX_GRID_CELLS + 1e-6:
             raise ArenaError(f"spec size {self.size:g} at resolution {self.resolution:g} is "
                              f"{self.size / self.resolution:.0f} grid cells per side, more than "
@@ -206,6 +232,11 @@ class ArenaSpec:
             if max(abs(x), abs(y)) > half:
                 raise ArenaError(f"spec {name} ({x:g}, {y:g}) must lie inside the border wall, "
                                  f"|x|, |y| <= {half:g} for size {self.size:g}")
+
+    @property
+    def obstacles(self) -> bool:
+        """Whether the generator places free-standing obstacles."""
+        return self.boxes > 0 or self.pillars > 0
 
     @property
     def cells(self) -> int:

@@ -34,10 +34,27 @@ def register(sub):
     p.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"), help="target (m)")
     p.add_argument("--heading", type=float, help="start heading (rad, counter-clockwise from +x)")
     p.add_argument("--max-walls", type=int, help="most wall boxes allowed (default 96)")
+    add_obstacle_options(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--mesh", choices=("obj", "stl", "glb"), help="also write the walls as a mesh")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.set_defaults(func=run)
+
+
+def add_obstacle_options(p) -> None:
+    """The free-standing obstacle options of a generated arena (``bugjax arena``, ``bugjax episode``)."""
+    p.add_argument("--boxes", type=int, default=0, metavar="N",
+                   help="furniture boxes per arena, placed in the rooms (default 0, the study's)")
+    p.add_argument("--pillars", type=int, default=0, metavar="N", help="round pillars per arena (default 0)")
+    p.add_argument("--obstacle-yaw", default="axis", metavar="RULE",
+                   help="axis (boxes axis-aligned; default) or any (each box at a uniform random yaw)")
+
+
+def obstacle_spec(spec, args):
+    """``spec`` with the obstacle options of ``args`` (validated by ArenaSpec: one-line errors)."""
+    import dataclasses
+
+    return dataclasses.replace(spec, boxes=args.boxes, pillars=args.pillars, obstacle_yaw=args.obstacle_yaw)
 
 
 def _jobs(args):
@@ -54,8 +71,8 @@ def _jobs(args):
     if args.max_walls is not None and not 1 <= args.max_walls <= MAX_COUNTS["max_walls"]:
         raise BugjaxError(f"--max-walls must be in [1, {MAX_COUNTS['max_walls']}], got {args.max_walls}")
     if args.from_map is not None:
-        if args.count != 1 or args.size is not None:
-            raise BugjaxError("--count and --size apply to generated arenas, not to --from-map")
+        if args.count != 1 or args.size is not None or args.boxes or args.pillars:
+            raise BugjaxError("--count, --size, --boxes and --pillars apply to generated arenas, not to --from-map")
         path = Path(args.from_map)
         return [(f"arena-{path.stem}", lambda: load_map(path, args.start, args.target, args.heading,
                                                          max_walls=args.max_walls))]
@@ -73,7 +90,7 @@ def _jobs(args):
         spec = spec.with_size(args.size)
     changes = {k: v for k, v in (("start", args.start), ("target", args.target),
                                  ("heading", args.heading), ("max_walls", args.max_walls)) if v is not None}
-    spec = dataclasses.replace(spec, **changes)
+    spec = obstacle_spec(dataclasses.replace(spec, **changes), args)
     spec.check_generator()
     return [(f"arena-{s}", lambda s=s: generate(spec, s)) for s in range(args.seed, args.seed + args.count)]
 

@@ -20,6 +20,11 @@ def register(sub):
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--arena", metavar="FILE.json", help="arena file (bugjax arena ... writes one)")
     src.add_argument("--seed", type=int, metavar="S", help="generate the arena of this seed")
+    p.add_argument("--size", type=float, default=None, metavar="M",
+                   help="with --seed: arena side in metres (default 14; start, target, clear squares scale)")
+    from bugjax.cli.arena import add_obstacle_options
+
+    add_obstacle_options(p)
     p.add_argument("--algorithm", required=True, metavar="NAME",
                    help="a registered algorithm (wf, com, com1, bug2, alg1, alg2, ...; an unknown name lists "
                         "them), or FILE.py:SPEC for an AlgorithmSpec in your own file")
@@ -67,10 +72,19 @@ def _arena(args):
 
         if not Path(args.arena).is_file():
             raise BugjaxError(f"arena file {args.arena} does not exist; write one with `bugjax arena`")
+        if args.size is not None or args.boxes or args.pillars:
+            raise BugjaxError("--size, --boxes and --pillars apply to --seed (a generated arena), not to --arena")
         return load(args.arena), str(args.arena)
+    from bugjax.cli.arena import obstacle_spec
     from envgen.generate import generate
+    from envgen.spec import MAX_LENGTH, ArenaSpec
 
-    return generate(seed=args.seed), None
+    spec = ArenaSpec()
+    if args.size is not None:
+        if not 0 < args.size <= MAX_LENGTH:
+            raise BugjaxError(f"--size must be in (0, {MAX_LENGTH:g}] m, got {args.size:g}")
+        spec = spec.with_size(args.size)
+    return generate(obstacle_spec(spec, args), seed=args.seed), None
 
 
 def run(args) -> int:
@@ -132,6 +146,7 @@ def run(args) -> int:
     config = dict(
         arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
         episode_seed=args.episode_seed, time_limit=args.time_limit, side=args.side, robot=robot_name,
+        arena_size=args.size, boxes=args.boxes, pillars=args.pillars, obstacle_yaw=args.obstacle_yaw,
         noise=dict(odometry_sigma=args.odometry_noise, odometry_model=args.odometry_model,
                    p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise, fp_model=args.fp_model,
                    wheel_radius_mismatch=args.wheel_mismatch, wheel_base_error=args.base_error,

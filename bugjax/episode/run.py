@@ -64,7 +64,7 @@ def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | N
         raise BugjaxError(f"unknown backend {backend!r}; known: mjx, mujoco")
     from bugjax.rollout import mjx as R
 
-    arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls)), robot=robot)
+    arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls) + len(arena.obstacles)), robot=robot)
     run = R.make_rollout(arenas, ticks, trajectories=True, registry=registry)
     res = run([0], [alg], noise, [episode_seed], side=None if side is None else [side], cparams=cparams)
     n = int(res.metrics.ticks[0])

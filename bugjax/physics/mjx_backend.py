@@ -38,6 +38,14 @@ more than ``active_walls`` walls; ``build`` picks the fewest such count for the 
 or checks a given one per arena (``walls.check_capacity``). Each extra candidate costs 6-10 us per
 episode-tick on CPU (``bugjax bench parts --levers``).
 
+Obstacles. Turned boxes (``Arena.obstacles``) share the box slots with the walls, after them,
+with a per-slot ``wall_yaw`` written into the geom's quaternion; round pillars (``Arena.pillars``)
+get cylinder slots of their own (``pillar_pos``/``pillar_size``, ``pillar_slots`` of them, the
+nearest ``active_pillars`` stepped, chosen as the walls are). A batch without turned boxes
+(``rotated`` False) or without pillars (no pillar slots) compiles exactly the program it did
+before obstacles existed. MJX's collision table has sphere-box (``sphere_convex``) and
+sphere-cylinder (``sphere_cylinder``) for the robot's sphere collider, so both collide natively.
+
 Sensing. ``rays="cast"`` (default) reads the 22 rangefinders with the 2-D ray cast of
 ``bugjax.physics.rays`` over all wall slots; ``rays="mjx"`` reads MJX's own rangefinder sensors
 on a model holding all wall slots (kinematics + ``mjx.sensor_pos``). Both match MuJoCo C's
@@ -83,7 +91,9 @@ class ArenaModel:
 
     Per arena: ``wall_pos``, ``wall_size`` (S, 3) box slots; ``start`` (3,) start pose
     (x, y, heading). Shared: ``physics`` the MJX robot model with ``active`` wall slots, ``sensor``
-    the MJX model with all S slots (``rays="mjx"`` only, else None), ``ray_pos``/``ray_dir``
+    the MJX model with all S slots (``rays="mjx"`` only, else None); ``wall_yaw`` (S,) slot yaws
+    (read only when ``rotated``); ``pillar_pos``, ``pillar_size`` (P, 3) cylinder slots (P may
+    be 0); ``ray_pos``/``ray_dir``
     (22, 3) rangefinder sites in the robot frame, ``ray_inset`` (22,) their depth inside the body. Static: ``rays``, ``substeps``, ``active_ids``
     and ``slot_ids`` (geom ids of the wall slots in ``physics`` / ``sensor``), ``qpos_ids`` (x, y,
     yaw), ``actuator_ids`` (forward, lateral, yaw; or left, right wheel), ``sensor_ids`` (22
@@ -109,6 +119,11 @@ class ArenaModel:
     robot: str = dataclasses.field(default="planar", metadata=dict(static=True))
     wheel_ids: tuple = dataclasses.field(default=(), metadata=dict(static=True))
     floor_id: int = dataclasses.field(default=-1, metadata=dict(static=True))
+    wall_yaw: jax.Array | None = None
+    pillar_pos: jax.Array | None = None
+    pillar_size: jax.Array | None = None
+    rotated: bool = dataclasses.field(default=False, metadata=dict(static=True))
+    pillar_ids: tuple = dataclasses.field(default=(), metadata=dict(static=True))
 
     @property
     def num_arenas(self) -> int:
@@ -121,13 +136,13 @@ class ArenaModel:
 
 jax.tree_util.register_dataclass(ArenaModel)
 
-_PER_ARENA = ("wall_pos", "wall_size", "start")
+_PER_ARENA = ("wall_pos", "wall_size", "start", "wall_yaw", "pillar_pos", "pillar_size")
 
 
 def build(
     arenas: Sequence,
     *,
-    wall_slots: int = robot_model.WALL_SLOTS,
+    wall_slots: int | None = None,
     active_walls: int | None = None,
     rays: str = "cast",
     robot_xml: str | None = None,
@@ -136,13 +151,24 @@ def build(
     """Batched :class:`ArenaModel` of ``arenas`` (objects with ``walls`` (N, 4), ``wall_height``,
     ``start`` (2,), ``heading``, e.g. ``envgen.arena.Arena``); host-side numpy work, no compile.
 
-    ``active_walls=None`` steps the fewest nearest walls that is exact for every arena of the
-    batch (``walls.active_for``: 4 on all fig11 arenas); a number fixes it (checked per arena).
+    ``wall_slots=None`` gives ``WALL_SLOTS`` (128) box slots, or as many as the arena with the
+    most walls and turned boxes needs. ``active_walls=None`` steps the fewest nearest walls that
+    is exact for every arena of the batch (``walls.active_for``: 4 on all fig11 arenas); a number
+    fixes it (checked per arena). Arenas may carry ``obstacles`` and ``pillars`` (module doc).
     ``robot`` names a ``bugjax.robot.ROBOTS`` model; ``robot_xml`` (MJCF text) overrides it."""
     rays = lookup(RAY_METHODS, rays, "ray method")
     arenas = list(arenas)
     if not arenas:
         raise BugjaxError("no arenas given; pass at least one arena")
+    box_rows = [wallslots.boxes(a) for a in arenas]
+    pillar_rows = [wallslots.pillars(a) for a in arenas]
+    if wall_slots is None:
+        wall_slots = max([robot_model.WALL_SLOTS] + [len(b) for b in box_rows])
+    pillar_slots = max(len(p) for p in pillar_rows)
+    rotated = any(bool(np.any(b[:, 4] != 0)) for b in box_rows)
+    if rays == "mjx" and (rotated or pillar_slots):
+        raise BugjaxError('rays="mjx" reads axis-aligned wall slots only; use rays="cast" for arenas '
+                          "with turned boxes or pillars")
     picked = active_walls is None  # then exact for every arena by construction: no per-arena check
     if picked:
         active_walls = min(wallslots.active_for(arenas, wall_slots), wall_slots)
@@ -152,18 +178,23 @@ def build(
 
     robot = lookup(ROBOTS, robot, "robot")
     xml = robot_model.robot_xml(robot) if robot_xml is None else robot_xml
-    physics_mj = robot_model.with_wall_slots(xml, active_walls)
+    active_pillars = wallslots.pillars_for(arenas, pillar_slots)
+    physics_mj = robot_model.with_wall_slots(xml, active_walls, active_pillars)
     lay = robot_model.layout(physics_mj)
     # Substeps never read sensors (sense() casts its own rays): skipping them saves ~30 %.
     physics_mj.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-    pos, size, start = [], [], []
+    pos, size, start, yaw, ppos, psize = [], [], [], [], [], []
     for i, arena in enumerate(arenas):
         name = f"arena {i} (seed {getattr(arena, 'seed', None)})"
         if not picked:
-            wallslots.check_capacity(arena.walls, active_walls, name)
-        p, s = wallslots.pack(arena.walls, float(arena.wall_height), wall_slots, name)
+            wallslots.check_capacity(wallslots.bounds(arena), active_walls, name)
+        p, s = wallslots.pack(box_rows[i], float(arena.wall_height), wall_slots, name)
         pos.append(p)
         size.append(s)
+        yaw.append(wallslots.pack_yaw(box_rows[i], wall_slots))
+        p, s = wallslots.pack_pillars(pillar_rows[i], float(arena.wall_height), pillar_slots, name)
+        ppos.append(p)
+        psize.append(s)
         start.append([arena.start[0], arena.start[1], float(arena.heading)])
     sensor, slot_ids = None, ()
     if rays == "mjx":
@@ -189,6 +220,11 @@ def build(
         robot=lay.kind,
         wheel_ids=tuple(int(i) for i in lay.wheel_qpos),
         floor_id=lay.floor,
+        wall_yaw=jnp.asarray(np.stack(yaw)),
+        pillar_pos=jnp.asarray(np.stack(ppos).reshape(len(arenas), pillar_slots, 3)),
+        pillar_size=jnp.asarray(np.stack(psize).reshape(len(arenas), pillar_slots, 3)),
+        rotated=rotated,
+        pillar_ids=tuple(int(i) for i in lay.pillar_slots),
     )
 
 
@@ -220,28 +256,71 @@ def pose(data: mjx.Data, model: ArenaModel | None = None) -> jax.Array:
 
 def _wall_distance(model: ArenaModel, xy) -> jax.Array:
     """(S,) distance from ``xy`` to each wall box in the plane; parked slots read inf."""
-    gap = jnp.maximum(jnp.abs(xy - model.wall_pos[:, :2]) - model.wall_size[:, :2], 0.0)
+    d = xy - model.wall_pos[:, :2]
+    if model.rotated:  # into each box's frame
+        c, s = jnp.cos(model.wall_yaw), jnp.sin(model.wall_yaw)
+        d = jnp.stack([c * d[:, 0] + s * d[:, 1], c * d[:, 1] - s * d[:, 0]], axis=-1)
+    gap = jnp.maximum(jnp.abs(d) - model.wall_size[:, :2], 0.0)
     live = model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
     return jnp.where(live, jnp.linalg.norm(gap, axis=-1), jnp.inf)
 
 
-def _with_walls(m: mjx.Model, ids: tuple, pos, size) -> mjx.Model:
-    """``m`` with the boxes ``pos``/``size`` (n, 3) written into geom slots ``ids`` (n,)."""
+def _pillar_distance(model: ArenaModel, xy) -> jax.Array:
+    """(P,) distance from ``xy`` to each pillar's circle; parked slots read inf."""
+    d = jnp.linalg.norm(xy - model.pillar_pos[:, :2], axis=-1) - model.pillar_size[:, 0]
+    live = model.pillar_pos[:, 2] + model.pillar_size[:, 1] > 0
+    return jnp.where(live, jnp.maximum(d, 0.0), jnp.inf)
+
+
+def clearance(model: ArenaModel, xy) -> jax.Array:
+    """Distance from ``xy`` to the nearest wall, turned box or pillar (m; inf without any)."""
+    near = jnp.min(_wall_distance(model, xy), initial=jnp.inf)
+    if model.pillar_ids:
+        near = jnp.minimum(near, jnp.min(_pillar_distance(model, xy), initial=jnp.inf))
+    return near
+
+
+def _with_walls(m: mjx.Model, ids: tuple, pos, size, yaw=None) -> mjx.Model:
+    """``m`` with the boxes ``pos``/``size`` (n, 3) (turned by ``yaw`` (n,) about z when given)
+    written into geom slots ``ids`` (n,)."""
     ids = np.array(ids)
     aabb = jnp.concatenate([jnp.zeros_like(size), size], axis=-1)
-    return m.replace(
+    m = m.replace(
         geom_pos=m.geom_pos.at[ids].set(pos),
         geom_size=m.geom_size.at[ids].set(size),
         geom_rbound=m.geom_rbound.at[ids].set(jnp.linalg.norm(size, axis=-1)),
         geom_aabb=m.geom_aabb.at[ids].set(aabb),
     )
+    if yaw is not None:
+        zero = jnp.zeros_like(yaw)
+        quat = jnp.stack([jnp.cos(yaw / 2), zero, zero, jnp.sin(yaw / 2)], axis=-1).astype(m.geom_quat.dtype)
+        m = m.replace(geom_quat=m.geom_quat.at[ids].set(quat))
+    return m
+
+
+def _with_pillars(m: mjx.Model, ids: tuple, pos, size) -> mjx.Model:
+    """``m`` with the cylinders ``pos``/``size`` (n, 3), size (r, h/2, 0), in geom slots ``ids``."""
+    ids = np.array(ids)
+    r, h = size[:, 0], size[:, 1]
+    aabb = jnp.concatenate([jnp.zeros_like(size), jnp.stack([r, r, h], axis=-1)], axis=-1)
+    return m.replace(
+        geom_pos=m.geom_pos.at[ids].set(pos),
+        geom_size=m.geom_size.at[ids].set(size),
+        geom_rbound=m.geom_rbound.at[ids].set(jnp.sqrt(r * r + h * h)),
+        geom_aabb=m.geom_aabb.at[ids].set(aabb),
+    )
 
 
 def local_physics(model: ArenaModel, data: mjx.Data) -> mjx.Model:
-    """The MJX robot model holding the arena's walls nearest to the robot's current position."""
+    """The MJX robot model holding the arena's walls (and pillars) nearest to the robot."""
     xy = data.qpos[jnp.array(model.qpos_ids[:2])]
     _, nearest = jax.lax.top_k(-_wall_distance(model, xy), len(model.active_ids))
-    return _with_walls(model.physics, model.active_ids, model.wall_pos[nearest], model.wall_size[nearest])
+    yaw = model.wall_yaw[nearest] if model.rotated else None
+    m = _with_walls(model.physics, model.active_ids, model.wall_pos[nearest], model.wall_size[nearest], yaw)
+    if model.pillar_ids:
+        _, near = jax.lax.top_k(-_pillar_distance(model, xy), len(model.pillar_ids))
+        m = _with_pillars(m, model.pillar_ids, model.pillar_pos[near], model.pillar_size[near])
+    return m
 
 
 def tick(model: ArenaModel, data: mjx.Data, command, friction=None) -> mjx.Data:
@@ -274,7 +353,11 @@ def wheels(model: ArenaModel, data: mjx.Data) -> jax.Array:
 def _sense_cast(model: ArenaModel, data: mjx.Data) -> jax.Array:
     x, y, yaw = data.qpos[jnp.array(model.qpos_ids)]
     origin, direction = raycast.rays_world(x, y, yaw, model.ray_pos, model.ray_dir)
-    return raycast.cast(origin, direction, model.wall_pos, model.wall_size)
+    raw = raycast.cast(origin, direction, model.wall_pos, model.wall_size,
+                       model.wall_yaw if model.rotated else None)
+    if model.pillar_ids:
+        raw = jnp.minimum(raw, raycast.cast_circles(origin, direction, model.pillar_pos, model.pillar_size))
+    return raw
 
 
 def _sense_mjx(model: ArenaModel, data: mjx.Data) -> jax.Array:

@@ -54,8 +54,10 @@ def floor_contacts(model: mujoco.MjModel) -> int:
                     | (model.geom_contype[g] & model.geom_conaffinity[p])) for p in planes for g in movers)
 
 
-def with_wall_slots(xml: str, slots: int) -> mujoco.MjModel:
-    """Compile ``xml`` (a robot or arena MJCF) plus ``slots`` parked wall boxes named ``slot_<i>``.
+def with_wall_slots(xml: str, slots: int, pillars: int = 0) -> mujoco.MjModel:
+    """Compile ``xml`` (a robot or arena MJCF) plus ``slots`` parked wall boxes named ``slot_<i>``
+    and ``pillars`` parked wall cylinders named ``pslot_<i>`` (round pillars; MJX collides the
+    sphere collider with both: sphere-box and sphere-cylinder are in its collision table).
 
     The MJX custom numerics ``max_geom_pairs`` / ``max_contact_points`` are set to the slot count
     (plus the floor contacts for the wheeled robot), so MJX collides the collider with every slot
@@ -75,8 +77,15 @@ def with_wall_slots(xml: str, slots: int) -> mujoco.MjModel:
         geom.type = mujoco.mjtGeom.mjGEOM_BOX
         geom.size = [0.05, 0.05, 0.05]
         geom.pos = [0.0, 0.0, PARK_Z - i]
+    for i in range(pillars):
+        geom = spec.worldbody.add_geom(wall)
+        geom.name = f"pslot_{i}"
+        geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+        geom.size = [0.05, 0.05, 0.0]
+        geom.pos = [0.0, 0.0, PARK_Z - slots - i]
     extra = floor_contacts(spec.compile())
-    for name, count in (("max_geom_pairs", slots), ("max_contact_points", slots + extra)):
+    total = slots + pillars
+    for name, count in (("max_geom_pairs", total), ("max_contact_points", total + extra)):
         numeric = spec.numeric(name)
         if numeric is None:
             numeric = spec.add_numeric()
@@ -107,7 +116,8 @@ class Layout:
     ``FLOOR`` plane (-1 for planar); ``sensors``: (22,) sensordata addresses in ray order; ``ray_pos`` and
     ``ray_dir``: (22, 3) site positions and z-axes in the robot frame; ``ray_inset``: (22,) how far
     inside the body perimeter each ray starts (footbot.xml: 0.02 m); ``slots``: geom ids of the
-    ``slot_<i>`` wall slots (empty for an arena MJCF); ``body``: robot body id.
+    ``slot_<i>`` wall slots (empty for an arena MJCF); ``pillar_slots``: of the ``pslot_<i>``
+    cylinder slots; ``body``: robot body id.
     """
 
     body: int
@@ -121,6 +131,7 @@ class Layout:
     kind: str = "planar"
     wheel_qpos: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, int))
     floor: int = -1
+    pillar_slots: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, int))
 
 
 def layout(model: mujoco.MjModel) -> Layout:
@@ -155,6 +166,7 @@ def layout(model: mujoco.MjModel) -> Layout:
     if np.any(inset < 0) or np.any(np.abs(np.angle(np.exp(1j * (np.arctan2(ray_dir[:, 1], ray_dir[:, 0]) - bearing)))) > 1e-9):
         raise BugjaxError("rangefinder sites must lie inside the body on their ray's bearing; use models/footbot.xml")
     slots = [i for i in range(model.ngeom) if (model.geom(i).name or "").startswith("slot_")]
+    pillar_slots = [i for i in range(model.ngeom) if (model.geom(i).name or "").startswith("pslot_")]
     return Layout(
         body=body,
         qpos=np.array([model.jnt_qposadr[j] for j in joints]),
@@ -167,6 +179,7 @@ def layout(model: mujoco.MjModel) -> Layout:
         kind="wheeled" if wheeled else "planar",
         wheel_qpos=np.array(wheel_qpos, dtype=int),
         floor=int(floor),
+        pillar_slots=np.array(pillar_slots, dtype=int),
     )
 
 

@@ -9,6 +9,10 @@ rays x walls x 2 axes of multiply-adds, no model, no kinematics. ``bugjax.physic
 MJX's sensor selectable (``rays="mjx"``), and the tests check both against MuJoCo C's
 rangefinder to 1e-4 m; ``bugjax bench physics`` measures both.
 
+Boxes may be turned about z (``yaw``: the arena's free-standing obstacles at any yaw): the ray is
+then turned into each box's frame before the same slab test. Round pillars (cylinders standing on
+the floor) are a 2-D ray-circle test, :func:`cast_circles`.
+
 Semantics follow MuJoCo's box ray test: the distance is to the first face crossed at t >= 0, so a
 ray starting inside a box reads the distance to the face it leaves through (footbot.xml starts the
 rays 2 cm inside the body so that a robot pressed into a wall never puts an origin inside it). Boxes whose z-extent misses the ray height (parked slots) are never hit.
@@ -28,15 +32,20 @@ def _slab(p, inv, half):
     return jnp.minimum(t1, t2), jnp.maximum(t1, t2)
 
 
-def cast(origin, direction, pos, size):
+def cast(origin, direction, pos, size, yaw=None):
     """Distance along each ray to the nearest box, ``inf`` where none is hit.
 
     origin, direction: (R, 3) world ray origins and unit directions (direction z is ignored: rays
-    are horizontal). pos, size: (S, 3) box centres and half sizes. Returns (R,).
+    are horizontal). pos, size: (S, 3) box centres and half sizes. yaw: (S,) box turns about z
+    (rad), or None for axis-aligned boxes (the walls' fast path). Returns (R,).
     """
     d = direction[:, None, :2]
-    inv = jnp.where(jnp.abs(d) > 1e-12, 1.0 / jnp.where(d == 0, 1.0, d), jnp.where(d >= 0, _BIG, -_BIG))
     p = origin[:, None, :2] - pos[None, :, :2]  # (R, S, 2) ray origin in box coordinates
+    if yaw is not None:  # into each box's own frame: turn by -yaw
+        c, s = jnp.cos(yaw)[None, :], jnp.sin(yaw)[None, :]
+        d = jnp.stack([c * d[..., 0] + s * d[..., 1], c * d[..., 1] - s * d[..., 0]], axis=-1)
+        p = jnp.stack([c * p[..., 0] + s * p[..., 1], c * p[..., 1] - s * p[..., 0]], axis=-1)
+    inv = jnp.where(jnp.abs(d) > 1e-12, 1.0 / jnp.where(d == 0, 1.0, d), jnp.where(d >= 0, _BIG, -_BIG))
     lo, hi = _slab(p, inv, size[None, :, :2])
     t_near = jnp.max(lo, axis=-1)
     t_far = jnp.min(hi, axis=-1)
@@ -44,6 +53,26 @@ def cast(origin, direction, pos, size):
     hit = level & (t_near <= t_far) & (t_far >= 0)
     t = jnp.where(t_near >= 0, t_near, t_far)
     return jnp.min(jnp.where(hit, t, jnp.inf), axis=-1)
+
+
+def cast_circles(origin, direction, pos, size):
+    """Distance along each ray to the nearest upright cylinder, ``inf`` where none is hit.
+
+    pos: (P, 3) cylinder centres; size: (P, 3) with the radius in column 0 and the half height in
+    column 1 (MuJoCo's cylinder size), the rest unused. As MuJoCo's ray test, a ray starting
+    inside a cylinder reads the distance to where it leaves it. Returns (R,).
+    """
+    d = direction[:, None, :2]
+    p = origin[:, None, :2] - pos[None, :, :2]  # (R, P, 2)
+    b = jnp.sum(p * d, axis=-1)
+    c = jnp.sum(p * p, axis=-1) - size[None, :, 0] ** 2
+    disc = b * b - c
+    root = jnp.sqrt(jnp.maximum(disc, 0.0))
+    t_near, t_far = -b - root, -b + root
+    level = jnp.abs(origin[:, None, 2] - pos[None, :, 2]) <= size[None, :, 1]
+    hit = level & (disc >= 0) & (t_far >= 0)
+    t = jnp.where(t_near >= 0, t_near, t_far)
+    return jnp.min(jnp.where(hit, t, jnp.inf), axis=-1, initial=jnp.inf)
 
 
 def rays_world(x, y, yaw, ray_pos, ray_dir):

@@ -9,6 +9,13 @@ every control tick (see ``bugjax.physics.mjx``). That is exact as long as no poi
 lies within :data:`REACH` of more than ``active`` walls: :func:`crowding` bounds that number and
 :func:`check_capacity` refuses arenas that exceed it, and :func:`active_for` picks the count
 for a batch when none is given.
+
+Free-standing obstacles (``Arena.obstacles``, boxes turned by a yaw, and ``Arena.pillars``, round
+pillars) ride along: :func:`boxes` lists the walls then the turned boxes as ``(cx, cy, hx, hy,
+yaw)`` rows for the box slots, :func:`pack_pillars` fills cylinder slots. The capacity bounds run
+on axis-aligned bounding boxes (:func:`bounds`), which contain the shapes, so a gap between two
+bounds is never more than the gap between the shapes and the counts stay upper bounds: the proof
+that no contact is dropped holds for them too (pillars count apart, in their own slots).
 """
 
 from __future__ import annotations
@@ -24,9 +31,67 @@ from bugjax.physics.model import PARK_Z
 REACH = robot.BODY_RADIUS + robot.MAX_WHEEL_SPEED * robot.WHEEL_RADIUS * robot.CONTROL_DT + 0.02
 
 
+def boxes(arena) -> np.ndarray:
+    """(N + M, 5) rows ``(cx, cy, hx, hy, yaw)``: the arena's walls (yaw 0), then its turned boxes."""
+    walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
+    turned = np.asarray(getattr(arena, "obstacles", np.zeros((0, 5))), np.float64).reshape(-1, 5)
+    return np.concatenate([np.column_stack([walls, np.zeros(len(walls))]), turned])
+
+
+def pillars(arena) -> np.ndarray:
+    """(P, 3) rows ``(cx, cy, r)`` of the arena's round pillars (none for the study's arenas)."""
+    return np.asarray(getattr(arena, "pillars", np.zeros((0, 3))), np.float64).reshape(-1, 3)
+
+
+def bounds(arena) -> np.ndarray:
+    """(N + M, 4) axis-aligned bounding boxes of the arena's box slots (walls and turned boxes)."""
+    rows = boxes(arena)
+    c, s = np.abs(np.cos(rows[:, 4])), np.abs(np.sin(rows[:, 4]))
+    return np.column_stack([rows[:, 0], rows[:, 1], c * rows[:, 2] + s * rows[:, 3],
+                            s * rows[:, 2] + c * rows[:, 3]])
+
+
+def pillar_bounds(arena) -> np.ndarray:
+    """(P, 4) bounding squares of the arena's pillars."""
+    p = pillars(arena)
+    return np.column_stack([p[:, 0], p[:, 1], p[:, 2], p[:, 2]])
+
+
+def pack_yaw(walls, slots: int) -> np.ndarray:
+    """(slots,) yaw of each box slot: column 4 of (N, 5) rows, 0 for (N, 4) rows and unused slots."""
+    walls = np.asarray(walls, dtype=np.float64)
+    yaw = np.zeros(slots)
+    if walls.size and walls.shape[-1] == 5:
+        yaw[:len(walls)] = walls[:, 4]
+    return yaw
+
+
+def pack_pillars(rows, wall_height: float, slots: int, name: str = "arena") -> tuple[np.ndarray, np.ndarray]:
+    """(pos, size), each (slots, 3), of cylinder slots for pillars (P, 3); size = (r, h/2, 0) as
+    MuJoCo's cylinder; unused slots parked below the floor."""
+    rows = np.asarray(rows, dtype=np.float64).reshape(-1, 3)
+    if len(rows) > slots:
+        raise BugjaxError(f"{name} has {len(rows)} pillars but the model has {slots} pillar slots; "
+                          f"raise pillar_slots to at least {len(rows)}")
+    if not np.all(np.isfinite(rows)) or np.any(rows[:, 2] <= 0):
+        raise BugjaxError(f"{name} has a pillar with a non-finite centre or a non-positive radius")
+    pos = np.zeros((slots, 3))
+    size = np.full((slots, 3), 0.05)
+    size[:, 2] = 0.0
+    pos[:, 2] = PARK_Z - np.arange(slots)
+    n = len(rows)
+    pos[:n, :2] = rows[:, :2]
+    pos[:n, 2] = wall_height / 2
+    size[:n, 0] = rows[:, 2]
+    size[:n, 1] = wall_height / 2
+    return pos, size
+
+
 def pack(walls, wall_height: float, slots: int, name: str = "arena") -> tuple[np.ndarray, np.ndarray]:
-    """(pos, size), each (slots, 3) float64, for ``walls`` (N, 4); unused slots parked."""
-    walls = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+    """(pos, size), each (slots, 3) float64, for ``walls`` (N, 4), or (N, 5) rows with a yaw
+    (:func:`pack_yaw` holds it); unused slots parked."""
+    walls = np.asarray(walls, dtype=np.float64)
+    walls = walls.reshape(-1, walls.shape[-1] if walls.size else 4)[:, :4]
     if len(walls) > slots:
         raise BugjaxError(
             f"{name} has {len(walls)} walls but the model has {slots} wall slots; "
@@ -107,8 +172,16 @@ def needed(walls, reach: float = REACH) -> int:
 
 def active_for(arenas, slots: int) -> int:
     """Nearest walls to step for every arena of ``arenas``: at least :data:`MIN_ACTIVE` (capped by
-    ``slots``), and as many as the most crowded point of any of them can touch at once."""
-    return max([min(MIN_ACTIVE, slots)] + [needed(a.walls) for a in arenas])
+    ``slots``), and as many as the most crowded point of any of them can touch at once (counted
+    on the bounding boxes of walls and turned boxes)."""
+    return max([min(MIN_ACTIVE, slots)] + [needed(bounds(a)) for a in arenas])
+
+
+def pillars_for(arenas, slots: int) -> int:
+    """Nearest pillars to step (0 when no arena has one), as :func:`active_for` for the pillars."""
+    if slots == 0:
+        return 0
+    return max([min(MIN_ACTIVE, slots)] + [needed(pillar_bounds(a)) for a in arenas])
 
 
 def check_capacity(walls, active: int, name: str = "arena") -> None:

@@ -18,7 +18,7 @@ import pandas as pd
 
 from bugjax import __version__
 from bugjax.errors import BugjaxError
-from bugjax.report import analysis, figures, findings, markdown, stats, wheel
+from bugjax.report import analysis, figures, findings, markdown, stats, wheel, world
 from bugjax.sweep import storage
 
 
@@ -72,7 +72,7 @@ def load(folders: list[Path], allow_mixed_versions: bool = False) -> tuple[pd.Da
                 continue
             seen.add(root.resolve())
             manifest = storage.read_manifest(root)
-            df = storage.read_episodes(root)
+            df = world.label(storage.read_episodes(root), manifest)
             frames.append(df)
             summaries.append(_sweep_summary(root, manifest, df))
     if not allow_mixed_versions:
@@ -95,8 +95,11 @@ def build_report(
     if out.exists() and any(out.rglob("manifest.json")):
         raise BugjaxError(f"{out} holds sweep results, which --force would delete; choose another --out")
     df, summaries = load(folders, allow_mixed_versions)
-    results = analysis.analyse(df[df["robot"] == "planar"], n_resamples=n_resamples, seed=seed)
-    if not results and not wheel.has_study(df):
+    # The paper's studies read the study's world: 14 m arenas without obstacles.
+    plain = df[(df["robot"] == "planar") & (df["arena_size"] == world.DEFAULT_SIZE) & ~df["furnished"]]
+    results = analysis.analyse(plain, n_resamples=n_resamples, seed=seed)
+    sized, furnished = world.has_size_study(df), world.has_obstacle_study(df)
+    if not results and not wheel.has_study(df) and not sized and not furnished:
         raise BugjaxError("the sweeps vary no noise axis with the others at zero, so there is no study to report")
     verdicts = findings.evaluate(analysis.best_by_study(results))
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -109,6 +112,11 @@ def build_report(
         if wheel.has_study(df):
             paths = wheel.figure(df, tmp / "figures")
             sections.append(wheel.section(df, [f"figures/{p.name}" for p in paths]))
+        if sized:
+            paths = world.size_figure(df, tmp / "figures")
+            sections.append(world.size_section(df, [f"figures/{p.name}" for p in paths]))
+        if furnished:
+            sections.append(world.obstacle_section(df))
         (tmp / "report.md").write_text(markdown.document(__version__, summaries, verdicts, sections))
         (tmp / "findings.json").write_text(json.dumps(_ours(verdicts), indent=2) + "\n")
         if out.exists():

@@ -28,6 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from bugjax import metrics as M
+from bugjax import robot
 from bugjax import noise as N
 from bugjax.control import BUILTIN, ControlParams, Registry
 from bugjax.control.algorithms import check_side
@@ -81,6 +82,8 @@ def prepare(arenas: Sequence, limit=None, **build_kwargs) -> Arenas:
 
 
 def _gap(model: P.ArenaModel, xy):
+    if model.rotated or model.pillar_ids:  # turned boxes or pillars: the physics' own distances
+        return P.clearance(model, xy) - robot.BODY_RADIUS
     live = model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
     return M.clearance(model.wall_pos[:, :2], model.wall_size[:, :2], live, xy)
 

@@ -36,11 +36,17 @@ class EpisodeResult:
     episode: P.Episode
 
 
-def _gap(walls: np.ndarray, xy) -> float:
-    if len(walls) == 0:
-        return float("inf")
-    gap = np.maximum(np.abs(np.asarray(xy) - walls[:, :2]) - walls[:, 2:], 0.0)
-    return float(np.min(np.hypot(gap[:, 0], gap[:, 1])) - robot.BODY_RADIUS)
+def _gap(walls: np.ndarray, xy, arena=None) -> float:
+    """Collider clearance from the walls (and the arena's turned boxes and pillars, if any)."""
+    near = float("inf")
+    if len(walls):
+        gap = np.maximum(np.abs(np.asarray(xy) - walls[:, :2]) - walls[:, 2:], 0.0)
+        near = float(np.min(np.hypot(gap[:, 0], gap[:, 1])))
+    if arena is not None and (len(getattr(arena, "obstacles", ())) or len(getattr(arena, "pillars", ()))):
+        from envgen.obstacles import clearance
+
+        near = min(near, clearance(arena.obstacles, arena.pillars, np.asarray(xy, np.float64)))
+    return near - robot.BODY_RADIUS
 
 
 def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_seed: int = 0,
@@ -63,7 +69,7 @@ def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_se
     records = []
     for _ in range(int(ticks)):
         pose, ranges = episode.observe()
-        es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2]), episode.wheels(),
+        es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2], arena), episode.wheels(),
                                        registry=registry)
         record = jax.tree.map(np.asarray, record)
         records.append(record)

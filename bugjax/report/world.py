@@ -1,0 +1,152 @@
+"""Report sections for the studies beyond the study's world: arena size and obstacles in rooms.
+
+Rows get two columns from their sweep's manifest (``label``): ``arena_size``, the side of the
+episode's arena (m; ``[arenas] sizes``, else the spec's size), and ``furnished``, whether its
+generator placed free-standing obstacles (``spec`` boxes or pillars > 0). Only the odometry axis
+may vary (every other noise axis at zero, the planar robot).
+
+- Arena size (``experiments/arena_size.toml``): success per (algorithm, size, sigma), and per
+  algorithm a logistic regression ``success ~ sigma * size`` (statsmodels); a negative
+  ``sigma:size`` interaction with p < 0.05 says drift hurts more in larger arenas.
+- Obstacles (``experiments/obstacles.toml``): success per (algorithm, sigma) in furnished arenas
+  beside the same seeds without obstacles (``fig11_odometry``) where those rows are present.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from bugjax.report import paper
+from bugjax.report.figures import COLORS
+from bugjax.report.markdown import table
+
+QUIET = ("p_fp", "p_fn", "distance_sigma")
+DEFAULT_SIZE = 14.0
+
+
+def label(df: pd.DataFrame, manifest: dict) -> pd.DataFrame:
+    """``df`` (one sweep's rows) with ``arena_size`` and ``furnished`` from its ``manifest``."""
+    config = manifest.get("config", {})
+    spec = config.get("spec", {})
+    base = float(spec.get("size", DEFAULT_SIZE))
+    sizes = np.array([float(a.get("size") or base) for a in config.get("arenas", [])] or [base])
+    out = df.copy()
+    index = out["arena_index"].to_numpy()
+    out["arena_size"] = sizes[np.clip(index, 0, len(sizes) - 1)]
+    out["furnished"] = bool(spec.get("boxes", 0) or spec.get("pillars", 0))
+    return out
+
+
+def _rows(df: pd.DataFrame) -> pd.DataFrame:
+    if "arena_size" not in df:
+        return df.iloc[:0]
+    keep = (df["robot"] == "planar") & (df["odometry_model"] == "heading") & (df[list(QUIET)] == 0).all(axis=1)
+    return df[keep]
+
+
+def has_size_study(df: pd.DataFrame) -> bool:
+    return _rows(df)["arena_size"].nunique() > 1
+
+
+def has_obstacle_study(df: pd.DataFrame) -> bool:
+    rows = _rows(df)
+    return len(rows) > 0 and bool(rows["furnished"].any())
+
+
+def size_success(df: pd.DataFrame) -> pd.DataFrame:
+    """Success rate, index (algorithm, arena_size), columns odometry sigma."""
+    rows = _rows(df)
+    return rows.groupby(["algorithm", "arena_size", "odometry_sigma"])["success"].mean().unstack()
+
+
+def size_interaction(df: pd.DataFrame) -> pd.DataFrame:
+    """Per algorithm: logistic ``success ~ sigma * size`` coefficients of sigma, size and their
+    interaction, the interaction's p-value (NaN where the fit fails, e.g. all successes)."""
+    import statsmodels.formula.api as smf
+
+    rows = _rows(df).assign(success=lambda d: d["success"].astype(float))
+    out = []
+    for alg, g in rows.groupby("algorithm", sort=False):
+        fit = {"sigma": np.nan, "size": np.nan, "sigma:size": np.nan, "p": np.nan}
+        if g["success"].nunique() > 1:
+            try:
+                res = smf.logit("success ~ odometry_sigma * arena_size", g).fit(disp=0)
+                fit = {"sigma": res.params["odometry_sigma"], "size": res.params["arena_size"],
+                       "sigma:size": res.params["odometry_sigma:arena_size"],
+                       "p": res.pvalues["odometry_sigma:arena_size"]}
+            except Exception:  # perfect separation or a singular design: no estimate
+                pass
+        out.append({"algorithm": alg, **fit})
+    return pd.DataFrame(out).set_index("algorithm")
+
+
+def size_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
+    """One panel per algorithm: success vs sigma, a line per arena size."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    table_ = size_success(df)
+    algorithms = list(dict.fromkeys(table_.index.get_level_values(0)))
+    fig, axes = plt.subplots(1, len(algorithms), figsize=(3 * len(algorithms), 3), sharey=True, squeeze=False)
+    sizes = sorted(table_.index.get_level_values(1).unique())
+    shades = plt.cm.viridis(np.linspace(0.1, 0.9, len(sizes)))
+    for ax, alg in zip(axes[0], algorithms):
+        for size, shade in zip(sizes, shades):
+            if (alg, size) in table_.index:
+                curve = table_.loc[(alg, size)].dropna()
+                ax.plot(curve.index, 100 * curve.to_numpy(), "o-", color=shade, label=f"{size:g} m")
+        ax.set_title(paper.NAMES.get(alg, alg), color=COLORS.get(alg, "black"))
+        ax.set_xlabel("odometry sigma (m/tick)")
+    axes[0][0].set_ylabel("success (%)")
+    axes[0][-1].legend(title="arena side", fontsize=8)
+    fig.tight_layout()
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [folder / "arena_size.png", folder / "arena_size.pdf"]
+    for p in paths:
+        fig.savefig(p, dpi=120)
+    plt.close(fig)
+    return paths
+
+
+def size_section(df: pd.DataFrame, figures: list[str]) -> str:
+    table_ = size_success(df)
+    sigmas = list(table_.columns)
+    rows = [[paper.NAMES.get(a, a), f"{z:g}"] + [f"{100 * table_.loc[(a, z), s]:.1f}" for s in sigmas]
+            for a, z in table_.index]
+    fits = size_interaction(df)
+    worse = [a for a, r in fits.iterrows() if r["sigma:size"] < 0 and r["p"] < 0.05]
+    fit_rows = [[paper.NAMES.get(a, a)] + [f"{r[k]:.3g}" for k in ("sigma", "size", "sigma:size", "p")]
+                for a, r in fits.iterrows()]
+    answer = (f"Drift hurts more in larger arenas (negative sigma x size interaction, p < 0.05) for: "
+              f"{', '.join(paper.NAMES.get(a, a) for a in worse)}." if worse else
+              "No algorithm shows a significant negative sigma x size interaction (p < 0.05).")
+    parts = ["## Arena size: does drift hurt more in larger arenas?", "",
+             "Success (%) per arena side (m) and odometry sigma (m per tick):", "",
+             table(["algorithm", "side"] + [f"sigma {s:g}" for s in sigmas], rows), "",
+             "Logistic regression per algorithm, `success ~ sigma * size` (coefficients per m/tick, "
+             "per m, and their interaction):", "",
+             table(["algorithm", "sigma", "size", "sigma:size", "p (sigma:size)"], fit_rows), "", answer, ""]
+    parts += [f"![arena size]({f})" for f in figures if f.endswith(".png")]
+    return "\n".join(parts) + "\n"
+
+
+def obstacle_section(df: pd.DataFrame) -> str:
+    rows = _rows(df)
+    rows = rows[rows["arena_size"] == DEFAULT_SIZE]
+    success = rows.groupby(["algorithm", "furnished", "odometry_sigma"])["success"].mean().unstack()
+    sigmas = list(success.columns)
+    out = []
+    for (alg, furnished), line in success.iterrows():
+        out.append([paper.NAMES.get(alg, alg), "with obstacles" if furnished else "walls only"]
+                   + [f"{100 * v:.1f}" if np.isfinite(v) else "n/a" for v in line])
+    n = rows[rows["furnished"]]["arena_index"].nunique()
+    parts = ["## Obstacles inside rooms", "",
+             f"Success (%) in {n} arenas with free-standing boxes at any yaw and round pillars in the rooms, "
+             "beside the same generator without obstacles where those rows are in the report:", "",
+             table(["algorithm", "arenas"] + [f"sigma {s:g}" for s in sigmas], out), ""]
+    return "\n".join(parts) + "\n"
