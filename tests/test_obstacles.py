@@ -53,7 +53,7 @@ def _poses(arena, n=40, seed=0):
 def test_turned_boxes_and_pillars_read_as_in_mujocos_rangefinder(furnished_room):
     episode = Episode.from_arena(furnished_room)
     poses = _poses(furnished_room)
-    with jax.experimental.enable_x64():
+    with jax.enable_x64(True):
         model = mb.select_arena(mb.build([furnished_room]), 0)
         assert model.rotated and len(model.pillar_ids) == 2
         sense = jax.jit(lambda q: mb.sense(model, mb.reset(model).replace(
@@ -108,7 +108,8 @@ def test_generated_obstacles_keep_start_and_target_clear_and_connected():
             walls = generate(dataclasses.replace(spec, boxes=0, pillars=0), seed).grid
             assert not (near & walls).any()
     # Without obstacles the generator draws nothing more: the study's arena is unchanged.
-    assert generate(ArenaSpec(), 3) == generate(dataclasses.replace(ArenaSpec(), obstacle_yaw="any"), 3)
+    plain, other = generate(ArenaSpec(), 3), generate(dataclasses.replace(ArenaSpec(), obstacle_yaw="any"), 3)
+    assert np.array_equal(plain.grid, other.grid) and np.array_equal(plain.walls, other.walls)
 
 
 def test_obstacle_arena_round_trips_through_json_mjcf_and_mesh(tmp_path):
