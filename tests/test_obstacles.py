@@ -174,3 +174,21 @@ def test_nearest_wall_capacity_covers_28_m_arenas(spec):
         assert walls <= len(model.active_ids) and pillars <= len(model.pillar_ids)
         W.check_capacity(W.bounds(arena), len(model.active_ids))
     assert model.wall_pos.shape[1] >= max(len(W.boxes(a)) for a in arenas)
+
+
+def test_episodes_freeze_at_their_arenas_time_limit(furnished_room):
+    from bugjax.control import ALGORITHMS
+    from bugjax.noise import make_noise
+    from bugjax.rollout import mjx as R
+
+    arenas = R.prepare([furnished_room, furnished_room], limit=[6, 25])
+    run = R.make_rollout(arenas, ticks=25, trajectories=True)
+    res = run([0, 1], [ALGORITHMS["wf"]] * 2, make_noise(), [0, 0])
+    assert np.asarray(res.metrics.ticks).tolist() == [6, 25]
+    done = np.asarray(res.records.done)
+    assert not done[0, :6].any() and done[0, 6:].all() and not done[1].any()
+    # Frozen where it stood: the limited episode's path is the other's first 6 ticks.
+    pose = np.asarray(res.records.pose)
+    steps = np.linalg.norm(np.diff(pose[1, :7, :2], axis=0), axis=1).sum()
+    assert float(res.metrics.path_length[0]) == pytest.approx(steps, abs=1e-5)
+    np.testing.assert_array_equal(np.asarray(res.final.prev_xy[0]), pose[0, 5, :2])
