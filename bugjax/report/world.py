@@ -14,6 +14,7 @@ may vary (every other noise axis at zero, the planar robot).
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -73,7 +74,9 @@ def size_interaction(df: pd.DataFrame) -> pd.DataFrame:
         fit = {"sigma": np.nan, "size": np.nan, "sigma:size": np.nan, "p": np.nan}
         if g["success"].nunique() > 1:
             try:
-                res = smf.logit("success ~ odometry_sigma * arena_size", g).fit(disp=0)
+                with warnings.catch_warnings():  # separation is reported as NaN-free but p ~ 1
+                    warnings.simplefilter("ignore")
+                    res = smf.logit("success ~ odometry_sigma * arena_size", g).fit(disp=0)
                 fit = {"sigma": res.params["odometry_sigma"], "size": res.params["arena_size"],
                        "sigma:size": res.params["odometry_sigma:arena_size"],
                        "p": res.pvalues["odometry_sigma:arena_size"]}
