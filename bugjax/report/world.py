@@ -63,27 +63,33 @@ def size_success(df: pd.DataFrame) -> pd.DataFrame:
     return rows.groupby(["algorithm", "arena_size", "odometry_sigma"])["success"].mean().unstack()
 
 
-def size_interaction(df: pd.DataFrame) -> pd.DataFrame:
-    """Per algorithm: logistic ``success ~ sigma * size`` coefficients of sigma, size and their
-    interaction, the interaction's p-value (NaN where the fit fails, e.g. all successes)."""
+def interaction(rows: pd.DataFrame, factor: str, name: str) -> pd.DataFrame:
+    """Per algorithm: logistic ``success ~ sigma * factor`` coefficients of sigma, the factor and
+    their interaction (columns ``sigma``, ``name``, ``sigma:name``) and the interaction's p-value
+    ``p`` (NaN where the fit fails: one outcome only, or a singular design)."""
     import statsmodels.formula.api as smf
 
-    rows = _rows(df).assign(success=lambda d: d["success"].astype(float))
+    rows = rows.assign(success=rows["success"].astype(float), factor=rows[factor].astype(float))
     out = []
     for alg, g in rows.groupby("algorithm", sort=False):
-        fit = {"sigma": np.nan, "size": np.nan, "sigma:size": np.nan, "p": np.nan}
-        if g["success"].nunique() > 1:
+        fit = {"sigma": np.nan, name: np.nan, f"sigma:{name}": np.nan, "p": np.nan}
+        if g["success"].nunique() > 1 and g["factor"].nunique() > 1 and g["odometry_sigma"].nunique() > 1:
             try:
-                with warnings.catch_warnings():  # separation is reported as NaN-free but p ~ 1
+                with warnings.catch_warnings():  # separated fits converge to p ~ 1, kept as they are
                     warnings.simplefilter("ignore")
-                    res = smf.logit("success ~ odometry_sigma * arena_size", g).fit(disp=0)
-                fit = {"sigma": res.params["odometry_sigma"], "size": res.params["arena_size"],
-                       "sigma:size": res.params["odometry_sigma:arena_size"],
-                       "p": res.pvalues["odometry_sigma:arena_size"]}
-            except Exception:  # perfect separation or a singular design: no estimate
+                    res = smf.logit("success ~ odometry_sigma * factor", g).fit(disp=0)
+                fit = {"sigma": res.params["odometry_sigma"], name: res.params["factor"],
+                       f"sigma:{name}": res.params["odometry_sigma:factor"],
+                       "p": res.pvalues["odometry_sigma:factor"]}
+            except (np.linalg.LinAlgError, ValueError):
                 pass
         out.append({"algorithm": alg, **fit})
     return pd.DataFrame(out).set_index("algorithm")
+
+
+def size_interaction(df: pd.DataFrame) -> pd.DataFrame:
+    """Per algorithm: logistic ``success ~ sigma * size`` (:func:`interaction`)."""
+    return interaction(_rows(df), "arena_size", "size")
 
 
 def size_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
@@ -152,4 +158,14 @@ def obstacle_section(df: pd.DataFrame) -> str:
              f"Success (%) in {n} arenas with free-standing boxes at any yaw and round pillars in the rooms, "
              "beside the same generator without obstacles where those rows are in the report:", "",
              table(["algorithm", "arenas"] + [f"sigma {s:g}" for s in sigmas], out), ""]
+    if rows["furnished"].nunique() > 1:
+        both = rows[rows["odometry_sigma"].isin(rows[rows["furnished"]]["odometry_sigma"].unique())]
+        fits = interaction(both, "furnished", "obstacles")
+        fit_rows = [[paper.NAMES.get(a, a)] + [f"{r[k]:.3g}" for k in ("sigma", "obstacles", "sigma:obstacles", "p")]
+                    for a, r in fits.iterrows()]
+        worse = [paper.NAMES.get(a, a) for a, r in fits.iterrows() if r["sigma:obstacles"] < 0 and r["p"] < 0.05]
+        parts += ["Logistic regression per algorithm, `success ~ sigma * obstacles` (obstacles 0/1):", "",
+                  table(["algorithm", "sigma", "obstacles", "sigma:obstacles", "p (sigma:obstacles)"], fit_rows), "",
+                  (f"Drift hurts more with obstacles (p < 0.05) for: {', '.join(worse)}." if worse else
+                   "No algorithm shows a significant negative sigma x obstacles interaction (p < 0.05)."), ""]
     return "\n".join(parts) + "\n"

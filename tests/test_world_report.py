@@ -1,0 +1,51 @@
+"""Report sections of the arena-size and obstacle studies: labels from the manifest, and the
+regression finds a drift x size interaction that is there and none where there is none."""
+
+import numpy as np
+import pandas as pd
+
+from bugjax.report import world
+
+
+def _rows(n=400, seed=0):
+    rng = np.random.default_rng(seed)
+    out = []
+    for alg in ("com1", "wf"):
+        for size in (10.0, 14.0, 20.0, 28.0):
+            for sigma in (0.0, 0.05, 0.1, 0.2):
+                # com1: drift costs more the larger the arena; wf: one rate everywhere.
+                logit = 3.0 - 1.5 * sigma * size if alg == "com1" else 0.5
+                success = rng.random(n) < 1 / (1 + np.exp(-logit))
+                out.append(pd.DataFrame({"algorithm": alg, "arena_size": size, "odometry_sigma": sigma,
+                                         "success": success}))
+    df = pd.concat(out, ignore_index=True)
+    return df.assign(robot="planar", odometry_model="heading", p_fp=0.0, p_fn=0.0, distance_sigma=0.0,
+                     furnished=False, arena_index=0)
+
+
+def test_size_regression_finds_the_interaction_only_where_it_is():
+    fits = world.size_interaction(_rows())
+    assert fits.loc["com1", "sigma:size"] < 0 and fits.loc["com1", "p"] < 1e-6
+    assert fits.loc["wf", "p"] > 0.01
+    text = world.size_section(_rows(), ["figures/arena_size.png"])
+    assert "for: Com1." in text and "figures/arena_size.png" in text
+
+
+def test_rows_are_labelled_with_their_arena_size_and_obstacles():
+    manifest = {"config": {"spec": {"boxes": 3}, "arenas": [{"seed": 0, "size": 10.0}, {"seed": 0}]}}
+    df = pd.DataFrame({"arena_index": [1, 0, 1]})
+    labelled = world.label(df, manifest)
+    assert labelled["arena_size"].tolist() == [14.0, 10.0, 14.0] and labelled["furnished"].all()
+    plain = world.label(df, {"config": {"spec": {"size": 20.0}, "arenas": [{"seed": 0}, {"seed": 1}]}})
+    assert plain["arena_size"].tolist() == [20.0] * 3 and not plain["furnished"].any()
+
+
+def test_obstacle_section_compares_with_the_plain_arenas():
+    df = _rows()
+    df = df[df["arena_size"] == 14.0]
+    furnished = df.assign(furnished=True)
+    # With obstacles com1 loses half its successes at the largest sigma only.
+    drop = (furnished["algorithm"] == "com1") & (furnished["odometry_sigma"] == 0.2)
+    furnished.loc[drop, "success"] = furnished.loc[drop, "success"] & (np.arange(drop.sum()) % 2 == 0)
+    text = world.obstacle_section(pd.concat([df, furnished]))
+    assert "with obstacles" in text and "walls only" in text and "for: Com1." in text
