@@ -16,7 +16,12 @@ a typo (``--time-limit 1e12``, ``count = 2000000000``) fails at once with a one-
 * ``MAX_RESAMPLES``: 10^6 bootstrap resamples (minutes per report at the study's sizes);
 * ``max_processes()``: 2 x the CPU cores (past one a core there is nothing to gain, and each
   worker holds its own JAX runtime, ~0.5 GiB);
-* ``MAX_TRAJECTORY_BYTES``: 4 GiB of per-tick records for a sweep's recorded trajectories.
+* ``MAX_TRAJECTORY_BYTES``: 4 GiB of per-tick records for a sweep's recorded trajectories;
+* ``MAX_ARENA_SIZE``: 200 m arena side (``[arenas] sizes``, ``--size``), ``MAX_OBSTACLES``: 256
+  boxes and 256 pillars per arena (``--boxes``, ``--pillars``): envgen's own bounds
+  (``envgen.spec.MAX_LENGTH``, ``MAX_OBSTACLES``; envgen imports no bugjax code, so a test keeps
+  the two equal). Wall slots grow with the arenas up to ``MAX_WALL_SLOTS`` (envgen's
+  ``max_walls`` is at most 1,024).
 """
 
 from __future__ import annotations
@@ -38,6 +43,8 @@ SEED_MAX = 2**31 - 1
 EPISODE_BYTES = 32 * 1024  # device memory per MJX episode in a batch, rounded up (see above)
 RECORD_BYTES = 160  # one tick of bugjax.rollout.core.TickRecord (22 ranges, pose, modes, ...)
 MAX_TRAJECTORY_BYTES = 4 << 30
+MAX_ARENA_SIZE = 200.0  # m
+MAX_OBSTACLES = 256
 
 
 def max_processes() -> int:

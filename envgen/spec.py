@@ -96,7 +96,8 @@ class ArenaSpec:
         max_attempts: redraws (from the same seed stream) before generation gives up.
     Free-standing obstacles in the rooms (not in the study; none by default, which draws nothing
     from the stream, so the study's arenas are unchanged)
-        boxes: furniture boxes per arena, sides uniform in [box_min, box_max] (m).
+        boxes: furniture boxes per arena, sides uniform in [box_min, box_max] (m). Counts are
+            upper bounds: an obstacle with no clear spot in 50 position draws is left out.
         pillars: round pillars (upright cylinders) per arena, radii uniform in
             [pillar_min, pillar_max] (m).
         obstacle_yaw: "axis" (boxes axis-aligned) or "any" (each box turned by a uniform yaw).

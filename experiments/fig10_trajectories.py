@@ -37,7 +37,7 @@ def simulate_all(arena, backend: str, ticks: int):
                 for o in [simulate(arena, a, "mujoco", ticks=ticks)]}
     from bugjax.rollout import mjx as R
 
-    arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls)))
+    arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls) + len(arena.obstacles)))
     run = R.make_rollout(arenas, ticks, trajectories=True)
     b = len(PANELS)
     res = run(np.zeros(b, np.int32), [ALGORITHMS[a] for a in PANELS], N.make_noise(), np.zeros(b, np.int32))

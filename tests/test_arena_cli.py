@@ -90,6 +90,10 @@ def test_unreachable_map_is_refused_and_nothing_written(tmp_path, capsys):
     (["--seed", "1", "--start", "-7", "0"], "inside the border wall"),
     (["--seed", "1", "--max-walls", "4"], "max_walls=4"),
     (["--from-map", "missing.yaml"], "cannot read map file"),
+    (["--seed", "1", "--boxes", "1000"], "--boxes must be <= 256, got 1000"),
+    (["--seed", "1", "--pillars", "-1"], "--pillars must be >= 0, got -1"),
+    (["--seed", "1", "--obstacle-yaw", "ani"], "spec obstacle_yaw must be one of axis, any, got 'ani' (did you mean 'any'?)"),
+    (["--from-map", "m.yaml", "--boxes", "2"], "--boxes and --pillars apply to generated arenas"),
 ])
 def test_bad_arguments_exit_2_with_one_line(argv, message, tmp_path, capsys):
     assert main(["arena", *argv, "--out", str(tmp_path / "o")]) == 2
@@ -101,3 +105,14 @@ def test_unknown_option_exits_2(tmp_path):
     with pytest.raises(SystemExit) as info:
         main(["arena", "--seed", "1", "--bogus", "--out", str(tmp_path)])
     assert info.value.code == 2
+
+
+def test_obstacle_options_write_an_arena_that_reloads(tmp_path, capsys):
+    from envgen import io_json
+
+    out = tmp_path / "o"
+    assert main(["arena", "--seed", "2", "--size", "10", "--boxes", "3", "--pillars", "2",
+                 "--obstacle-yaw", "any", "--out", str(out), "--mesh", "obj"]) == 0
+    arena = io_json.load(out / "arena-2.json")
+    assert arena.grid.shape == (100, 100) and 0 < len(arena.obstacles) + len(arena.pillars) <= 5
+    assert arena.spec.obstacle_yaw == "any" and "pillar_0" in (out / "arena-2.xml").read_text()

@@ -116,6 +116,7 @@ def test_force_replaces_the_folder(arena_file, tmp_path):
         (["--algorithm", "com", "--time-limit", "1e12"], "--time-limit must be <= 3600 (seconds per episode)"),
         (["--algorithm", "com", "--time-limit", "inf"], "--time-limit must be a positive number"),
         (["--algorithm", "com", "--episode-seed", "2147483648"], "--episode-seed must be <= 2147483647, got 2147483648"),
+        (["--algorithm", "com", "--boxes", "3"], "--size, --boxes and --pillars apply to --seed"),
     ],
 )
 def test_bad_input_is_a_one_line_error(arena_file, tmp_path, capsys, extra, message):
@@ -193,3 +194,16 @@ def test_unloadable_gl_backend_is_a_one_line_error(arena_file, tmp_path):
     err = [line for line in done.stderr.splitlines() if "warp" not in line]
     assert len(err) == 1 and "MUJOCO_GL=no-such-backend" in err[0]
     assert not (tmp_path / "out").exists() and not (tmp_path / "v.mp4").exists()
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--size", "9"], "whole number of cell_size"),
+    (["--size", "500"], "--size must be in (0, 200] m"),
+    (["--pillars", "300"], "--pillars must be <= 256, got 300"),
+])
+def test_bad_generated_arena_options_are_one_line_errors(tmp_path, capsys, extra, message):
+    out = tmp_path / "bad"
+    assert main(["episode", "--seed", "1", "--algorithm", "com", "--out", str(out)] + extra) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+    assert not out.exists()

@@ -192,3 +192,28 @@ def test_episodes_freeze_at_their_arenas_time_limit(furnished_room):
     steps = np.linalg.norm(np.diff(pose[1, :7, :2], axis=0), axis=1).sum()
     assert float(res.metrics.path_length[0]) == pytest.approx(steps, abs=1e-5)
     np.testing.assert_array_equal(np.asarray(res.final.prev_xy[0]), pose[0, 5, :2])
+
+
+def test_limits_mirror_envgens_bounds():
+    from bugjax import limits
+    from envgen import spec
+
+    assert limits.MAX_ARENA_SIZE == spec.MAX_LENGTH and limits.MAX_OBSTACLES == spec.MAX_OBSTACLES
+
+
+def test_mujoco_c_sweep_episodes_stop_at_their_arenas_limit():
+    from bugjax.sweep import engine
+    from bugjax.sweep.config import ArenaRef, NoisePoint, TimeLimit
+
+    limit = TimeLimit(per_metre=0.2, lo=1.0, hi=30.0)
+    ref = ArenaRef(seed=0, size=10.0)
+    summary, _ = engine._episode_task((ref, (), "wf", NoisePoint(), 0, limit, False, (), "planar", ()))
+    assert not summary["success"]
+    assert summary["ticks"] == limit.ticks(summary["optimal_length"]) == int(np.ceil(2 * summary["optimal_length"]))
+
+
+def test_mjx_rangefinder_path_refuses_obstacles(furnished_room):
+    from bugjax.errors import BugjaxError
+
+    with pytest.raises(BugjaxError, match='rays="mjx" reads axis-aligned wall slots only'):
+        mb.build([furnished_room], rays="mjx")

@@ -54,6 +54,10 @@ def obstacle_spec(spec, args):
     """``spec`` with the obstacle options of ``args`` (validated by ArenaSpec: one-line errors)."""
     import dataclasses
 
+    from bugjax import limits
+
+    limits.bound(args.boxes, "--boxes", limits.MAX_OBSTACLES, lo=0)
+    limits.bound(args.pillars, "--pillars", limits.MAX_OBSTACLES, lo=0)
     return dataclasses.replace(spec, boxes=args.boxes, pillars=args.pillars, obstacle_yaw=args.obstacle_yaw)
 
 

@@ -64,8 +64,10 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
     from bugjax.sweep import engine
 
     print(f"device: {engine.device_line(config, devices)}", file=sys.stderr)
+    ticks = f"{config.ticks} ticks" if config.scaling is None else (
+        f"up to {config.ticks} ticks ({config.scaling.per_metre:g} s per optimal metre)")
     print(f"{config.name}: {config.n_episodes} episodes ({len(config.arenas)} arenas x {len(config.algorithms)} "
-          f"algorithms x {len(config.noise)} noise points x {len(config.seeds)} seeds), {config.ticks} ticks, "
+          f"algorithms x {len(config.noise)} noise points x {len(config.seeds)} seeds), {ticks}, "
           f"backend {config.backend}, config {config.hash} -> {out}", file=sys.stderr)
     t0 = time.perf_counter()
     r = engine.run(config, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks, ray=ray)

@@ -1,5 +1,5 @@
-"""Top-down episode plot in the style of the paper's Fig. 10: walls, true and estimated paths,
-hit, leave and reversal points, start S and target T with its 1 m success circle."""
+"""Top-down episode plot in the style of the paper's Fig. 10: walls and obstacles, true and
+estimated paths, hit, leave and reversal points, start S and target T with its 1 m success circle."""
 
 from __future__ import annotations
 
@@ -19,6 +19,12 @@ def draw(ax, arena, records, title: str = "", legend: bool = True) -> None:
 
     for cx, cy, hx, hy in np.asarray(arena.walls):
         ax.add_patch(Rectangle((cx - hx, cy - hy), 2 * hx, 2 * hy, color="0.2", lw=0))
+    for cx, cy, hx, hy, yaw in np.asarray(getattr(arena, "obstacles", np.zeros((0, 5)))):
+        c, s = np.cos(yaw), np.sin(yaw)  # the corner at (-hx, -hy) in the box frame
+        ax.add_patch(Rectangle((cx - c * hx + s * hy, cy - s * hx - c * hy), 2 * hx, 2 * hy,
+                               angle=float(np.degrees(yaw)), color="0.35", lw=0))
+    for cx, cy, r in np.asarray(getattr(arena, "pillars", np.zeros((0, 3)))):
+        ax.add_patch(Circle((cx, cy), r, color="0.35", lw=0))
     live = ~np.asarray(records.done)
     pose = np.asarray(records.pose)[live]
     est = np.asarray(records.est_xy)[live]

@@ -531,13 +531,12 @@ def _arenas(table, base: Path, where: str = "arenas") -> tuple[tuple[ArenaRef, .
 def _sizes(value, base, where: str) -> tuple[float, ...]:
     """Arena sides (m) for ``[arenas] sizes``: each one the generator can lay out from ``base``."""
     from envgen import ArenaError
-    from envgen.spec import MAX_LENGTH
 
     items = _list(value, where)
     sizes = tuple(_number(v, f"{where}[{i}]", positive=True, hi=None) for i, v in enumerate(items))
     for i, z in enumerate(sizes):
-        if z > MAX_LENGTH:
-            _fail(f"{where}[{i}]", f"must be <= {MAX_LENGTH:g} m, got {z:g}")
+        if z > limits.MAX_ARENA_SIZE:
+            _fail(f"{where}[{i}]", f"must be <= {limits.MAX_ARENA_SIZE:g} m, got {z:g}")
         try:
             base.with_size(z).check_generator()
         except ArenaError as exc:
@@ -556,7 +555,8 @@ def _time_limit(value, where: str) -> tuple[float, TimeLimit | None]:
     else:
         _keys(value, _TIME_LIMIT, where)
         if "per_metre" not in value:
-            _fail(where, "needs per_metre (s per metre of optimal path), e.g. { per_metre = 16.0, max = 1200.0 }")
+            _fail(where, "needs per_metre (s per metre of optimal path), "
+                  "e.g. { per_metre = 20.0, max = 1500.0 }")
         per = _number(value["per_metre"], f"{where}.per_metre", positive=True)
         lo = _number(value.get("min", 0.0), f"{where}.min", lo=0)
         seconds = _number(value.get("max", limits.MAX_TIME_LIMIT), f"{where}.max", positive=True)
@@ -564,7 +564,8 @@ def _time_limit(value, where: str) -> tuple[float, TimeLimit | None]:
             _fail(where, f"min {lo:g} s is above max {seconds:g} s")
         rule = TimeLimit(per, lo, seconds)
     if seconds > limits.MAX_TIME_LIMIT:
-        _fail(where + (".max" if rule else ""), f"must be <= {limits.MAX_TIME_LIMIT:g} s per episode, got {seconds:g}")
+        _fail(where + (".max" if rule else ""),
+              f"must be <= {limits.MAX_TIME_LIMIT:g} s per episode, got {seconds:g}")
     return seconds, rule
 
 
