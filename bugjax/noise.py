@@ -19,6 +19,10 @@ episode is reproducible from its two seeds alone and does not depend on the batc
   physics' (the floor friction ``floor_friction`` and the accelerations), so the estimate drifts
   where the wheels slide. The estimated heading drifts too, and the controller sees it.
 - Distance to target: ``N(d, sigma)`` each tick, ``d`` from the position estimate.
+- Beacon intensity at the target (I-Bug's sensor, ``measured_intensity``): ``beacon_intensity``
+  of ``N(d, sigma)`` with ``d`` the *true* distance (a beacon's signal does not depend on the
+  odometry) and the distance noise's sigma, drawn from its own stream
+  (``intensity_key``), so the other draws are those they always were.
 - Hit-point recognition: ``p_fp`` and ``p_fn`` are drawn by the controller
   (``bugjax.control``, through ``recognition_draws``), which knows when a hit or a
   wall-following tick happens. False negatives: one draw per obstacle encounter. False
@@ -48,6 +52,7 @@ ODOMETRY_MODELS: dict[str, int] = {"heading": 0, "isotropic": 1, "encoders": 2}
 FP_MODELS: dict[str, int] = {"tick": 0, "paper": 1}
 FP_PERIOD = 10  # control ticks between the paper model's FP draws: one per second at 10 Hz
 CALIBRATION_TAG = 0x7FFFFFFF  # fold_in tag of the per-episode calibration draw (no tick reaches it)
+INTENSITY_TAG = 0x7FFFFFFE  # fold_in tag of the beacon intensity's stream (no tick reaches it)
 
 
 @jax.tree_util.register_dataclass
@@ -153,6 +158,27 @@ def measured_distance(noise: NoiseParams, key, est_xy, target_xy):
     delta = target_xy - est_xy
     d = jnp.sqrt(delta @ delta)
     return d + noise.dist_sigma * jax.random.normal(key, dtype=d.dtype)
+
+
+def beacon_intensity(d):
+    """Beacon intensity at distance ``d`` (m): ``1 / (1 + d^2)``, 1 at the beacon, falling off
+    monotonically (a free-space inverse-square law kept finite at the source)."""
+    d = jnp.maximum(d, 0.0)
+    return 1.0 / (1.0 + d * d)
+
+
+def intensity_key(key, tick):
+    """The beacon intensity's key of tick ``tick``: a stream of its own, folded from the episode
+    key with ``INTENSITY_TAG``, so adding it left ``tick_keys`` and every earlier draw unchanged."""
+    return jax.random.fold_in(jax.random.fold_in(key, INTENSITY_TAG), tick)
+
+
+def measured_intensity(noise: NoiseParams, key, true_xy, target_xy):
+    """The beacon intensity read at the true position: ``beacon_intensity`` of
+    ``N(d, dist_sigma)``, ``d`` the true distance (noise as the distance model's, clamped at 0)."""
+    delta = target_xy - true_xy
+    d = jnp.sqrt(delta @ delta)
+    return beacon_intensity(d + noise.dist_sigma * jax.random.normal(key, dtype=d.dtype))
 
 
 def recognition_draws(key, tick, p_fn, p_fp, fp_model):

@@ -34,13 +34,13 @@ def test_readme_example_is_the_tested_file():
 
 
 def test_report_names_and_colours_come_from_the_registry():
-    assert tuple(NAMES) == BUILTIN.names == ("wf", "com", "com1", "bug2", "alg1", "alg2")
+    assert tuple(NAMES) == BUILTIN.names and BUILTIN.names[:6] == ("wf", "com", "com1", "bug2", "alg1", "alg2")
     assert NAMES["bug2"] == "Bug2" and len(set(COLORS.values())) == len(BUILTIN.names)
 
 
-@pytest.mark.parametrize("bad", [6, -1])
+@pytest.mark.parametrize("bad", [len(BUILTIN.specs), -1])
 def test_out_of_range_ids_are_refused(bad):
-    with pytest.raises(BugjaxError, match=f"algorithm id {bad} is out of range: ids are 0..5"):
+    with pytest.raises(BugjaxError, match=f"algorithm id {bad} is out of range: ids are 0..{len(BUILTIN.specs) - 1}"):
         init_state(bad, START, TARGET)
     with pytest.raises(BugjaxError, match="out of range"):
         BUILTIN.check_ids(np.array([0, 3, bad]))
@@ -99,7 +99,8 @@ def test_registry_refuses_a_name_twice():
 
 def test_user_ids_come_after_the_builtins_and_loading_twice_gives_one_spec():
     reg, names = user.registry_for(["alg2", f"{EXAMPLE}:NearCom", "wf"])
-    assert names == ("alg2", "near_com", "wf") and reg.names[:6] == BUILTIN.names and reg.id("near_com") == 6
+    n = len(BUILTIN.specs)
+    assert names == ("alg2", "near_com", "wf") and reg.names[:n] == BUILTIN.names and reg.id("near_com") == n
     again, _ = user.registry_for([f"{EXAMPLE}:NearCom"])
     assert again == reg and hash(again) == hash(reg)  # the same static argument: no new compile
 
@@ -135,9 +136,10 @@ def test_extra_state_is_declared_tracked_and_its_events_get_codes():
                          leave_event="closest left", extra={"closest": ((), "float32")},
                          init_extra=lambda s, t: {"closest": jnp.float32(jnp.inf)}, track=track)
     reg = BUILTIN.extended([spec])
-    assert reg.events[-1] == "closest left" and reg.leave_event(6) == len(S.EVENTS)
+    own = len(BUILTIN.specs)
+    assert reg.events[-1] == "closest left" and reg.leave_event(own) == len(BUILTIN.events)
 
-    st = init_state(6, START, TARGET, registry=reg)
+    st = init_state(own, START, TARGET, registry=reg)
     ranges = jnp.full(22, robot.RANGE_MAX, jnp.float32)
     for d in (7.0, 5.0, 6.0):
         st, _ = step(ControlParams(), st, make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), d), KEY, reg)
@@ -156,7 +158,7 @@ def test_a_sweep_config_names_a_user_algorithm_relative_to_itself_and_hashes_its
     cfg = tmp_path / "sweep.toml"
     cfg.write_text('algorithms = ["alg2", "./algos/near.py:NearCom"]\n[arenas]\nseeds = [0]\n')
     first = C.load(str(cfg))
-    assert first.algorithms == ("alg2", "near_com") and first.registry.id("near_com") == 6
+    assert first.algorithms == ("alg2", "near_com") and first.registry.id("near_com") == len(BUILTIN.specs)
     spec = first.registry.spec("near_com")
     bug.write_text(EXAMPLE.read_text().replace("3.0", "2.0"))
     with pytest.raises(BugjaxError, match="near.py: changed since the config was read"):

@@ -66,8 +66,8 @@ KEY = jax.random.PRNGKey(0)
 
 
 def test_registry_and_closest_match():
-    assert set(ALGORITHMS) == {"wf", "com", "com1", "bug2", "alg1", "alg2"}
-    assert len(set(ALGORITHMS.values())) == 6
+    assert {"wf", "com", "com1", "bug2", "alg1", "alg2"} <= set(ALGORITHMS)
+    assert sorted(ALGORITHMS.values()) == list(range(len(ALGORITHMS)))
     with pytest.raises(BugjaxError, match="did you mean 'bug2'"):
         algorithm_id("bug_2")
 

@@ -7,8 +7,8 @@ runs any mix of algorithms side by side. The rules are the study code's
 (``knmcguire/bug_algorithms``, ``scripts/*_controller.py``; ``experiments/results/study_code_diff.md``),
 with our variants selectable in ``ControlParams``. Modes (``bugjax.control.state``):
 
-- FORWARD: the algorithm's ``motion_to_goal`` (straight at ``c_v``); its ``hit`` starts wall
-  following and records the hit point H and d(H, T). With a hit-point ``memory`` the direction
+- FORWARD: the algorithm's ``motion_to_goal`` (straight at ``c_v``); its ``hit`` (or its
+  ``follow_boundary`` rule) starts wall following and records the hit point H and d(H, T). With a hit-point ``memory`` the direction
   reverses at once when H is a stored hit point (study code; the algorithm's ``hit_side``).
 - WALL_FOLLOWING: ``bugjax.control.wall_following``; leaves by the algorithm's ``leave`` rule.
   Algorithms with ``memory`` turn 180 degrees and reverse the direction when they meet a stored
@@ -157,7 +157,8 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
         comp=jnp.where(turned, st.comp + 1, 0).astype(jnp.int32),
         event=jnp.where(done, S.EV_REVERSED, S.EV_NONE).astype(jnp.int32),
     )
-    from_forward = jax.tree.map(lambda a, b: jnp.where(hit, a, b), from_forward, st)
+    to_boundary = hit | reg.call("follow_boundary", alg, params, st, obs, f)
+    from_forward = jax.tree.map(lambda a, b: jnp.where(to_boundary, a, b), from_forward, st)
 
     options = (from_forward, from_wall, from_rotate, from_180)
     new = jax.tree.map(lambda *xs: jnp.stack(xs)[st.mode], *options)

@@ -2,7 +2,8 @@
 
 The controller never sees the arena or the true pose: only the 22 ranges, the (noisy) position
 estimate, the exact heading, the (noisy) distance to the target and the bearing to the target
-computed from the estimate (DESIGN.md sections 4 and 5).
+computed from the estimate (DESIGN.md sections 4 and 5), and a beacon's intensity at the target
+(I-Bug's sensor, ``bugjax.noise.measured_intensity``: from the true distance, not the estimate).
 
 The hit test's wall distance is the study's (``receive_rostopics.py``): a robust straight-line fit
 of range against lateral offset over the front wedge's in-range rays, the wall's angle from its
@@ -20,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from bugjax import robot
+from bugjax.noise import beacon_intensity
 from bugjax.control.params import ControlParams
 
 # Readings at or above this count as "nothing within range" (no-hit reads exactly RANGE_MAX).
@@ -40,6 +42,7 @@ class Obs:
     yaw      ()    float  heading, counter-clockwise from +x (exact, as the study)
     distance ()    float  measured distance to the target (noisy estimate)
     bearing  ()    float  direction of the target from the estimate, robot frame, CCW positive
+    intensity ()   float  beacon intensity read at the true position, in (0, 1] (noisy)
     """
 
     ranges: jax.Array
@@ -47,6 +50,7 @@ class Obs:
     yaw: jax.Array
     distance: jax.Array
     bearing: jax.Array
+    intensity: jax.Array
 
 
 def wrap(angle):
@@ -54,8 +58,10 @@ def wrap(angle):
     return (angle + jnp.pi) % (2 * jnp.pi) - jnp.pi
 
 
-def make_obs(ranges, est_xy, yaw, target_xy, distance) -> Obs:
-    """Obs from raw readings; the bearing is computed from the position estimate."""
+def make_obs(ranges, est_xy, yaw, target_xy, distance, intensity=None) -> Obs:
+    """Obs from raw readings; the bearing is computed from the position estimate. The rollout
+    passes the beacon's ``intensity``; without one (synthetic readings) it is the intensity at
+    ``distance``."""
     delta = jnp.asarray(target_xy) - est_xy
     bearing = wrap(jnp.arctan2(delta[1], delta[0]) - yaw)
     return Obs(
@@ -64,6 +70,8 @@ def make_obs(ranges, est_xy, yaw, target_xy, distance) -> Obs:
         yaw=jnp.asarray(yaw, jnp.float32),
         distance=jnp.asarray(distance, jnp.float32),
         bearing=jnp.asarray(bearing, jnp.float32),
+        intensity=jnp.asarray(beacon_intensity(jnp.asarray(distance, jnp.float32)) if intensity is None
+                              else intensity, jnp.float32),
     )
 
 

@@ -83,6 +83,14 @@ class ControlParams:
       match_box      a stored hit point is met when ``|dx|`` and ``|dy|`` are both below this (0.5)
       reverse_angle  a 180-degree reversal turn lasts until it turned this much (3.04 rad, study)
       turn_comp      then turns on for this many ticks (int; study TURN_COMP: 1)
+    TangentBug (ours; the study had none, ``bugjax.control.algorithms.tangentbug``):
+      tangent_jump   adjacent front rays whose ranges differ by more than this are a discontinuity
+                     (a node of the local tangent graph; a hit beside a ray that sees nothing is one
+                     anyway) (0.5 m, ten times the rays' spacing at 1 m)
+      tangent_clear  the way to the target is free when no hit is closer than this to the line to
+                     it; a held node is reached within this (0.2 m, the robot's diameter)
+      tangent_margin the heuristic distance must rise this much above its minimum to start
+                     boundary following, and d_reach fall this much below d_followed to leave (0.1 m)
     Recognition noise (paper section 5.3, set per episode by the rollout from ``NoiseParams``):
       p_fp           false-positive recognition of a stored hit point, per draw
       p_fn           false-negative recognition, one draw per obstacle encounter
@@ -134,6 +142,9 @@ class ControlParams:
     match_box: float = 0.5
     reverse_angle: float = 3.04
     turn_comp: int = 1
+    tangent_jump: float = 0.5
+    tangent_clear: float = 0.2
+    tangent_margin: float = 0.1
     p_fp: float = 0.0
     p_fn: float = 0.0
     fp_model: int = 0

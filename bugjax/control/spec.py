@@ -9,6 +9,10 @@ one compiled program runs any mix side by side. The hooks (``p`` a ``ControlPara
 
 - ``leave(p, st, obs, ctx) -> bool``  leave the wall now (the algorithm's leave rule)
 - ``hit(p, f) -> bool``                a wall ahead ends FORWARD (and the turn, see ``watch_turn``)
+- ``follow_boundary(p, st, obs, f) -> bool``  FORWARD ends in wall following, as a hit, also when
+                                       this holds: a rule of the algorithm's state and readings
+                                       rather than a wall ahead (TangentBug: its heuristic
+                                       distance stops decreasing); never by default
 - ``memory``                           the hit-point memory is used: reversal at a stored point
 - ``hit_side(p, st, obs, known) -> side``  wall-following direction taken at a hit (the
                                        local-direction rule; ``known``: H is a stored hit point)
@@ -107,6 +111,7 @@ class AlgorithmSpec:
     label: str = ""
     color: str = "#000000"
     hit: Callable = study_hit
+    follow_boundary: Callable = never
     memory: bool = False
     hit_side: Callable = keep_side
     watch_turn: Callable = always

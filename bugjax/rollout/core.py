@@ -6,7 +6,8 @@ and the wheel joints' angles for the ``encoders`` odometry model), updates the o
 and returns the command for the next physics tick. Finished episodes freeze: once the target is
 reached the controller, estimate and metrics stop changing and the command is zero.
 
-Per-tick keys: ``noise.tick_keys(es.key, es.tick)`` -> odometry, distance, controller.
+Per-tick keys: ``noise.tick_keys(es.key, es.tick)`` -> odometry, distance, controller; the
+beacon intensity has its own stream (``noise.intensity_key``).
 """
 
 from __future__ import annotations
@@ -125,7 +126,8 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     est_yaw = jnp.where(encoders, enc_pose[2], yaw)
     target = es.ctrl.target_xy
     distance = N.measured_distance(noise, k_dist, est, target)
-    obs = make_obs(ranges, est, est_yaw, target, distance)
+    intensity = N.measured_intensity(noise, N.intensity_key(es.key, es.tick), xy, target)
+    obs = make_obs(ranges, est, est_yaw, target, distance, intensity)
     ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl, registry)
     hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)
     metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow)

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from bugjax.control import state as S
-from bugjax.control.algorithms import alg1, alg2, bug2, com, com1, wf
+from bugjax.control.algorithms import alg1, alg2, bug2, com, com1, ibug, tangentbug, wf
 from bugjax.control.spec import AlgorithmSpec
 from bugjax.errors import BugjaxError, lookup
 
@@ -27,11 +27,14 @@ _SPECS = (
     bug2.SPEC,
     alg1.SPEC,
     alg2.SPEC,
+    tangentbug.SPEC,
+    ibug.SPEC,
 )
 
-_HOOKS = ("leave", "hit", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal")
+_HOOKS = ("leave", "hit", "follow_boundary", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal")
 _FLAGS = ("memory", "reversal_wins", "facing_wins")
 _HOOK_DTYPES = {"leave": jnp.bool_, "hit": jnp.bool_, "watch_turn": jnp.bool_, "skip_first_turn": jnp.bool_,
+                "follow_boundary": jnp.bool_,
                 "hit_side": jnp.int32, "leave_arc": jnp.float32, "motion_to_goal": jnp.float32}
 
 
