@@ -17,3 +17,36 @@ def pytest_configure(config):
 
 def pytest_unconfigure(config):
     shutil.rmtree(_FOLDER, ignore_errors=True)
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def step_batch():
+    """``run(items, params)``: one vmapped, jitted controller step over ``(state, obs)`` pairs,
+    padded to a fixed batch of 6 (one compile shared by every test that uses it); returns the
+    new states (numpy, one per item) and the commands (n, 2)."""
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    from bugjax.control import ControlParams, step
+
+    batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
+    size = 6
+
+    def run(items, params=None):
+        items = list(items)
+        assert 0 < len(items) <= size
+        padded = items + [items[-1]] * (size - len(items))
+        stack = lambda *xs: jnp.stack(xs)  # noqa: E731
+        states = jax.tree.map(stack, *[s for s, _ in padded])
+        obs = jax.tree.map(stack, *[o for _, o in padded])
+        keys = jnp.stack([jax.random.PRNGKey(0)] * size)
+        new, cmd = batched(ControlParams() if params is None else params, states, obs, keys)
+        return ([jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))],
+                np.asarray(cmd)[: len(items)])
+
+    run.jitted = batched
+    return run

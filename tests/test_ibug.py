@@ -14,17 +14,16 @@ import pytest
 
 from bugjax import noise as N
 from bugjax import robot
-from bugjax.control import BUILTIN, ControlParams, init_state, make_obs, step
+from bugjax.control import BUILTIN, ControlParams, init_state, make_obs
 from bugjax.control import state as S
 from bugjax.rollout import core
-from bugjax.rollout.mujoco import run_episode
+from bugjax.rollout.mujoco import _advance, run_episode
 from envgen.arena import from_boxes
 
 P = ControlParams()
 IB = BUILTIN.id("ibug")
 SPEC = BUILTIN.spec("ibug")
 LEAVE = BUILTIN.event_code(SPEC, SPEC.leave_event)
-STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
 KEY = jax.random.PRNGKey(0)
 START, TARGET = np.array([0.0, 0.0]), np.array([10.0, 0.0])
 
@@ -47,8 +46,8 @@ def test_the_rollout_reads_the_beacon_at_the_true_position_not_the_estimate():
     def tick(odo_err, noise, seed=0):
         es = core.begin(IB, (0.0, 0.0), (4.0, 0.0), N.episode_key(0, seed), -1, registry=BUILTIN)
         es = dataclasses.replace(es, tick=jnp.int32(5), odo_err=jnp.asarray(odo_err, jnp.float32))
-        nxt, _, rec = core.advance(P, noise, es, jnp.array([0.0, 0.0, 0.0]), jnp.full(22, 2.0), 1.0,
-                                   registry=BUILTIN)
+        # the MuJoCo C runner's compiled tick, as ``run_episode`` calls it
+        nxt, _, rec = _advance(P, noise, es, np.zeros(3), np.full(22, 2.0), 1.0, np.zeros(2), registry=BUILTIN)
         return float(rec.distance), float(nxt.ctrl.extra["ibug"]["prev"])
 
     exact = N.make_noise()
@@ -66,7 +65,7 @@ def state(extra, **changes):
     return dataclasses.replace(st, **{k: jnp.asarray(v, getattr(st, k).dtype) for k, v in changes.items()})
 
 
-def test_leaves_at_a_local_intensity_maximum_above_the_hit_points():
+def test_leaves_at_a_local_intensity_maximum_above_the_hit_points(step_batch):
     wf = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hit_xy=(-3.0, 0.0))
     side_wall = np.full(22, robot.RANGE_MAX)
     side_wall[robot.LEFT] = 0.3
@@ -79,20 +78,18 @@ def test_leaves_at_a_local_intensity_maximum_above_the_hit_points():
     ]
     items = [(state(x, **wf), make_obs(jnp.asarray(side_wall, jnp.float32), jnp.zeros(2, jnp.float32), 0.0,
                                        jnp.asarray(TARGET, jnp.float32), 10.0, now)) for x, now in cases]
-    st = jax.tree.map(lambda *xs: jnp.stack(xs), *[s for s, _ in items])
-    ob = jax.tree.map(lambda *xs: jnp.stack(xs), *[o for _, o in items])
-    new, _ = STEP(P, st, ob, jnp.stack([KEY] * len(items)))
-    assert [int(m) for m in new.mode] == [S.ROTATE_TO_TARGET] + [S.WALL_FOLLOWING] * 4
-    assert int(new.event[0]) == LEAVE
-    assert [bool(r) for r in new.extra["ibug"]["rising"]] == [False, False, False, True, True]
+    new, _ = step_batch(items)
+    assert [int(n.mode) for n in new] == [S.ROTATE_TO_TARGET] + [S.WALL_FOLLOWING] * 4
+    assert int(new[0].event) == LEAVE
+    assert [bool(n.extra["ibug"]["rising"]) for n in new] == [False, False, False, True, True]
 
 
-def test_a_hit_stores_the_intensity_there_and_forgets_the_rise():
+def test_a_hit_stores_the_intensity_there_and_forgets_the_rise(step_batch):
     ahead = np.full(22, robot.RANGE_MAX)
     ahead[robot.FRONT] = 0.3  # a wall ahead: a hit
     st = state(dict(i_hit=0.0, prev=0.2, rising=True), mode=S.FORWARD)
-    new, _ = step(P, st, make_obs(jnp.asarray(ahead, jnp.float32), jnp.zeros(2), 0.0, jnp.asarray(TARGET), 10.0, 0.25),
-                  KEY)
+    [new], _ = step_batch([(st, make_obs(jnp.asarray(ahead, jnp.float32), jnp.zeros(2, jnp.float32), 0.0,
+                                         jnp.asarray(TARGET, jnp.float32), 10.0, 0.25))])
     assert int(new.event) == S.EV_HIT and float(new.extra["ibug"]["i_hit"]) == 0.25
     assert not bool(new.extra["ibug"]["rising"])
 

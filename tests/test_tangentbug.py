@@ -7,21 +7,18 @@ from __future__ import annotations
 
 import dataclasses
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from bugjax import robot
-from bugjax.control import BUILTIN, ControlParams, init_state, make_obs, step
+from bugjax.control import BUILTIN, ControlParams, init_state, make_obs
 from bugjax.control import state as S
 from bugjax.rollout.mujoco import run_episode
 from envgen.arena import from_boxes
 
 P = ControlParams()
 TB = BUILTIN.id("tangentbug")
-STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
-KEY = jax.random.PRNGKey(0)
 TARGET = np.array([6.0, 0.0])
 LEAVE = BUILTIN.event_code(BUILTIN.spec("tangentbug"), BUILTIN.spec("tangentbug").leave_event)
 
@@ -57,22 +54,15 @@ def state(mode=S.FORWARD, extra=None, **changes):
     return dataclasses.replace(st, **{k: jnp.asarray(v, getattr(st, k).dtype) for k, v in changes.items()})
 
 
-def run(items):
-    states, obs = zip(*items)
-    stack = lambda *xs: jnp.stack(xs)  # noqa: E731
-    new, cmd = STEP(P, jax.tree.map(stack, *states), jax.tree.map(stack, *obs), jnp.stack([KEY] * len(items)))
-    return [jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))], np.asarray(cmd)
-
-
 def wall(y0, y1, x=1.5):
     return [(x, (y0 + y1) / 2, 0.05, (y1 - y0) / 2)]
 
 
-def test_heads_for_the_tangent_node_with_the_least_heuristic_distance():
+def test_heads_for_the_tangent_node_with_the_least_heuristic_distance(step_batch):
     cases = [wall(-1.5, 0.3), wall(-0.3, 1.5),  # one end in view: pass it
              wall(-0.5, 0.7), wall(-0.7, 0.5),  # both ends in view: the one with the lower d(x,n) + d(n,T)
              []]                               # nothing in the way: T itself
-    new, cmd = run([(state(), obs_at(cast(b))) for b in cases])
+    new, cmd = step_batch([(state(), obs_at(cast(b))) for b in cases])
     aims = [float(n.extra["tangentbug"]["aim"]) for n in new]
     sides = [int(n.extra["tangentbug"]["side"]) for n in new]
     assert aims[0] > 0.2 and aims[2] < -0.2 and aims[1] < -0.2 and aims[3] > 0.2 and abs(aims[4]) < 1e-3
@@ -86,7 +76,7 @@ def test_heads_for_the_tangent_node_with_the_least_heuristic_distance():
     assert new[0].extra["tangentbug"]["held"] and 0.3 + 0.25 < sub[1] < 0.3 + P.d_ref + 0.1
 
 
-def test_boundary_following_starts_when_the_heuristic_distance_stops_decreasing():
+def test_boundary_following_starts_when_the_heuristic_distance_stops_decreasing(step_batch):
     """Heading for a free T the heuristic is d(x, T) = 6: a least value 0.15 below starts boundary
     following (no wall anywhere), 0.05 below does not, nor does a new node (the chosen point
     jumped)."""
@@ -94,14 +84,14 @@ def test_boundary_following_starts_when_the_heuristic_distance_stops_decreasing(
     items = [(state(extra={"best": 5.85, "goal": TARGET}), free),
              (state(extra={"best": 5.95, "goal": TARGET}), free),
              (state(extra={"best": 5.85, "goal": (3.0, 3.0)}), free)]
-    new, _ = run(items)
+    new, _ = step_batch(items)
     assert [int(n.mode) for n in new] == [S.WALL_FOLLOWING, S.FORWARD, S.FORWARD]
     assert new[0].event == S.EV_HIT and np.isinf(new[0].extra["tangentbug"]["best"])
     assert float(new[1].extra["tangentbug"]["best"]) == pytest.approx(5.95)
     assert float(new[2].extra["tangentbug"]["best"]) == pytest.approx(6.0, abs=1e-4)  # restarted
 
 
-def test_leaves_when_d_reach_drops_below_d_followed():
+def test_leaves_when_d_reach_drops_below_d_followed(step_batch):
     """A wall on the left, the target ahead-right: the free right rays reach points closer to it
     than the wall seen now (d_followed 2.5 before this tick): leave; with d_followed 1.0, or
     within ``leave_min_dist`` of H, stay."""
@@ -112,7 +102,7 @@ def test_leaves_when_d_reach_drops_below_d_followed():
     items = [(state(S.WALL_FOLLOWING, extra={"dfol": 2.5}, **common), ob),
              (state(S.WALL_FOLLOWING, extra={"dfol": 1.0}, **common), ob),
              (state(S.WALL_FOLLOWING, extra={"dfol": 2.5}, **dict(common, hit_xy=(-0.3, 0.0))), ob)]
-    new, _ = run(items)
+    new, _ = step_batch(items)
     assert [int(n.mode) for n in new] == [S.ROTATE_TO_TARGET, S.WALL_FOLLOWING, S.WALL_FOLLOWING]
     assert new[0].event == LEAVE
     # d_followed is tracked while following: the nearest sensed wall point to the target now
