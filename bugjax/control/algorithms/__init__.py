@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from bugjax.control import state as S
-from bugjax.control.algorithms import alg1, alg2, bug1, bug2, com, com1, distbug, fused, rev1, rev2, wf
+from bugjax.control.algorithms import alg1, alg2, bug1, bug2, com, com1, distbug, fused, ibug, rev1, rev2, tangentbug, wf
 from bugjax.control.spec import AlgorithmSpec
 from bugjax.errors import BugjaxError, lookup
 
@@ -33,12 +33,15 @@ _SPECS = (
     rev1.SPEC,
     rev2.SPEC,
     fused.SPEC,
+    tangentbug.SPEC,
+    ibug.SPEC,
 )
 
-_HOOKS = ("leave", "hit", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal", "recognise",
-          "turn_back", "stop")
+_HOOKS = ("leave", "hit", "follow_boundary", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal",
+          "recognise", "turn_back", "stop")
 _FLAGS = ("memory", "reversal_wins", "facing_wins")
 _HOOK_DTYPES = {"leave": jnp.bool_, "hit": jnp.bool_, "watch_turn": jnp.bool_, "skip_first_turn": jnp.bool_,
+                "follow_boundary": jnp.bool_,
                 "hit_side": jnp.int32, "leave_arc": jnp.float32, "motion_to_goal": jnp.float32,
                 "recognise": jnp.bool_, "turn_back": jnp.bool_, "stop": jnp.bool_}
 _EVENT_FIELDS = ("leave_event", "turn_back_event", "stop_event")
