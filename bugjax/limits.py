@@ -16,7 +16,12 @@ a typo (``--time-limit 1e12``, ``count = 2000000000``) fails at once with a one-
 * ``MAX_RESAMPLES``: 10^6 bootstrap resamples (minutes per report at the study's sizes);
 * ``max_processes()``: 2 x the CPU cores (past one a core there is nothing to gain, and each
   worker holds its own JAX runtime, ~0.5 GiB);
-* ``MAX_TRAJECTORY_BYTES``: 4 GiB of per-tick records for a sweep's recorded trajectories.
+* ``MAX_TRAJECTORY_BYTES``: 4 GiB of per-tick records for a sweep's recorded trajectories;
+* ``MAX_RANGE_SIGMA``: 1 m of per-ray range noise (half the 2 m rangefinder reach: past it a
+  reading says nothing);
+* ``MAX_NLOS``: 10 m of NLOS distance bias or noise per wall crossed (the arena is 14 m across);
+* ``MAX_ALIAS_SCALE``: 2 m, the aliasing model's similarity scale (no two readings of the 2 m
+  rangefinder differ by more in rms).
 """
 
 from __future__ import annotations
@@ -38,6 +43,9 @@ SEED_MAX = 2**31 - 1
 EPISODE_BYTES = 32 * 1024  # device memory per MJX episode in a batch, rounded up (see above)
 RECORD_BYTES = 160  # one tick of bugjax.rollout.core.TickRecord (22 ranges, pose, modes, ...)
 MAX_TRAJECTORY_BYTES = 4 << 30
+MAX_RANGE_SIGMA = 1.0  # m
+MAX_NLOS = 10.0  # m per wall
+MAX_ALIAS_SCALE = 2.0  # m of rms range difference
 
 
 def max_processes() -> int:

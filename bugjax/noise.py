@@ -18,7 +18,15 @@ episode is reproducible from its two seeds alone and does not depend on the batc
   drawn from ``fold_in(episode key, CALIBRATION_TAG)``. Slip is not modelled here: it is the
   physics' (the floor friction ``floor_friction`` and the accelerations), so the estimate drifts
   where the wheels slide. The estimated heading drifts too, and the controller sees it.
-- Distance to target: ``N(d, sigma)`` each tick, ``d`` from the position estimate.
+- Distance to target: ``N(d, sigma)`` each tick, ``d`` from the position estimate. NLOS
+  (UWB-like radio ranging): each wall box that the true robot-target segment crosses adds a
+  positive bias ``nlos_bias`` and the variance ``nlos_sigma ** 2`` (its own draw), so ``k`` walls
+  add ``N(k nlos_bias, k nlos_sigma ** 2)`` (``nlos_error``; the count is the physics backend's,
+  ``bugjax.physics.crossings``).
+- Range sensor (``noisy_ranges``): each ray that returns (reads below ``RANGE_MAX``) gets
+  ``N(0, range_sigma)``, clipped to [0, RANGE_MAX]; independently per ray and tick a spurious short
+  return (probability ``p_spurious``) reads uniform in [0, true reading), and a dropout
+  (``p_dropout``, it wins over both) reads ``RANGE_MAX``, the sensor's "no return".
 - Hit-point recognition: ``p_fp`` and ``p_fn`` are drawn by the controller
   (``bugjax.control``, through ``recognition_draws``), which knows when a hit or a
   wall-following tick happens. False negatives: one draw per obstacle encounter. False
@@ -30,6 +38,14 @@ episode is reproducible from its two seeds alone and does not depend on the batc
   outside wall following does nothing), so p_fp * 300 FPs are expected in 300 s, and every FP
   while wall following reverses the direction, not limited to once per obstacle (true
   recognitions keep that limit).
+  ``aliasing`` (perceptual aliasing, paper section 6.2): as ``tick``, but this tick's draw has
+  probability ``p_fp * s``, ``s`` the highest similarity between the current 22 ranges and the
+  range signature stored with a hit point, ``exp(-rms difference / alias_scale)``
+  (``bugjax.control.hitpoints.similarity``): places that look like a stored hit point are taken
+  for it, straight featureless walls most of all.
+
+The range, NLOS and any later sensor draws come from ``sensor_keys``, a fold of the tick's key
+with ``SENSOR_TAG``, so the odometry, distance and controller draws are the same as without them.
 """
 
 from __future__ import annotations
@@ -40,14 +56,14 @@ import math
 import jax
 import jax.numpy as jnp
 
+from bugjax import limits, robot
 from bugjax.errors import BugjaxError, lookup
 
-from bugjax import robot
-
 ODOMETRY_MODELS: dict[str, int] = {"heading": 0, "isotropic": 1, "encoders": 2}
-FP_MODELS: dict[str, int] = {"tick": 0, "paper": 1}
+FP_MODELS: dict[str, int] = {"tick": 0, "paper": 1, "aliasing": 2}
 FP_PERIOD = 10  # control ticks between the paper model's FP draws: one per second at 10 Hz
 CALIBRATION_TAG = 0x7FFFFFFF  # fold_in tag of the per-episode calibration draw (no tick reaches it)
+SENSOR_TAG = 0x53454E53  # fold_in tag, on a tick's key, of the range-noise and NLOS draws
 
 
 @jax.tree_util.register_dataclass
@@ -67,6 +83,12 @@ class NoiseParams:
     encoder_ticks      encoder ticks per wheel revolution, 0 = exact angles (encoders)
     calibration_sigma  per-episode N(0, sigma) on each believed radius and the base (encoders)
     floor_friction     the floor's sliding friction coefficient (wheeled robot's physics)
+    range_sigma        per-ray Gaussian range noise on returns, metres
+    p_dropout          per ray and tick: no return (reads RANGE_MAX)
+    p_spurious         per ray and tick: a spurious short return, uniform in [0, true reading)
+    nlos_bias          distance bias per wall box crossed by the robot-target segment, metres
+    nlos_sigma         extra distance noise per wall crossed: variance nlos_sigma ** 2 each, metres
+    alias_scale        ``aliasing`` FP model: rms range difference (m) at which the similarity is 1/e
     """
 
     odo_sigma: jax.Array | float = 0.0
@@ -80,6 +102,12 @@ class NoiseParams:
     encoder_ticks: jax.Array | int = 0
     calibration_sigma: jax.Array | float = 0.0
     floor_friction: jax.Array | float = 1.0
+    range_sigma: jax.Array | float = 0.0
+    p_dropout: jax.Array | float = 0.0
+    p_spurious: jax.Array | float = 0.0
+    nlos_bias: jax.Array | float = 0.0
+    nlos_sigma: jax.Array | float = 0.0
+    alias_scale: jax.Array | float = 0.1
 
 
 # dtype of each NoiseParams leaf (model ids and tick counts are integers)
@@ -89,8 +117,17 @@ DTYPES = {"odo_model": jnp.int32, "fp_model": jnp.int32, "encoder_ticks": jnp.in
 def make_noise(
     odo_sigma=0.0, odo_model="heading", p_fp=0.0, p_fn=0.0, dist_sigma=0.0, fp_model="tick",
     radius_mismatch=0.0, base_error=0.0, encoder_ticks=0, calibration_sigma=0.0, floor_friction=1.0,
+    range_sigma=0.0, p_dropout=0.0, p_spurious=0.0, nlos_bias=0.0, nlos_sigma=0.0, alias_scale=0.1,
 ) -> NoiseParams:
     """Validated NoiseParams from Python numbers; bad values raise a one-line BugjaxError."""
+    for name, value, hi in (("range noise", range_sigma, limits.MAX_RANGE_SIGMA),
+                            ("NLOS bias per wall", nlos_bias, limits.MAX_NLOS),
+                            ("NLOS noise per wall", nlos_sigma, limits.MAX_NLOS)):
+        if not (math.isfinite(value) and 0 <= value <= hi):
+            raise BugjaxError(f"{name} must be in [0, {hi:g}] m (got {value}); pass e.g. 0.05")
+    if not (math.isfinite(alias_scale) and 1e-3 <= alias_scale <= limits.MAX_ALIAS_SCALE):
+        raise BugjaxError(f"aliasing scale must be in [0.001, {limits.MAX_ALIAS_SCALE:g}] m of rms range difference "
+                          f"(got {alias_scale}); pass e.g. 0.1")
     for name, value, lo in (("wheel radius mismatch", radius_mismatch, -0.5), ("base error", base_error, -0.5)):
         if not (math.isfinite(value) and lo < value < 0.5):
             raise BugjaxError(f"{name} must be a fraction in (-0.5, 0.5) (got {value}); pass e.g. 0.01 for 1 %")
@@ -103,7 +140,8 @@ def make_noise(
     for name, value in (("odometry noise", odo_sigma), ("distance noise", dist_sigma)):
         if not (math.isfinite(value) and value >= 0):
             raise BugjaxError(f"{name} must be a finite number >= 0 (got {value}); pass e.g. 0.05")
-    for name, value in (("false-positive rate", p_fp), ("false-negative rate", p_fn)):
+    for name, value in (("false-positive rate", p_fp), ("false-negative rate", p_fn),
+                        ("range dropout rate", p_dropout), ("spurious return rate", p_spurious)):
         if not (0.0 <= value <= 1.0):
             raise BugjaxError(f"{name} must be a probability in [0, 1] (got {value})")
     model = lookup(ODOMETRY_MODELS, odo_model, "odometry model")
@@ -121,6 +159,12 @@ def make_noise(
         encoder_ticks=jnp.asarray(int(encoder_ticks), jnp.int32),
         calibration_sigma=jnp.asarray(calibration_sigma, f32),
         floor_friction=jnp.asarray(floor_friction, f32),
+        range_sigma=jnp.asarray(range_sigma, f32),
+        p_dropout=jnp.asarray(p_dropout, f32),
+        p_spurious=jnp.asarray(p_spurious, f32),
+        nlos_bias=jnp.asarray(nlos_bias, f32),
+        nlos_sigma=jnp.asarray(nlos_sigma, f32),
+        alias_scale=jnp.asarray(alias_scale, f32),
     )
 
 
@@ -133,6 +177,35 @@ def tick_keys(key, tick):
     """``(odometry, distance, controller)`` keys of tick ``tick``; each is used exactly once."""
     k_odo, k_dist, k_ctrl = jax.random.split(jax.random.fold_in(key, tick), 3)
     return k_odo, k_dist, k_ctrl
+
+
+def sensor_keys(key, tick):
+    """``(range noise, NLOS)`` keys of tick ``tick``: from the tick's key folded with
+    ``SENSOR_TAG``, so ``tick_keys``' three draws stay as they were."""
+    k_range, k_nlos = jax.random.split(jax.random.fold_in(jax.random.fold_in(key, tick), SENSOR_TAG))
+    return k_range, k_nlos
+
+
+def noisy_ranges(noise: NoiseParams, key, ranges):
+    """The 22 readings as the noisy sensor gives them (see the module docstring); exact at zero noise."""
+    ranges = jnp.asarray(ranges, jnp.float32)
+    k_gauss, k_drop, k_spur, k_len = jax.random.split(key, 4)
+    shape = ranges.shape
+    returned = ranges < robot.RANGE_MAX
+    gauss = jnp.clip(ranges + noise.range_sigma * jax.random.normal(k_gauss, shape, jnp.float32), 0.0, robot.RANGE_MAX)
+    out = jnp.where(returned, gauss, ranges)
+    spurious = jax.random.uniform(k_spur, shape) < noise.p_spurious
+    out = jnp.where(spurious, jax.random.uniform(k_len, shape) * ranges, out)
+    dropped = jax.random.uniform(k_drop, shape) < noise.p_dropout
+    return jnp.where(dropped, jnp.float32(robot.RANGE_MAX), out)
+
+
+def nlos_error(noise: NoiseParams, key, walls):
+    """Distance error of ``walls`` crossed walls: ``N(walls nlos_bias, walls nlos_sigma ** 2)``
+    (each wall its own bias and variance); exactly 0 at zero walls."""
+    walls = jnp.asarray(walls, jnp.float32)
+    z = jax.random.normal(key, dtype=jnp.float32)
+    return walls * noise.nlos_bias + jnp.sqrt(walls) * noise.nlos_sigma * z
 
 
 def odometry_drift(noise: NoiseParams, key, yaw):
@@ -160,7 +233,8 @@ def recognition_draws(key, tick, p_fn, p_fp, fp_model):
 
     The FN draw counts only where an encounter starts, the FP draw only while wall following
     (the controller decides). The ``paper`` FP model draws on every ``FP_PERIOD``-th tick only;
-    both models split ``key`` the same way, so the ``tick`` model's draws are unchanged.
+    all models split ``key`` the same way, so the ``tick`` model's draws are unchanged (the
+    ``aliasing`` model passes its scaled ``p_fp``).
     """
     k_fn, k_fp = jax.random.split(key)
     fn = jax.random.uniform(k_fn) < p_fn

@@ -30,11 +30,24 @@ def register(sub):
                    help="heading (study: along the true heading; default), isotropic or encoders (wheeled robot)")
     p.add_argument("--fp", type=float, default=0.0, metavar="P", help="false-positive rate per draw (see --fp-model)")
     p.add_argument("--fp-model", default="tick", metavar="MODEL",
-                   help="tick (a draw every wall-following tick, one reversal per obstacle; default) or paper "
-                        "(a draw every second, every FP reverses)")
+                   help="tick (a draw every wall-following tick, one reversal per obstacle; default), paper "
+                        "(a draw every second, every FP reverses) or aliasing (as tick, the rate scaled by "
+                        "the similarity of the ranges to a stored hit point's)")
+    p.add_argument("--alias-scale", type=float, default=0.1, metavar="M",
+                   help="aliasing FP model: rms range difference (m) at which the similarity is 1/e (default 0.1)")
     p.add_argument("--fn", type=float, default=0.0, metavar="P", help="false-negative rate per obstacle encounter")
     p.add_argument("--distance-noise", type=float, default=0.0, metavar="SIGMA",
                    help="distance-to-target noise, m")
+    p.add_argument("--nlos-bias", type=float, default=0.0, metavar="M",
+                   help="NLOS distance bias per wall between the robot and the target, m")
+    p.add_argument("--nlos-sigma", type=float, default=0.0, metavar="M",
+                   help="NLOS extra distance noise per wall crossed, m")
+    p.add_argument("--range-noise", type=float, default=0.0, metavar="SIGMA",
+                   help="per-ray Gaussian rangefinder noise on returns, m")
+    p.add_argument("--range-dropout", type=float, default=0.0, metavar="P",
+                   help="per ray and tick: probability of no return (reads the 2 m maximum)")
+    p.add_argument("--range-spurious", type=float, default=0.0, metavar="P",
+                   help="per ray and tick: probability of a spurious short return")
     p.add_argument("--robot", default="planar", metavar="NAME",
                    help="planar (default: the study's kinematic base) or wheeled (two wheels on a floor)")
     p.add_argument("--wheel-mismatch", type=float, default=0.0, metavar="FRAC",
@@ -105,7 +118,8 @@ def run(args) -> int:
         raise BugjaxError("--odometry-model encoders reads wheel joints; pass --robot wheeled")
     noise = N.make_noise(args.odometry_noise, args.odometry_model, args.fp, args.fn, args.distance_noise,
                          args.fp_model, args.wheel_mismatch, args.base_error, args.encoder_ticks, 0.0,
-                         args.floor_friction)
+                         args.floor_friction, args.range_noise, args.range_dropout, args.range_spurious,
+                         args.nlos_bias, args.nlos_sigma, args.alias_scale)
     out = Path(args.out)
     E.check_target(out, args.force)
     if args.video is not None and Path(args.video).exists() and not args.force:
@@ -135,7 +149,10 @@ def run(args) -> int:
         noise=dict(odometry_sigma=args.odometry_noise, odometry_model=args.odometry_model,
                    p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise, fp_model=args.fp_model,
                    wheel_radius_mismatch=args.wheel_mismatch, wheel_base_error=args.base_error,
-                   encoder_ticks=args.encoder_ticks, floor_friction=args.floor_friction),
+                   encoder_ticks=args.encoder_ticks, floor_friction=args.floor_friction,
+                   range_sigma=args.range_noise, range_dropout=args.range_dropout,
+                   range_spurious=args.range_spurious, nlos_bias=args.nlos_bias, nlos_sigma=args.nlos_sigma,
+                   alias_scale=args.alias_scale),
     )
     E.write_outputs(out, arena, outcome, config, video=args.video, force=args.force)
     s = outcome.summary

@@ -4,6 +4,10 @@ A stored hit point is "met" when the position is inside the axis-aligned box of 
 ``box`` around it (the study code's ``|dx| < 0.5 and |dy| < 0.5``). The memory is a (K, 2) array
 with a count; appending to a full memory drops the point and sets the overflow flag, so a too
 small capacity is visible in the results instead of silently changing behaviour.
+
+Each stored point keeps a range signature beside it, a (K, 22) array filled in step with the
+points (``store``): the 22 readings the robot took there, which the ``aliasing`` false-positive
+model (``bugjax.noise.FP_MODELS``) compares with the current readings (``similarity``).
 """
 
 from __future__ import annotations
@@ -31,3 +35,21 @@ def append(hits, n_hits, overflow, xy, do):
     row = jnp.where(write, xy, hits[slot])
     hits = hits.at[slot].set(row)
     return hits, n_hits + write.astype(n_hits.dtype), overflow | (do & ~room)
+
+
+def store(table, n_hits, row, do):
+    """``table`` (K, ...) with ``row`` written at slot ``n_hits`` where ``do`` and there is room:
+    the companion of ``append`` for per-point data, called with the count before the append."""
+    write = do & (n_hits < table.shape[0])
+    slot = jnp.minimum(n_hits, table.shape[0] - 1)
+    return table.at[slot].set(jnp.where(write, row, table[slot]))
+
+
+def similarity(signatures, n_hits, ranges, scale):
+    """Highest ``exp(-rms(ranges - signature) / scale)`` over the first ``n_hits`` rows of
+    ``signatures`` (K, 22): 1 for identical readings, 0 with no stored point."""
+    diff = signatures - ranges[None, :]
+    rms = jnp.sqrt(jnp.mean(diff * diff, axis=-1))
+    sim = jnp.exp(-rms / jnp.maximum(scale, 1e-6))
+    valid = jnp.arange(signatures.shape[0]) < n_hits
+    return jnp.max(jnp.where(valid, sim, 0.0))

@@ -28,7 +28,8 @@ with our variants selectable in ``ControlParams``. Modes (``bugjax.control.state
 Initial mode is ROTATE_TO_TARGET (study code; the pseudo-code's "forward" would drive off along
 the start heading); ``skip_first_turn`` drives off at once. Random draws (hit-point recognition
 errors, ``bugjax.noise.recognition_draws``) use ``key`` only; ``state.tick`` counts the steps
-(the ``paper`` FP model's clock).
+(the ``paper`` FP model's clock). The ``aliasing`` FP model scales the draw's probability by the
+similarity of the ranges to the signatures stored with the hit points (``hitpoints.similarity``).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ from bugjax.control.algorithms import BUILTIN, Registry
 from bugjax.control.obs import Obs, features, wrap
 from bugjax.control.params import ControlParams
 from bugjax.control.spec import LeaveContext
-from bugjax.noise import FP_MODELS, recognition_draws
+from bugjax.noise import FP_MODELS, FP_PERIOD, recognition_draws
 
 
 def _record_hit(reg: Registry, params: ControlParams, st: S.ControlState, obs: Obs, fn_draw, memory):
@@ -55,6 +56,8 @@ def _record_hit(reg: Registry, params: ControlParams, st: S.ControlState, obs: O
         mode=jnp.int32(S.WALL_FOLLOWING),
         wf_mode=jnp.int32(S.WF_ALIGN),
         hit_xy=obs.xy,
+        hit_sig=obs.ranges,
+        sig_pending=jnp.asarray(True),
         d_hit=obs.distance,
         fn=fn_draw,
         side=reg.call("hit_side", st.algorithm, params, st, obs, known).astype(jnp.int32),
@@ -67,8 +70,12 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
                registry: Registry = BUILTIN) -> S.ControlState:
     """Bug-level mode change for this tick (wall-following sub-modes are not touched here)."""
     reg = registry
-    fn_draw, fp_draw = recognition_draws(key, st.tick, params.p_fn, params.p_fp, params.fp_model)
+    aliasing = params.fp_model == FP_MODELS["aliasing"]
+    sim = hitpoints.similarity(st.sigs, st.n_hits, obs.ranges, params.alias_scale)
+    p_fp = jnp.where(aliasing, params.p_fp * sim, params.p_fp)
+    fn_draw, fp_draw = recognition_draws(key, st.tick, params.p_fn, p_fp, params.fp_model)
     paper_fp = params.fp_model == FP_MODELS["paper"]
+    scheduled = ~paper_fp | (st.tick % FP_PERIOD == 0)
     alg = st.algorithm
     memory = reg.table("memory", alg)
     f = features(params, obs.ranges, st.side)
@@ -96,6 +103,7 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
     reverse = reverse & (reg.table("reversal_wins", alg) | ~leave)
     leave = leave & ~reverse
     counted = reverse & (by_known | ~paper_fp)  # paper-model FP reversals leave ``reversed`` alone
+    sigs = hitpoints.store(st.sigs, st.n_hits, st.hit_sig, leave)
     hits, n_hits, overflow = hitpoints.append(st.hits, st.n_hits, st.overflow, st.hit_xy, leave)
     wall_side_target = (st.side * obs.bearing) < 0
     watch = reg.call("watch_turn", alg, params)
@@ -105,6 +113,7 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
         mode=jnp.select([leave, reverse], [S.ROTATE_TO_TARGET, S.ROTATE_180], st.mode).astype(jnp.int32),
         wf_mode=jnp.where(reverse, S.WF_ALIGN, st.wf_mode).astype(jnp.int32),
         hits=hits,
+        sigs=sigs,
         n_hits=n_hits,
         overflow=overflow,
         leave_xy=jnp.where(leave, obs.xy, st.leave_xy),
@@ -161,7 +170,10 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
 
     options = (from_forward, from_wall, from_rotate, from_180)
     new = jax.tree.map(lambda *xs: jnp.stack(xs)[st.mode], *options)
-    return dataclasses.replace(new, mline_prev=e, extra=reg.track(params, new, obs, f))
+    in_wf = st.mode == S.WALL_FOLLOWING
+    return dataclasses.replace(new, mline_prev=e, extra=reg.track(params, new, obs, f),
+                               fp_mass=st.fp_mass + jnp.where(in_wf & scheduled, p_fp, 0.0),
+                               wf_ticks=st.wf_ticks + in_wf.astype(jnp.int32))
 
 
 def _act_wall(params, st, obs, f):
@@ -197,8 +209,12 @@ def step(params: ControlParams, state: S.ControlState, obs: Obs, key, registry: 
     wf = wall_following.transition(params, st, f, obs.yaw)
     st = jax.tree.map(lambda a, b: jnp.where(st.mode == S.WALL_FOLLOWING, a, b), wf, st)
     changed = (st.mode != state.mode) | ((st.mode == S.WALL_FOLLOWING) & (st.wf_mode != state.wf_mode))
+    # H's signature: the first reading aligned with the wall after the hit (see ``ControlState``).
+    capture = st.sig_pending & (st.mode == S.WALL_FOLLOWING) & (st.wf_mode != S.WF_ALIGN)
     st = dataclasses.replace(st, corner=wall_following.track_corner(st, f, obs.yaw),
-                             timer=jnp.where(changed, 0, state.timer + 1).astype(jnp.int32))
+                             timer=jnp.where(changed, 0, state.timer + 1).astype(jnp.int32),
+                             hit_sig=jnp.where(capture, obs.ranges, st.hit_sig),
+                             sig_pending=st.sig_pending & ~capture)
 
     def act_forward(params, st, obs, f):
         v, w = registry.call("motion_to_goal", st.algorithm, params, st, obs)

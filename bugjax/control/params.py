@@ -88,7 +88,10 @@ class ControlParams:
       p_fn           false-negative recognition, one draw per obstacle encounter
       fp_model       ``bugjax.noise.FP_MODELS`` id (int): 0 ``tick``, a draw every wall-following
                      tick and at most one reversal per obstacle (DESIGN.md); 1 ``paper``, a draw
-                     every 10th tick (once per second) and every FP reverses (paper section 5.3)
+                     every 10th tick (once per second) and every FP reverses (paper section 5.3);
+                     2 ``aliasing``, as ``tick`` with the draw's probability ``p_fp`` times the
+                     similarity of the ranges to a stored hit point's signature
+      alias_scale    ``aliasing``: rms range difference (m) at which the similarity falls to 1/e
     """
 
     wall_side: int = -1
@@ -137,6 +140,7 @@ class ControlParams:
     p_fp: float = 0.0
     p_fn: float = 0.0
     fp_model: int = 0
+    alias_scale: float = 0.1
 
 
 # Int fields and the values each may take (a sweep's ``[control]`` table checks them).
@@ -150,7 +154,7 @@ INT_VALUES: dict[str, tuple[int, ...]] = {
     "leave_guard": (0, 1),
     "mline_model": (0, 1),
     "turn_comp": tuple(range(0, 11)),
-    "fp_model": (0, 1),
+    "fp_model": (0, 1, 2),
 }
 INT_FIELDS = tuple(INT_VALUES)
 

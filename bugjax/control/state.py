@@ -14,6 +14,8 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from bugjax import robot
+
 # Bug-level modes (paper Appendix A; ROTATE_180 is Alg1/Alg2's reversal, study code).
 FORWARD, WALL_FOLLOWING, ROTATE_TO_TARGET, ROTATE_180 = 0, 1, 2, 3
 MODE_NAMES = ("forward", "wall_following", "rotate_to_target", "rotate_180")
@@ -82,6 +84,10 @@ class ControlState:
     d_hit       () float32  d(H, T): measured distance to target at the hit
     leave_xy    (2,) float32  where the last leave was started
     hits        (K, 2) float32  stored hit points (filled in order)
+    sigs        (K, 22) float32 range signature stored with each hit point (``hit_sig`` at the leave)
+    hit_sig     (22,) float32   signature of H: the readings at the hit, replaced by those of the
+                            first tick aligned with the wall after it (the view on passing H again)
+    sig_pending () bool     ``hit_sig`` still awaits that aligned reading
     n_hits      () int32    number of valid rows in ``hits``
     overflow    () bool     a hit point was dropped because ``hits`` was full
     reversed    () bool     the direction was already reversed on this obstacle
@@ -92,6 +98,9 @@ class ControlState:
     event       () int32    EV_* code of this tick's mode change (EV_NONE if none)
     tick        () int32    control ticks stepped so far (0 at the first tick): the clock of
                             the ``paper`` FP model's once-per-second draws
+    fp_mass     () float32  summed probability of the wall-following ticks' FP draws (so the
+                            mean FP rate of a model is ``fp_mass / wf_ticks``, measured)
+    wf_ticks    () int32    ticks that began in wall following
     """
 
     algorithm: jax.Array
@@ -113,6 +122,9 @@ class ControlState:
     d_hit: jax.Array
     leave_xy: jax.Array
     hits: jax.Array
+    sigs: jax.Array
+    hit_sig: jax.Array
+    sig_pending: jax.Array
     n_hits: jax.Array
     overflow: jax.Array
     reversed: jax.Array
@@ -122,6 +134,8 @@ class ControlState:
     mline_prev: jax.Array
     event: jax.Array
     tick: jax.Array
+    fp_mass: jax.Array
+    wf_ticks: jax.Array
     extra: dict = dataclasses.field(default_factory=dict)
 
 
@@ -176,6 +190,9 @@ def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPAC
         d_hit=jnp.asarray(jnp.inf, f32),
         leave_xy=start + 1e3,
         hits=jnp.zeros((capacity, 2), f32),
+        sigs=jnp.zeros((capacity, robot.N_RAYS), f32),
+        hit_sig=jnp.zeros(robot.N_RAYS, f32),
+        sig_pending=jnp.asarray(False),
         n_hits=jnp.asarray(0, jnp.int32),
         overflow=jnp.asarray(False),
         reversed=jnp.asarray(False),
@@ -185,5 +202,7 @@ def init_state(algorithm, start_xy, target_xy, side=1, capacity: int = HIT_CAPAC
         mline_prev=mline_signed(start, target, start),
         event=jnp.asarray(EV_NONE, jnp.int32),
         tick=jnp.asarray(0, jnp.int32),
+        fp_mass=jnp.asarray(0.0, f32),
+        wf_ticks=jnp.asarray(0, jnp.int32),
         extra=registry.init_extra(start, target),
     )

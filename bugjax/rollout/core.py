@@ -6,7 +6,8 @@ and the wheel joints' angles for the ``encoders`` odometry model), updates the o
 and returns the command for the next physics tick. Finished episodes freeze: once the target is
 reached the controller, estimate and metrics stop changing and the command is zero.
 
-Per-tick keys: ``noise.tick_keys(es.key, es.tick)`` -> odometry, distance, controller.
+Per-tick keys: ``noise.tick_keys(es.key, es.tick)`` -> odometry, distance, controller;
+``noise.sensor_keys(es.key, es.tick)`` -> range noise, NLOS (``perceive``, the sensor pipeline).
 """
 
 from __future__ import annotations
@@ -56,7 +57,8 @@ class EpisodeState:
 class TickRecord:
     """What one tick recorded (a trajectory is a TickRecord with a leading time axis).
 
-    tick () int32; pose (3,) true (x, y, yaw); est_xy (2,); ranges (22,); distance () measured;
+    tick () int32; pose (3,) true (x, y, yaw); est_xy (2,); ranges (22,) as the controller read
+    them (after the range noise); distance () measured;
     mode, wf_mode, side, event () int32 after this tick's controller step; command (2,) sent;
     hit_xy (2,) current hit point; n_hits () stored hit points; done () reached before this tick.
     """
@@ -94,7 +96,8 @@ def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAP
 
 def with_recognition(cparams: ControlParams, noise: N.NoiseParams) -> ControlParams:
     """Controller params carrying the episode's hit-point recognition error rates and FP model."""
-    return dataclasses.replace(cparams, p_fp=noise.p_fp, p_fn=noise.p_fn, fp_model=noise.fp_model)
+    return dataclasses.replace(cparams, p_fp=noise.p_fp, p_fn=noise.p_fn, fp_model=noise.fp_model,
+                               alias_scale=noise.alias_scale)
 
 
 def encoder_estimate(noise: N.NoiseParams, es: EpisodeState, wheels):
@@ -106,11 +109,22 @@ def encoder_estimate(noise: N.NoiseParams, es: EpisodeState, wheels):
     return jnp.where(es.tick == 0, es.enc_pose, moved), counted
 
 
+def perceive(noise: N.NoiseParams, es: EpisodeState, k_dist, ranges, est_xy, crossed):
+    """The sensor pipeline of this tick: ``(ranges (22,), distance ())`` as the controller gets
+    them: the range noise on the true readings, and the distance from the estimate with its
+    Gaussian noise (``k_dist``) and the NLOS error of ``crossed`` walls (exact at zero noise)."""
+    k_range, k_nlos = N.sensor_keys(es.key, es.tick)
+    distance = N.measured_distance(noise, k_dist, est_xy, es.ctrl.target_xy) + N.nlos_error(noise, k_nlos, crossed)
+    return N.noisy_ranges(noise, k_range, ranges), distance
+
+
 def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap, wheels=None,
-            registry: Registry = BUILTIN):
+            registry: Registry = BUILTIN, crossed=None):
     """One tick: ``(next EpisodeState, command (2,), TickRecord)``. ``wheels``: (2,) left and right
     wheel angles (needed by the ``encoders`` odometry model; zeros when None); ``registry``
-    (static) holds the episode's algorithm."""
+    (static) holds the episode's algorithm; ``crossed``: the wall boxes between the true position
+    and the target (``bugjax.physics.crossings``; 0 when None), for the NLOS distance error."""
+    crossed = jnp.zeros((), jnp.int32) if crossed is None else crossed
     wheels = jnp.zeros(2, jnp.float32) if wheels is None else jnp.asarray(wheels, jnp.float32)
     pose = jnp.asarray(pose, jnp.float32)
     ranges = jnp.asarray(ranges, jnp.float32)
@@ -124,7 +138,7 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     est = jnp.where(encoders, enc_pose[:2], xy + err)
     est_yaw = jnp.where(encoders, enc_pose[2], yaw)
     target = es.ctrl.target_xy
-    distance = N.measured_distance(noise, k_dist, est, target)
+    ranges, distance = perceive(noise, es, k_dist, ranges, est, crossed)
     obs = make_obs(ranges, est, est_yaw, target, distance)
     ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl, registry)
     hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)

@@ -33,6 +33,7 @@ from bugjax.control import BUILTIN, ControlParams, Registry
 from bugjax.control.algorithms import check_side
 from bugjax.control import params as CP
 from bugjax.control import state as S
+from bugjax.physics import crossings
 from bugjax.physics import mjx_backend as P
 from bugjax.rollout import core
 
@@ -93,8 +94,9 @@ def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, re
         def body(carry, _):
             data, es = carry
             pose, ranges = P.observe(model, data)
+            crossed = crossings.walls_crossed(pose[:2], target, model.wall_pos, model.wall_size, model.ray_pos[0, 2])
             nxt, command, record = core.advance(cparams, noise, es, pose, ranges, _gap(model, pose[:2]),
-                                                P.wheels(model, data), registry)
+                                                P.wheels(model, data), registry, crossed)
             moved = P.tick(model, data, command, noise.floor_friction)
             data = jax.tree.map(lambda a, b: jnp.where(nxt.done, b, a), moved, data)
             return (data, nxt), (record if trajectories else None)

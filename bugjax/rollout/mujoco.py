@@ -22,10 +22,13 @@ from bugjax import robot
 from bugjax import noise as N
 from bugjax.control import BUILTIN, ControlParams, Registry
 from bugjax.control import state as S
+from bugjax.physics import crossings
 from bugjax.physics import mujoco_backend as P
+from bugjax.physics import walls as W
 from bugjax.rollout import core
 
 _advance = jax.jit(core.advance, static_argnames=("registry",))
+_crossed = jax.jit(crossings.walls_crossed)
 
 
 @dataclasses.dataclass
@@ -57,14 +60,17 @@ def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_se
     episode = P.Episode.from_arena(arena, robot)
     episode.set_floor_friction(float(np.asarray(noise.floor_friction)))
     walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
+    slots = W.pack(walls, float(arena.wall_height), -(-max(len(walls), 1) // 64) * 64)  # few shapes to compile
+    height = float(episode.layout.ray_pos[0, 2])
     key = N.episode_key(int(arena.seed or 0), int(episode_seed))
     es = core.begin(alg, np.asarray(arena.start, np.float32), np.asarray(arena.target, np.float32),
                     key, side, capacity, float(arena.heading), registry)
     records = []
     for _ in range(int(ticks)):
         pose, ranges = episode.observe()
+        crossed = _crossed(pose[:2], es.ctrl.target_xy, *slots, height)
         es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2]), episode.wheels(),
-                                       registry=registry)
+                                       registry=registry, crossed=crossed)
         record = jax.tree.map(np.asarray, record)
         records.append(record)
         if on_tick is not None:

@@ -22,7 +22,8 @@ Format (every key optional unless marked; units SI)::
     odometry_model = "heading"              # or "isotropic", or a list of both
     p_fp = 0.0                              # per draw while wall following, in [0, 1]
     fp_model = "tick"                       # FP draw every tick, one reversal per obstacle (DESIGN);
-                                            #   "paper": a draw per second, every FP reverses
+                                            #   "paper": a draw per second, every FP reverses;
+                                            #   "aliasing": as tick, p_fp x signature similarity
     p_fn = 0.0                              # per obstacle encounter, in [0, 1]
     distance_sigma = 0.0                    # m, >= 0
     wheel_radius_mismatch = [0.0, 0.01]     # encoders: believed right - left wheel radius / true
@@ -30,6 +31,12 @@ Format (every key optional unless marked; units SI)::
     encoder_ticks = 0                       # encoders: ticks per wheel revolution, 0 = exact
     calibration_sigma = 0.0                 # encoders: per-episode N(0, s) on radii and base
     floor_friction = 1.0                    # wheeled robot: the floor's sliding friction
+    range_sigma = [0.0, 0.02]               # m, per-ray Gaussian range noise on returns
+    range_dropout = 0.0                     # per ray and tick: no return (reads the 2 m maximum)
+    range_spurious = 0.0                    # per ray and tick: a random short return
+    nlos_bias = 0.0                         # m of distance bias per wall between robot and target
+    nlos_sigma = 0.0                        # m of extra distance noise per wall crossed
+    alias_scale = 0.1                       # fp_model "aliasing": rms range difference (m) of similarity 1/e
     [[noise.grid]]                          # more grids: the sweep is the union of all grids
     p_fp = [0.0, 0.005]                     #   (axes not named are 0, models "heading", "tick")
     [[noise.points]]                        # explicit combinations (one value per axis)
@@ -48,7 +55,9 @@ Format (every key optional unless marked; units SI)::
     corner_reach = 1.0                      #   by field name: numbers >= 0, model switches and
                                             #   wall_side as listed ints; default: the study's
 
-Identical noise points from several grids are kept once, in first-seen order. Every size, count
+The sensor axes (``SENSOR_AXES``: range noise, NLOS, the aliasing scale) enter a point's hashed
+form only where they differ from their defaults (``alias_scale`` always under the ``aliasing``
+model), so configs without them keep the hashes they had. Identical noise points from several grids are kept once, in first-seen order. Every size, count
 and duration is bounded (``bugjax.limits``): 50 million episodes, 100,000 episode seeds, 4 GiB of
 recorded trajectory ticks.
 
@@ -89,15 +98,19 @@ MAX_EPISODES = limits.MAX_EPISODES
 WHEEL_AXES = {"wheel_radius_mismatch": (0.0, -0.4, 0.4), "wheel_base_error": (0.0, -0.4, 0.4),
               "encoder_ticks": (0, 0, 1_000_000), "calibration_sigma": (0.0, 0.0, 0.1),
               "floor_friction": (1.0, 0.01, 10.0)}
+# Sensor axes of a noise point (bugjax.noise): (default, lowest, highest).
+SENSOR_AXES = {"range_sigma": (0.0, 0.0, limits.MAX_RANGE_SIGMA), "range_dropout": (0.0, 0.0, 1.0),
+               "range_spurious": (0.0, 0.0, 1.0), "nlos_bias": (0.0, 0.0, limits.MAX_NLOS),
+               "nlos_sigma": (0.0, 0.0, limits.MAX_NLOS), "alias_scale": (0.1, 1e-3, limits.MAX_ALIAS_SCALE)}
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
         "episodes", "trajectories", "control", "robot")
 # Controller tunables a config may set ([control]); the recognition rates come from [noise].
-_NOT_CONTROL = ("p_fp", "p_fn", "fp_model")
+_NOT_CONTROL = ("p_fp", "p_fn", "fp_model", "alias_scale")
 _ARENAS = ("seeds", "files", "spec")
 _MODELS = ("odometry_model", "fp_model")
-_NOISE = (*NOISE_AXES, *_MODELS, *WHEEL_AXES, "grid", "points")
-_GRID = (*NOISE_AXES, *_MODELS, *WHEEL_AXES)
+_NOISE = (*NOISE_AXES, *_MODELS, *WHEEL_AXES, *SENSOR_AXES, "grid", "points")
+_GRID = (*NOISE_AXES, *_MODELS, *WHEEL_AXES, *SENSOR_AXES)
 _EPISODES = ("seeds",)
 _TRAJECTORIES = ("arenas", "algorithms", "every")
 
@@ -117,10 +130,21 @@ class NoisePoint:
     encoder_ticks: int = 0
     calibration_sigma: float = 0.0
     floor_friction: float = 1.0
+    range_sigma: float = 0.0
+    range_dropout: float = 0.0
+    range_spurious: float = 0.0
+    nlos_bias: float = 0.0
+    nlos_sigma: float = 0.0
+    alias_scale: float = 0.1
 
     def canonical(self) -> dict:
-        """The hashed form: every field, both models included."""
-        return dict(vars(self))
+        """The hashed form: every field, both models included; the sensor axes only where they
+        are not their defaults (``alias_scale`` always under the ``aliasing`` model)."""
+        out = dict(vars(self))
+        for axis, (default, _, _) in SENSOR_AXES.items():
+            if out[axis] == default and not (axis == "alias_scale" and self.fp_model == "aliasing"):
+                del out[axis]
+        return out
 
 
 @dataclass(frozen=True)
@@ -290,7 +314,7 @@ def _number(value, where: str, lo=None, hi=None, positive=False) -> float:
     if lo is not None and value < lo:
         _fail(where, f"must be >= {lo:g}, got {value:g}" + (" (noise cannot be negative)" if lo == 0 else ""))
     if hi is not None and value > hi:
-        _fail(where, f"must be <= {hi:g}, got {value:g} (a probability is in [0, 1])")
+        _fail(where, f"must be <= {hi:g}, got {value:g}" + (" (a probability is in [0, 1])" if hi == 1 else ""))
     return value
 
 
@@ -400,7 +424,7 @@ def _grid(table: dict, where: str, as_list: bool = True) -> list[NoisePoint]:
             _fail(f"{where}.{key}", "a point takes one model; use [[noise.grid]] for lists")
         models[key] = _models(raw, f"{where}.{key}", key)
     wheel = {}
-    for axis, (default, lo, hi) in WHEEL_AXES.items():
+    for axis, (default, lo, hi) in {**WHEEL_AXES, **SENSOR_AXES}.items():
         raw = table.get(axis, default)
         if not as_list and isinstance(raw, list):
             _fail(f"{where}.{axis}", "a point takes one value per axis; use [[noise.grid]] for lists")

@@ -89,6 +89,12 @@ def _noise_params(config: SweepConfig, noise_idx: np.ndarray):
         encoder_ticks=column([p.encoder_ticks for p in pts], np.int32),
         calibration_sigma=column([p.calibration_sigma for p in pts], np.float32),
         floor_friction=column([p.floor_friction for p in pts], np.float32),
+        range_sigma=column([p.range_sigma for p in pts], np.float32),
+        p_dropout=column([p.range_dropout for p in pts], np.float32),
+        p_spurious=column([p.range_spurious for p in pts], np.float32),
+        nlos_bias=column([p.nlos_bias for p in pts], np.float32),
+        nlos_sigma=column([p.nlos_sigma for p in pts], np.float32),
+        alias_scale=column([p.alias_scale for p in pts], np.float32),
     )
 
 
@@ -185,7 +191,8 @@ def _episode_task(task):
     arena = arena_io._arena(ref, spec)
     noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
                        point.fp_model, point.wheel_radius_mismatch, point.wheel_base_error, point.encoder_ticks,
-                       point.calibration_sigma, point.floor_friction)
+                       point.calibration_sigma, point.floor_friction, point.range_sigma, point.range_dropout,
+                       point.range_spurious, point.nlos_bias, point.nlos_sigma, point.alias_scale)
     result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks,
                          cparams=ControlParams(**dict(control)), robot=robot, registry=registry_of(users))
     return result.summary, (result.records if keep_records else None)

@@ -42,6 +42,10 @@ NOISE_COLUMNS = ("odometry_sigma", "p_fp", "p_fn", "distance_sigma")
 # Wheeled-robot columns and the defaults that tables written before them are read with.
 WHEEL_DEFAULTS = {"robot": "planar", "wheel_radius_mismatch": 0.0, "wheel_base_error": 0.0, "encoder_ticks": 0.0,
                   "calibration_sigma": 0.0, "floor_friction": 1.0}
+# Sensor-noise columns (range noise, NLOS, the aliasing scale), likewise defaulted for older tables.
+SENSOR_DEFAULTS = {"range_sigma": 0.0, "range_dropout": 0.0, "range_spurious": 0.0, "nlos_bias": 0.0,
+                   "nlos_sigma": 0.0, "alias_scale": 0.1}
+DEFAULTED = {**WHEEL_DEFAULTS, **SENSOR_DEFAULTS}
 METRIC_COLUMNS = (
     ("success", pa.bool_()),
     ("time_to_goal", pa.float64()),  # s; NaN when the goal was not reached
@@ -74,6 +78,7 @@ SCHEMA = pa.schema(
         *[(c, pa.float64()) for c in NOISE_COLUMNS],
         ("robot", pa.string()),
         *[(c, pa.float64()) for c in list(WHEEL_DEFAULTS)[1:]],
+        *[(c, pa.float64()) for c in SENSOR_DEFAULTS],
         ("seed", pa.int64()),  # episode seed
         *METRIC_COLUMNS,
     ]
@@ -198,10 +203,10 @@ def chunk_done(root: Path, index: int, config_hash: str, n_rows: int, code_versi
 
 def write_chunk(root: Path, index: int, columns: dict[str, np.ndarray], info: dict) -> Path:
     """Write one chunk's rows (``columns`` as in :data:`SCHEMA`) atomically; ``info`` goes in its metadata.
-    The wheeled-robot columns may be left out: they are then the defaults (the planar robot)."""
+    The wheeled-robot and sensor-noise columns may be left out: they are then the defaults."""
     n = len(next(iter(columns.values()))) if columns else 0
     columns = {**{k: np.full(n, v, dtype=object if isinstance(v, str) else np.float64)
-                  for k, v in WHEEL_DEFAULTS.items() if k not in columns}, **columns}
+                  for k, v in DEFAULTED.items() if k not in columns}, **columns}
     missing = [f.name for f in SCHEMA if f.name not in columns]
     if missing:
         raise ValueError(f"chunk {index} lacks columns {missing}")
@@ -266,6 +271,6 @@ def read_episodes(root: Path):
     df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
     df["code_version"] = df["code_version"].fillna(UNVERSIONED)
     df["control"] = df["control"].fillna("")
-    for column, default in WHEEL_DEFAULTS.items():
+    for column, default in DEFAULTED.items():
         df[column] = df[column].fillna(default)
     return df.sort_values("episode", kind="stable").reset_index(drop=True)
