@@ -62,7 +62,7 @@ def _rows(name, chash, algorithm, noise, success, length, arenas, fp_model="tick
 def _write_old_chunk(root, index, columns, info, without=("fp_model",)):
     """A chunk as written before the columns ``without`` existed (the schema without them, nor the
     wheel columns)."""
-    schema = pa.schema([f for f in storage.SCHEMA if f.name not in without and f.name not in storage.WHEEL_DEFAULTS])
+    schema = pa.schema([f for f in storage.SCHEMA if f.name not in without and f.name not in storage.DEFAULTED])
     schema = schema.with_metadata(info)
     table = pa.Table.from_arrays([pa.array(columns[f.name], type=f.type) for f in schema], schema=schema)
     pq.write_table(table, storage.chunk_path(root, index))
