@@ -19,7 +19,8 @@ from bugjax.report import paper, stats
 from bugjax.sweep.config import DEFAULT_FP_MODEL
 
 # How a report names a false-positive model other than the default (bugjax.noise.FP_MODELS).
-FP_MODEL_NOTES = {"paper": "FP model `paper`: one draw per second, every FP reverses"}
+FP_MODEL_NOTES = {"paper": "FP model `paper`: one draw per second, every FP reverses",
+                  "aliasing": "FP model `aliasing`: p_fp scaled by the similarity to a stored signature"}
 
 
 @dataclass

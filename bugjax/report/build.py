@@ -18,7 +18,7 @@ import pandas as pd
 
 from bugjax import __version__
 from bugjax.errors import BugjaxError
-from bugjax.report import analysis, figures, findings, markdown, stats, wheel
+from bugjax.report import analysis, figures, findings, markdown, sensor, stats, wheel
 from bugjax.sweep import storage
 
 
@@ -95,8 +95,8 @@ def build_report(
     if out.exists() and any(out.rglob("manifest.json")):
         raise BugjaxError(f"{out} holds sweep results, which --force would delete; choose another --out")
     df, summaries = load(folders, allow_mixed_versions)
-    results = analysis.analyse(df[df["robot"] == "planar"], n_resamples=n_resamples, seed=seed)
-    if not results and not wheel.has_study(df):
+    results = analysis.analyse(df[(df["robot"] == "planar") & sensor.plain(df)], n_resamples=n_resamples, seed=seed)
+    if not results and not wheel.has_study(df) and not sensor.has_any(df):
         raise BugjaxError("the sweeps vary no noise axis with the others at zero, so there is no study to report")
     verdicts = findings.evaluate(analysis.best_by_study(results))
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -109,6 +109,7 @@ def build_report(
         if wheel.has_study(df):
             paths = wheel.figure(df, tmp / "figures")
             sections.append(wheel.section(df, [f"figures/{p.name}" for p in paths]))
+        sections += sensor.sections(df, tmp / "figures")
         (tmp / "report.md").write_text(markdown.document(__version__, summaries, verdicts, sections))
         (tmp / "findings.json").write_text(json.dumps(_ours(verdicts), indent=2) + "\n")
         if out.exists():
