@@ -57,7 +57,8 @@ def main(argv=None) -> int:
     algorithms = ("alg1", "alg2")
     sums = measure([generate(seed=s) for s in range(args.arenas)], algorithms, args.p_fp, args.alias_scale, args.ticks)
     for p in args.p_fp:
-        parts = [f"{g} {sums[(g, p)][0] / max(sums[(g, p)][1], 1):.5f} ({sums[(g, p)][1]} wf ticks)" for g in algorithms]
+        parts = [f"{g} {sums[(g, p)][0] / max(sums[(g, p)][1], 1):.5f} ({sums[(g, p)][1]} wf ticks)"
+                 for g in algorithms]
         pooled = sum(sums[(g, p)][0] for g in algorithms) / max(sum(sums[(g, p)][1] for g in algorithms), 1)
         print(f"aliasing p_fp {p:g}, scale {args.alias_scale:g}: mean FP rate per wall-following tick "
               f"{', '.join(parts)}; pooled {pooled:.5f} = matched flat p_fp")

@@ -4,8 +4,8 @@ A UWB-like distance measurement (``bugjax.noise.nlos_error``) is biased by every
 robot and the target. The count uses the sensor's own ray cast (``bugjax.physics.rays.cast``), one
 ray from the robot's true position toward the target cast against each wall box alone: a box
 counts when the ray enters it before the target. Wall boxes are the arena's rows (both backends
-hold them as ``(S, 3)`` centre and half-size slots, ``bugjax.physics.walls.pack``; parked slots lie below the floor, out of the
-ray's height, and never count), so a wall made of two touching boxes counts twice, as two walls.
+hold them as ``(S, 3)`` centre and half-size slots, ``bugjax.physics.walls.pack``; parked slots
+lie below the floor, out of the ray's height, and never count), so a wall made of two touching boxes counts twice, as two walls.
 The target lies in free space, never inside a box.
 """
 

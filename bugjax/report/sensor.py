@@ -254,8 +254,8 @@ def nlos_section(df, figures: list[str], counts) -> str:
             g = mine[(mine["nlos_bias"] == 0) & (mine["distance_sigma"] == p.gaussian)]
             diff, half, _ = paired(n, g)
             cells += [f"{100 * n['success'].mean():.1f}", f"{100 * g['success'].mean():.1f}", _pp(diff, half)]
-            answers.append(f"{paper.NAMES.get(a, a)} {100 * n['success'].mean():.1f} % vs {100 * g['success'].mean():.1f} % "
-                           f"at {p.bias:g} m/wall")
+            answers.append(f"{paper.NAMES.get(a, a)} {100 * n['success'].mean():.1f} % vs "
+                           f"{100 * g['success'].mean():.1f} % at {p.bias:g} m/wall")
         table_rows.append(cells)
     header = ["bias / sigma per wall (m)", "mean abs error (m)", "matched sigma (m)", "Gaussian used (m)"]
     for a in algos:
@@ -290,7 +290,8 @@ def aliasing_figure(df, folder: Path) -> list[Path]:
     for a in _algorithms(rows):
         mine = rows[rows["algorithm"] == a]
         flat = mine[mine["fp_model"] == "tick"].groupby("p_fp")["success"].mean()
-        ax.plot(flat.index, 100 * flat.to_numpy(), marker="o", color=COLORS.get(a), label=f"{paper.NAMES.get(a, a)} flat")
+        ax.plot(flat.index, 100 * flat.to_numpy(), marker="o", color=COLORS.get(a),
+                label=f"{paper.NAMES.get(a, a)} flat")
         base = flat.get(0.0, np.nan)
         ys = [base] + [mine[(mine["fp_model"] == "aliasing") & (mine["p_fp"] == p)]["success"].mean() for p, _ in pairs]
         ax.plot([0.0] + [m for _, m in pairs], 100 * np.asarray(ys), marker="s", ls="--", color=COLORS.get(a),

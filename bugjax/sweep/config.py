@@ -57,7 +57,9 @@ Format (every key optional unless marked; units SI)::
 
 The sensor axes (``SENSOR_AXES``: range noise, NLOS, the aliasing scale) enter a point's hashed
 form only where they differ from their defaults (``alias_scale`` always under the ``aliasing``
-model), so configs without them keep the hashes they had. Identical noise points from several grids are kept once, in first-seen order. Every size, count
+model), so configs without them keep the hashes they had.
+
+Identical noise points from several grids are kept once, in first-seen order. Every size, count
 and duration is bounded (``bugjax.limits``): 50 million episodes, 100,000 episode seeds, 4 GiB of
 recorded trajectory ticks.
 

@@ -80,6 +80,7 @@ def labels(config: SweepConfig, plan: Plan, episodes: np.ndarray) -> dict[str, n
         "p_fn": np.array([x.p_fn for x in noise])[p.noise],
         "distance_sigma": np.array([x.distance_sigma for x in noise])[p.noise],
         "robot": np.full(len(p.noise), config.robot, dtype=object),
-        **{axis: np.array([getattr(x, axis) for x in noise], np.float64)[p.noise] for axis in (*WHEEL_AXES, *SENSOR_AXES)},
+        **{axis: np.array([getattr(x, axis) for x in noise], np.float64)[p.noise]
+           for axis in (*WHEEL_AXES, *SENSOR_AXES)},
         "seed": p.seed,
     }
