@@ -119,7 +119,7 @@ def test_make_noise_fp_model_ids():
         (dict(p_fp=1.5), "false-positive"),
         (dict(p_fn=-0.2), "false-negative"),
         (dict(odo_model="gauss"), "unknown odometry model"),
-        (dict(fp_model="papr"), r"unknown false-positive model 'papr' \(did you mean 'paper'\?\); known: paper"),
+        (dict(fp_model="papr"), r"unknown false-positive model 'papr' \(did you mean 'paper'\?\); known: aliasing, paper"),
     ],
 )
 def test_bad_noise_values_are_one_line_errors(kwargs, match):

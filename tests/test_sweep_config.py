@@ -119,7 +119,7 @@ def test_hash_covers_both_noise_models():
         (BASE + "[[noise.points]]\np_fp = [0.1, 0.2]\n", "noise.points[0].p_fp: a point takes one value"),
         (BASE + '[noise]\nodometry_model = "isotropc"\n', "unknown odometry model 'isotropc' (did you mean 'isotropic'?)"),
         (BASE + '[noise]\nfp_model = "papr"\n',
-         "noise.fp_model: unknown false-positive model 'papr' (did you mean 'paper'?); known: paper, tick"),
+         "noise.fp_model: unknown false-positive model 'papr' (did you mean 'paper'?); known: aliasing, paper, tick"),
         (BASE + '[[noise.grid]]\nfp_model = ["tick", "tik"]\n', "noise.grid[0].fp_model: unknown false-positive model 'tik'"),
         (BASE + '[[noise.points]]\nfp_model = ["tick", "paper"]\n', "noise.points[0].fp_model: a point takes one model"),
         (BASE + "[noise]\nfp_model = 1\n", "noise.fp_model[0]: must be a false-positive model name, got 1"),
@@ -160,7 +160,7 @@ def test_bad_config_names_the_key(text, message):
 
 
 def test_unreadable_and_invalid_files(tmp_path):
-    with pytest.raises(BugjaxError, match="cannot read config .*missing.toml.*built-in name: fig11_odometry"):
+    with pytest.raises(BugjaxError, match="cannot read config .*missing.toml.*built-in name: .*fig11_odometry"):
         config.load(tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("algorithms = [\n")
@@ -182,7 +182,7 @@ def test_control_table_sets_controller_tunables_and_enters_the_hash():
     assert _parse(BASE + f"\n[control]\nd_ref = {ControlParams().d_ref!r}\n").hash == plain.hash
     # every tunable is hashed, defaults included; the recognition noise comes from [noise]
     hashed = plain.canonical()["control"]
-    assert set(hashed) == {f.name for f in dataclasses.fields(ControlParams)} - {"p_fp", "p_fn", "fp_model"}
+    assert set(hashed) == {f.name for f in dataclasses.fields(ControlParams)} - {"p_fp", "p_fn", "fp_model", "alias_scale"}
     json.dumps(plain.to_dict(), allow_nan=False)  # strict JSON, an infinite default included
     with pytest.raises(BugjaxError, match=r"control: unknown key 'corner_rech'.*'corner_reach'"):
         _parse(BASE + "\n[control]\ncorner_rech = 1.0\n")
