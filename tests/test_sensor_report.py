@@ -79,3 +79,15 @@ def test_aliasing_levels_pair_with_the_flat_levels_in_order(tmp_path):
     text = sensor.aliasing_section(df, [p.name for p in sensor.aliasing_figure(df, tmp_path)])
     assert "Alg1 50.0 % vs 60.0 % at mean rate 0.02" in text
     assert not sensor.has_range(df) and not sensor.has_nlos(df)
+
+
+def test_sections_are_per_sweep(tmp_path):
+    ranged = pd.concat([rows("wf", 1.0), rows("wf", 0.5, range_sigma=0.1), rows("com", 0.9),
+                        rows("com", 0.6, range_sigma=0.1)]).assign(config_hash="a", sweep="rn")
+    aliased = pd.concat([rows("alg1", 0.9), rows("alg1", 0.5, p_fp=0.1, fp_model="aliasing"),
+                         rows("alg1", 0.6, p_fp=0.01)]).assign(config_hash="b", sweep="al")
+    text = sensor.sections(pd.concat([ranged, aliased]), tmp_path)
+    assert len(text) == 2
+    assert text[0].startswith("## Range-sensor noise (sweep `rn`)") and "Alg1" not in text[0]
+    assert text[1].startswith("## Aliasing recognition failures (sweep `al`)") and "WF" not in text[1]
+    assert (tmp_path / "rn_range_noise_success.png").exists() and (tmp_path / "al_aliasing_success.png").exists()

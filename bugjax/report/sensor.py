@@ -102,6 +102,9 @@ def _pp(diff, half) -> str:
 def _save(fig, folder: Path, stem: str) -> list[Path]:
     import matplotlib.pyplot as plt
 
+    for ax in fig.axes:
+        ax.set_ylim(-3, 103)
+
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = [folder / f"{stem}.png", folder / f"{stem}.pdf"]
@@ -146,7 +149,7 @@ def range_loss(sub: pd.DataFrame, axis: str) -> pd.DataFrame:
     return pd.DataFrame(recs).set_index("algorithm")
 
 
-def range_figure(df, folder: Path) -> list[Path]:
+def range_figure(df, folder: Path, stem: str = "range_noise") -> list[Path]:
     plt = _plt()
     studies = range_studies(df)
     fig, axes = plt.subplots(1, len(studies), figsize=(4.3 * len(studies), 3.8), sharey=True,
@@ -159,7 +162,7 @@ def range_figure(df, folder: Path) -> list[Path]:
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("success (%)")
     axes[0][-1].legend(fontsize=8)
-    return _save(fig, folder, "range_noise_success")
+    return _save(fig, folder, f"{stem}_success")
 
 
 def range_section(df, figures: list[str]) -> str:
@@ -222,7 +225,7 @@ def _nlos_success(rows, p):
     return rows[(rows["nlos_bias"] == p.bias) & (rows["nlos_sigma"] == p.sigma) & (rows["distance_sigma"] == p.sigma0)]
 
 
-def nlos_figure(df, folder: Path, counts) -> list[Path]:
+def nlos_figure(df, folder: Path, counts, stem: str = "nlos") -> list[Path]:
     plt = _plt()
     rows, pairs = nlos_rows(df), nlos_pairs(df, counts)
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
@@ -239,7 +242,7 @@ def nlos_figure(df, folder: Path, counts) -> list[Path]:
     ax.set_ylabel("success (%)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, folder, "nlos_success")
+    return _save(fig, folder, f"{stem}_success")
 
 
 def nlos_section(df, figures: list[str], counts) -> str:
@@ -283,7 +286,7 @@ def aliasing_pairs(df) -> list[tuple[float, float]]:
     return list(zip(alias, flat))
 
 
-def aliasing_figure(df, folder: Path) -> list[Path]:
+def aliasing_figure(df, folder: Path, stem: str = "aliasing") -> list[Path]:
     plt = _plt()
     rows, pairs = aliasing_rows(df), aliasing_pairs(df)
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
@@ -300,7 +303,7 @@ def aliasing_figure(df, folder: Path) -> list[Path]:
     ax.set_ylabel("success (%)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, folder, "aliasing_success")
+    return _save(fig, folder, f"{stem}_success")
 
 
 def aliasing_section(df, figures: list[str]) -> str:
@@ -339,14 +342,18 @@ def has_any(df) -> bool:
 
 
 def sections(df, folder: Path) -> list[str]:
-    """The markdown sections (figures written into ``folder``) of the sensor studies in ``df``."""
+    """The markdown sections (figures written into ``folder``) of the sensor studies in ``df``,
+    sweep by sweep (a study never pools two sweeps' rows)."""
     out = []
     name = lambda paths: [f"figures/{p.name}" for p in paths]  # noqa: E731
-    if has_range(df):
-        out.append(range_section(df, name(range_figure(df, folder))))
-    if has_nlos(df):
-        counts = nlos_counts(df)
-        out.append(nlos_section(df, name(nlos_figure(df, folder, counts)), counts))
-    if has_aliasing(df):
-        out.append(aliasing_section(df, name(aliasing_figure(df, folder))))
+    for _, rows in df.groupby("config_hash", sort=False):
+        sweep = str(rows["sweep"].iloc[0])
+        title = lambda text: text.replace("\n", f" (sweep `{sweep}`)\n", 1)  # noqa: E731
+        if has_range(rows):
+            out.append(title(range_section(rows, name(range_figure(rows, folder, f"{sweep}_range_noise")))))
+        if has_nlos(rows):
+            counts = nlos_counts(rows)
+            out.append(title(nlos_section(rows, name(nlos_figure(rows, folder, counts, f"{sweep}_nlos")), counts)))
+        if has_aliasing(rows):
+            out.append(title(aliasing_section(rows, name(aliasing_figure(rows, folder, f"{sweep}_aliasing")))))
     return out
