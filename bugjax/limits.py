@@ -22,6 +22,11 @@ a typo (``--time-limit 1e12``, ``count = 2000000000``) fails at once with a one-
   (``envgen.spec.MAX_LENGTH``, ``MAX_OBSTACLES``; envgen imports no bugjax code, so a test keeps
   the two equal). Wall slots grow with the arenas up to ``MAX_WALL_SLOTS`` (envgen's
   ``max_walls`` is at most 1,024).
+* ``MAX_RANGE_SIGMA``: 1 m of per-ray range noise (half the 2 m rangefinder reach: past it a
+  reading says nothing);
+* ``MAX_NLOS``: 10 m of NLOS distance bias or noise per wall crossed (the arena is 14 m across);
+* ``MAX_ALIAS_SCALE``: 2 m, the aliasing model's similarity scale (no two readings of the 2 m
+  rangefinder differ by more in rms).
 """
 
 from __future__ import annotations
@@ -45,6 +50,9 @@ RECORD_BYTES = 160  # one tick of bugjax.rollout.core.TickRecord (22 ranges, pos
 MAX_TRAJECTORY_BYTES = 4 << 30
 MAX_ARENA_SIZE = 200.0  # m
 MAX_OBSTACLES = 256
+MAX_RANGE_SIGMA = 1.0  # m
+MAX_NLOS = 10.0  # m per wall
+MAX_ALIAS_SCALE = 2.0  # m of rms range difference
 
 
 def max_processes() -> int:

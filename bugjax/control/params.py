@@ -96,7 +96,10 @@ class ControlParams:
       p_fn           false-negative recognition, one draw per obstacle encounter
       fp_model       ``bugjax.noise.FP_MODELS`` id (int): 0 ``tick``, a draw every wall-following
                      tick and at most one reversal per obstacle (DESIGN.md); 1 ``paper``, a draw
-                     every 10th tick (once per second) and every FP reverses (paper section 5.3)
+                     every 10th tick (once per second) and every FP reverses (paper section 5.3);
+                     2 ``aliasing``, as ``tick`` with the draw's probability ``p_fp`` times the
+                     similarity of the ranges to a stored hit point's signature
+      alias_scale    ``aliasing``: rms range difference (m) at which the similarity falls to 1/e
     Algorithms beyond the study's six (ours; each module says where its rule comes from):
       distbug_step   DistBug's Step: leave when d(x, T) - F <= d_min - Step (0.7 m: the hit
                      distance ``d_ref + hit_margin`` the robot cannot drive of F, plus 0.2 m of
@@ -165,6 +168,7 @@ class ControlParams:
     fused_k: float = 3.0
     fused_sigma_max: float = 0.5
     fused_box: float = 1.0
+    alias_scale: float = 0.1
 
 
 # Int fields and the values each may take (a sweep's ``[control]`` table checks them).
@@ -178,7 +182,7 @@ INT_VALUES: dict[str, tuple[int, ...]] = {
     "leave_guard": (0, 1),
     "mline_model": (0, 1),
     "turn_comp": tuple(range(0, 11)),
-    "fp_model": (0, 1),
+    "fp_model": (0, 1, 2),
 }
 INT_FIELDS = tuple(INT_VALUES)
 

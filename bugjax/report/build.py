@@ -18,7 +18,7 @@ import pandas as pd
 
 from bugjax import __version__
 from bugjax.errors import BugjaxError
-from bugjax.report import analysis, figures, findings, markdown, stats, wheel, world
+from bugjax.report import analysis, figures, findings, markdown, sensor, stats, wheel, world
 from bugjax.sweep import storage
 
 
@@ -95,11 +95,11 @@ def build_report(
     if out.exists() and any(out.rglob("manifest.json")):
         raise BugjaxError(f"{out} holds sweep results, which --force would delete; choose another --out")
     df, summaries = load(folders, allow_mixed_versions)
-    # The paper's studies read the study's world: 14 m arenas without obstacles.
-    plain = df[(df["robot"] == "planar") & (df["arena_size"] == world.DEFAULT_SIZE) & ~df["furnished"]]
+    # The paper's studies read the study's world: 14 m arenas without obstacles, exact sensors.
+    plain = df[(df["robot"] == "planar") & (df["arena_size"] == world.DEFAULT_SIZE) & ~df["furnished"] & sensor.plain(df)]
     results = analysis.analyse(plain, n_resamples=n_resamples, seed=seed)
     sized, furnished = world.has_size_study(df), world.has_obstacle_study(df)
-    if not results and not wheel.has_study(df) and not sized and not furnished:
+    if not results and not wheel.has_study(df) and not sized and not furnished and not sensor.has_any(df):
         raise BugjaxError("the sweeps vary no noise axis with the others at zero, so there is no study to report")
     verdicts = findings.evaluate(analysis.best_by_study(results))
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -117,6 +117,7 @@ def build_report(
             sections.append(world.size_section(df, [f"figures/{p.name}" for p in paths]))
         if furnished:
             sections.append(world.obstacle_section(df))
+        sections += sensor.sections(df, tmp / "figures")
         (tmp / "report.md").write_text(markdown.document(__version__, summaries, verdicts, sections))
         (tmp / "findings.json").write_text(json.dumps(_ours(verdicts), indent=2) + "\n")
         if out.exists():
