@@ -66,14 +66,22 @@ def empty() -> Metrics:
     )
 
 
-def clearance(centres, halves, live, xy):
+def box_distances(centres, halves, xy, xp=jnp):
+    """(N,) distances (m) from the point ``xy`` (2,) to the boxes ``centres``/``halves`` (N, 2) in
+    the plane, 0 inside a box. ``xp``: ``jax.numpy`` (the programs) or ``numpy`` (the MuJoCo C
+    loop's float64 and the physics checks): the one point-to-box distance of the package."""
+    gap = xp.maximum(xp.abs(xy - centres) - halves, 0.0)
+    return xp.sqrt(xp.sum(gap**2, axis=-1))
+
+
+def clearance(centres, halves, live, xy, xp=jnp):
     """Gap between the robot's collider and the nearest live wall box (m; inf without walls).
 
-    ``centres``/``halves`` (N, 2) box centres and half sizes in the plane, ``live`` (N,) bool.
+    ``centres``/``halves`` (..., N, 2) box centres and half sizes in the plane, ``live`` (..., N)
+    bool, ``xy`` (..., 1, 2) or (2,); leading axes batch the robots.
     """
-    gap = jnp.maximum(jnp.abs(xy - centres) - halves, 0.0)
-    dist = jnp.sqrt(jnp.sum(gap**2, axis=-1))
-    return jnp.min(jnp.where(live, dist, jnp.inf)) - robot.BODY_RADIUS
+    dist = xp.where(live, box_distances(centres, halves, xy, xp), xp.inf)
+    return xp.min(dist, axis=-1, initial=xp.inf) - robot.BODY_RADIUS
 
 
 def update(m: Metrics, tick, xy, dxy, target_xy, hit_event, gap, overflow) -> Metrics:

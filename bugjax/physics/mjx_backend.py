@@ -36,7 +36,7 @@ slots without culling costs a contact row per slot every step. Nearest walls are
 no point of the arena is within ``walls.REACH`` (body radius + one tick at top speed + 2 cm) of
 more than ``active_walls`` walls; ``build`` picks the fewest such count for the batch (at least 4)
 or checks a given one per arena (``walls.check_capacity``). Each extra candidate costs 6-10 us per
-episode-tick on CPU (``bugjax bench parts --levers``).
+episode-tick on CPU (``experiments/results/physics_levers.md``).
 
 Sensing. ``rays="cast"`` (default) reads the 22 rangefinders with the 2-D ray cast of
 ``bugjax.physics.rays`` over all wall slots; ``rays="mjx"`` reads MJX's own rangefinder sensors
@@ -69,6 +69,7 @@ import mujoco
 import numpy as np
 from mujoco import mjx
 
+from bugjax import metrics
 from bugjax.errors import BugjaxError, lookup
 from bugjax.physics import model as robot_model
 from bugjax.physics import rays as raycast
@@ -218,11 +219,21 @@ def pose(data: mjx.Data, model: ArenaModel | None = None) -> jax.Array:
     return jnp.stack([x, y, jnp.mod(yaw + jnp.pi, 2 * jnp.pi) - jnp.pi])
 
 
+def _live(model: ArenaModel) -> jax.Array:
+    """(S,) which wall slots hold a wall (parked slots sit below the floor)."""
+    return model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
+
+
 def _wall_distance(model: ArenaModel, xy) -> jax.Array:
     """(S,) distance from ``xy`` to each wall box in the plane; parked slots read inf."""
-    gap = jnp.maximum(jnp.abs(xy - model.wall_pos[:, :2]) - model.wall_size[:, :2], 0.0)
-    live = model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
-    return jnp.where(live, jnp.linalg.norm(gap, axis=-1), jnp.inf)
+    d = metrics.box_distances(model.wall_pos[:, :2], model.wall_size[:, :2], xy)
+    return jnp.where(_live(model), d, jnp.inf)
+
+
+def clearance(model: ArenaModel, xy) -> jax.Array:
+    """The collider's gap to the nearest live wall (``bugjax.metrics.clearance``), for the
+    collision metric."""
+    return metrics.clearance(model.wall_pos[:, :2], model.wall_size[:, :2], _live(model), xy)
 
 
 def _with_walls(m: mjx.Model, ids: tuple, pos, size) -> mjx.Model:

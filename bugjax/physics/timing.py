@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bugjax import robot
+from bugjax import metrics, robot
 
 CANDIDATES = (0.02, 0.01, 0.005, 0.0025)
 REFERENCE = 0.001
@@ -57,8 +57,8 @@ THIN_WALL = [(1.0, 0.0, 0.01, 1.0)]  # 2 cm thick, face at x = 0.99
 def penetration(walls, xy) -> float:
     """Deepest overlap (m, >= 0) of the body disc at ``xy`` with any of ``walls`` (N, 4)."""
     walls = np.asarray(walls, dtype=np.float64)
-    gap = np.maximum(np.abs(np.asarray(xy)[:2] - walls[:, :2]) - walls[:, 2:], 0.0)
-    return float(max(0.0, robot.BODY_RADIUS - np.hypot(gap[:, 0], gap[:, 1]).min()))
+    gap = metrics.clearance(walls[:, :2], walls[:, 2:], np.ones(len(walls), bool), np.asarray(xy)[:2], np)
+    return float(max(0.0, -gap))
 
 
 def _episode(walls, timestep: float):

@@ -75,34 +75,76 @@ def prepare(arenas: Sequence, **build_kwargs) -> Arenas:
     )
 
 
-def _gap(model: P.ArenaModel, xy):
-    live = model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
-    return M.clearance(model.wall_pos[:, :2], model.wall_size[:, :2], live, xy)
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Carry:
+    """What the episode program carries from tick to tick (brax-style state).
+
+    data   mjx.Data           the physics state (frozen once the episode is done)
+    state  core.EpisodeState  controller, odometry estimate, metrics
+    """
+
+    data: object
+    state: core.EpisodeState
+
+
+def begin(arenas: Arenas, idx, algorithm, episode_seed, side, capacity: int = S.HIT_CAPACITY,
+          registry: Registry = BUILTIN) -> Carry:
+    """The episode at t = 0 in arena ``idx``: the physics at rest at the start, the controller's
+    initial state, the key ``noise.episode_key(arena seed, episode_seed)``."""
+    model = P.select_arena(arenas.model, idx)
+    key = N.episode_key(arenas.seed[idx], episode_seed)
+    es = core.begin(algorithm, model.start[:2], arenas.target[idx], key, side, capacity, model.start[2], registry)
+    return Carry(P.reset(model), es)
+
+
+def step(arenas: Arenas, idx, noise: N.NoiseParams, cparams: ControlParams, carry: Carry,
+         registry: Registry = BUILTIN) -> tuple[Carry, core.TickRecord]:
+    """One control tick: observe, ``core.advance`` (noise, controller, metrics), then the physics
+    tick under the command; a done episode's physics is frozen (masked, not skipped)."""
+    model = P.select_arena(arenas.model, idx)
+    pose, ranges = P.observe(model, carry.data)
+    nxt, command, record = core.advance(cparams, noise, carry.state, pose, ranges, P.clearance(model, pose[:2]),
+                                        P.wheels(model, carry.data), registry)
+    moved = P.tick(model, carry.data, command, noise.floor_friction)
+    data = jax.tree.map(lambda a, b: jnp.where(nxt.done, b, a), moved, carry.data)
+    return Carry(data, nxt), record
+
+
+def simulate(arenas: Arenas, idx, noise, cparams, carry: Carry, ticks: int, trajectories: bool = False,
+             registry: Registry = BUILTIN):
+    """``ticks`` steps from ``carry`` (``lax.scan``): ``(Carry, TickRecord (T, ...) or None)``."""
+
+    def body(c, _):
+        c, record = step(arenas, idx, noise, cparams, c, registry)
+        return c, (record if trajectories else None)
+
+    return jax.lax.scan(body, carry, None, length=ticks)
 
 
 def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, registry: Registry = BUILTIN):
-    """The single-episode program (not batched, not jitted): for vmap/jit by ``make_rollout``;
-    ``algorithm`` is an id of ``registry``."""
+    """The single-episode program (not batched, not jitted): ``begin`` then ``ticks`` ``step``s;
+    ``episode(idx, algorithm, noise, episode_seed, side, cparams) -> (final EpisodeState,
+    records or None)``, ``algorithm`` an id of ``registry``."""
 
     def episode(idx, algorithm, noise, episode_seed, side, cparams):
-        model = P.select_arena(arenas.model, idx)
-        target = arenas.target[idx]
-        key = N.episode_key(arenas.seed[idx], episode_seed)
-        es = core.begin(algorithm, model.start[:2], target, key, side, capacity, model.start[2], registry)
-
-        def body(carry, _):
-            data, es = carry
-            pose, ranges = P.observe(model, data)
-            nxt, command, record = core.advance(cparams, noise, es, pose, ranges, _gap(model, pose[:2]),
-                                                P.wheels(model, data), registry)
-            moved = P.tick(model, data, command, noise.floor_friction)
-            data = jax.tree.map(lambda a, b: jnp.where(nxt.done, b, a), moved, data)
-            return (data, nxt), (record if trajectories else None)
-
-        (_, final), records = jax.lax.scan(body, (P.reset(model), es), None, length=ticks)
-        return final, records
+        carry = begin(arenas, idx, algorithm, episode_seed, side, capacity, registry)
+        final, records = simulate(arenas, idx, noise, cparams, carry, ticks, trajectories, registry)
+        return final.state, records
 
     return episode
+
+
+def program(arenas: Arenas, ticks: int, *, trajectories: bool = False, capacity: int = S.HIT_CAPACITY,
+            registry: Registry = BUILTIN, sharding=None):
+    """The batched episode program every caller runs: ``jit(vmap(episode_fn(...)))``, its batch
+    axis split by ``sharding`` (a ``jax.sharding.Sharding`` of the leading axis) when given.
+    Arguments and results as ``episode_fn``'s with a leading (B,) axis (``program_args`` lays
+    a sweep's episodes out)."""
+    batched = jax.vmap(episode_fn(arenas, ticks, trajectories, capacity, registry))
+    if sharding is None:
+        return jax.jit(batched)
+    return jax.jit(batched, in_shardings=sharding, out_shardings=sharding)
 
 
 def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = False,
@@ -113,8 +155,7 @@ def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = Fals
     ``NoiseParams`` with (B,) leaves (``broadcast_noise`` makes one); ``cparams`` a
     ``ControlParams`` (scalar leaves are broadcast). Returns a ``RolloutResult``.
     """
-    episode = episode_fn(arenas, ticks, trajectories, capacity, registry)
-    batched = jax.jit(jax.vmap(episode))
+    batched = program(arenas, ticks, trajectories=trajectories, capacity=capacity, registry=registry)
 
     def run(arena_idx, algorithm, noise: N.NoiseParams, episode_seed, side=None,
             cparams: ControlParams | None = None) -> RolloutResult:

@@ -122,6 +122,15 @@ class NoisePoint:
         """The hashed form: every field, both models included."""
         return dict(vars(self))
 
+    def params(self):
+        """This point's ``bugjax.noise.NoiseParams`` (scalar leaves): the one translation of a
+        sweep's noise point into the episode's noise, for every backend."""
+        from bugjax.noise import make_noise
+
+        return make_noise(self.odometry_sigma, self.odometry_model, self.p_fp, self.p_fn, self.distance_sigma,
+                          self.fp_model, self.wheel_radius_mismatch, self.wheel_base_error, self.encoder_ticks,
+                          self.calibration_sigma, self.floor_friction)
+
 
 @dataclass(frozen=True)
 class ArenaRef:
