@@ -49,8 +49,11 @@ def tiny(tmp_path_factory):
     path = root / "tiny.toml"
     path.write_text(TINY)
     config = C.load(path)
-    run = engine.run(config, root / "full", progress=False)
+    run = engine.run(config, root / "full", progress=False, programs=PROGRAMS)
     return config, root, run
+
+
+PROGRAMS = engine.Programs()  # the module's compiled programs, shared by its runs
 
 
 def _episodes(folder):
@@ -130,16 +133,18 @@ def test_fp_model_flows_into_the_noise_params_and_the_rows(tiny):
 def test_resume_after_interruption_gives_the_same_parquet(tiny):
     config, root, _ = tiny
     part = root / "part"
-    first = engine.run(config, part, progress=False, max_chunks=1)
+    built = PROGRAMS.compiles
+    first = engine.run(config, part, progress=False, max_chunks=1, programs=PROGRAMS)
     assert first.ran_chunks == [0] and not (part / storage.TRAJECTORIES).exists()
     # a crash mid-write leaves a hidden temporary file; a damaged chunk must be redone
     (part / storage.EPISODES / ".part-00001.parquet.abc.tmp").write_bytes(b"half a chunk")
     (part / storage.EPISODES / "part-00002.parquet").write_bytes(b"not parquet")
-    again = engine.run(config, part, progress=False)
+    again = engine.run(config, part, progress=False, programs=PROGRAMS)
     assert again.skipped_chunks == [0] and again.ran_chunks == [1, 2] and again.compile_s == 0.0
+    assert PROGRAMS.compiles == built  # the resumed runs took the programs the full run compiled
     pd.testing.assert_frame_equal(_episodes(part), _episodes(root / "full"))
     pd.testing.assert_frame_equal(_trajectories(part), _trajectories(root / "full"))
-    assert engine.run(config, part, progress=False).ran_chunks == []  # nothing left to do
+    assert engine.run(config, part, progress=False, programs=PROGRAMS).ran_chunks == []  # nothing left to do
 
 
 def test_changed_config_is_refused_and_force_replaces(tiny, tmp_path):
@@ -210,7 +215,11 @@ def test_bad_config_fails_before_any_compute(tmp_path, capsys):
         "bad arena file": 'algorithms = ["com"]\n[arenas]\nfiles = ["arena.json"]\n',
         "ungeneratable arena": 'algorithms = ["com"]\n[arenas]\nseeds = [0]\nspec = { max_walls = 2 }\n',
     }
-    cached = dict(engine._CACHE)
+    import jax
+
+    compiles = []
+    jax.monitoring.register_event_duration_secs_listener(
+        lambda event, _, **kw: compiles.append(event) if event == "/jax/core/compile/backend_compile_duration" else None)
     for name, text in cases.items():
         path = tmp_path / f"{name.replace(' ', '_')}.toml"
         path.write_text(text)
@@ -234,7 +243,7 @@ def test_bad_config_fails_before_any_compute(tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path / "r"), "--studies", str(ok), "--backend", "mujoco",
                  "--devices", "100000"]) == 2
     assert "--devices must be <= " in capsys.readouterr().err
-    assert engine._CACHE == cached  # and nothing compiled
+    assert compiles == []  # and nothing compiled
 
 
 def test_report_of_a_real_sweep(tiny, tmp_path):

@@ -54,8 +54,11 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
     if len(set(names)) != len(names):
         raise BugjaxError(f"two studies share the name {next(n for n in names if names.count(n) > 1)!r}; "
                           "give each config its own name")
+    from bugjax.sweep.engine import Programs
+
+    programs = Programs()  # studies that share a program (same arenas, ticks, ...) compile it once
     for c in configs:
-        run_sweep(c, out / c.name, devices=devices, force=force, progress=progress)
+        run_sweep(c, out / c.name, devices=devices, force=force, progress=progress, programs=programs)
     report = build_report([out / c.name for c in configs], out / "report", force=True, n_resamples=resamples)
     print(f"wrote {report / 'report.md'}", file=sys.stderr)
     return report

@@ -56,8 +56,9 @@ def check_devices(devices, backend: str) -> None:
     limits.bound(devices, "--devices", hi, what="worker processes: 2 per core" if backend == "mujoco" else "")
 
 
-def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None, ray=None):
-    """Run one sweep and print a one-line summary; returns the engine's ``SweepRun``."""
+def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None, ray=None, programs=None):
+    """Run one sweep and print a one-line summary; returns the engine's ``SweepRun``. ``programs``:
+    an ``engine.Programs`` shared with other sweeps of this process (one compile per program)."""
     import sys
     import time
 
@@ -68,7 +69,8 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
           f"algorithms x {len(config.noise)} noise points x {len(config.seeds)} seeds), {config.ticks} ticks, "
           f"backend {config.backend}, config {config.hash} -> {out}", file=sys.stderr)
     t0 = time.perf_counter()
-    r = engine.run(config, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks, ray=ray)
+    r = engine.run(config, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks, ray=ray,
+                   programs=programs)
     elapsed = time.perf_counter() - t0
     if not r.ran_chunks:
         print(f"{config.name}: all {len(r.skipped_chunks)} chunks already in {out}; nothing to run", file=sys.stderr)

@@ -7,8 +7,9 @@ different config unless ``force``), builds the arenas, then runs the chunks not 
   ``bugjax.rollout.mjx.episode_fn`` (``lax.scan`` over ticks, finished episodes frozen), with
   the batch axis sharded over the chosen local devices. Every chunk is padded to the same
   size, so the program is compiled once (ahead of time, timed separately).
-* ``mujoco``: ``bugjax.rollout.run_episode`` (MuJoCo C physics) in a process pool, one
-  episode per task, ``workers`` processes (default: one per core).
+* ``mujoco``: ``bugjax.rollout.mujoco.run_episodes`` (MuJoCo C physics, the controller tick
+  batched over episodes in lockstep) in a pool of single-threaded CPU worker processes
+  (``workers``, default one per core), a batch of episodes per task.
 * ``ray``: the mjx program's chunks on a Ray cluster (``bugjax.sweep.ray_backend``), written
   here by this same loop.
 
@@ -23,7 +24,6 @@ import os
 import time
 import uuid
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -73,23 +73,10 @@ def manifest(config: SweepConfig) -> dict:
 
 def _noise_params(config: SweepConfig, noise_idx: np.ndarray):
     """``bugjax.noise.NoiseParams`` with (B,) host leaves for the episodes' noise points."""
-    from bugjax.noise import FP_MODELS, ODOMETRY_MODELS, NoiseParams
+    import jax
 
-    pts = config.noise
-    column = lambda values, dtype: np.asarray(values, dtype)[noise_idx]  # noqa: E731
-    return NoiseParams(
-        odo_sigma=column([p.odometry_sigma for p in pts], np.float32),
-        odo_model=column([ODOMETRY_MODELS[p.odometry_model] for p in pts], np.int32),
-        p_fp=column([p.p_fp for p in pts], np.float32),
-        p_fn=column([p.p_fn for p in pts], np.float32),
-        dist_sigma=column([p.distance_sigma for p in pts], np.float32),
-        fp_model=column([FP_MODELS[p.fp_model] for p in pts], np.int32),
-        radius_mismatch=column([p.wheel_radius_mismatch for p in pts], np.float32),
-        base_error=column([p.wheel_base_error for p in pts], np.float32),
-        encoder_ticks=column([p.encoder_ticks for p in pts], np.int32),
-        calibration_sigma=column([p.calibration_sigma for p in pts], np.float32),
-        floor_friction=column([p.floor_friction for p in pts], np.float32),
-    )
+    points = [jax.tree.map(np.asarray, p.params()) for p in config.noise]
+    return jax.tree.map(lambda *leaves: np.stack(leaves)[np.asarray(noise_idx)], *points)
 
 
 def _columns(summaries: list[dict]) -> dict[str, np.ndarray]:
@@ -97,13 +84,49 @@ def _columns(summaries: list[dict]) -> dict[str, np.ndarray]:
     return {n: np.array([s[n] for s in summaries]) for n in names}
 
 
-class MjxBackend:
-    """The batched MJX program, sharded over ``devices``, compiled once for ``size`` episodes."""
+class Backend:
+    """What the engine runs a sweep on. Every backend has ``device`` (in words) and
+    ``compile_s`` (seconds compiled so far), and:
+
+    ``run_chunks(plan, ranges, todo)`` yields ``(chunk, metric columns, wall_s)`` for each chunk
+    of ``todo``, in the order they finish, ``wall_s`` without the compile;
+    ``trajectory_source(n)`` the backend that records the ``n`` trajectory episodes;
+    ``trajectories(plan, episodes)`` their long-format table; ``close()`` frees workers.
+
+    Local backends compute a chunk with ``metrics(plan)`` and inherit ``run_chunks``.
+    """
+
+    device = ""
+    compile_s = 0.0
+
+    def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
+        raise NotImplementedError
+
+    def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
+        raise NotImplementedError
+
+    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int]):
+        for i in todo:
+            rows = np.arange(ranges[i].start, ranges[i].stop)
+            compiled_before = self.compile_s
+            t0 = time.perf_counter()
+            metrics = self.metrics(plan.take(rows))
+            yield i, metrics, time.perf_counter() - t0 - (self.compile_s - compiled_before)
+
+    def trajectory_source(self, n: int) -> "Backend":
+        return self
+
+    def close(self) -> None:
+        pass
+
+
+class MjxBackend(Backend):
+    """The batched MJX program (``bugjax.rollout.mjx.program``), sharded over ``devices``,
+    compiled once for ``size`` episodes. ``programs``: the ``Programs`` cache it came from (its
+    trajectory program is taken from there too)."""
 
     def __init__(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None,
-                 arenas=None):
-        import jax
-
+                 arenas=None, programs: "Programs | None" = None):
         from bugjax.control.state import HIT_CAPACITY
         from bugjax.rollout import mjx as R
         from bugjax.sweep import shard
@@ -114,13 +137,24 @@ class MjxBackend:
         self.arenas = R.prepare(arena_io.arenas(config), robot=config.robot) if arenas is None else arenas
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         limits.check_batch_memory(self.size, devices)
-        episode = R.episode_fn(self.arenas, config.ticks, trajectories, HIT_CAPACITY, config.registry)
-        self.jitted = jax.jit(jax.vmap(episode), in_shardings=self.sharding, out_shardings=self.sharding)
+        self.jitted = R.program(self.arenas, config.ticks, trajectories=trajectories, capacity=HIT_CAPACITY,
+                                registry=config.registry, sharding=self.sharding)
         self.compiled = None
         self.compile_s = 0.0
         self.records = trajectories
+        self.device = shard.describe(devices)
+        self.programs = programs
 
-    def _inputs(self, plan: P.Plan):
+    def bound(self, config: SweepConfig) -> "MjxBackend":
+        """This compiled program running ``config``'s episodes: ``config`` may differ from the one
+        it was built for only in what the program takes as arguments (``[control]``, noise
+        values, seeds), never in arenas, robot, ticks, algorithms or chunk size."""
+        if program_key(config) != program_key(self.config):
+            raise ValueError(f"{config.name} needs another program than {self.config.name}")
+        self.config = config
+        return self
+
+    def inputs(self, plan: P.Plan):
         """The program's arguments for ``plan``, padded to ``size`` and placed on the mesh."""
         from bugjax.sweep import shard
 
@@ -131,7 +165,7 @@ class MjxBackend:
         """Final episode states (and records) of ``plan``'s episodes, as host numpy trees."""
         import jax
 
-        args = self._inputs(plan)
+        args = self.inputs(plan)
         if self.compiled is None:
             t0 = time.perf_counter()
             self.compiled = self.jitted.lower(*args).compile()
@@ -142,6 +176,12 @@ class MjxBackend:
         return jax.tree.map(cut, jax.device_get(final)), (
             None if records is None else jax.tree.map(cut, jax.device_get(records)))
 
+    def trajectory_source(self, n: int) -> "MjxBackend":
+        """The same program with per-tick records for ``n`` episodes (one more compile)."""
+        if self.programs is None:
+            return MjxBackend(self.config, self.devices, trajectories=True, size=n, arenas=self.arenas)
+        return self.programs.get(self.config, self.devices, trajectories=True, size=n)
+
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
         _, records = self.run(plan)
         return _trajectory_table(self.config, episodes, records)
@@ -151,6 +191,42 @@ class MjxBackend:
 
         final, _ = self.run(plan)
         return _columns(summarise(final.metrics, self.arenas.optimal[plan.arena]))
+
+
+def program_key(config: SweepConfig) -> tuple:
+    """What a sweep's compiled MJX program depends on: configs with the same key run in one
+    program (everything else is an argument)."""
+    c = config.canonical()
+    fixed = {k: c.get(k) for k in ("algorithms", "arenas", "spec", "robot", "robot_model_sha256", "user_algorithms")}
+    return json.dumps(fixed, sort_keys=True, default=str), config.ticks, config.chunk_size
+
+
+class Programs:
+    """Compiled MJX programs kept for reuse: by program key (``program_key``), devices,
+    records and size, the ``most`` recently made. Pass one to several ``run`` calls (a study
+    set, resumed runs, configs differing only in ``[control]``) and each program compiles once;
+    ``compiles`` counts the programs built."""
+
+    def __init__(self, most: int = 4):
+        self.most = most
+        self.compiles = 0
+        self._programs: dict = {}
+
+    def __len__(self) -> int:
+        return len(self._programs)
+
+    def get(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None) -> MjxBackend:
+        """The program for ``config`` on ``devices`` (built on first use), bound to ``config``."""
+        key = (program_key(config), tuple(d.id for d in devices), trajectories, size)
+        if key not in self._programs:
+            # The trajectory program of a sweep steps the same prepared arenas as its main program.
+            shared = next((b.arenas for k, b in self._programs.items() if k[0] == key[0]), None)
+            if len(self._programs) >= self.most:
+                self._programs.pop(next(iter(self._programs)))
+            self._programs[key] = MjxBackend(config, devices, trajectories=trajectories, size=size, arenas=shared,
+                                             programs=self)
+            self.compiles += 1
+        return self._programs[key].bound(config)
 
 
 def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
@@ -174,45 +250,109 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     )
 
 
-def _episode_task(task):
-    """Worker side of the MuJoCo C backend: one episode -> (summary dict, records or None)."""
-    ref, spec, algorithm, point, seed, ticks, keep_records, control, robot, users = task
+MUJOCO_BATCH = 32  # episodes a MuJoCo C worker runs in lockstep (one batched controller call per tick)
+SINGLE_THREAD_FLAGS = ("--xla_cpu_multi_thread_eigen=false", "intra_op_parallelism_threads=1")
+
+
+def _episodes_task(task):
+    """Worker side of the MuJoCo C backend: a batch of episodes in lockstep
+    (``bugjax.rollout.mujoco.run_episodes``) -> [(summary dict, records or None)]."""
+    refs, spec, algorithms, points, seeds, ticks, keep_records, control, robot, users = task
+    import jax
+
     from bugjax.control import ControlParams
     from bugjax.control.user import registry_of
-    from bugjax.noise import make_noise
-    from bugjax.rollout import run_episode
+    from bugjax.rollout.mujoco import run_episodes
 
-    arena = arena_io._arena(ref, spec)
-    noise = make_noise(point.odometry_sigma, point.odometry_model, point.p_fp, point.p_fn, point.distance_sigma,
-                       point.fp_model, point.wheel_radius_mismatch, point.wheel_base_error, point.encoder_ticks,
-                       point.calibration_sigma, point.floor_friction)
-    result = run_episode(arena, algorithm, noise=noise, episode_seed=int(seed), ticks=ticks,
-                         cparams=ControlParams(**dict(control)), robot=robot, registry=registry_of(users))
-    return result.summary, (result.records if keep_records else None)
+    noise = jax.tree.map(lambda *x: np.stack([np.asarray(v) for v in x]), *[p.params() for p in points])
+    results = run_episodes([arena_io._arena(r, spec) for r in refs], algorithms, noise, seeds, ticks,
+                           ControlParams(**dict(control)), robot=robot, registry=registry_of(users),
+                           records=keep_records)
+    return [(r.summary, r.records) for r in results]
+
+
+def worker_environment(environ=None) -> dict:
+    """The environment of a CPU worker process: JAX on the CPU only, one XLA device and one
+    thread (a worker is one core's share; many JAX processes each with a thread pool the size
+    of the machine, or with forced host devices inherited from a parent, oversubscribe the cores)."""
+    environ = dict(os.environ if environ is None else environ)
+    flags = [f for f in environ.get("XLA_FLAGS", "").split()
+             if not f.startswith(("--xla_force_host_platform_device_count", "--xla_cpu_multi_thread_eigen",
+                                  "intra_op_parallelism_threads"))]
+    return {**environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": " ".join([*flags, *SINGLE_THREAD_FLAGS])}
 
 
 def _worker_init():
+    for key in ("JAX_PLATFORMS", "XLA_FLAGS"):
+        os.environ[key] = worker_environment()[key]
+
+
+def _inherit_init():
     os.environ.setdefault("JAX_PLATFORMS", "cpu")
 
 
-class MujocoBackend:
-    """MuJoCo C single-episode runner over a spawn-context process pool."""
+def warm_worker(size: int) -> dict:
+    """Compile a worker's controller tick for batches of ``size`` (one tick of a small hand-made
+    arena) and say what it runs on: pid, JAX platform and device count, XLA flags."""
+    import jax
 
-    def __init__(self, config: SweepConfig, workers: int | None = None):
+    from bugjax.rollout.mujoco import run_episodes
+    from envgen.arena import from_boxes
+
+    box = [[0.0, 1.9, 2.0, 0.1], [0.0, -1.9, 2.0, 0.1], [1.9, 0.0, 0.1, 2.0], [-1.9, 0.0, 0.1, 2.0]]
+    run_episodes([from_boxes(box, (-1.0, -1.0), (1.0, 1.0), size=4.0)] * size, ["com"] * size, ticks=1)
+    return {"pid": os.getpid(), "platform": jax.devices()[0].platform, "devices": jax.device_count(),
+            "xla_flags": os.environ.get("XLA_FLAGS", "")}
+
+
+class MujocoBackend(Backend):
+    """MuJoCo C over a spawn-context pool of single-threaded CPU workers, each running batches of
+    ``batch`` episodes in lockstep (``bugjax.rollout.mujoco.run_episodes``). Batches are padded to
+    one size (repeating their last episode), so each worker compiles its controller tick once.
+    ``isolate=False`` leaves the workers this process's JAX environment but the platform
+    (``worker_environment`` says why not: only ``bugjax bench`` uses it, to measure the difference)."""
+
+    def __init__(self, config: SweepConfig, workers: int | None = None, batch: int = MUJOCO_BATCH,
+                 isolate: bool = True):
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
         self.config = config
         self.workers = workers or os.cpu_count() or 1
-        self.pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"), initializer=_worker_init)
+        self.batch = batch
+        self.pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"),
+                                        initializer=_worker_init if isolate else _inherit_init)
         self.compile_s = 0.0
+        self.device = f"{self.workers} x MuJoCo C process ({os.cpu_count()} cores)"
 
-    def _map(self, plan: P.Plan, keep_records: bool):
+    def warm(self, n: int, tries: int = 3) -> list[dict]:
+        """Warm every worker for chunks of ``n`` episodes (``warm_worker``: one task each; spawned
+        workers pick one each, so a few rounds reach them all); their ``warm_worker`` infos."""
+
+        seen: dict = {}
+        for _ in range(tries):
+            for info in self.pool.map(warm_worker, [self.batch_size(n)] * self.workers):
+                seen[info["pid"]] = info
+            if len(seen) >= self.workers:
+                break
+        return list(seen.values())
+
+    def batch_size(self, n: int) -> int:
+        """Episodes per task for ``n`` episodes: ``batch``, fewer when that would idle workers."""
+        return max(1, min(self.batch, -(-n // self.workers)))
+
+    def _map(self, plan: P.Plan, keep_records: bool) -> list:
         c = self.config
-        tasks = [(c.arenas[a], c.spec, c.algorithms[g], c.noise[n], s, c.ticks, keep_records, c.control, c.robot,
-                  c.user_algorithms)
-                 for a, g, n, s in zip(plan.arena, plan.algorithm, plan.noise, plan.seed)]
-        return list(self.pool.map(_episode_task, tasks))
+        n = len(plan)
+        size = self.batch_size(n)
+        tasks = []
+        for start in range(0, n, size):
+            rows = np.minimum(np.arange(start, start + size), n - 1)  # the last batch padded
+            tasks.append(([c.arenas[a] for a in plan.arena[rows]], c.spec,
+                          [c.algorithms[g] for g in plan.algorithm[rows]], [c.noise[k] for k in plan.noise[rows]],
+                          plan.seed[rows], c.ticks, keep_records, c.control, c.robot, c.user_algorithms))
+        done = [r for batch in self.pool.map(_episodes_task, tasks) for r in batch]
+        return done[:n]
 
     def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
         return _columns([summary for summary, _ in self._map(plan, False)])
@@ -251,14 +391,15 @@ def _trajectory_table(config: SweepConfig, episodes: np.ndarray, records) -> dic
 
 
 def run(config: SweepConfig, out, devices: int | None = None, force: bool = False, progress: bool = True,
-        max_chunks: int | None = None, ray: str | None = None) -> SweepRun:
+        max_chunks: int | None = None, ray: str | None = None, programs: Programs | None = None) -> SweepRun:
     """Run (or resume) ``config`` into the folder ``out``; see the module docstring.
 
     ``devices``: MJX local devices to shard over (default all) or MuJoCo C worker processes
     (default one per core). ``max_chunks`` stops after that many new chunks (an interruption
     on purpose, for tests and for splitting a long sweep over sessions). ``ray``: a Ray cluster
     address (or ``"auto"``) to run the chunks on instead (``bugjax.sweep.ray_backend``; then
-    ``devices`` is the number of Ray workers).
+    ``devices`` is the number of Ray workers). ``programs``: a ``Programs`` cache to take the MJX
+    program from and keep it in (default: one for this call).
     """
     from tqdm import tqdm
 
@@ -277,7 +418,8 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     if not todo and not traj_pending:
         return result
     arena_io.arenas(config)  # every arena is built (and checked) before any compute or write
-    backend, result.device = _backend(config, devices, ray)
+    backend = _backend(config, devices, ray, Programs() if programs is None else programs)
+    result.device = backend.device
     if not resume:
         storage.create(out, head, replace=status == "replace")
     run_id = uuid.uuid4().hex[:8]
@@ -286,8 +428,7 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     bar = tqdm(total=len(plan), initial=sum(len(ranges[i]) for i in done), unit="ep", desc=config.name,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
     try:
-        chunks = backend.run_chunks if hasattr(backend, "run_chunks") else partial(run_chunks, backend)
-        for i, metrics, wall in chunks(plan, ranges, todo):
+        for i, metrics, wall in backend.run_chunks(plan, ranges, todo):
             rows = np.arange(ranges[i].start, ranges[i].stop)
             columns = {
                 "config_hash": np.full(len(rows), config.hash, dtype=object),
@@ -310,45 +451,15 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             result.wall_s += wall
             bar.update(len(rows))
         if traj_pending and len(done) + len(result.ran_chunks) == len(ranges):
-            source = (backend if config.backend == "mujoco" or ray is not None
-                      else _trajectory_backend(config, devices, len(traj_rows)))
-            table = source.trajectories(plan.take(traj_rows), traj_rows)
+            table = backend.trajectory_source(len(traj_rows)).trajectories(plan.take(traj_rows), traj_rows)
             storage.write_trajectories(out, table, {"config_hash": config.hash, "code_version": code,
                                                     "trajectory_hash": config.trajectory_hash,
                                                     "every": str(config.trajectories.every)})
     finally:
         bar.close()
-        if hasattr(backend, "close"):
-            backend.close()
+        backend.close()
     result.compile_s = backend.compile_s - compiled_at_start
     return result
-
-
-def run_chunks(backend, plan: P.Plan, ranges: list[range], todo: list[int]):
-    """``(chunk, metric columns, wall_s)`` of each chunk of ``todo`` in turn on this process's
-    ``backend``; ``wall_s`` leaves out the compile. A backend that schedules chunks elsewhere
-    has its own ``run_chunks`` (same arguments and yields, in the order chunks finish)."""
-    for i in todo:
-        rows = np.arange(ranges[i].start, ranges[i].stop)
-        compiled_before = backend.compile_s
-        t0 = time.perf_counter()
-        metrics = backend.metrics(plan.take(rows))
-        yield i, metrics, time.perf_counter() - t0 - (backend.compile_s - compiled_before)
-
-
-_CACHE: dict = {}  # compiled MJX programs of this process, by (config, devices, records, size)
-
-
-def _mjx(config: SweepConfig, devs, trajectories: bool = False, size: int | None = None) -> MjxBackend:
-    """An MjxBackend, reused within the process (tests and resumed runs skip the recompile)."""
-    key = (config.trajectory_hash, config.chunk_size, tuple(d.id for d in devs), trajectories, size)
-    if key not in _CACHE:
-        # The trajectory program of a sweep steps the same prepared arenas as its main program.
-        shared = next((b.arenas for b in _CACHE.values() if b.config.hash == config.hash), None)
-        if len(_CACHE) >= 4:
-            _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = MjxBackend(config, devs, trajectories=trajectories, size=size, arenas=shared)
-    return _CACHE[key]
 
 
 def device_line(config: SweepConfig, devices: int | None = None) -> str:
@@ -360,24 +471,13 @@ def device_line(config: SweepConfig, devices: int | None = None) -> str:
     return shard.device_line(shard.local_devices(devices))
 
 
-def _backend(config: SweepConfig, devices: int | None, ray: str | None = None):
+def _backend(config: SweepConfig, devices: int | None, ray: str | None, programs: Programs) -> Backend:
     if ray is not None:
         from bugjax.sweep import ray_backend
 
-        b = ray_backend.RayBackend(config, ray, devices)
-        return b, b.device
-
+        return ray_backend.RayBackend(config, ray, devices)
     if config.backend == "mujoco":
-        b = MujocoBackend(config, devices)
-        return b, f"{b.workers} x MuJoCo C process ({os.cpu_count()} cores)"
+        return MujocoBackend(config, devices)
     from bugjax.sweep import shard
 
-    devs = shard.local_devices(devices)
-    return _mjx(config, devs), shard.describe(devs)
-
-
-def _trajectory_backend(config: SweepConfig, devices: int | None, n: int) -> MjxBackend:
-    """The MJX program with per-tick records for the trajectory subset (one extra compile)."""
-    from bugjax.sweep import shard
-
-    return _mjx(config, shard.local_devices(devices), trajectories=True, size=n)
+    return programs.get(config, shard.local_devices(devices))

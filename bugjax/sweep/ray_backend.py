@@ -23,6 +23,7 @@ import socket
 
 from bugjax.errors import BugjaxError
 from bugjax.sweep import plan as P
+from bugjax.sweep.engine import Backend
 from bugjax.sweep.config import SweepConfig
 
 RETRIES = 3  # restarts of a dead worker, and runs again of the chunk it held
@@ -57,18 +58,13 @@ class ChunkWorker:
 
     def chunk(self, index: int):
         """``(index, metric columns, wall_s, compile_s)`` of chunk ``index``."""
-        from bugjax.sweep import engine
-
         before = self.backend.compile_s
-        _, metrics, wall = next(engine.run_chunks(self.backend, self.plan, self.ranges, [index]))
+        _, metrics, wall = next(self.backend.run_chunks(self.plan, self.ranges, [index]))
         return index, metrics, wall, self.backend.compile_s - before
 
     def trajectories(self, episodes):
         """The trajectory table of ``episodes`` (one more compile, with per-tick records)."""
-        from bugjax.sweep import engine
-
-        b = engine.MjxBackend(self.config, self.backend.devices, trajectories=True, size=len(episodes),
-                              arenas=self.backend.arenas)
+        b = self.backend.trajectory_source(len(episodes))
         return b.trajectories(self.plan.take(episodes), episodes)
 
 
@@ -103,7 +99,7 @@ def connect(address: str) -> bool:
     return True
 
 
-class RayBackend:
+class RayBackend(Backend):
     """The engine's backend for ``--ray``: chunks fanned out over Ray workers (see the module doc).
 
     ``workers``: how many (default one per GPU of the cluster, else one per CPU), never more
