@@ -26,7 +26,7 @@ from bugjax import noise as N
 from bugjax.control import ALGORITHMS, ControlParams
 from bugjax.control import state as S
 from bugjax.rollout import mjx as R
-from bugjax.rollout.mujoco import run_episode
+from bugjax.rollout.mujoco import run_episode, run_episodes
 from envgen.arena import from_boxes
 
 TICKS = 1200
@@ -359,3 +359,22 @@ def test_mujoco_c_and_mjx_run_the_same_episode(behaviour, arena, alg):
     # a toggle of the 0.052 rad/s correction a tick apart bends the path by 0.005 rad: after 1200
     # ticks along walls the two backends are up to ~0.1 m apart on the same route
     assert np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max() < 0.15
+
+
+def test_mujoco_c_lockstep_batch_runs_each_episode_as_alone():
+    """Episodes run in lockstep (one batched controller call per tick) end exactly as run alone,
+    the one that reaches its target early included: its physics stops and its state freezes
+    while the others go on."""
+    names = ["empty", "box", "cup"]
+    algs, seeds = ["com", "bug2", "alg2"], [0, 5, 2]
+    noise = N.NoiseParams(**{f.name: np.stack([np.asarray(getattr(p, f.name)) for p in (
+        N.make_noise(), N.make_noise(odo_sigma=0.05), N.make_noise(p_fp=0.02, dist_sigma=0.3))])
+        for f in dataclasses.fields(N.NoiseParams)})
+    together = run_episodes([ARENAS[n] for n in names], algs, noise, seeds, ticks=400, records=True)
+    ticks = [r.summary["ticks"] for r in together]
+    assert together[0].summary["success"] and ticks[0] < min(ticks[1:])  # one ends first
+    for i, (name, alg) in enumerate(zip(names, algs)):
+        alone = run_episode(ARENAS[name], alg, jax.tree.map(lambda x: x[i], noise), seeds[i], ticks=400)
+        np.testing.assert_equal(together[i].summary, alone.summary)  # NaN fields equal too
+        np.testing.assert_array_equal(together[i].records.pose, alone.records.pose)
+        np.testing.assert_array_equal(together[i].records.event, alone.records.event)

@@ -1,78 +1,143 @@
-"""Single-episode rollout on the MuJoCo C backend: the same jitted controller tick in a Python loop.
+"""Episodes on the MuJoCo C backend: B episodes in lockstep, the controller tick batched.
 
     result = run_episode(arena, "alg2", noise=make_noise(odo_sigma=0.05), episode_seed=3)
     result.summary          # dict of bugjax.metrics.summarise
     result.records          # core.TickRecord of numpy arrays, (T, ...) per tick run
     result.episode          # the live bugjax.physics.mujoco_backend.Episode (inspect, render)
+    results = run_episodes([arena_a, arena_b], ["com", "alg2"], episode_seeds=[0, 1])
 
-``core.advance`` is compiled once per process (``jax.jit``) and shared with every episode; the
-physics is ``mujoco_backend.Episode``. ``on_tick(record, episode)`` is called after every tick
-(for viewers and video). The loop stops at success or after ``ticks`` ticks.
+Every tick, each live episode's ``mujoco_backend.Episode`` is observed (pose, 22 rangefinders,
+the wheels) and its collider clearance taken (float64, on the host); then one compiled call of
+``core.advance`` vmapped over the B episodes runs noise, controller and metrics for all of them,
+and each live episode's physics ticks under its command. An episode stops at success (its
+physics and records stop; its controller state is frozen by ``core.advance``) or after
+``ticks`` ticks. One call per tick for the whole batch is what makes this fast: the controller
+is a few microseconds of compute behind a dispatch of ~100 us, paid once per tick instead of
+once per episode-tick. ``run_episode`` is the same loop with B = 1. The compiled tick is kept per
+process (``jax.jit`` cache, one program per batch size and registry).
 """
 
 from __future__ import annotations
 
 import dataclasses
+from functools import lru_cache, partial
 
 import jax
 import numpy as np
 
 from bugjax import metrics as M
-from bugjax import robot
 from bugjax import noise as N
 from bugjax.control import BUILTIN, ControlParams, Registry
+from bugjax.control import params as CP
 from bugjax.control import state as S
 from bugjax.physics import mujoco_backend as P
 from bugjax.rollout import core
-
-_advance = jax.jit(core.advance, static_argnames=("registry",))
 
 
 @dataclasses.dataclass
 class EpisodeResult:
     summary: dict
     metrics: M.Metrics
-    records: core.TickRecord
+    records: core.TickRecord | None
     episode: P.Episode
 
 
-def _gap(walls: np.ndarray, xy) -> float:
-    if len(walls) == 0:
-        return float("inf")
-    gap = np.maximum(np.abs(np.asarray(xy) - walls[:, :2]) - walls[:, 2:], 0.0)
-    return float(np.min(np.hypot(gap[:, 0], gap[:, 1])) - robot.BODY_RADIUS)
+@lru_cache(maxsize=8)
+def _tick(registry: Registry):
+    """``core.advance`` over a batch of episodes, compiled once per batch size."""
+    return jax.jit(jax.vmap(partial(core.advance, registry=registry)))
+
+
+def _walls(arenas) -> tuple[np.ndarray, np.ndarray]:
+    """Every arena's walls padded to one count: boxes (B, W, 4) float64 and live (B, W)."""
+    walls = [np.asarray(a.walls, np.float64).reshape(-1, 4) for a in arenas]
+    w = max(1, max(len(x) for x in walls))
+    boxes, live = np.zeros((len(walls), w, 4)), np.zeros((len(walls), w), bool)
+    for i, x in enumerate(walls):
+        boxes[i, :len(x)], live[i, :len(x)] = x, True
+    return boxes, live
+
+
+def _stacked(trees):
+    return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *trees)
+
+
+def run_episodes(arenas, algorithms, noise: N.NoiseParams | None = None, episode_seeds=None, ticks: int = 3000,
+                 cparams: ControlParams | None = None, side=None, capacity: int = S.HIT_CAPACITY,
+                 robot: str = "planar", registry: Registry = BUILTIN, records: bool = False,
+                 on_tick=None) -> list[EpisodeResult]:
+    """Run one episode per arena (``envgen.arena.Arena``) in lockstep on MuJoCo C.
+
+    ``algorithms``: names or ids of ``registry``, one per arena; ``noise``: ``NoiseParams`` with
+    scalar or (B,) leaves; ``episode_seeds`` (B,) (default 0); ``side`` (B,) or a scalar
+    (default ``cparams.wall_side``); ``robot`` a ``bugjax.robot.ROBOTS`` model (its floor
+    friction from ``noise.floor_friction``). ``records``: keep every tick's ``TickRecord``;
+    ``on_tick(record, episode)`` is called after each live episode's tick (viewers, video).
+    """
+    arenas = list(arenas)
+    b = len(arenas)
+    ids = np.array([registry.id(a) if isinstance(a, str) else int(a) for a in algorithms], np.int32)
+    registry.check_ids(ids)
+    cparams = ControlParams() if cparams is None else cparams
+    side = np.broadcast_to(np.asarray(cparams.wall_side if side is None else side, np.int32), (b,))
+    seeds = np.zeros(b, np.int64) if episode_seeds is None else np.asarray(episode_seeds, np.int64)
+    noise = N.make_noise() if noise is None else noise
+    noise = N.NoiseParams(**{f.name: np.broadcast_to(np.asarray(getattr(noise, f.name)), (b,))
+                             for f in dataclasses.fields(N.NoiseParams)})
+    sims = [P.Episode.from_arena(a, robot) for a in arenas]
+    for sim, mu in zip(sims, noise.floor_friction):
+        sim.set_floor_friction(float(mu))
+    boxes, live = _walls(arenas)
+    es = _stacked([core.begin(int(ids[i]), np.asarray(a.start, np.float32), np.asarray(a.target, np.float32),
+                              N.episode_key(int(a.seed or 0), int(seeds[i])), int(side[i]), capacity,
+                              float(a.heading), registry) for i, a in enumerate(arenas)])
+    tick = _tick(registry)
+    batch_params = CP.batched(cparams, b)
+    running = np.ones(b, bool)
+    final: list = [None] * b
+    kept: list[list] = [[] for _ in range(b)]
+    pose, ranges, wheels = np.zeros((b, 3)), np.zeros((b, 22)), np.zeros((b, 2))
+    for _ in range(int(ticks)):
+        for i in np.flatnonzero(running):
+            pose[i], ranges[i] = sims[i].observe()
+            wheels[i] = sims[i].wheels()
+        gap = M.clearance(boxes[:, :, :2], boxes[:, :, 2:], live, pose[:, None, :2], np)
+        es, command, record = tick(batch_params, noise, es, pose, ranges, gap, wheels)
+        done, command = jax.device_get((es.done, command))
+        if records or on_tick is not None:
+            record = jax.device_get(record)
+        for i in np.flatnonzero(running):
+            if records or on_tick is not None:
+                mine = jax.tree.map(lambda x: x[i], record)
+                if records:
+                    kept[i].append(mine)
+                if on_tick is not None:
+                    on_tick(mine, sims[i])
+            if done[i]:
+                running[i] = False
+            else:
+                sims[i].tick(np.asarray(command[i], np.float64))
+        stopped = [i for i in range(b) if final[i] is None and not running[i]]
+        if stopped:
+            metrics = jax.device_get(es.metrics)
+            for i in stopped:
+                final[i] = jax.tree.map(lambda x: x[i], metrics)
+        if not running.any():
+            break
+    metrics = jax.device_get(es.metrics)
+    out = []
+    for i, arena in enumerate(arenas):
+        m = final[i] if final[i] is not None else jax.tree.map(lambda x: x[i], metrics)
+        out.append(EpisodeResult(summary=M.summarise(m, float(arena.optimal_length))[0], metrics=m,
+                                 records=_stacked(kept[i]) if records else None, episode=sims[i]))
+    return out
 
 
 def run_episode(arena, algorithm, noise: N.NoiseParams | None = None, episode_seed: int = 0,
                 ticks: int = 3000, cparams: ControlParams | None = None, side: int | None = None,
                 capacity: int = S.HIT_CAPACITY, on_tick=None, robot: str = "planar",
                 registry: Registry = BUILTIN) -> EpisodeResult:
-    """Run one episode of ``algorithm`` (name or id of ``registry``) in ``arena``
-    (``envgen.arena.Arena``) with the ``bugjax.robot.ROBOTS`` model ``robot`` (its floor friction
-    from ``noise.floor_friction``); ``side`` defaults to ``cparams.wall_side``."""
-    alg = registry.id(algorithm) if isinstance(algorithm, str) else int(algorithm)
-    noise = N.make_noise() if noise is None else noise
-    cparams = ControlParams() if cparams is None else cparams
-    side = int(cparams.wall_side) if side is None else side
-    episode = P.Episode.from_arena(arena, robot)
-    episode.set_floor_friction(float(np.asarray(noise.floor_friction)))
-    walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
-    key = N.episode_key(int(arena.seed or 0), int(episode_seed))
-    es = core.begin(alg, np.asarray(arena.start, np.float32), np.asarray(arena.target, np.float32),
-                    key, side, capacity, float(arena.heading), registry)
-    records = []
-    for _ in range(int(ticks)):
-        pose, ranges = episode.observe()
-        es, command, record = _advance(cparams, noise, es, pose, ranges, _gap(walls, pose[:2]), episode.wheels(),
-                                       registry=registry)
-        record = jax.tree.map(np.asarray, record)
-        records.append(record)
-        if on_tick is not None:
-            on_tick(record, episode)
-        if bool(es.done):
-            break
-        episode.tick(np.asarray(command, np.float64))
-    stacked = jax.tree.map(lambda *xs: np.stack(xs), *records)
-    summary = M.summarise(es.metrics, float(arena.optimal_length))[0]
-    return EpisodeResult(summary=summary, metrics=jax.tree.map(np.asarray, es.metrics),
-                         records=stacked, episode=episode)
+    """Run one episode of ``algorithm`` (name or id of ``registry``) in ``arena``: ``run_episodes``
+    with one episode, its tick records kept; ``side`` defaults to ``cparams.wall_side``."""
+    return run_episodes([arena], [algorithm], noise, [episode_seed], ticks, cparams, side, capacity, robot,
+                        registry, records=True, on_tick=on_tick)[0]
