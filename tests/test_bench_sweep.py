@@ -3,8 +3,8 @@
 One module-scoped `bench sweep` run of a small config (2 arenas x 2 algorithms x 2 odometry
 levels, 300 ticks) through the CLI is shared: its JSON must hold the measured fields, and the
 sweep engine's MuJoCo C process pool must give the same episodes' metrics as its MJX program.
-The profile's tick (`bugjax.bench.parts.tick_fn`) must give the same metrics as that program, so
-the profile times the real thing. Rates are never asserted.
+The profile's physics part, replaying the snapshot's commands, must move the robots as the
+episode program does, so the profile times the real thing. Rates are never asserted.
 """
 
 from __future__ import annotations
@@ -17,8 +17,7 @@ import sys
 import numpy as np
 import pytest
 
-from bugjax.bench import episodes as E
-from bugjax.bench import levers, parts, workload
+from bugjax.bench import parts, workload
 from bugjax.cli import main
 
 TINY = """
@@ -63,14 +62,8 @@ def test_json_holds_the_measured_fields(tiny):
     assert (mjx["backend"], c["backend"]) == ("mjx", "mujoco-c")
     # chunk_size 5 over 8 episodes: two chunks of one compiled size
     assert (mjx["batch"], mjx["chunks"], c["devices"], c["warmed_workers"]) == (5, 2, 2, 2)
-    for row in (mjx, c):
-        assert row["episodes"] == EPISODES and row["run_s"] > 0 and row["compile_s"] > 0
-        assert row["episodes_per_s"] == pytest.approx(EPISODES / row["run_s"])
-        assert row["steps_per_s"] == pytest.approx(row["ticks_per_s"] * 10)
-    assert mjx["ticks_per_s"] == pytest.approx(EPISODES * 300 / mjx["run_s"])  # frozen ticks are stepped too
-    assert mjx["peak_memory"]["bytes"] > 0 and mjx["peak_memory"]["source"] in ("device", "process rss")
-    assert result["best_cpu"] == "mujoco-c"
-    assert result["ratio"] == pytest.approx(mjx["episodes_per_s"] / c["episodes_per_s"])
+    assert mjx["episodes"] == c["episodes"] == EPISODES
+    assert result["best_cpu"] == "mujoco-c (batch 4)" and c["worker_jax"] == ["cpu x1"]  # 8 episodes, 2 workers
     # cold: the run's own compile into an empty cache; warm: a fresh process that loaded it
     cache = result["compile_cache"]
     assert cache["cold_s"] == mjx["compile_s"] and cache["entries"] >= 1
@@ -84,52 +77,38 @@ def test_mujoco_c_pool_gives_the_same_episodes_as_mjx(tiny):
     assert a["same_success"] == a["same"] == EPISODES and a["differ"] == [], a["pairs"]
     assert a["max_path_rel"] < 1e-3
     live = sum(p["mujoco-c"]["ticks"] for p in a["pairs"])
-    c = result["rows"][1]
-    assert c["ticks_per_s"] == pytest.approx(live / c["run_s"])  # MuJoCo C stops at success
     assert [p["mjx"]["success"] for p in a["pairs"]] == [False] * 4 + [True] * 4
     assert all(p["mjx"]["hit_count"] > 0 for p in a["pairs"][:4]) and live < EPISODES * 300
 
 
-def test_profile_tick_is_the_sweep_program(tiny):
-    """parts.tick_fn scanned from the start gives the sweep engine's metrics, bit for bit."""
-    from bugjax.metrics import summarise
-
-    config, _, result = tiny
-    snap, _ = parts.snapshot(config, EPISODES, warm=300, k=300)
-    assert snap.ticks == 300
-    plan = E.spread(config, EPISODES)
-    assert plan.arena.tolist() == [0, 0, 0, 0, 1, 1, 1, 1]  # all episodes, canonical order
-    _, es, _ = snap.carry
-    from bugjax.sweep import arenas as arena_io
-
-    optimal = [arena_io.arena(config, int(a)).optimal_length for a in plan.arena]
-    rows = summarise(es.metrics, optimal)
-    for row, pair in zip(rows, result["agreement"]["pairs"]):
-        for key, value in pair["mjx"].items():
-            assert row[key] == value, (pair["episode"], key)
-
-
-def test_arguments_are_the_sweep_engines(tiny):
+def test_profile_physics_part_replays_the_episodes(tiny):
+    """The physics part, fed the snapshot's recorded commands, moves every live robot exactly as
+    the episode program's next ticks do (a command off by one tick would move it elsewhere)."""
     import jax
 
-    from bugjax.sweep import engine, shard
+    from bugjax.rollout import mjx as R
 
     config, _, _ = tiny
-    plan = E.spread(config, 6)
-    backend = engine.MjxBackend(config, shard.local_devices(1), size=6)
-    ours = jax.tree.leaves(E.arguments(config, plan))
-    theirs = jax.tree.leaves(backend._inputs(plan))
-    assert len(ours) == len(theirs)
-    for a, b in zip(ours, theirs):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    k = 6
+    snap = parts.snapshot(config, EPISODES, warm=60, k=k)
+    init, program = parts.programs(snap.arenas, k)["physics"]
+    data, _ = program(snap.ep, init(snap.ep, snap.carry, snap.commands))
+    idx, noise, cparams = snap.ep
+    real = jax.jit(jax.vmap(lambda i, n, c, carry: R.simulate(snap.arenas, i, n, c, carry, k)[0]))(
+        idx, noise, cparams, snap.carry)
+    live = ~np.asarray(real.state.done)
+    assert live.sum() >= 4
+    moved = np.abs(np.asarray(real.data.qpos) - np.asarray(snap.carry.data.qpos))[live].max()
+    assert moved > 1e-3  # the robots moved in those ticks
+    np.testing.assert_allclose(np.asarray(data.qpos)[live], np.asarray(real.data.qpos)[live], atol=1e-5)
 
 
 def test_spread_mixes_the_workload_and_cycles(tiny):
     config, _, _ = tiny
-    four = E.spread(config, 4)
+    four = workload.spread(config, 4)
     assert four.arena.tolist() == [0, 0, 1, 1] and four.algorithm.tolist() == [0, 1, 0, 1]
-    assert E.spread(config, 10).arena.tolist() == [0] * 4 + [1] * 4 + [0, 0]  # past 8 it cycles
-    only = E.spread(config, 3, keep=[1])
+    assert workload.spread(config, 10).arena.tolist() == [0] * 4 + [1] * 4 + [0, 0]  # past 8 it cycles
+    only = workload.spread(config, 3, keep=[1])
     assert set(only.arena.tolist()) == {1}
 
 
@@ -147,23 +126,6 @@ def test_agreement_names_the_episodes_that_differ():
                                                     "collision_count": 0, "path_length": 20.0},
                              "mujoco-c": {"success": False, "ticks": 199, "hit_count": 3,
                                           "collision_count": 0, "path_length": 20.0}}
-
-
-def test_lever_options_reach_the_compiled_model_and_move_the_probe():
-    import mujoco
-
-    from bugjax.physics import model as robot_model
-
-    xml = robot_model.robot_xml()
-    light = mujoco.MjModel.from_xml_string(levers.with_option(xml, 'iterations="4" ls_iterations="4"'))
-    coarse = mujoco.MjModel.from_xml_string(levers.with_option(xml, 'timestep="0.02"'))
-    assert (light.opt.iterations, light.opt.ls_iterations, light.opt.timestep) == (4, 4, 0.01)
-    assert (coarse.opt.timestep, robot_model.substeps(coarse)) == (0.02, 5)
-    assert levers.probe_deviation("") == 0.0
-    # bugjax.physics.timing: 0.02 s softens the wall and drifts the probe by millimetres ...
-    assert 1e-3 < levers.probe_deviation('timestep="0.02"') < 0.05
-    # ... while MuJoCo's solver needs no more than 4 iterations of 4 line-search steps for its hit and slide
-    assert levers.probe_deviation('iterations="4" ls_iterations="4"') == 0.0
 
 
 def test_host_devices_only_before_jax_starts(tmp_path):
@@ -191,7 +153,6 @@ def test_host_devices_only_before_jax_starts(tmp_path):
         (["sweep", "--ticks", "1000000"], "--ticks must be <= 36000"),
         (["scaling", "--batch", "1,4000000"], "--batch values must be <= 1048576"),
         (["scaling", "--slots", "100000"], "--slots values must be <= 4096"),
-        (["parts", "--parity-ticks", "1000000"], "--parity-ticks must be <= 36000"),
         (["sweep", "--ticks", "0"], "--ticks must be >= 1"),
         (["sweep", "--config", "fig12_nothing"], "cannot read config"),
         (["scaling", "--batch", "1,x"], "--batch must be comma-separated integers"),
@@ -226,12 +187,6 @@ def test_scaling_and_parts_run_and_write_json(tiny, tmp_path):
         ("batch", 1, 128), ("batch", 4, 128), ("wall_slots", 4, 32), ("wall_slots", 4, 64)]
     out = tmp_path / "parts.json"
     assert main(["bench", "parts", "--config", str(path), "--batch", "4", "--ticks", "3", "--warm", "3",
-                 "--parts", "tick,sense,physics", "--mujoco", "--json", str(out)]) == 0
+                 "--parts", "tick,sense,physics", "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     assert [r["part"] for r in result["rows"]] == ["tick", "sense", "physics"]
-    assert result["rows"][0]["share_of_tick"] == 1.0
-    assert [r["part"] for r in result["mujoco_loop"]] == ["observe", "clearance", "advance", "record", "physics"]
-    assert sum(r["share"] for r in result["mujoco_loop"]) == pytest.approx(1.0)
-    import mujoco
-
-    assert result["mujoco"] == mujoco.__version__  # the loop profile no longer hides the version

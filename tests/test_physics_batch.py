@@ -17,7 +17,7 @@ from envgen.spec import BUGJAX_V1, ArenaSpec
 from bugjax import robot
 from bugjax.errors import BugjaxError
 from bugjax.physics import mjx_backend as mb
-from bugjax.physics.benchmark import command_script
+from bugjax.bench.physics import command_script
 from bugjax.physics import timing
 from bugjax.physics.mujoco_backend import Episode
 

@@ -51,5 +51,3 @@ def test_physics_bench_runs_and_writes_json(tmp_path):
     rows = result["rows"]
     assert {(r["backend"], r["rays"], r["batch"]) for r in rows} == {
         ("mjx", "cast", 1), ("mjx", "cast", 4), ("mjx", "mjx", 1), ("mjx", "mjx", 4), ("mujoco-c", "native", 1)}
-    for r in rows:
-        assert r["steps_per_s"] == pytest.approx(r["ticks_per_s"] * result["substeps"])

@@ -1,20 +1,16 @@
-"""Performance benchmarks of the whole sweep (issue 6), behind ``bugjax bench``.
+"""Performance benchmarks behind ``bugjax bench`` (rates printed and written as JSON, never asserted).
 
-- ``bugjax.bench.host``: what a measurement ran on (device, versions, load), peak memory, and
-  the timing helper every target uses (compile apart from run, repeated to a minimum time).
+- ``bugjax.bench.host``: the one timing helper (compile apart from run, repeated to a minimum
+  time; ``race`` for parts timed against each other), the one device describer (device,
+  versions, load, peak memory) and the one default batch list.
 - ``bugjax.bench.workload``: ``bugjax bench sweep``, a sweep config's episodes (fig11 by
-  default) through the sweep engine's own MJX program, beside the engine's MuJoCo C process
-  pool (and MJX on the host CPU) running a sample of the same episodes, with their agreement.
-- ``bugjax.bench.scaling``: ``bugjax bench scaling``, throughput of the sweep program against
-  the batch size and against the number of wall slots, for a fixed number of ticks.
-- ``bugjax.bench.parts``: ``bugjax bench parts``, jitted micro-benchmarks of the parts of one
-  control tick (ray cast, nearest walls, physics substeps, controller, metrics), for the profile.
-- ``bugjax.bench.levers``: the physics under other settings (active walls, timestep, solver
-  limits): time, probe deviation on both backends, episode parity.
-- ``bugjax.bench.mujoco_loop``: the MuJoCo C episode loop, part by part.
-- ``bugjax.bench.episodes``: a workload's episodes as the rollout program's arguments.
+  default) through the sweep engine's own backends: the MJX program, the MuJoCo C workers and
+  MJX on the host CPU, with their agreement.
+- ``bugjax.bench.scaling``: ``bugjax bench scaling``, the episode program against the batch
+  size and the number of wall slots.
+- ``bugjax.bench.parts``: ``bugjax bench parts``, what each part of one control tick costs.
+- ``bugjax.bench.physics``: ``bugjax bench physics``, physics and sensing alone on both backends.
 - ``bugjax.bench.targets``: the command-line options and tables.
 
-Rates are printed and written as JSON, never asserted. Importing this package imports neither
-jax nor mujoco.
+Importing this package imports neither jax nor mujoco.
 """

@@ -16,6 +16,8 @@ import time
 from dataclasses import dataclass
 
 HOST_DEVICES_FLAG = "--xla_force_host_platform_device_count"
+BATCHES = (1, 8, 64, 512, 4096, 16384, 65536)  # the batch sizes every target sweeps by default
+CPU_MAX_BATCH = 512  # default cap on a CPU device: bigger batches take minutes there
 
 
 def host_devices(n: int) -> bool:
@@ -127,6 +129,26 @@ def compiled(jitted, args: tuple):
     t0 = time.perf_counter()
     executable = jitted.lower(*args).compile()
     return executable, time.perf_counter() - t0
+
+
+def saturation(rows: list[dict], rate: str = "episodes_per_s", fraction: float = 0.9) -> int | None:
+    """Smallest ``batch`` among ``rows`` reaching ``fraction`` of the best ``rate``."""
+    if not rows:
+        return None
+    best = max(r[rate] for r in rows)
+    return min(r["batch"] for r in rows if r[rate] >= fraction * best)
+
+
+def cpu_capped(batches, cap: int | None, explicit: bool) -> tuple[list[int], int | None]:
+    """``batches`` up to ``cap`` (at least the smallest); on a CPU device, without an explicit
+    list or cap, capped at ``CPU_MAX_BATCH``. Returns (batches, the cap applied)."""
+    import jax
+
+    if cap is None and not explicit and jax.devices()[0].platform == "cpu":
+        cap = CPU_MAX_BATCH
+    if cap is not None:
+        batches = [b for b in batches if b <= cap] or [min(batches)]
+    return list(batches), cap
 
 
 def race(entries: dict, rounds: int = 5, min_run: float = 0.05) -> dict:

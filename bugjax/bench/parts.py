@@ -1,15 +1,14 @@
 """`bugjax bench parts`: what one control tick of the sweep costs, part by part (the profile).
 
 Each part is a jitted micro-benchmark, ``jit(vmap(lax.scan))`` over ``k`` ticks of a batch of
-the workload's episodes (``bugjax.bench.episodes.spread``), started from a mid-episode
-snapshot (``warm`` ticks of the real tick from the start, so modes and wall contacts are
-realistic). Every iteration feeds the next (the carry, a pose jitter of ~1 mm driven by the
+the workload's episodes (``bugjax.bench.workload.spread``), started from a mid-episode
+snapshot (``warm`` ticks of the episode program from the start, so modes and wall contacts
+are realistic). Every iteration feeds the next (the carry, a pose jitter of ~1 mm driven by the
 iteration number), so XLA can neither hoist a part out of the loop nor drop it. All parts are
 compiled first and then raced (``bugjax.bench.host.race``: round after round, each part once per
 round, the fastest run kept), so a neighbour's load on a shared machine hits them alike. The parts:
 
-    tick        the sweep's whole scan body (``tick_fn``, the body of
-                ``bugjax.rollout.mjx.episode_fn``; a test checks it gives the same metrics)
+    tick        the episode program's whole tick (``bugjax.rollout.mjx.step``)
     sense       the 22-ray cast against every wall slot (``mjx_backend.sense``)
     clearance   the collider's gap to the nearest wall, for the collision metric
     advance     odometry/distance noise, the controller, the metrics, the episode freeze
@@ -21,8 +20,8 @@ round, the fastest run kept), so a neighbour's load on a shared machine hits the
     substeps    the ``substeps`` MJX steps alone (nearest walls fixed, same commands)
     freeze      the masked select of the finished episodes' ``mjx.Data``
 
-``bugjax.bench.levers`` times ``physics`` under other physics settings from the same snapshot;
-``bugjax.bench.mujoco_loop`` times the MuJoCo C episode loop part by part.
+What other physics settings saved or cost was measured with these parts once; the numbers are
+in ``experiments/results/physics_levers.md``.
 """
 
 from __future__ import annotations
@@ -31,59 +30,13 @@ import dataclasses
 
 import numpy as np
 
-from bugjax.bench import episodes as E
 from bugjax.bench import host
+from bugjax.bench import workload as W
 
-ROUNDS = 5  # parts (and levers) are raced in this many rounds; the fastest run is reported
+ROUNDS = 5  # parts are raced in this many rounds; the fastest run is reported
 WALL_FIELDS = ("geom_pos", "geom_size", "geom_rbound", "geom_aabb")  # what local_physics writes per episode
 PARTS = ("tick", "sense", "clearance", "advance", "controller", "metrics", "physics", "nearest", "substeps",
          "freeze")
-def gap(model, xy):
-    """The collider's clearance to the nearest live wall slot (as the rollout's metrics use it)."""
-    from bugjax import metrics as M
-
-    live = model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
-    return M.clearance(model.wall_pos[:, :2], model.wall_size[:, :2], live, xy)
-
-
-def tick_fn(arenas):
-    """``tick(ep, (data, es, command)) -> (data, es, command)``: one tick of a sweep episode,
-    ``ep = (arena_idx, noise, cparams)``; the scan body of ``bugjax.rollout.mjx.episode_fn``."""
-    import jax
-    import jax.numpy as jnp
-
-    from bugjax.physics import mjx_backend as P
-    from bugjax.rollout import core
-
-    def tick(ep, carry):
-        idx, noise, cparams = ep
-        model = P.select_arena(arenas.model, idx)
-        data, es, _ = carry
-        pose, ranges = P.observe(model, data)
-        nxt, command, _ = core.advance(cparams, noise, es, pose, ranges, gap(model, pose[:2]), P.wheels(model, data))
-        moved = P.tick(model, data, command, noise.floor_friction)
-        data = jax.tree.map(lambda a, b: jnp.where(nxt.done, b, a), moved, data)
-        return data, nxt, command
-
-    return tick
-
-
-def begin_fn(arenas):
-    """``begin(arena_idx, algorithm, noise, seed, side, cparams) -> (data, es, command)`` at t = 0."""
-    import jax.numpy as jnp
-
-    from bugjax import noise as N
-    from bugjax.control.state import HIT_CAPACITY
-    from bugjax.physics import mjx_backend as P
-    from bugjax.rollout import core
-
-    def begin(idx, algorithm, noise, seed, side, cparams):
-        model = P.select_arena(arenas.model, idx)
-        key = N.episode_key(arenas.seed[idx], seed)
-        es = core.begin(algorithm, model.start[:2], arenas.target[idx], key, side, HIT_CAPACITY, model.start[2])
-        return P.reset(model), es, jnp.zeros(2, jnp.float32)
-
-    return begin
 
 
 def scanned(step, k: int, record=None):
@@ -105,10 +58,10 @@ def scanned(step, k: int, record=None):
 
 @dataclasses.dataclass(frozen=True)
 class Snapshot:
-    """A batch of episodes mid-way: ``ep`` (arena_idx, noise, cparams), ``carry`` (data, es,
-    command) after ``ticks`` ticks, and ``commands`` (B, k, 2) the controller sends in the next
-    ``k`` ticks (replayed by the physics parts, so they meet the walls the real episodes meet);
-    ``args`` the episodes' rollout arguments (``bugjax.bench.episodes.arguments``)."""
+    """A batch of episodes mid-way: ``ep`` (arena_idx, noise, cparams), ``carry`` (the episode
+    program's ``bugjax.rollout.mjx.Carry``) after ``ticks`` ticks, and ``commands`` (B, k, 2) the
+    controller sends in the next ``k`` ticks (replayed by the physics parts, so they meet the
+    walls the real episodes meet); ``args`` the episodes' program arguments."""
 
     arenas: object
     ep: tuple
@@ -118,9 +71,9 @@ class Snapshot:
     args: tuple
 
 
-def snapshot(config, batch: int, warm: int, k: int) -> tuple[Snapshot, object]:
-    """``batch`` workload episodes after ``warm`` real ticks (rounded up to whole ``k`` blocks),
-    and the jitted ``k``-tick program that took them there (returning (carry, commands))."""
+def snapshot(config, batch: int, warm: int, k: int) -> Snapshot:
+    """``batch`` workload episodes after ``warm`` real ticks (rounded up to whole ``k`` blocks) of
+    the episode program (``bugjax.rollout.mjx.begin`` / ``simulate``)."""
     import jax
 
     from bugjax.errors import BugjaxError
@@ -131,17 +84,15 @@ def snapshot(config, batch: int, warm: int, k: int) -> tuple[Snapshot, object]:
         raise BugjaxError(f"bench parts profiles built-in algorithms only; {config.source} names "
                           f"{', '.join(n for n, _, _ in config.user_algorithms)}")
     arenas = R.prepare(arena_io.arenas(config), robot=config.robot)
-    idx, alg, noise, seed, side, cparams = E.arguments(config, E.spread(config, batch))
-    ep = (idx, noise, cparams)
-    carry = jax.jit(jax.vmap(begin_fn(arenas)))(idx, alg, noise, seed, side, cparams)
-    tick = tick_fn(arenas)
-    run = scanned(lambda e, c, i: tick(e, c), k, record=lambda c: c[2])
+    args = W.arguments(config, W.spread(config, batch))
+    idx, alg, noise, seed, side, cparams = args
+    carry = jax.jit(jax.vmap(lambda *a: R.begin(arenas, *a)))(idx, alg, seed, side)
+    run = jax.jit(jax.vmap(lambda i, n, c, carry: R.simulate(arenas, i, n, c, carry, k, trajectories=True)))
     blocks = -(-warm // k)
     for _ in range(blocks):
-        carry, _ = run(ep, carry)
-    _, commands = run(ep, carry)
-    args = (idx, alg, noise, seed, side, cparams)
-    return Snapshot(arenas, ep, jax.block_until_ready(carry), blocks * k, commands, args), run
+        carry, _ = run(idx, noise, cparams, carry)
+    _, records = run(idx, noise, cparams, carry)
+    return Snapshot(arenas, (idx, noise, cparams), jax.block_until_ready(carry), blocks * k, records.command, args)
 
 
 def _jitter(i, n: int = 3):
@@ -162,6 +113,7 @@ def programs(arenas, k: int) -> dict:
     from bugjax.physics import mjx_backend as P
     from bugjax.physics import model as robot_model
     from bugjax.rollout import core
+    from bugjax.rollout import mjx as R
 
     def model_of(ep):
         return P.select_arena(arenas.model, ep[0])
@@ -177,7 +129,7 @@ def programs(arenas, k: int) -> dict:
 
     def clearance(ep, c, i):
         xy, acc = c
-        return xy, acc + gap(model_of(ep), xy + _jitter(i, 2))
+        return xy, acc + P.clearance(model_of(ep), xy + _jitter(i, 2))
 
     def nearest(ep, c, i):
         data, acc = c
@@ -217,16 +169,11 @@ def programs(arenas, k: int) -> dict:
         keep = (i + ep[0]) % 2 == 0
         return jax.tree.map(lambda x, y: jnp.where(keep, y, x), a, b), a
 
-    def observed(ep, c):
-        data, es, command = c
-        model = model_of(ep)
-        pose, ranges = P.observe(model, data)
-        return model, data, es, command, pose, ranges
-
     def init(name):
         def make(ep, c, commands):
-            model, data, es, command, pose, ranges = observed(ep, c)
-            g = gap(model, pose[:2])
+            model, data, es = model_of(ep), c.data, c.state
+            pose, ranges = P.observe(model, data)
+            g = P.clearance(model, pose[:2])
             if name in ("sense", "nearest"):
                 return data, jnp.zeros((), jnp.float32)
             if name == "clearance":
@@ -247,8 +194,10 @@ def programs(arenas, k: int) -> dict:
             return data, data  # freeze
         return jax.jit(jax.vmap(make))
 
-    tick = tick_fn(arenas)
-    steps = {"tick": lambda e, c, i: tick(e, c), "sense": sense, "clearance": clearance, "advance": advance,
+    def tick(ep, c, i):
+        return R.step(arenas, ep[0], ep[1], ep[2], c)[0]
+
+    steps = {"tick": tick, "sense": sense, "clearance": clearance, "advance": advance,
              "controller": controller, "metrics": metrics, "physics": physics, "nearest": nearest,
              "substeps": substeps, "freeze": freeze}
     return {name: ((lambda ep, c, commands: c) if name == "tick" else init(name), scanned(steps[name], k))
@@ -289,21 +238,6 @@ def part_rows(snap: Snapshot, k: int, names=PARTS, report=None) -> list[dict]:
 
 def snapshot_stats(snap: Snapshot) -> dict:
     """How many of the snapshot's episodes are done, touch a wall now, and their collisions so far."""
-    _, es, _ = snap.carry
-    m = es.metrics
+    m = snap.carry.state.metrics
     return {"episodes": int(np.asarray(m.success).size), "ticks": snap.ticks, "done": int(np.asarray(m.success).sum()),
             "touching": int(np.asarray(m.touching).sum()), "collisions": int(np.asarray(m.collisions).sum())}
-
-
-def episode_metrics(arenas, args: tuple, ticks: int) -> dict:
-    """Metric columns (``bugjax.metrics.summarise``) of the episodes ``args`` after ``ticks`` ticks
-    from the start, through ``tick_fn`` on ``arenas``."""
-    import jax
-
-    from bugjax.metrics import summarise
-
-    carry = jax.jit(jax.vmap(begin_fn(arenas)))(*args)
-    tick = tick_fn(arenas)
-    _, es, _ = scanned(lambda e, c, i: tick(e, c), ticks)((args[0], args[2], args[5]), carry)
-    rows = summarise(es.metrics, np.ones(len(args[0])))
-    return {k: np.array([r[k] for r in rows]) for k in rows[0]}

@@ -17,9 +17,7 @@ import time
 import numpy as np
 
 from bugjax import robot
-
-DEFAULT_BATCHES = (1, 8, 64, 512, 4096, 16384, 65536)
-
+from bugjax.bench import host
 
 def command_script(ticks: int, seed: int = 0) -> np.ndarray:
     """(ticks, 2) seeded commands: straight runs of 2-6 s with slight curvature, in-place turns."""
@@ -36,13 +34,6 @@ def arenas(count: int, first_seed: int = 0) -> list:
     from envgen.generate import generate
 
     return [generate(seed=first_seed + i) for i in range(count)]
-
-
-def device_name() -> str:
-    import jax
-
-    dev = jax.devices()[0]
-    return f"{dev.platform}:{getattr(dev, 'device_kind', '?')} x{jax.device_count()}"
 
 
 def _program(batch, commands):
@@ -73,15 +64,15 @@ def mjx_rate(batch, episodes: int, commands, min_seconds: float = 1.0) -> dict:
     import jax
     import jax.numpy as jnp
 
-    run = _program(batch, commands)
-    first, seconds, (poses, _) = _timed(run, jnp.arange(episodes, dtype=jnp.int32), min_seconds)
+    t = host.timed(_program(batch, commands), (jnp.arange(episodes, dtype=jnp.int32),), min_seconds)
+    poses, _ = t.result
     if not np.all(np.isfinite(np.asarray(poses))):
         raise RuntimeError("MJX produced a non-finite pose during the benchmark")
     ticks = episodes * len(commands)
     return {
         "backend": "mjx", "rays": batch.rays, "batch": episodes, "ticks": len(commands),
-        "compile_s": round(first - seconds, 3), "seconds": seconds,
-        "ticks_per_s": ticks / seconds, "steps_per_s": ticks * batch.substeps / seconds,
+        "compile_s": round(t.compile_s, 3), "seconds": t.seconds,
+        "ticks_per_s": ticks / t.seconds, "steps_per_s": ticks * batch.substeps / t.seconds,
     }
 
 
@@ -128,33 +119,7 @@ def sense_rate(batch, episodes: int, reads: int = 100, min_seconds: float = 1.0)
 
         return jax.lax.scan(read, jnp.zeros((), data.qpos.dtype), jnp.arange(reads))[0]
 
-    first, seconds, _ = _timed(jax.jit(jax.vmap(episode)), jnp.arange(episodes, dtype=jnp.int32), min_seconds)
+    t = host.timed(jax.jit(jax.vmap(episode)), (jnp.arange(episodes, dtype=jnp.int32),), min_seconds)
     return {"backend": "mjx-sense", "rays": batch.rays, "batch": episodes, "ticks": reads,
-            "compile_s": round(first - seconds, 3), "seconds": seconds,
-            "ticks_per_s": episodes * reads / seconds, "steps_per_s": 0.0}
-
-
-def _timed(run, index, min_seconds: float):
-    """(first-call seconds incl. compile, mean seconds per later call, last output) of ``run(index)``,
-    repeating until at least ``min_seconds`` of timed calls."""
-    import jax
-
-    t0 = time.perf_counter()
-    out = jax.block_until_ready(run(index))
-    first = time.perf_counter() - t0
-    repeats, elapsed = 0, 0.0
-    while elapsed < min_seconds or repeats == 0:
-        t0 = time.perf_counter()
-        out = jax.block_until_ready(run(index))
-        elapsed += time.perf_counter() - t0
-        repeats += 1
-    return first, elapsed / repeats, out
-
-
-def saturation(rows: list[dict], fraction: float = 0.9) -> int | None:
-    """Smallest batch reaching ``fraction`` of the best MJX ticks/s among ``rows``."""
-    mjx = [r for r in rows if r["backend"] == "mjx"]  # full ticks only, not sense-only rows
-    if not mjx:
-        return None
-    best = max(r["ticks_per_s"] for r in mjx)
-    return min(r["batch"] for r in mjx if r["ticks_per_s"] >= fraction * best)
+            "compile_s": round(t.compile_s, 3), "seconds": t.seconds,
+            "ticks_per_s": episodes * reads / t.seconds, "steps_per_s": 0.0}

@@ -1,9 +1,9 @@
 """`bugjax bench scaling`: how the sweep program's cost grows with the batch and the wall slots.
 
-The program is the sweep's own, ``jit(vmap(bugjax.rollout.mjx.episode_fn))`` (controller,
+The program is the sweep's own, ``bugjax.rollout.mjx.program`` (controller,
 noise, metrics, MJX physics, ray cast; no per-tick records), on the default JAX device, for a
 fixed number of control ticks. Episodes come from a sweep config (default ``fig11_odometry``),
-spread evenly over its episodes (``bugjax.bench.episodes.spread``).
+spread evenly over its episodes (``bugjax.bench.workload.spread``).
 
 * ``batch_rows``: one compile and run per batch size at the default 128 wall slots.
 * ``slot_rows``: one per wall-slot count at a fixed batch. Every slot is checked by the ray
@@ -21,24 +21,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from bugjax.bench import episodes as E
 from bugjax.bench import host
+from bugjax.bench import workload as W
 from bugjax.errors import BugjaxError
 
-BATCHES = (1, 8, 64, 512, 4096, 16384, 65536)
 SLOTS = (32, 64, 128, 256)
 REPEATS = 3  # each row runs at least this often; the fastest run is reported (shared machines)
-CPU_MAX_BATCH = 512  # default cap on a CPU device: bigger batches take minutes there
 
 
 def _row(prepared, config, plan, ticks: int, min_seconds: float, arena_index=None, **labels) -> dict:
-    import jax
-
-    from bugjax.control.state import HIT_CAPACITY
     from bugjax.rollout import mjx as R
 
-    program = jax.jit(jax.vmap(R.episode_fn(prepared, ticks, False, HIT_CAPACITY)))
-    args = E.arguments(config, plan, arena_index)
+    program = R.program(prepared, ticks, registry=config.registry)
+    args = W.arguments(config, plan, arena_index)
     t = host.timed(program, args, min_seconds, REPEATS)
     final, _ = t.result
     if not np.all(np.isfinite(np.asarray(final.metrics.path_length))):
@@ -63,7 +58,7 @@ def batch_rows(config, batches, ticks: int, min_seconds: float = 1.0, report=Non
     arenas = R.prepare(arena_io.arenas(config))
     rows = []
     for b in sorted(batches):
-        rows.append(_row(arenas, config, E.spread(config, b), ticks, min_seconds,
+        rows.append(_row(arenas, config, W.spread(config, b), ticks, min_seconds,
                          axis="batch", wall_slots=WALL_SLOTS, arenas=len(arenas)))
         if report:
             report(rows[-1])
@@ -82,7 +77,7 @@ def slot_rows(config, slots, batch: int, ticks: int, min_seconds: float = 1.0, r
                           f"use larger --slots (its arenas have {min(len(a.walls) for a in every)}+ walls)")
     index = np.full(len(every), -1)
     index[fit] = np.arange(len(fit))
-    plan = E.spread(config, batch, keep=fit)
+    plan = W.spread(config, batch, keep=fit)
     rows = []
     for s in sorted(slots):
         arenas = R.prepare([every[i] for i in fit], wall_slots=s)
@@ -91,12 +86,3 @@ def slot_rows(config, slots, batch: int, ticks: int, min_seconds: float = 1.0, r
         if report:
             report(rows[-1])
     return rows
-
-
-def saturation(rows: list[dict], fraction: float = 0.9) -> int | None:
-    """Smallest batch reaching ``fraction`` of the best episodes/s among batch ``rows``."""
-    rows = [r for r in rows if r["axis"] == "batch"]
-    if not rows:
-        return None
-    best = max(r["episodes_per_s"] for r in rows)
-    return min(r["batch"] for r in rows if r["episodes_per_s"] >= fraction * best)

@@ -59,7 +59,7 @@ def sweep_arguments(p):
                    help="sweep config file or built-in name (default fig11_odometry)")
     p.add_argument("--sample", type=int, metavar="N", help="run only the first N episodes (default all)")
     p.add_argument("--cpu-sample", type=int, metavar="N",
-                   help="episodes of the sample MuJoCo C runs (default 4 per process)")
+                   help="episodes of the sample MuJoCo C runs (default 32 per process)")
     p.add_argument("--processes", type=int, default=os.cpu_count(), metavar="N",
                    help=f"MuJoCo C worker processes, and host devices for --mjx-cpu (default {os.cpu_count()})")
     p.add_argument("--ticks", type=int, metavar="T", help="control ticks per episode (default the config's)")
@@ -68,6 +68,12 @@ def sweep_arguments(p):
     p.add_argument("--mjx-cpu", action="store_true",
                    help="also run MJX on the host CPU (one device per process, 32 episodes each)")
     p.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo C process pool")
+    p.add_argument("--mujoco-batch", metavar="LIST", default="32",
+                   help="episodes each MuJoCo C worker runs in lockstep, a row per value (default 32; 1 = one "
+                        "episode at a time)")
+    p.add_argument("--mujoco-inherited", action="store_true",
+                   help="one more MuJoCo C row: one episode at a time in workers that keep this process's JAX "
+                        "environment (threads, host devices: the CPU path before its fix)")
     # --no-compile-cache (added by bugjax.cli.bench): no cold/warm compile measurement
 
 
@@ -119,7 +125,9 @@ def _run_sweep(args, cache) -> dict:
     print(f"{'backend':<9} {'where':<28} {'episodes':>8} {'batch':>6} {'setup s':>7} {'compile s':>9} {'run s':>8} "
           f"{'episodes/s':>10} {'ticks/s':>11} {'physics steps/s':>15}  peak memory")
     out = workload.bench(config, args.sample, args.cpu_sample, args.processes, args.devices, args.chunk_size,
-                         mujoco=not args.no_mujoco, mjx_cpu=args.mjx_cpu, report=_sweep_row)
+                         mujoco=not args.no_mujoco, mjx_cpu=args.mjx_cpu, report=_sweep_row,
+                         mujoco_batches=int_list(args.mujoco_batch, "--mujoco-batch", hi=limits.MAX_BATCH),
+                         inherited=args.mujoco_inherited)
     mjx = out["rows"][0]
     if out["ratio"] is not None:
         same = " (the main run is on the CPU too: this compares CPU paths)" if result["platform"] == "cpu" else ""
@@ -149,7 +157,8 @@ def _run_sweep(args, cache) -> dict:
 
 # --------------------------------------------------------------------------------- scaling
 def scaling_arguments(p):
-    from bugjax.bench.scaling import BATCHES, CPU_MAX_BATCH, SLOTS
+    from bugjax.bench.host import BATCHES, CPU_MAX_BATCH
+    from bugjax.bench.scaling import SLOTS
 
     p.add_argument("--config", default="fig11_odometry", metavar="NAME",
                    help="workload config (default fig11_odometry)")
@@ -176,18 +185,12 @@ def run_scaling(args) -> dict:
         bounded(getattr(args, option), "--" + option.replace("_", "-"))
     batches = int_list(args.batch, "--batch", hi=limits.MAX_BATCH) if args.batch else None
     slots = int_list(args.slots, "--slots", hi=limits.MAX_WALL_SLOTS) if args.slots else None
-    import jax
-
     from bugjax.bench import host, scaling, workload
 
     config = workload.load(args.config)
-    if batches is None:
-        batches = list(scaling.BATCHES)
-        if args.max_batch is None and jax.devices()[0].platform == "cpu":
-            args.max_batch = scaling.CPU_MAX_BATCH
-            print(f"(cpu device: batch sizes above {args.max_batch} skipped; pass --max-batch to change)")
-    if args.max_batch is not None:
-        batches = [b for b in batches if b <= args.max_batch] or [min(batches)]
+    batches, cap = host.cpu_capped(batches or list(host.BATCHES), args.max_batch, batches is not None)
+    if cap is not None and args.max_batch is None:
+        print(f"(cpu device: batch sizes above {cap} skipped; pass --max-batch to change)")
     result = host.describe()
     _header(result)
     print(f"workload {config.name}, {args.ticks} ticks per episode, default device only")
@@ -196,7 +199,7 @@ def run_scaling(args) -> dict:
     rows = []
     if args.axis in ("both", "batch"):
         rows += scaling.batch_rows(config, batches, args.ticks, report=_scaling_row)
-        sat = scaling.saturation(rows)
+        sat = host.saturation([r for r in rows if r["axis"] == "batch"])
         print(f"throughput within 90% of its best from batch {sat}")
     if args.axis in ("both", "slots"):
         rows += scaling.slot_rows(config, slots or list(scaling.SLOTS), args.slot_batch, args.ticks,
@@ -216,20 +219,6 @@ def parts_arguments(p):
                    help="real ticks run before the snapshot the parts start from (default 300)")
     p.add_argument("--parts", metavar="LIST", help="parts to time (default all: %s)" % ",".join(PARTS))
     p.add_argument("--robot", metavar="NAME", help="robot model: planar or wheeled (default the config's)")
-    p.add_argument("--levers", action="store_true", help="also time the physics under other settings")
-    p.add_argument("--parity-ticks", type=int, default=0, metavar="T",
-                   help="with --levers: run the batch T ticks under each setting and count the episodes whose "
-                        "metrics stay the same (default 0: skip)")
-    p.add_argument("--mujoco", action="store_true", help="also time the MuJoCo C episode loop part by part")
-
-
-def _lever_row(r: dict) -> None:
-    parity = ""
-    if "parity" in r:
-        p = r["parity"]
-        parity = f"  {p['same']}/{p['episodes']} (outcome {p['same_success']}, bit-identical {p['identical']})"
-    print(f"{r['lever']:<48} {r['substeps']:>8} {r['compile_s']:>9.1f} {r['us_per_episode_tick']:>10.2f} "
-          f"{1e3 * r['probe_deviation_m']:>9.3f} {1e3 * r['mjx_probe_deviation_m']:>9.3f}{parity}", flush=True)
 
 
 def run_parts(args) -> dict:
@@ -237,18 +226,15 @@ def run_parts(args) -> dict:
 
     for option in ("batch", "ticks", "warm"):
         bounded(getattr(args, option), "--" + option)
-    limits.bound(args.parity_ticks, "--parity-ticks", limits.MAX_TICKS, lo=0)
     from bugjax.bench import host, parts, workload
 
     names = [lookup({p: p for p in parts.PARTS}, n.strip(), "part") for n in args.parts.split(",") if n.strip()] \
         if args.parts else list(parts.PARTS)
     config = workload.load(args.config, robot_name=args.robot)
-    if config.robot != "planar" and (args.levers or args.mujoco):
-        raise BugjaxError("--levers and --mujoco time the planar robot's physics only; drop them for --robot wheeled")
     result = host.describe()
     _header(result)
     print(f"robot {config.robot}")
-    snap, _ = parts.snapshot(config, args.batch, args.warm, args.ticks)
+    snap = parts.snapshot(config, args.batch, args.warm, args.ticks)
     stats = parts.snapshot_stats(snap)
     print(f"workload {config.name}: {args.batch} episodes after {snap.ticks} ticks ({stats['done']} done, "
           f"{stats['touching']} touching a wall, {stats['collisions']} collisions so far); {args.ticks} ticks per "
@@ -258,23 +244,5 @@ def run_parts(args) -> dict:
         f"{r['part']:<11} {r['compile_s']:>9.1f} {r['seconds']:>8.3f} {r['us_per_episode_tick']:>10.2f}", flush=True))
     if "tick" in names:
         print("share of the whole tick: " + ", ".join(f"{r['part']} {100 * r['share_of_tick']:.0f}%" for r in rows))
-    levers = []
-    if args.levers:
-        print(f"{'physics under':<48} {'substeps':>8} {'compile s':>9} {'us/ep-tick':>10} {'probe dev. mm C/MJX':>19}"
-              + (f"  same metrics after {args.parity_ticks} ticks" if args.parity_ticks else ""))
-        from bugjax.bench.levers import lever_rows
-
-        levers = lever_rows(config, snap, args.ticks, parity_ticks=args.parity_ticks, report=_lever_row)
-        for r in levers:
-            if "skipped" in r:
-                print(f"{r['lever']}: skipped ({r['skipped']})")
-    mujoco = []
-    if args.mujoco:
-        from bugjax.bench.mujoco_loop import loop_rows
-
-        mujoco = loop_rows(config, 10 * args.ticks)
-        print(f"MuJoCo C episode loop over {mujoco[0]['ticks']} ticks of episode 0: " + ", ".join(
-            f"{r['part']} {r['us_per_tick']:.0f} us ({100 * r['share']:.0f}%)" for r in mujoco)
-            + f"; {sum(r['us_per_tick'] for r in mujoco):.0f} us per tick")
     return _finish({**result, "config": config.name, "robot": config.robot, "batch": args.batch, "ticks": args.ticks,
-                    "warm_ticks": snap.ticks, "snapshot": stats, "rows": rows, "levers": levers, "mujoco_loop": mujoco})
+                    "warm_ticks": snap.ticks, "snapshot": stats, "rows": rows})

@@ -8,10 +8,12 @@ odometry noise levels, 3000 ticks) in its canonical episode order (``bugjax.swee
   devices, chunks padded to one size), timed chunk by chunk as ``bugjax sweep`` runs them.
   ``setup_s`` is building the arenas and the batched model, ``compile_s`` the ahead-of-time
   compile, ``run_s`` the chunks (inputs to the device, run, metrics back to the host).
-* ``mujoco-c``: ``engine.MujocoBackend``, one process per core running
-  ``bugjax.rollout.run_episode``, on the first ``cpu_sample`` episodes of the sample;
-  ``compile_s`` is the pool's start-up (spawn, imports, the jit of the per-tick controller in
-  every worker, done by one warm-up task per worker before the clock starts).
+* ``mujoco-c``: ``engine.MujocoBackend``, single-threaded worker processes (one per core by
+  default) each running batches of episodes in lockstep (``bugjax.rollout.mujoco.run_episodes``:
+  one batched controller call per tick), on the first ``cpu_sample`` episodes of the sample
+  (default ``engine.MUJOCO_BATCH`` per process); ``compile_s`` is the pool's start-up (spawn,
+  imports, the compile of the batched controller tick in every worker, done by one warm-up
+  task per worker before the clock starts). The row records what the workers' JAX ran on.
 * ``mjx-cpu`` (optional): the MJX program sharded over the host CPU devices (one per core when
   the CLI can still ask XLA for them), on the first ``MJX_CPU_PER_DEVICE`` episodes per device
   of the sample: MJX on a CPU is fastest per episode at batches of tens per core, so a
@@ -60,6 +62,26 @@ def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None 
             raise BugjaxError(f"--ticks must be >= 1, got {ticks}")
         config = dataclasses.replace(config, time_limit=ticks * robot.CONTROL_DT)
     return config
+
+
+def spread(config, b: int, keep=None):
+    """``b`` episodes of ``config`` (a ``bugjax.sweep.plan.Plan``), evenly spaced over its canonical
+    order (so a small batch still mixes arenas, algorithms and noise levels), over the ones whose
+    arena index is in ``keep`` (all arenas when None), cycling when ``b`` is larger."""
+    from bugjax.sweep import plan as P
+
+    plan = P.flatten(config)
+    rows = np.arange(len(plan)) if keep is None else np.flatnonzero(np.isin(plan.arena, list(keep)))
+    n = len(rows)
+    pick = (np.arange(b) * n) // b if b <= n else np.arange(b) % n
+    return plan.take(rows[pick])
+
+
+def arguments(config, plan, arena_index=None) -> tuple:
+    """The episode program's arguments for ``plan`` (``bugjax.sweep.engine.program_args``)."""
+    from bugjax.sweep import engine
+
+    return engine.program_args(config, plan, arena_index)
 
 
 def sample_plan(config, sample: int | None):
@@ -117,29 +139,16 @@ def run_mjx(config, plan, devices, chunk_size: int | None = None, backend_name: 
     return _rates(row, columns, len(plan) * config.ticks, backend.arenas.model.substeps), columns
 
 
-def _warm_worker(_):
-    """Worker warm-up: import the episode runner and compile its per-tick step (one tick of a
-    small hand-made arena); returns the worker's pid."""
-    from bugjax.rollout import run_episode
-    from envgen.arena import from_boxes
-
-    box = [[0.0, 1.9, 2.0, 0.1], [0.0, -1.9, 2.0, 0.1], [1.9, 0.0, 0.1, 2.0], [-1.9, 0.0, 0.1, 2.0]]
-    run_episode(from_boxes(box, (-1.0, -1.0), (1.0, 1.0), size=4.0), "com", ticks=1)
-    return os.getpid()
-
-
-def run_mujoco(config, plan, processes: int, substeps: int) -> tuple[dict, dict]:
-    """Run ``plan`` through the sweep engine's MuJoCo C process pool: (row, metric columns)."""
+def run_mujoco(config, plan, processes: int, substeps: int, batch: int | None = None,
+               isolate: bool = True) -> tuple[dict, dict]:
+    """Run ``plan`` through the sweep engine's MuJoCo C workers: (row, metric columns).
+    ``isolate=False``: workers keep this process's JAX environment (the CPU path before the fix)."""
     from bugjax.sweep import engine
 
     t0 = time.perf_counter()
-    backend = engine.MujocoBackend(config, processes)
+    backend = engine.MujocoBackend(config, processes, batch or engine.MUJOCO_BATCH, isolate)
     try:
-        seen: set[int] = set()
-        for _ in range(3):  # one warm-up task per worker; spawned workers pick one each
-            seen.update(backend.pool.map(_warm_worker, range(processes)))
-            if len(seen) >= processes:
-                break
+        workers = backend.warm(len(plan))
         startup_s = time.perf_counter() - t0
         t0 = time.perf_counter()
         columns = backend.metrics(plan)
@@ -148,9 +157,13 @@ def run_mujoco(config, plan, processes: int, substeps: int) -> tuple[dict, dict]
         backend.close()
     row = {
         "backend": "mujoco-c", "where": f"{processes} processes ({os.cpu_count()} cores)",
-        "devices": processes, "episodes": len(plan), "batch": 1, "chunks": len(plan),
+        "devices": processes, "episodes": len(plan), "batch": backend.batch_size(len(plan)),
+        "isolated_workers": isolate,
+        "chunks": -(-len(plan) // backend.batch_size(len(plan))),
         "ticks": config.ticks, "substeps": substeps, "setup_s": 0.0, "compile_s": startup_s, "run_s": run_s,
-        "total_s": startup_s + run_s, "warmed_workers": len(seen),
+        "total_s": startup_s + run_s, "warmed_workers": len(workers),
+        "worker_jax": sorted({f"{w['platform']} x{w['devices']}" for w in workers}),
+        "worker_xla_flags": sorted({w["xla_flags"] for w in workers}),
         "peak_memory": None,  # per worker; RUSAGE_CHILDREN would count the parent's pages at fork
     }
     return _rates(row, columns, int(np.sum(columns["ticks"])), substeps), columns
@@ -177,7 +190,7 @@ def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, de
     devs = shard.local_devices(devices)
     with jax.default_device(devs[0]):
         backend = engine.MjxBackend(config, devs, size=min(chunk_size or config.chunk_size, len(plan)))
-        args = backend._inputs(plan.take(np.arange(min(len(plan), backend.size))))
+        args = backend.inputs(plan.take(np.arange(min(len(plan), backend.size))))
         _, seconds = host.compiled(backend.jitted, args)
     return {"compile_s": seconds, "cache_hits": len(hits)}
 
@@ -233,10 +246,15 @@ def agreement(reference: dict, other: dict, episodes, names=("mjx", "mujoco-c"),
 
 
 def bench(config, sample: int | None, cpu_sample: int | None, processes: int, devices: int | None = None,
-          chunk_size: int | None = None, mujoco: bool = True, mjx_cpu: bool = False, report=None) -> dict:
+          chunk_size: int | None = None, mujoco: bool = True, mjx_cpu: bool = False, report=None,
+          mujoco_batches=None, inherited: bool = False) -> dict:
     """The whole ``bugjax bench sweep`` measurement (see the module docstring) as a dict.
 
-    ``report(row)`` is called as each row is done (the CLI prints it).
+    ``mujoco_batches``: the MuJoCo C workers' lockstep batch sizes to time, a row each (default
+    ``engine.MUJOCO_BATCH``; 1 is the one-episode-at-a-time loop); ``inherited``: one more row,
+    one episode at a time in workers that keep this process's JAX environment (how the CPU path
+    ran before its workers were made single-threaded). ``report(row)`` is called as each row is
+    done (the CLI prints it).
     """
     import jax
 
@@ -245,7 +263,9 @@ def bench(config, sample: int | None, cpu_sample: int | None, processes: int, de
     if processes < 1:
         raise BugjaxError(f"--processes must be >= 1, got {processes}")
     plan = sample_plan(config, sample)
-    cpu_n = min(len(plan), cpu_sample if cpu_sample is not None else 4 * processes)
+    from bugjax.sweep.engine import MUJOCO_BATCH
+
+    cpu_n = min(len(plan), cpu_sample if cpu_sample is not None else MUJOCO_BATCH * processes)
     if cpu_n < 1:
         raise BugjaxError(f"--cpu-sample must be >= 1, got {cpu_sample}")
     devs = shard.local_devices(devices)
@@ -260,10 +280,16 @@ def bench(config, sample: int | None, cpu_sample: int | None, processes: int, de
     cpu_plan = plan.take(np.arange(cpu_n))
     result: dict = {"agreement": None}
     if mujoco:
-        row, c_cols = run_mujoco(config, cpu_plan, processes, rows[0]["substeps"])
-        rows.append(row)
-        report(row)
-        result["agreement"] = agreement(mjx_cols, c_cols, np.arange(cpu_n))
+        for batch in mujoco_batches or (MUJOCO_BATCH,):
+            row, c_cols = run_mujoco(config, cpu_plan, processes, rows[0]["substeps"], batch)
+            rows.append(row)
+            report(row)
+            if result["agreement"] is None:
+                result["agreement"] = agreement(mjx_cols, c_cols, np.arange(cpu_n))
+        if inherited:
+            row, _ = run_mujoco(config, cpu_plan, processes, rows[0]["substeps"], 1, isolate=False)
+            rows.append({**row, "backend": "mujoco-c-inherited"})
+            report(rows[-1])
     if mjx_cpu:
         cpus = jax.devices("cpu")
         cpu_mjx = plan.take(np.arange(min(len(plan), MJX_CPU_PER_DEVICE * len(cpus))))
@@ -280,7 +306,7 @@ def bench(config, sample: int | None, cpu_sample: int | None, processes: int, de
             "sample": len(plan), "cpu_sample": cpu_n,
         },
         rows=rows,
-        best_cpu=None if best is None else best["backend"],
+        best_cpu=None if best is None else f"{best['backend']} (batch {best['batch']})",
         ratio=None if best is None else rows[0]["episodes_per_s"] / best["episodes_per_s"],
     )
     return result

@@ -20,9 +20,6 @@ from typing import Callable
 from bugjax import compile_cache
 from bugjax.bench import targets as bench_targets
 
-CPU_MAX_BATCH = 1024  # default cap on the CPU: larger batches take minutes there
-
-
 @dataclasses.dataclass(frozen=True)
 class Target:
     help: str
@@ -31,8 +28,10 @@ class Target:
 
 
 def _physics_arguments(p):
-    p.add_argument("--batch", metavar="LIST", help="comma-separated batch sizes "
-                   "(default 1,8,64,...,65536; on a CPU capped at %d unless --max-batch)" % CPU_MAX_BATCH)
+    from bugjax.bench.host import BATCHES, CPU_MAX_BATCH
+
+    p.add_argument("--batch", metavar="LIST", help="comma-separated batch sizes (default %s; on a CPU capped "
+                   "at %d unless --max-batch)" % (",".join(map(str, BATCHES)), CPU_MAX_BATCH))
     p.add_argument("--max-batch", type=int, metavar="N", help="skip batch sizes above N")
     p.add_argument("--ticks", type=int, default=100, help="control ticks per episode (default 100)")
     p.add_argument("--rays", default="cast,mjx", metavar="LIST",
@@ -49,7 +48,8 @@ def _physics(args) -> dict:
 
     from bugjax import limits
     from bugjax.errors import BugjaxError, lookup
-    from bugjax.physics import benchmark as B
+    from bugjax.bench import host
+    from bugjax.bench import physics as B
     from bugjax.physics import mjx_backend as mb
 
     for option in ("--ticks", "--arenas", "--max-batch"):
@@ -58,16 +58,13 @@ def _physics(args) -> dict:
     if not methods:
         raise BugjaxError("--rays needs at least one of cast,mjx")
     batches = (bench_targets.int_list(args.batch, "--batch", "sizes", hi=limits.MAX_BATCH) if args.batch
-               else list(B.DEFAULT_BATCHES))
-    cap = args.max_batch
-    if cap is None and args.batch is None and jax.devices()[0].platform == "cpu":
-        cap = CPU_MAX_BATCH
+               else list(host.BATCHES))
+    batches, cap = host.cpu_capped(batches, args.max_batch, args.batch is not None)
+    if cap is not None and args.max_batch is None:
         print(f"(cpu device: batch sizes above {cap} skipped; pass --max-batch to change)")
-    if cap is not None:
-        batches = [b for b in batches if b <= cap] or [min(batches)]
     arenas = B.arenas(args.arenas)
     commands = B.command_script(args.ticks)
-    device = B.device_name()
+    device = host.device_name()
     header = {
         "device": device, "jax": jax.__version__, "mujoco": mujoco.__version__,
         "ticks": args.ticks, "arenas": args.arenas,
@@ -94,7 +91,7 @@ def _physics(args) -> dict:
     if not args.no_mujoco:
         show(B.mujoco_rate(arenas, commands))
     for method in methods:
-        sat = B.saturation([r for r in rows if r["rays"] == method])
+        sat = host.saturation([r for r in rows if r["rays"] == method and r["backend"] == "mjx"], "ticks_per_s")
         if sat is not None:
             print(f"mjx rays={method}: throughput within 90% of its best from batch {sat}")
     return {**header, "rows": rows}

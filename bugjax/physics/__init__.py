@@ -9,7 +9,7 @@
 - ``bugjax.physics.model``: the robot MJCF with wall slots, index layout, timing constants.
 - ``bugjax.physics.rays``: the hand-written 2-D ray cast (default rangefinder path).
 - ``bugjax.physics.walls``: arena walls as slot arrays, nearest-wall capacity check.
-- ``bugjax.physics.timing``: the timestep measurement; ``bugjax.physics.benchmark``: rates.
+- ``bugjax.physics.timing``: the timestep measurement.
 
 Both backends share the tick structure: the command (v, omega) is clipped by
 ``bugjax.robot.clip_command`` and held for one 0.1 s control tick of ``substeps`` physics steps
