@@ -16,16 +16,26 @@ import jax.numpy as jnp
 from bugjax.physics import rays
 
 
-def walls_crossed(xy, target_xy, pos, size, height):
+def walls_crossed(xy, target_xy, pos, size, height, yaw=None, pillar_pos=None, pillar_size=None):
     """Number of boxes (int32) that the segment from ``xy`` (2,) to ``target_xy`` (2,) at height
-    ``height`` crosses; ``pos``, ``size`` (S, 3) box centres and half sizes. Zero at the target."""
+    ``height`` crosses; ``pos``, ``size`` (S, 3) box centres and half sizes, ``yaw`` (S,) their
+    turns (None: axis-aligned); ``pillar_pos``/``pillar_size`` (P, 3) cylinder slots (pillars count
+    too). Zero at the target."""
     xy = jnp.asarray(xy, jnp.float32)
     delta = jnp.asarray(target_xy, jnp.float32) - xy
     length = jnp.sqrt(delta @ delta)
     unit = delta / jnp.maximum(length, 1e-9)
     origin = jnp.concatenate([xy, jnp.asarray(height, jnp.float32)[None]])[None]
     direction = jnp.concatenate([unit, jnp.zeros(1, jnp.float32)])[None]
-    one = lambda p, s: rays.cast(origin, direction, p[None], s[None])[0]  # noqa: E731
-    entry = jax.vmap(one)(jnp.asarray(pos, jnp.float32), jnp.asarray(size, jnp.float32))
-    return jnp.sum(entry < length).astype(jnp.int32)
+    pos, size = jnp.asarray(pos, jnp.float32), jnp.asarray(size, jnp.float32)
+    if yaw is None:
+        entry = jax.vmap(lambda p, s: rays.cast(origin, direction, p[None], s[None])[0])(pos, size)
+    else:
+        entry = jax.vmap(lambda p, s, y: rays.cast(origin, direction, p[None], s[None], y[None])[0])(
+            pos, size, jnp.asarray(yaw, jnp.float32))
+    count = jnp.sum(entry < length)
+    if pillar_pos is not None:
+        one = lambda p, s: rays.cast_circles(origin, direction, p[None], s[None])[0]  # noqa: E731
+        count += jnp.sum(jax.vmap(one)(jnp.asarray(pillar_pos, jnp.float32), jnp.asarray(pillar_size, jnp.float32)) < length)
+    return count.astype(jnp.int32)
 

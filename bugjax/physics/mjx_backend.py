@@ -36,7 +36,7 @@ slots without culling costs a contact row per slot every step. Nearest walls are
 no point of the arena is within ``walls.REACH`` (body radius + one tick at top speed + 2 cm) of
 more than ``active_walls`` walls; ``build`` picks the fewest such count for the batch (at least 4)
 or checks a given one per arena (``walls.check_capacity``). Each extra candidate costs 6-10 us per
-episode-tick on CPU (``bugjax bench parts --levers``).
+episode-tick on CPU (``experiments/results/physics_levers.md``).
 
 Obstacles. Turned boxes (``Arena.obstacles``) share the box slots with the walls, after them,
 with a per-slot ``wall_yaw`` written into the geom's quaternion; round pillars (``Arena.pillars``)
@@ -77,10 +77,12 @@ import mujoco
 import numpy as np
 from mujoco import mjx
 
+from bugjax import metrics
 from bugjax.errors import BugjaxError, lookup
 from bugjax.physics import model as robot_model
 from bugjax.physics import rays as raycast
 from bugjax.physics import walls as wallslots
+from bugjax.robot import BODY_RADIUS
 
 RAY_METHODS = {"cast": "cast", "mjx": "mjx"}
 
@@ -254,15 +256,18 @@ def pose(data: mjx.Data, model: ArenaModel | None = None) -> jax.Array:
     return jnp.stack([x, y, jnp.mod(yaw + jnp.pi, 2 * jnp.pi) - jnp.pi])
 
 
+def _live(model: ArenaModel) -> jax.Array:
+    """(S,) which wall slots hold a wall (parked slots sit below the floor)."""
+    return model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
+
+
 def _wall_distance(model: ArenaModel, xy) -> jax.Array:
     """(S,) distance from ``xy`` to each wall box in the plane; parked slots read inf."""
     d = xy - model.wall_pos[:, :2]
     if model.rotated:  # into each box's frame
         c, s = jnp.cos(model.wall_yaw), jnp.sin(model.wall_yaw)
         d = jnp.stack([c * d[:, 0] + s * d[:, 1], c * d[:, 1] - s * d[:, 0]], axis=-1)
-    gap = jnp.maximum(jnp.abs(d) - model.wall_size[:, :2], 0.0)
-    live = model.wall_pos[:, 2] + model.wall_size[:, 2] > 0
-    return jnp.where(live, jnp.linalg.norm(gap, axis=-1), jnp.inf)
+    return jnp.where(_live(model), metrics.box_distances(0.0, model.wall_size[:, :2], d), jnp.inf)
 
 
 def _pillar_distance(model: ArenaModel, xy) -> jax.Array:
@@ -273,11 +278,12 @@ def _pillar_distance(model: ArenaModel, xy) -> jax.Array:
 
 
 def clearance(model: ArenaModel, xy) -> jax.Array:
-    """Distance from ``xy`` to the nearest wall, turned box or pillar (m; inf without any)."""
+    """The collider's gap to the nearest live wall, turned box or pillar (m; inf without any),
+    for the collision metric (``bugjax.metrics.clearance`` where all boxes are axis-aligned)."""
     near = jnp.min(_wall_distance(model, xy), initial=jnp.inf)
     if model.pillar_ids:
         near = jnp.minimum(near, jnp.min(_pillar_distance(model, xy), initial=jnp.inf))
-    return near
+    return near - BODY_RADIUS
 
 
 def _with_walls(m: mjx.Model, ids: tuple, pos, size, yaw=None) -> mjx.Model:

@@ -155,6 +155,16 @@ class NoisePoint:
                 del out[axis]
         return out
 
+    def params(self):
+        """This point's ``bugjax.noise.NoiseParams`` (scalar leaves): the one translation of a
+        sweep's noise point into the episode's noise, for every backend."""
+        from bugjax.noise import make_noise
+
+        return make_noise(self.odometry_sigma, self.odometry_model, self.p_fp, self.p_fn, self.distance_sigma,
+                          self.fp_model, self.wheel_radius_mismatch, self.wheel_base_error, self.encoder_ticks,
+                          self.calibration_sigma, self.floor_friction, self.range_sigma, self.range_dropout,
+                          self.range_spurious, self.nlos_bias, self.nlos_sigma, self.alias_scale)
+
 
 @dataclass(frozen=True)
 class ArenaRef:
