@@ -262,9 +262,9 @@ def mixed():
 def _noisy(b):
     """Per-episode noise of every model: odometry heading/isotropic, FP tick/paper, FN, distance."""
     i = np.arange(b)
-    return N.NoiseParams(odo_sigma=np.where(i % 4 == 0, 0.0, 0.05), odo_model=i % 2, p_fp=np.where(i % 3 == 0, 0.02, 0.0),
-                         p_fn=np.where(i % 3 == 1, 0.5, 0.0), dist_sigma=np.where(i % 3 == 2, 1.0, 0.0),
-                         fp_model=(i // 2) % 2)
+    return N.NoiseParams(odo_sigma=np.where(i % 4 == 0, 0.0, 0.05), odo_model=i % 2,
+                         p_fp=np.where(i % 3 == 0, 0.02, 0.0), p_fn=np.where(i % 3 == 1, 0.5, 0.0),
+                         dist_sigma=np.where(i % 3 == 2, 1.0, 0.0), fp_model=(i // 2) % 2)
 
 
 @pytest.mark.slow  # an MJX compile of every algorithm (minutes on CPU); the default suite counts
