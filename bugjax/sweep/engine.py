@@ -417,7 +417,7 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     result = SweepRun(out, len(plan), [], done)
     if not todo and not traj_pending:
         return result
-    arena_io.arenas(config)  # every arena is built (and checked) before any compute or write
+    arena_io.arenas(config, progress=progress)  # every arena built (and checked) before any compute or write
     backend = _backend(config, devices, ray, Programs() if programs is None else programs)
     result.device = backend.device
     if not resume:
