@@ -154,6 +154,7 @@ def test_host_devices_only_before_jax_starts(tmp_path):
         (["scaling", "--batch", "1,4000000"], "--batch values must be <= 1048576"),
         (["scaling", "--slots", "100000"], "--slots values must be <= 4096"),
         (["sweep", "--ticks", "0"], "--ticks must be >= 1"),
+        (["sweep", "--mujoco-batch", "0"], "--mujoco-batch values must be >= 1"),
         (["sweep", "--config", "fig12_nothing"], "cannot read config"),
         (["scaling", "--batch", "1,x"], "--batch must be comma-separated integers"),
         (["scaling", "--slots", "0"], "--slots values must be >= 1"),

@@ -97,6 +97,7 @@ def run_sweep(args) -> dict:
 
     for option in ("sample", "cpu_sample", "processes", "ticks", "chunk_size", "devices"):
         bounded(getattr(args, option), "--" + option.replace("_", "-"))
+    args.mujoco_batches = int_list(args.mujoco_batch, "--mujoco-batch", hi=limits.MAX_BATCH)
     if not getattr(args, "compile_cache", True):
         return _run_sweep(args, None)
     folder = tempfile.mkdtemp(prefix="bugjax-bench-cache-")
@@ -126,7 +127,7 @@ def _run_sweep(args, cache) -> dict:
           f"{'episodes/s':>10} {'ticks/s':>11} {'physics steps/s':>15}  peak memory")
     out = workload.bench(config, args.sample, args.cpu_sample, args.processes, args.devices, args.chunk_size,
                          mujoco=not args.no_mujoco, mjx_cpu=args.mjx_cpu, report=_sweep_row,
-                         mujoco_batches=int_list(args.mujoco_batch, "--mujoco-batch", hi=limits.MAX_BATCH),
+                         mujoco_batches=args.mujoco_batches,
                          inherited=args.mujoco_inherited)
     mjx = out["rows"][0]
     if out["ratio"] is not None:
