@@ -115,11 +115,11 @@ def border(size, t=0.1):
 
 
 # A thin wall across the straight line with its near end above (up) or below (down) the line,
-# and a long wall that shows no end until the robot follows it.
+# and a long wall (ends 2.5 m above and 3.5 m below the line) that shows no end until followed.
 ARENAS = {
     "up": from_boxes(border(10.0) + [[0.0, -1.2, 0.05, 1.8]], [-3.5, 0.0], [3.5, 0.0], size=10.0),
     "down": from_boxes(border(10.0) + [[0.0, 1.2, 0.05, 1.8]], [-3.5, 0.0], [3.5, 0.0], size=10.0),
-    "long": from_boxes(border(10.0) + [[0.0, 0.5, 0.05, 3.0]], [-3.5, 0.0], [3.5, 0.0], size=10.0),
+    "long": from_boxes(border(10.0) + [[0.0, -0.5, 0.05, 3.0]], [-3.5, 0.0], [3.5, 0.0], size=10.0),
 }
 
 
@@ -148,5 +148,7 @@ def test_follows_a_long_wall_and_leaves_at_its_end_before_the_m_line(episodes):
     assert tb.records.ranges[first_hit, robot.FRONT].min() + robot.BODY_RADIUS > P.d_ref + P.hit_margin + 0.5
     leave = int(np.flatnonzero(ev == LEAVE)[0])
     x, y = tb.records.pose[leave, :2]
-    assert y < -2.3 and x < 0.3  # at the wall's lower end (y = -2.5), still on the start's side
+    # at the end it went round (y = 2.5 or -3.5: both range ends look alike when it starts), still
+    # on the start's side, where Bug2 waits for the M-line on the far side
+    assert (y > 2.3 or y < -3.3) and x < 0.3
     assert tb.summary["path_length"] < bug2.summary["path_length"] - 1.0

@@ -21,10 +21,11 @@ ray, ``d_ref`` short of its hit), drops ``tangent_margin`` below it, at least ``
 Sensing: our robot sees a 20-ray wedge of +-0.52 rad plus two side rays (``bugjax.robot``),
 range 2 m, not TangentBug's 360-degree scan, so this is WedgeBug-like (Laubach and Burdick,
 the paper's [22]): the wedge's own edges are not nodes (the obstacle goes on out of view), and
-it scans by turning: with the target outside the wedge and no node held, it turns in place
-toward it before choosing; the turn to the target after a leave is the same scan. A node that
+it scans by turning: with the target outside the wedge and no node known, it turns in place
+toward it; the turn to the target after a leave is the same scan. A node that
 leaves the wedge is held (in the estimated world frame) until reached within
-``tangent_clear``; in view, the readings supersede it. T is placed by the measured distance and the bearing from the
+``tangent_clear``; in view, the readings supersede it. Another node replaces a held one only
+when shorter by ``tangent_margin``. T is placed by the measured distance and the bearing from the
 estimate, so distance noise and odometry drift reach every rule.
 """
 
@@ -108,9 +109,12 @@ def plan(p, st, obs):
     gap = t[None] - points
     sums = jnp.sqrt(jnp.sum(points**2, -1)) + jnp.sqrt(jnp.sum(gap**2, -1))
     sums = jnp.where(valid, sums, jnp.inf)
-    best = jnp.argmin(sums)
-    # Head for T when the way is free, when no node is known, or to look toward it (scan).
-    use_t = t_free | ~jnp.any(valid) | (~in_wedge & ~held)
+    # Hysteresis: another node replaces the held one only when shorter by ``tangent_margin`` (the
+    # ray ends that place a node shift as the wedge turns; without it two nodes on either side
+    # can take turns, each turning the robot in place away from the other).
+    best = jnp.argmin(sums - jnp.where(jnp.arange(sums.shape[0]) == sums.shape[0] - 1, p.tangent_margin, 0.0))
+    # Head for T when the way is free or no node is known (out of the wedge: turn to look, the scan).
+    use_t = t_free | ~jnp.any(valid)
     point = jnp.where(use_t, t, points[best])
     aim = jnp.arctan2(point[1], point[0])
     h = jnp.where(use_t, dist, sums[best])
