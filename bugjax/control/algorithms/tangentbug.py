@@ -9,8 +9,8 @@ T itself is the node when the way to it is free (no hit within ``tangent_clear``
 it, up to d(x, T)). Boundary following (WALL_FOLLOWING) starts when that heuristic distance
 stops decreasing: it rises ``tangent_margin`` above its least value since the node was chosen
 (a new node, the chosen point moving more than ``tangent_jump``, restarts it: with a 2 m range
-an obstacle coming into view raises the sum at once, which is no local minimum, as in Choset et
-al.'s example), in the direction that passes the last node chosen; also at a wall ahead closer
+an obstacle coming into view raises the sum at once, which is no local minimum), in the
+direction that passes the last node chosen; also at a wall ahead closer
 than ``d_ref + hit_margin`` (the nearest front reading: the study's line-fit hit also fires for
 a wall passed beside, which heading for a node does by design). Along the boundary it tracks
 d_followed, the least distance to T of the robot's own path and every boundary point sensed,
