@@ -40,6 +40,7 @@ from bugjax.control.obs import LOST
 from bugjax.control.spec import AlgorithmSpec
 
 NAME = "tangentbug"
+LEAVE_EVENT = "a reachable point closer to the target than d_followed"
 _U = np.stack([np.cos(robot.RAY_ANGLES), np.sin(robot.RAY_ANGLES)], -1).astype(np.float32)  # (22, 2)
 _UF = _U[robot.FRONT]
 _LEFT = np.stack([-_UF[:, 1], _UF[:, 0]], -1)  # each front ray's direction turned +90 degrees
@@ -204,9 +205,8 @@ def track(p, st, obs, f):
 SPEC = AlgorithmSpec(
     name=NAME, label="TangentBug", color="#0b7a75", leave=leave, hit=hit, follow_boundary=follow_boundary,
     hit_side=hit_side, motion_to_goal=motion_to_goal, watch_turn=lambda p: jnp.asarray(False),
-    extra={"sub": ((2,), "float32"), "held": ((), "bool"), "goal": ((2,), "float32"), "best": ((), "float32"), "side": ((), "int32"),
-           "aim": ((), "float32"), "dfol": ((), "float32")},
-    init_extra=init_extra, track=track, events=("a reachable point closer to the target than d_followed",),
-    leave_event="a reachable point closer to the target than d_followed",
+    extra={"sub": ((2,), "float32"), "held": ((), "bool"), "goal": ((2,), "float32"), "best": ((), "float32"),
+           "side": ((), "int32"), "aim": ((), "float32"), "dfol": ((), "float32")},
+    init_extra=init_extra, track=track, events=(LEAVE_EVENT,), leave_event=LEAVE_EVENT,
     description="head for the tangent node minimising d(x, n) + d(n, T); leave when d_reach < d_followed",
 )
