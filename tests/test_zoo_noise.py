@@ -88,8 +88,8 @@ def test_one_mjx_program_runs_a_noisy_batch_of_every_algorithm():
                           p_fn=np.full(b, 0.3), dist_sigma=np.full(b, 0.5), fp_model=np.repeat([0, 1], b // 2))
     seeds = np.arange(b, dtype=np.int32)
     first = run(np.zeros(b, np.int32), ids, noise, seeds)
-    again = run(np.zeros(b, np.int32), ids[::-1].copy(), N.NoiseParams(**{
-        k: np.asarray(v)[::-1].copy() for k, v in vars(noise).items()}), seeds[::-1].copy())
+    flipped = N.NoiseParams(**{k: np.asarray(v)[::-1].copy() for k, v in vars(R.broadcast_noise(noise, b)).items()})
+    again = run(np.zeros(b, np.int32), ids[::-1].copy(), flipped, seeds[::-1].copy())
     exact = run(np.zeros(b, np.int32), ids, N.NoiseParams(), seeds)
     assert run.jitted._cache_size() == 1  # one compile for every mix, order and noise
     a = jax.tree.map(np.asarray, first.final.metrics)
