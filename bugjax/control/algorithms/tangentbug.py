@@ -9,8 +9,8 @@ T itself is the node when the way to it is free (no hit within ``tangent_clear``
 it, up to d(x, T)). Boundary following (WALL_FOLLOWING) starts when that heuristic distance
 stops decreasing: it rises ``tangent_margin`` above its least value since the node was chosen
 (a new node, the chosen point moving more than ``tangent_jump``, restarts it: with a 2 m range
-an obstacle coming into view raises the sum at once, which is no local minimum, as in Choset et
-al.'s example), in the direction that passes the last node chosen; also at a wall ahead closer
+an obstacle coming into view raises the sum at once, which is no local minimum), in the
+direction that passes the last node chosen; also at a wall ahead closer
 than ``d_ref + hit_margin`` (the nearest front reading: the study's line-fit hit also fires for
 a wall passed beside, which heading for a node does by design). Along the boundary it tracks
 d_followed, the least distance to T of the robot's own path and every boundary point sensed,
@@ -21,10 +21,11 @@ ray, ``d_ref`` short of its hit), drops ``tangent_margin`` below it, at least ``
 Sensing: our robot sees a 20-ray wedge of +-0.52 rad plus two side rays (``bugjax.robot``),
 range 2 m, not TangentBug's 360-degree scan, so this is WedgeBug-like (Laubach and Burdick,
 the paper's [22]): the wedge's own edges are not nodes (the obstacle goes on out of view), and
-it scans by turning: with the target outside the wedge and no node held, it turns in place
-toward it before choosing; the turn to the target after a leave is the same scan. A node that
+it scans by turning: with the target outside the wedge and no node known, it turns in place
+toward it; the turn to the target after a leave is the same scan. A node that
 leaves the wedge is held (in the estimated world frame) until reached within
-``tangent_clear``; in view, the readings supersede it. T is placed by the measured distance and the bearing from the
+``tangent_clear``; in view, the readings supersede it. Another node replaces a held one only
+when shorter by ``tangent_margin``. T is placed by the measured distance and the bearing from the
 estimate, so distance noise and odometry drift reach every rule.
 """
 
@@ -39,6 +40,7 @@ from bugjax.control.obs import LOST
 from bugjax.control.spec import AlgorithmSpec
 
 NAME = "tangentbug"
+LEAVE_EVENT = "a reachable point closer to the target than d_followed"
 _U = np.stack([np.cos(robot.RAY_ANGLES), np.sin(robot.RAY_ANGLES)], -1).astype(np.float32)  # (22, 2)
 _UF = _U[robot.FRONT]
 _LEFT = np.stack([-_UF[:, 1], _UF[:, 0]], -1)  # each front ray's direction turned +90 degrees
@@ -108,9 +110,12 @@ def plan(p, st, obs):
     gap = t[None] - points
     sums = jnp.sqrt(jnp.sum(points**2, -1)) + jnp.sqrt(jnp.sum(gap**2, -1))
     sums = jnp.where(valid, sums, jnp.inf)
-    best = jnp.argmin(sums)
-    # Head for T when the way is free, when no node is known, or to look toward it (scan).
-    use_t = t_free | ~jnp.any(valid) | (~in_wedge & ~held)
+    # Hysteresis: another node replaces the held one only when shorter by ``tangent_margin`` (the
+    # ray ends that place a node shift as the wedge turns; without it two nodes on either side
+    # can take turns, each turning the robot in place away from the other).
+    best = jnp.argmin(sums - jnp.where(jnp.arange(sums.shape[0]) == sums.shape[0] - 1, p.tangent_margin, 0.0))
+    # Head for T when the way is free or no node is known (out of the wedge: turn to look, the scan).
+    use_t = t_free | ~jnp.any(valid)
     point = jnp.where(use_t, t, points[best])
     aim = jnp.arctan2(point[1], point[0])
     h = jnp.where(use_t, dist, sums[best])
@@ -200,9 +205,8 @@ def track(p, st, obs, f):
 SPEC = AlgorithmSpec(
     name=NAME, label="TangentBug", color="#0b7a75", leave=leave, hit=hit, follow_boundary=follow_boundary,
     hit_side=hit_side, motion_to_goal=motion_to_goal, watch_turn=lambda p: jnp.asarray(False),
-    extra={"sub": ((2,), "float32"), "held": ((), "bool"), "goal": ((2,), "float32"), "best": ((), "float32"), "side": ((), "int32"),
-           "aim": ((), "float32"), "dfol": ((), "float32")},
-    init_extra=init_extra, track=track, events=("a reachable point closer to the target than d_followed",),
-    leave_event="a reachable point closer to the target than d_followed",
+    extra={"sub": ((2,), "float32"), "held": ((), "bool"), "goal": ((2,), "float32"), "best": ((), "float32"),
+           "side": ((), "int32"), "aim": ((), "float32"), "dfol": ((), "float32")},
+    init_extra=init_extra, track=track, events=(LEAVE_EVENT,), leave_event=LEAVE_EVENT,
     description="head for the tangent node minimising d(x, n) + d(n, T); leave when d_reach < d_followed",
 )
