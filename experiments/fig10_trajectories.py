@@ -64,8 +64,8 @@ def figure(arena, results, path_png: Path, path_pdf: Path, title: str | None = N
         ax.set_visible(False)
     for k, (ax, name) in enumerate(zip(axes.ravel(), PANELS)):
         summary, records = results[name]
-        title = f"{chr(ord('a') + k)}) " + plot.episode_title(LABELS[name], summary)
-        plot.draw(ax, arena, records, title, legend=(k == 0))
+        panel = f"{chr(ord('a') + k)}) " + plot.episode_title(LABELS[name], summary)
+        plot.draw(ax, arena, records, panel, legend=(k == 0))
     fig.suptitle(title or f"Arena seed {arena.seed}: every algorithm, zero noise, 300 s limit (cf. paper Fig. 10)")
     fig.tight_layout()
     fig.savefig(path_png, dpi=120)

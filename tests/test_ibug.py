@@ -17,7 +17,7 @@ from bugjax import robot
 from bugjax.control import BUILTIN, ControlParams, init_state, make_obs
 from bugjax.control import state as S
 from bugjax.rollout import core
-from bugjax.rollout.mujoco import _advance, run_episode
+from bugjax.rollout.mujoco import run_episode
 from envgen.arena import from_boxes
 
 P = ControlParams()
@@ -40,14 +40,17 @@ def test_intensity_falls_with_the_true_distance_with_the_distance_noise():
     assert 1.0 > near > far > 0.0
 
 
+ADVANCE = jax.jit(core.advance, static_argnames=("registry",))
+
+
 def test_the_rollout_reads_the_beacon_at_the_true_position_not_the_estimate():
     """Two ticks at the same true pose with different odometry errors: the measured distance
     differs, the intensity I-Bug sees does not; distance noise changes it with the seed."""
     def tick(odo_err, noise, seed=0):
         es = core.begin(IB, (0.0, 0.0), (4.0, 0.0), N.episode_key(0, seed), -1, registry=BUILTIN)
         es = dataclasses.replace(es, tick=jnp.int32(5), odo_err=jnp.asarray(odo_err, jnp.float32))
-        # the MuJoCo C runner's compiled tick, as ``run_episode`` calls it
-        nxt, _, rec = _advance(P, noise, es, np.zeros(3), np.full(22, 2.0), 1.0, np.zeros(2), registry=BUILTIN)
+        # one compiled tick of the episode core, as both runners call it
+        nxt, _, rec = ADVANCE(P, noise, es, np.zeros(3), np.full(22, 2.0), 1.0, np.zeros(2), registry=BUILTIN)
         return float(rec.distance), float(nxt.ctrl.extra["ibug"]["prev"])
 
     exact = N.make_noise()
