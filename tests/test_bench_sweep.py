@@ -81,6 +81,7 @@ def test_mujoco_c_pool_gives_the_same_episodes_as_mjx(tiny):
     assert all(p["mjx"]["hit_count"] > 0 for p in a["pairs"][:4]) and live < EPISODES * 300
 
 
+@pytest.mark.slow  # minutes of CPU compile; run with -m slow
 def test_profile_physics_part_replays_the_episodes(tiny):
     """The physics part, fed the snapshot's recorded commands, moves every live robot exactly as
     the episode program's next ticks do (a command off by one tick would move it elsewhere)."""

@@ -53,6 +53,7 @@ def arena(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow  # minutes of CPU compile; run with -m slow
 def test_a_second_process_loads_the_first_ones_programs(arena, tmp_path):
     off = tmp_path / "off"
     _episode(arena, tmp_path / "e0", off, "--no-compile-cache")

@@ -156,6 +156,7 @@ def _episode_cli(arena_file, tmp_path, gl, *extra):
 
 
 @pytest.mark.filterwarnings("ignore:os.fork")  # subprocesses of a process that imported JAX
+@pytest.mark.slow  # minutes of CPU compile; run with -m slow
 def test_video_is_rendered_offscreen_or_refused_in_one_line(arena_file, tmp_path):
     """With a working offscreen backend the MP4 has the expected frames; without one the CLI
     refuses in one line with exit 2 and writes nothing (never a traceback)."""

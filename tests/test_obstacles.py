@@ -176,6 +176,7 @@ def test_nearest_wall_capacity_covers_28_m_arenas(spec):
     assert model.wall_pos.shape[1] >= max(len(W.boxes(a)) for a in arenas)
 
 
+@pytest.mark.slow  # minutes of CPU compile; run with -m slow
 def test_episodes_freeze_at_their_arenas_time_limit(furnished_room):
     from bugjax.control import ALGORITHMS
     from bugjax.noise import make_noise
@@ -202,14 +203,19 @@ def test_limits_mirror_envgens_bounds():
 
 
 def test_mujoco_c_sweep_episodes_stop_at_their_arenas_limit():
+    """Two arenas of different sizes in one lockstep batch: each episode stops at its own limit."""
     from bugjax.sweep import engine
     from bugjax.sweep.config import ArenaRef, NoisePoint, TimeLimit
 
     limit = TimeLimit(per_metre=0.2, lo=1.0, hi=30.0)
-    ref = ArenaRef(seed=0, size=10.0)
-    summary, _ = engine._episode_task((ref, (), "wf", NoisePoint(), 0, limit, False, (), "planar", ()))
-    assert not summary["success"]
-    assert summary["ticks"] == limit.ticks(summary["optimal_length"]) == int(np.ceil(2 * summary["optimal_length"]))
+    refs = [ArenaRef(seed=0, size=10.0), ArenaRef(seed=0, size=14.0)]
+    out = engine._episodes_task((refs, (), ["wf", "wf"], [NoisePoint()] * 2, np.zeros(2, np.int64), limit, False,
+                                 (), "planar", ()))
+    ticks = [summary["ticks"] for summary, _ in out]
+    for summary, _ in out:
+        assert not summary["success"]
+        assert summary["ticks"] == limit.ticks(summary["optimal_length"]) == int(np.ceil(2 * summary["optimal_length"]))
+    assert ticks[0] != ticks[1]
 
 
 def test_mjx_rangefinder_path_refuses_obstacles(furnished_room):

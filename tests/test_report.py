@@ -53,6 +53,7 @@ def _rows(name, chash, algorithm, noise, success, length, arenas, fp_model="tick
         "optimal_length": np.full(n, 12.0), "normalised_length": length, "hit_count": np.full(n, 3),
         "collision_count": np.zeros(n, int), "final_distance": np.where(success, 0.9, 5.0),
         "unstable": np.zeros(n, bool), "ticks": np.where(success, 1000, 3000), "overflow": np.zeros(n, bool),
+        "stopped": np.zeros(n, bool),
     }
     for axis in storage.NOISE_COLUMNS:
         cols[axis] = zeros + noise.get(axis, 0.0)

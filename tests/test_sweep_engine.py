@@ -172,6 +172,7 @@ def test_resume_with_another_chunk_size_is_refused(tiny):
         engine.run(other, root / "full", progress=False)
 
 
+@pytest.mark.slow  # minutes of CPU compile; run with -m slow
 def test_sharded_equals_unsharded_bit_for_bit(tiny):
     """Four forced host devices (padding 7 -> 8 episodes per chunk) against the one-device run.
 
