@@ -65,17 +65,22 @@ def study_figure(result: StudyResult):
     return fig
 
 
-def write_study_figure(result: StudyResult, folder: Path) -> list[Path]:
-    """Write ``<sweep>_<study>.png`` and ``.pdf`` into ``folder``; return their paths."""
+def save(fig, folder, stem: str, dpi: int = 150) -> list[Path]:
+    """Write ``fig`` as ``<stem>.png`` and ``.pdf`` into ``folder`` (made if missing), close it,
+    and return the two paths: every report figure is saved here."""
     import matplotlib.pyplot as plt
 
+    folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    fig = study_figure(result)
-    stem = f"{result.sweep}_{result.study.key}"
     paths = [folder / f"{stem}.png", folder / f"{stem}.pdf"]
     try:
         for p in paths:
-            fig.savefig(p, dpi=150)
+            fig.savefig(p, dpi=dpi)
     finally:
         plt.close(fig)
     return paths
+
+
+def write_study_figure(result: StudyResult, folder: Path) -> list[Path]:
+    """Write ``<sweep>_<study>.png`` and ``.pdf`` into ``folder``; return their paths."""
+    return save(study_figure(result), folder, f"{result.sweep}_{result.study.key}")

@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from bugjax.control.algorithms import COLORS
-from bugjax.report import paper
+from bugjax.report import figures, paper
 from bugjax.report.markdown import table
 
 RANGE_AXES = {"range_sigma": "range noise sigma (m)", "range_dropout": "dropout rate",
@@ -100,18 +100,9 @@ def _pp(diff, half) -> str:
 
 
 def _save(fig, folder: Path, stem: str) -> list[Path]:
-    import matplotlib.pyplot as plt
-
     for ax in fig.axes:
         ax.set_ylim(-3, 103)
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / f"{stem}.png", folder / f"{stem}.pdf"]
-    for p in paths:
-        fig.savefig(p, dpi=150)
-    plt.close(fig)
-    return paths
+    return figures.save(fig, folder, stem)
 
 
 def _plt():

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from bugjax.report import paper
-from bugjax.report.figures import COLORS
+from bugjax.report.figures import COLORS, save
 from bugjax.report.markdown import table
 
 AXES = ("p_fp", "p_fn", "distance_sigma")  # must be zero in both the physical and the Gaussian rows
@@ -154,13 +154,7 @@ def figure(df: pd.DataFrame, folder: Path) -> list[Path]:
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("success (%)")
     axes[0][-1].legend(fontsize=8)
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / "wheel_odometry_success.png", folder / "wheel_odometry_success.pdf"]
-    for p in paths:
-        fig.savefig(p, dpi=150)
-    plt.close(fig)
-    return paths
+    return save(fig, folder, "wheel_odometry_success")
 
 
 def section(df: pd.DataFrame, figures: list[str]) -> str:

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from bugjax.report import paper
-from bugjax.report.figures import COLORS
+from bugjax.report.figures import COLORS, save
 from bugjax.report.markdown import table
 
 QUIET = ("p_fp", "p_fn", "distance_sigma")
@@ -114,12 +114,7 @@ def size_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
     axes[0][0].set_ylabel("success (%)")
     axes[0][-1].legend(title="arena side", fontsize=8)
     fig.tight_layout()
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / "arena_size.png", folder / "arena_size.pdf"]
-    for p in paths:
-        fig.savefig(p, dpi=120)
-    plt.close(fig)
-    return paths
+    return save(fig, folder, "arena_size", dpi=120)
 
 
 def size_section(df: pd.DataFrame, figures: list[str]) -> str:
