@@ -10,9 +10,9 @@ root=$PWD
 if [ -d baseline_e882f17 ]; then
   (cd baseline_e882f17 && ln -sfn ../experiments bugjax/experiments && ln -sfn ../models bugjax/models &&
    PYTHONPATH=/tmp/site:$root/tools/device/shim:$PWD timeout 150 python3 -m bugjax bench parts --batch 6000 \
-     --ticks 20 --parts tick,physics --json $OUT/parts_six_e882f17_gpu.json 2>&1 | grep -v warp | tee $OUT/parts_six_e882f17_gpu.txt)
+     --ticks 20 --warm 100 --parts tick,physics --json $OUT/parts_six_e882f17_gpu.json 2>&1 | grep -v warp | tee $OUT/parts_six_e882f17_gpu.txt)
 fi
-timeout 150 python3 -m bugjax bench parts --config zoo_odometry --batch 6000 --ticks 20 --parts tick,physics \
+timeout 150 python3 -m bugjax bench parts --config zoo_odometry --batch 6000 --ticks 20 --warm 100 --parts tick,physics \
   --json $OUT/parts_zoo_gpu.json 2>&1 | grep -v warp | tee $OUT/parts_zoo_gpu.txt
 left=$(( total - ($(date +%s) - t0) ))
 bash tools/device/study.sh $left "$@"
