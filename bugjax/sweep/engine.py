@@ -19,6 +19,7 @@ loses at most the chunk in flight. A tqdm bar shows episodes done, episodes/s an
 
 from __future__ import annotations
 
+import abc
 import json
 import os
 import time
@@ -84,7 +85,7 @@ def _columns(summaries: list[dict]) -> dict[str, np.ndarray]:
     return {n: np.array([s[n] for s in summaries]) for n in names}
 
 
-class Backend:
+class Backend(abc.ABC):
     """What the engine runs a sweep on. Every backend has ``device`` (in words) and
     ``compile_s`` (seconds compiled so far), and:
 
@@ -92,18 +93,32 @@ class Backend:
     of ``todo``, in the order they finish, ``wall_s`` without the compile;
     ``trajectory_source(n)`` the backend that records the ``n`` trajectory episodes;
     ``trajectories(plan, episodes)`` their long-format table; ``close()`` frees workers.
-
-    Local backends compute a chunk with ``metrics(plan)`` and inherit ``run_chunks``.
     """
 
     device = ""
     compile_s = 0.0
 
-    def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
-        raise NotImplementedError
+    @abc.abstractmethod
+    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int]):
+        """Yield ``(chunk, metric columns, wall_s)`` for each chunk of ``todo`` as it finishes."""
 
+    @abc.abstractmethod
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
-        raise NotImplementedError
+        """The long-format trajectory table of ``episodes``."""
+
+    def trajectory_source(self, n: int) -> "Backend":
+        return self
+
+    def close(self) -> None:
+        pass
+
+
+class LocalBackend(Backend):
+    """A backend of this process: it computes one chunk at a time with ``metrics(plan)``."""
+
+    @abc.abstractmethod
+    def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
+        """Metric columns of ``plan``'s episodes."""
 
     def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int]):
         for i in todo:
@@ -113,14 +128,8 @@ class Backend:
             metrics = self.metrics(plan.take(rows))
             yield i, metrics, time.perf_counter() - t0 - (self.compile_s - compiled_before)
 
-    def trajectory_source(self, n: int) -> "Backend":
-        return self
 
-    def close(self) -> None:
-        pass
-
-
-class MjxBackend(Backend):
+class MjxBackend(LocalBackend):
     """The batched MJX program (``bugjax.rollout.mjx.program``), sharded over ``devices``,
     compiled once for ``size`` episodes. ``programs``: the ``Programs`` cache it came from (its
     trajectory program is taken from there too)."""
@@ -326,7 +335,7 @@ def warm_worker(size: int) -> dict:
             "xla_flags": os.environ.get("XLA_FLAGS", "")}
 
 
-class MujocoBackend(Backend):
+class MujocoBackend(LocalBackend):
     """MuJoCo C over a spawn-context pool of single-threaded CPU workers, each running batches of
     ``batch`` episodes in lockstep (``bugjax.rollout.mujoco.run_episodes``). Batches are padded to
     one size (repeating their last episode), so each worker compiles its controller tick once.
