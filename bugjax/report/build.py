@@ -4,6 +4,11 @@ A report folder is assembled in a temporary sibling and renamed into place, so a
 report is replaced only whole and only with ``force``. Its findings compare sweeps with each other,
 so the sweeps must come from one code version (``bugjax.sweep.version``; tables from before code
 versions read as ``unversioned``); ``allow_mixed_versions`` (``--allow-mixed-versions``) lifts that.
+
+Sections: the sweeps, the paper's findings, one per study (the paper's figure and Appendix D
+tables), a precision section for each odometry study with more data than the study's design
+(``precision``: cluster-bootstrap intervals on all rows beside a study-sized subset), then the
+studies beyond the paper (wheeled robot, arena size, obstacles, sensor noise).
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ import pandas as pd
 
 from bugjax import __version__
 from bugjax.errors import BugjaxError
-from bugjax.report import analysis, figures, findings, markdown, sensor, stats, wheel, world
+from bugjax.report import analysis, figures, findings, markdown, precision, sensor, stats, wheel, world
 from bugjax.sweep import storage
 
 
@@ -109,6 +114,7 @@ def build_report(
         for r in results:
             paths = figures.write_study_figure(r, tmp / "figures")
             sections.append(markdown.study_section(r, [f"figures/{p.name}" for p in paths]))
+        sections += precision.sections(results, tmp / "figures", n_resamples=n_resamples, seed=seed)
         if wheel.has_study(df):
             paths = wheel.figure(df, tmp / "figures")
             sections.append(wheel.section(df, [f"figures/{p.name}" for p in paths]))
