@@ -61,7 +61,7 @@ def test_ten_seeds_in_2000_arenas_narrow_the_interval_by_the_effective_sample(me
 def test_cluster_intervals_cover_the_truth_at_their_level_over_repeated_sweeps():
     """Forty sweeps of 200 arenas x 5 seeds: about 95 % of the intervals hold the truth and their
     half-width is 1.96 standard errors of the clustered mean (an episode bootstrap's would be
-    sqrt(1.9) times narrower and cover about 85 %)."""
+    sqrt(1.8) times narrower and cover about 86 %)."""
     covered, widths = [], []
     for rep in range(40):
         full, _ = _one_cell(_clustered(200, 5, seed=100 + rep), n_resamples=1000, seed=rep)

@@ -100,7 +100,8 @@ class Bootstrap:
 
     def separable(self, metric: str, a: str, b: str, level: float) -> bool:
         """Whether the 95 % interval of ``a - b`` at ``level`` excludes zero (paired by arena)."""
-        d = self.replicates[metric][:, self.cells.get_loc((a, level))] - self.replicates[metric][:, self.cells.get_loc((b, level))]
+        rep = self.replicates[metric]
+        d = rep[:, self.cells.get_loc((a, level))] - rep[:, self.cells.get_loc((b, level))]
         if not np.isfinite(d).any():
             return False
         lo, hi = _quantiles(d)
@@ -148,10 +149,9 @@ def compare(rows: pd.DataFrame, axis: str, algorithms: list[str], levels: list[f
             n_resamples: int = stats.N_RESAMPLES, seed: int = 0) -> tuple[Bootstrap, Bootstrap]:
     """(full, subset): the cluster bootstrap of all rows and of the study-sized subset."""
     cells = pd.MultiIndex.from_product([algorithms, levels])
-    full = cluster_bootstrap(rows, axis, cells, n_resamples, int(np.random.SeedSequence([seed, 0]).generate_state(1)[0]))
-    sub = cluster_bootstrap(study_subset(rows, axis), axis, cells, n_resamples,
-                            int(np.random.SeedSequence([seed, 1]).generate_state(1)[0]))
-    return full, sub
+    seeds = [int(np.random.SeedSequence([seed, i]).generate_state(1)[0]) for i in (0, 1)]
+    full = cluster_bootstrap(rows, axis, cells, n_resamples, seeds[0])
+    return full, cluster_bootstrap(study_subset(rows, axis), axis, cells, n_resamples, seeds[1])
 
 
 def decisions(full: Bootstrap, sub: Bootstrap, algorithms: list[str], levels: list[float]) -> pd.DataFrame:
@@ -219,7 +219,8 @@ def precision_figure(full: Bootstrap, sub: Bootstrap, folder: Path, stem: str) -
     for ax, a in zip(axes[0], algorithms):
         i = [full.cells.get_loc((a, lv)) for lv in levels]
         color = COLORS.get(a, "black")
-        ax.fill_between(levels, 100 * flo[i], 100 * fhi[i], color=color, alpha=0.3, label=f"{full.n_arenas} arenas, all seeds")
+        ax.fill_between(levels, 100 * flo[i], 100 * fhi[i], color=color, alpha=0.3,
+                        label=f"{full.n_arenas} arenas, all seeds")
         ax.plot(levels, 100 * full.estimate["success"][i], "-", color=color)
         s = 100 * sub.estimate["success"][i]
         ax.errorbar(levels + dx, s, yerr=[s - 100 * slo[i], 100 * shi[i] - s], fmt="o", color="black", ms=3,
@@ -227,6 +228,7 @@ def precision_figure(full: Bootstrap, sub: Bootstrap, folder: Path, stem: str) -
         ax.set_title(_name(a), color=color)
         ax.set_xlabel("odometry sigma (m/tick)")
         ax.grid(alpha=0.3)
+        ax.set_ylim(-3, 103)
     axes[0][0].set_ylabel("success (%), 95 % interval")
     axes[0][-1].legend(fontsize=7, loc="upper right")
     fig.tight_layout()
@@ -239,35 +241,38 @@ def section(r, folder: Path, n_resamples: int = stats.N_RESAMPLES, seed: int = 0
     full, sub = compare(r.rows, axis, r.algorithms, r.levels, n_resamples, seed)
     paths = precision_figure(full, sub, folder, f"{r.sweep}_precision")
     k, n_sub = seeds_per_cell(r.rows, axis), _median(sub.n["success"])
-    expect_ep, expect_arena = np.sqrt(_median(full.n["success"]) / n_sub), np.sqrt(full.n_arenas / sub.n_arenas)
+    n_full = _median(full.n["success"])
+    expect_ep, expect_arena = np.sqrt(n_full / n_sub), np.sqrt(full.n_arenas / sub.n_arenas)
     b = min(n_resamples, MAX_RESAMPLES)
-    parts = [f"## Precision: what {full.n_arenas} arenas x {k} seeds buy (sweep `{r.sweep}`, {len(r.rows)} episodes)", "",
-             *[f"![precision]({f})" for f in [f"figures/{p.name}" for p in paths] if f.endswith(".png")], "",
+    parts = [f"## Precision: what {full.n_arenas} arenas x {k} seeds buy (sweep `{r.sweep}`, {len(r.rows)} episodes)",
+             "", *[f"![precision](figures/{p.name})" for p in paths if p.suffix == ".png"], "",
              f"The study ran each algorithm once in each of {STUDY_ARENAS} arenas per level; this sweep holds "
              f"{full.n_arenas} arenas with up to {k} episode seeds each. Intervals are 95 % percentile intervals of a "
              f"cluster bootstrap over arenas ({b} resamples, seeded), on all rows and on the study-sized subset (the "
              f"first {STUDY_ARENAS} arenas by index, each cell's first seed). ± is the half-width, *ratio* the subset's "
              "over all rows', *deff* the design effect on all rows (cluster variance over that of independent "
              "episodes) and *n / deff* the independent episodes the cell's data is worth.", ""]
-    for metric, title in (("success", "Success rate (%)"), ("normalised_length", "Mean normalised length (failures included)")):
+    titles = {"success": "Success rate (%)", "normalised_length": "Mean normalised length (failures included)"}
+    for metric, title in titles.items():
         ratio = _median(sub.half_width(metric) / np.where(full.half_width(metric) > 0, full.half_width(metric), np.nan))
         deff = _median(full.design_effect(metric))
         worth = f" {k} seeds of one arena are worth {k / deff:.1f} independent episodes." if deff > 0 else ""
         parts += [f"### {title}", "", precision_table(full, sub, metric), "",
-                  f"Median ratio of half-widths {ratio:.2f}: {expect_ep:.2f} if every episode were independent "
-                  f"(sqrt of the episodes), {expect_arena:.2f} if the seeds of an arena were copies (sqrt of the "
-                  f"arenas). Median design effect {deff:.2f}.{worth}", ""]
+                  f"Median ratio of half-widths {ratio:.2f}: sqrt({n_full:.0f} / {n_sub:.0f} episodes) = "
+                  f"{expect_ep:.2f} if every episode were independent, sqrt({full.n_arenas} / {sub.n_arenas} arenas) = "
+                  f"{expect_arena:.2f} if the seeds of an arena were copies. Median design effect {deff:.2f}.{worth}", ""]
     table_ = decisions(full, sub, r.algorithms, r.levels)
+    pairs = lambda found: ", ".join(f"{_name(a)}-{_name(o)}" for a, o in found) or "none"  # noqa: E731
     rows = [["success" if d.metric == "success" else "normalised length", f"{d.level:g}", d.pairs, d.subset, d.full,
-             ", ".join(f"{_name(a)}-{_name(b)}" for a, b in d.gained) or "none",
-             ", ".join(f"{_name(a)}-{_name(b)}" for a, b in d.lost) or "none"] for d in table_.itertuples()]
+             pairs(d.gained), pairs(d.lost)] for d in table_.itertuples()]
     gained = int(table_["gained"].map(len).sum())
     undecided = int((table_["pairs"] - table_["subset"]).sum())
     parts += ["### Decisions", "",
               "Pairs of algorithms at one level whose difference's 95 % cluster-bootstrap interval (paired by arena) "
               f"excludes zero. All rows separate {gained} of the {undecided} pairs the study-sized subset leaves "
               "undecided.", "",
-              table(["metric", "sigma", "pairs", "separable, study-sized", "separable, all rows", "gained", "lost"], rows), ""]
+              table(["metric", "sigma", "pairs", "separable, study-sized", "separable, all rows", "gained", "lost"],
+                    rows), ""]
     return "\n".join(parts) + "\n"
 
 
