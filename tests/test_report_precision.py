@@ -160,3 +160,14 @@ def test_a_report_holds_the_section_for_the_larger_sweep_only(tmp_path):
     com = next(line for line in part.splitlines() if line.startswith("| Com | 0 |")).split(" | ")
     assert com[4] == "500" and com[7] == "200"  # all rows, then the first 200 arenas' first seeds
     assert "### Decisions" in part and "| success | 0.1 | 1 |" in part
+
+
+def test_findings_are_judged_on_the_study_sized_sweep_not_the_larger_one(tmp_path):
+    """The larger sweep has more episodes, but the paper's findings compare at its sample size."""
+    rng = np.random.default_rng(4)
+    study, big = _sweep(tmp_path, "study", 200, 1, rng), _sweep(tmp_path, "big", 250, 2, rng)
+    df, _ = build.load([study, big])
+    best = analysis.best_by_study(analysis.analyse(df, n_resamples=200))
+    assert best["odometry"].sweep == "study"
+    df, _ = build.load([big])  # no study-sized sweep: the larger one stands in
+    assert analysis.best_by_study(analysis.analyse(df, n_resamples=200))["odometry"].sweep == "big"

@@ -141,14 +141,19 @@ def analyse(df: pd.DataFrame, n_resamples: int = stats.N_RESAMPLES, seed: int = 
 
 def best_by_study(results: list[StudyResult]) -> dict[str, StudyResult]:
     """For each study key, the result with the most episodes (the full study over a quick one);
-    zoo studies are not the paper's and never count.
+    zoo studies are not the paper's and never count. A result at the study's design (200 arenas,
+    one episode each) wins over a larger one (``bugjax.report.precision.exceeds``): the paper's
+    findings are judged at the paper's sample size, where its similarity tests mean what they
+    meant there; a larger sweep stands in only where no study-sized one exists.
 
     A default-FP-model result wins over any other FP model's, which stands in only where no
     default one exists; each other FP model's best is also kept under ``"<key>/<model>"``
     (e.g. ``"false_positive/paper"``) for the findings about that model.
     """
     best: dict[str, StudyResult] = {}
-    rank = lambda r: (r.fp_model == DEFAULT_FP_MODEL, len(r.rows))  # noqa: E731
+    from bugjax.report.precision import exceeds  # precision draws figures, which import this module
+
+    rank = lambda r: (r.fp_model == DEFAULT_FP_MODEL, not exceeds(r.rows, r.study.axis), len(r.rows))  # noqa: E731
     for r in results:
         if r.zoo:
             continue
