@@ -71,9 +71,10 @@ class Snapshot:
     args: tuple
 
 
-def snapshot(config, batch: int, warm: int, k: int) -> Snapshot:
+def snapshot(config, batch: int, warm: int, k: int, **build_kwargs) -> Snapshot:
     """``batch`` workload episodes after ``warm`` real ticks (rounded up to whole ``k`` blocks) of
-    the episode program (``bugjax.rollout.mjx.begin`` / ``simulate``)."""
+    the episode program (``bugjax.rollout.mjx.begin`` / ``simulate``); ``build_kwargs`` go to
+    ``mjx_backend.build`` (e.g. ``robot_xml`` for other physics options)."""
     import jax
 
     from bugjax.errors import BugjaxError
@@ -83,7 +84,7 @@ def snapshot(config, batch: int, warm: int, k: int) -> Snapshot:
     if config.user_algorithms:  # the part programs are built for the built-in registry
         raise BugjaxError(f"bench parts profiles built-in algorithms only; {config.source} names "
                           f"{', '.join(n for n, _, _ in config.user_algorithms)}")
-    arenas = R.prepare(arena_io.arenas(config), robot=config.robot)
+    arenas = R.prepare(arena_io.arenas(config), **{"robot": config.robot, **build_kwargs})
     args = W.arguments(config, W.spread(config, batch))
     idx, alg, noise, seed, side, cparams = args
     carry = jax.jit(jax.vmap(lambda *a: R.begin(arenas, *a)))(idx, alg, seed, side)

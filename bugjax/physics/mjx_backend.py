@@ -96,7 +96,7 @@ class ArenaModel:
     the MJX model with all S slots (``rays="mjx"`` only, else None); ``wall_yaw`` (S,) slot yaws
     (read only when ``rotated``); ``pillar_pos``, ``pillar_size`` (P, 3) cylinder slots (P may
     be 0); ``ray_pos``/``ray_dir``
-    (22, 3) rangefinder sites in the robot frame, ``ray_inset`` (22,) their depth inside the body. Static: ``rays``, ``substeps``, ``active_ids``
+    (22, 3) rangefinder sites in the robot frame, ``ray_inset`` (22,) their depth inside the body. Static: ``rays``, ``substeps``, ``unroll`` (substeps fused per loop iteration), ``active_ids``
     and ``slot_ids`` (geom ids of the wall slots in ``physics`` / ``sensor``), ``qpos_ids`` (x, y,
     yaw), ``actuator_ids`` (forward, lateral, yaw; or left, right wheel), ``sensor_ids`` (22
     sensordata addresses), ``robot`` (``"planar"`` / ``"wheeled"``), ``wheel_ids`` (qpos of the
@@ -126,6 +126,7 @@ class ArenaModel:
     pillar_size: jax.Array | None = None
     rotated: bool = dataclasses.field(default=False, metadata=dict(static=True))
     pillar_ids: tuple = dataclasses.field(default=(), metadata=dict(static=True))
+    unroll: int = dataclasses.field(default=1, metadata=dict(static=True))
 
     @property
     def num_arenas(self) -> int:
@@ -149,6 +150,7 @@ def build(
     rays: str = "cast",
     robot_xml: str | None = None,
     robot: str = "planar",
+    unroll: int = 1,
 ) -> ArenaModel:
     """Batched :class:`ArenaModel` of ``arenas`` (objects with ``walls`` (N, 4), ``wall_height``,
     ``start`` (2,), ``heading``, e.g. ``envgen.arena.Arena``); host-side numpy work, no compile.
@@ -157,7 +159,10 @@ def build(
     most walls and turned boxes needs. ``active_walls=None`` steps the fewest nearest walls that
     is exact for every arena of the batch (``walls.active_for``: 4 on all fig11 arenas); a number
     fixes it (checked per arena). Arenas may carry ``obstacles`` and ``pillars`` (module doc).
-    ``robot`` names a ``bugjax.robot.ROBOTS`` model; ``robot_xml`` (MJCF text) overrides it."""
+    ``robot`` names a ``bugjax.robot.ROBOTS`` model; ``robot_xml`` (MJCF text) overrides it (its
+    ``<option>`` decides timestep, integrator and solver: ``model.with_options``). ``unroll``
+    substeps of a tick are fused per iteration of the substep loop (``lax.scan(unroll=)``), 1 to
+    the substep count: the same arithmetic, another schedule."""
     rays = lookup(RAY_METHODS, rays, "ray method")
     arenas = list(arenas)
     if not arenas:
@@ -198,6 +203,9 @@ def build(
         ppos.append(p)
         psize.append(s)
         start.append([arena.start[0], arena.start[1], float(arena.heading)])
+    n_sub = robot_model.substeps(physics_mj)
+    if isinstance(unroll, bool) or not isinstance(unroll, int) or not 1 <= unroll <= n_sub:
+        raise BugjaxError(f"unroll must be an integer in 1..{n_sub} (the substeps of a tick), got {unroll!r}")
     sensor, slot_ids = None, ()
     if rays == "mjx":
         sensor_mj = robot_model.with_wall_slots(xml, wall_slots)
@@ -213,7 +221,8 @@ def build(
         ray_dir=jnp.asarray(lay.ray_dir),
         ray_inset=jnp.asarray(lay.ray_inset),
         rays=rays,
-        substeps=robot_model.substeps(physics_mj),
+        substeps=n_sub,
+        unroll=unroll,
         active_ids=tuple(int(i) for i in lay.slots),
         slot_ids=slot_ids,
         qpos_ids=tuple(int(i) for i in lay.qpos),
@@ -345,7 +354,7 @@ def tick(model: ArenaModel, data: mjx.Data, command, friction=None) -> mjx.Data:
     def substep(d, _):
         return mjx.step(physics, d), None
 
-    data, _ = jax.lax.scan(substep, data, None, length=model.substeps)
+    data, _ = jax.lax.scan(substep, data, None, length=model.substeps, unroll=model.unroll)
     return data
 
 

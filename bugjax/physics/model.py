@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.resources
+from xml.etree import ElementTree as ET
 
 import mujoco
 import numpy as np
@@ -43,6 +44,26 @@ def robot_xml(name: str = "footbot.xml") -> str:
         known = ", ".join(f"{k} ({v})" for k, v in robot.ROBOTS.items())
         raise BugjaxError(f"robot model {name!r} is not in bugjax.models; use one of {known}")
     return resource.read_text()
+
+
+def with_options(xml: str, options: dict | None) -> str:
+    """``xml`` (a robot or arena MJCF) with the ``<option>`` attributes ``options`` (name -> value,
+    e.g. ``{"timestep": 0.02, "integrator": "Euler"}``) set, for both backends alike: the MJX
+    backend takes the text as ``build(robot_xml=...)``, MuJoCo C as ``arena_to_mjcf(robot=...)``.
+    Values MuJoCo does not accept fail when the model compiles."""
+    if not options:
+        return xml
+    try:
+        root = ET.fromstring(xml)
+    except ET.ParseError as exc:
+        raise BugjaxError(f"MJCF does not parse: {exc}; fix the model file") from None
+    option = root.find("option")
+    if option is None:
+        option = ET.Element("option")
+        root.insert(0, option)
+    for name, value in options.items():
+        option.set(str(name), str(value))
+    return ET.tostring(root, encoding="unicode")
 
 
 def floor_contacts(model: mujoco.MjModel) -> int:

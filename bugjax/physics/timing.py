@@ -61,27 +61,27 @@ def penetration(walls, xy) -> float:
     return float(max(0.0, -gap))
 
 
-def _episode(walls, timestep: float):
+def _episode(walls, timestep: float, options: dict | None = None):
     from envgen.arena import from_boxes
     from envgen.mjcf import arena_to_mjcf
 
+    from bugjax.physics import model
     from bugjax.physics.mujoco_backend import Episode
 
     arena = from_boxes(walls, start=(0.0, 0.0), target=(-1.0, -1.0), heading=0.0, size=6.0)
-    xml = arena_to_mjcf(arena).replace('timestep="0.01"', f'timestep="{timestep!r}"', 1)
-    episode = Episode(xml)
-    if abs(episode.model.opt.timestep - timestep) > 1e-12:
-        raise RuntimeError("footbot.xml no longer sets timestep=\"0.01\"; update bugjax.physics.timing")
-    return episode
+    xml = model.with_options(model.robot_xml(), {**(options or {}), "timestep": repr(timestep)})
+    return Episode(arena_to_mjcf(arena, robot=xml))
 
 
-def measure(timestep: float) -> dict:
-    """Penetration, tunnelling and trajectory drift of the robot at ``timestep`` (see module doc)."""
+def measure(timestep: float, options: dict | None = None) -> dict:
+    """Penetration, tunnelling and trajectory drift of the robot at ``timestep`` (see module doc),
+    with the other ``<option>`` attributes ``options`` (integrator, solver, ...) of the probe run;
+    the 1 ms reference keeps the shipped ones."""
     import mujoco
 
     from bugjax.physics.model import control
 
-    hit = _episode(THIN_WALL, timestep)
+    hit = _episode(THIN_WALL, timestep, options)
     hit.data.ctrl[hit.layout.actuators] = control(FULL_SPEED, 0.0)
     peak, crossed = 0.0, False
     for _ in range(40 * hit.substeps):  # 4 s, every physics step inspected
@@ -91,7 +91,7 @@ def measure(timestep: float) -> dict:
         peak = max(peak, penetration(THIN_WALL, (x, y)))
         crossed |= x > THIN_WALL[0][0]
     resting = penetration(THIN_WALL, hit.pose())
-    final = _episode(ROOM, timestep).run(SCRIPT)[0][-1]
+    final = _episode(ROOM, timestep, options).run(SCRIPT)[0][-1]
     reference = _episode(ROOM, REFERENCE).run(SCRIPT)[0][-1]
     return {
         "timestep": timestep,
