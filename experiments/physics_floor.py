@@ -1,6 +1,6 @@
 """The physics floor: which cheaper MJX settings keep the parity and penetration bounds.
 
-    python -m experiments.physics_floor --episodes 48 --ticks 1000 --json floor.json
+    python -m experiments.physics_floor --episodes 48 --json floor.json
     python -m experiments.physics_floor --time-only --batch 1024 --json $OUT/floor_gpu.json
 
 A control tick is mostly its ``substeps`` dependent ``mjx.step`` calls. Each variant of
@@ -18,12 +18,14 @@ loop's ``unroll`` (``mjx_backend.build(unroll=)``). For each it measures
 (c) behaviour: ``--episodes`` episodes of ``--config`` (spread over its arenas, algorithms and
     noise levels, ``--ticks`` long) through the sweep engine's MJX program, against the shipped
     physics: the fraction with the same success, and with the same success, ticks, hit and
-    collision counts; "results unchanged" needs >= 99.9 % the same success;
+    collision counts; "results unchanged" needs >= 99.9 % the same success (only the variants
+    that hold (a) and (b) are run, unless ``--behaviour all``);
 (d) time per episode-tick of the ``physics`` and ``tick`` parts of ``bugjax bench parts``
     (``--batch`` episodes of the config after ``--warm`` ticks, ``--k`` ticks per run), all
     variants raced against each other by ``bugjax.bench.host.race``, on the default JAX device.
 
-``--time-only`` runs (d) alone (no MuJoCo C, no sweep), for a GPU. A variant holds when every
+``--time-only`` runs (d) alone (no MuJoCo C, no sweep), for a GPU; ``--no-timing`` skips it;
+``--behaviour-only`` runs (c) alone for the variants given. A variant holds when every
 bound of (a) and (b) holds and (c) is at or above the target.
 """
 
@@ -110,10 +112,15 @@ def _mjx_run(variant: Variant, walls, commands, x64: bool = False):
 
     from bugjax.physics import mjx_backend as mb
 
+    if x64:  # traces cached under float32 (e.g. RK4's inner jits) must not leak into a 64-bit one
+        jax.clear_caches()
     with jax.enable_x64(x64):
         model = mb.select_arena(mb.build([_arena(walls)], **variant.build()), 0)
         poses, ranges = _scripted()(model, jnp.asarray(commands))
-        return np.asarray(poses), np.asarray(ranges)
+        out = np.asarray(poses), np.asarray(ranges)
+    if x64:
+        jax.clear_caches()
+    return out
 
 
 def parity(variant: Variant) -> dict:
@@ -173,8 +180,8 @@ def behaviour(config, variants: dict, episodes: int) -> dict:
     return out
 
 
-def timings(config, variants: dict, batch: int, warm: int, k: int) -> dict:
-    """(d): us per episode-tick of the ``physics`` and ``tick`` parts of each variant, raced."""
+def timings(config, variants: dict, batch: int, warm: int, k: int, names=("physics", "tick")) -> dict:
+    """(d): us per episode-tick of the ``names`` parts of each variant (``physics``, ``tick``), raced."""
     from bugjax.bench import parts
     from bugjax.rollout import mjx as R
     from bugjax.sweep import arenas as arena_io
@@ -184,7 +191,7 @@ def timings(config, variants: dict, batch: int, warm: int, k: int) -> dict:
     entries = {}
     for name, variant in variants.items():
         made = parts.programs(R.prepare(arena_list, robot=config.robot, **variant.build()), k)
-        for part in ("physics", "tick"):
+        for part in names:
             init, program = made[part]
             entries[f"{name}|{part}"] = (program, (snap.ep, init(snap.ep, snap.carry, snap.commands)))
     rows = parts.raced(entries, batch, k)
@@ -204,10 +211,15 @@ def main(argv=None) -> int:
     ap.add_argument("--config", default=W.WORKLOAD, help=f"sweep config of (c) and (d) (default {W.WORKLOAD})")
     ap.add_argument("--variants", nargs="+", help="variant names (default all; the shipped one is always first)")
     ap.add_argument("--episodes", type=int, default=48, help="(c) episodes (default 48)")
-    ap.add_argument("--ticks", type=int, default=1000, help="(c) ticks per episode (default 1000 = 100 s)")
+    ap.add_argument("--ticks", type=int, help="(c) ticks per episode (default: the config's time limit)")
     ap.add_argument("--batch", type=int, default=64, help="(d) episodes per timed program (default 64)")
     ap.add_argument("--warm", type=int, default=300, help="(d) ticks before the snapshot (default 300)")
     ap.add_argument("--k", type=int, default=20, help="(d) ticks per timed run (default 20)")
+    ap.add_argument("--parts", nargs="+", choices=("physics", "tick"), default=["physics", "tick"],
+                    help="(d) parts to time (default both)")
+    ap.add_argument("--behaviour", choices=("holding", "all"), default="holding",
+                    help="(c) for the variants that hold (a) and (b) (default), or for all")
+    ap.add_argument("--behaviour-only", action="store_true", help="run (c) alone, for all given variants")
     ap.add_argument("--time-only", action="store_true", help="run (d) alone (no MuJoCo C, no sweep)")
     ap.add_argument("--no-timing", action="store_true", help="skip (d) (run it in another process or on a GPU)")
     ap.add_argument("--json", type=Path, required=True, help="result file (a new file)")
@@ -218,8 +230,8 @@ def main(argv=None) -> int:
         names = list(dict.fromkeys([SHIPPED, *(args.variants or VARIANTS)]))
         variants = {n: lookup(VARIANTS, n, "variant")[1] for n in names}
         for name, value in (("--episodes", args.episodes), ("--ticks", args.ticks), ("--batch", args.batch),
-                            ("--k", args.k)):
-            if not 1 <= value <= 100_000:
+                            ("--k", args.k), ("--warm", args.warm)):
+            if value is not None and not (0 if name == "--warm" else 1) <= value <= 100_000:
                 raise BugjaxError(f"{name} must be in 1..100000, got {value}")
         if args.time_only and args.no_timing:
             raise BugjaxError("--time-only and --no-timing leave nothing to run; pass one of them")
@@ -230,21 +242,27 @@ def main(argv=None) -> int:
     out = {"host": host.describe(), "args": {k: str(v) for k, v in vars(args).items()},
            "variants": {n: {"what": VARIANTS[n][0], "options": dict(v.options), "unroll": v.unroll}
                         for n, v in variants.items()}}
-    if not args.time_only:
+    if args.behaviour_only:
+        out["behaviour"] = behaviour(config, variants, args.episodes)
+        for name, row in out["behaviour"].items():
+            print(f"behaviour {name}: {row}", flush=True)
+    elif not args.time_only:
         out["parity"] = {}
         for name, variant in variants.items():
             out["parity"][name] = parity(variant)
             print(f"parity {name}: {out['parity'][name]}", flush=True)
-        out["behaviour"] = behaviour(config, variants, args.episodes)
+        runs = {n: v for n, v in variants.items()
+                if n == SHIPPED or args.behaviour == "all" or out["parity"][n]["holds"]}
+        out["behaviour"] = behaviour(config, runs, args.episodes)
         for name, row in out["behaviour"].items():
             print(f"behaviour {name}: {row}", flush=True)
-    if not args.no_timing:
-        out["timing"] = timings(W.load(args.config), variants, args.batch, args.warm, args.k)
+    if not (args.no_timing or args.behaviour_only):
+        out["timing"] = timings(W.load(args.config), variants, args.batch, args.warm, args.k, tuple(args.parts))
         for name, row in out["timing"].items():
             print(f"timing {name}: " + ", ".join(f"{p} {r['us_per_episode_tick']:.1f} us" for p, r in row.items()))
-    if not args.time_only:
+    if "parity" in out:
         for name in variants:
-            b = out["behaviour"][name]
+            b = out["behaviour"].get(name, {"same_success": 0.0})
             out["parity"][name]["takes"] = bool(out["parity"][name]["holds"] and b["same_success"] >= SAME_SUCCESS_TARGET)
     tmp = args.json.with_name(args.json.name + ".tmp")
     tmp.write_text(json.dumps(out, indent=2, default=str) + "\n")
