@@ -25,8 +25,8 @@ loop's ``unroll`` (``mjx_backend.build(unroll=)``). For each it measures
     variants raced against each other by ``bugjax.bench.host.race``, on the default JAX device.
 
 ``--time-only`` runs (d) alone (no MuJoCo C, no sweep), for a GPU; ``--no-timing`` skips it;
-``--behaviour-only`` runs (c) alone for the variants given. A variant holds when every
-bound of (a) and (b) holds and (c) is at or above the target.
+``--behaviour-only`` runs (c) alone for the variants given. A variant ``holds`` when every
+bound of (a) and (b) holds; it ``takes`` when (c) is at or above the target too.
 """
 
 from __future__ import annotations
@@ -231,8 +231,9 @@ def main(argv=None) -> int:
         variants = {n: lookup(VARIANTS, n, "variant")[1] for n in names}
         for name, value in (("--episodes", args.episodes), ("--ticks", args.ticks), ("--batch", args.batch),
                             ("--k", args.k), ("--warm", args.warm)):
-            if value is not None and not (0 if name == "--warm" else 1) <= value <= 100_000:
-                raise BugjaxError(f"{name} must be in 1..100000, got {value}")
+            low = 0 if name == "--warm" else 1
+            if value is not None and not low <= value <= 100_000:
+                raise BugjaxError(f"{name} must be in {low}..100000, got {value}")
         if args.time_only and args.no_timing:
             raise BugjaxError("--time-only and --no-timing leave nothing to run; pass one of them")
         config = W.load(args.config, ticks=args.ticks)
