@@ -64,9 +64,10 @@ def test_overridden_timestep_keeps_backend_parity_through_a_wall_hit(room, scrip
     assert np.abs(shipped[:, :2] - pc[:, :2]).max() > 1e-3  # the override does change the physics
 
 
+@pytest.mark.slow  # two MJX compiles of the scripted episode; run with -m slow
 def test_unrolled_substeps_step_the_rolled_physics(room, scripted):
-    # The same 10 substeps per tick fused into one loop iteration. XLA fuses the unrolled body differently, so float32 rounding may differ (the study measured
-    # it); a lost, repeated or reordered substep would move the robot by millimetres at the wall.
+    # The same 10 substeps per tick fused into one loop iteration. XLA fuses the unrolled body
+    # differently, so float32 rounding may differ (the study measured it); a lost, repeated or reordered substep would move the robot by millimetres at the wall.
     rolled = [np.asarray(x) for x in scripted(mb.select_arena(mb.build([room]), 0), jnp.asarray(SCRIPT))]
     fused = [np.asarray(x) for x in scripted(mb.select_arena(mb.build([room], unroll=10), 0), jnp.asarray(SCRIPT))]
     assert rolled[0][-1, 0] > 1.8  # the script reached the wall
