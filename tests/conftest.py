@@ -50,3 +50,12 @@ def step_batch():
 
     run.jitted = batched
     return run
+
+
+@pytest.fixture(scope="session")
+def sweep_programs():
+    """One ``bugjax.sweep.engine.Programs`` for the sweep tests of the session: a program two
+    modules run (the same arenas, ticks and batch) compiles once."""
+    from bugjax.sweep import engine
+
+    return engine.Programs(most=8)

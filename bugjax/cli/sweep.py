@@ -21,9 +21,10 @@ def register(sub):
     p.add_argument("--devices", type=int, metavar="N",
                    help="mjx: local JAX devices to shard over (default all); mujoco: worker processes "
                         "(default one per core)")
-    p.add_argument("--chunk-size", type=int, metavar="K",
-                   help="episodes per compiled batch and Parquet file (default: the config's); a resumed "
-                        "sweep keeps its chunk size")
+    p.add_argument("--chunk-size", metavar="K|auto",
+                   help="episodes per compiled batch and Parquet file (default: the config's); 'auto': the "
+                        "most the device's memory holds (bugjax.sweep.sizing); a resumed sweep keeps its "
+                        "chunk size")
     p.add_argument("--force", action="store_true", help="replace results of a different config in DIR")
     p.add_argument("--max-chunks", type=int, metavar="K", help="stop after K new chunks (resume later)")
     p.add_argument("--ray", metavar="ADDRESS",
@@ -65,11 +66,7 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
     from bugjax.sweep import engine
 
     print(f"device: {engine.device_line(config, devices)}", file=sys.stderr)
-    ticks = f"{config.ticks} ticks" if config.scaling is None else (
-        f"up to {config.ticks} ticks ({config.scaling.per_metre:g} s per optimal metre)")
-    print(f"{config.name}: {config.n_episodes} episodes ({len(config.arenas)} arenas x {len(config.algorithms)} "
-          f"algorithms x {len(config.noise)} noise points x {len(config.seeds)} seeds), {ticks}, "
-          f"backend {config.backend}, config {config.hash} -> {out}", file=sys.stderr)
+    print(header(config, out), file=sys.stderr)
     t0 = time.perf_counter()
     r = engine.run(config, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks, ray=ray,
                    programs=programs)
@@ -77,13 +74,22 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
     if not r.ran_chunks:
         print(f"{config.name}: all {len(r.skipped_chunks)} chunks already in {out}; nothing to run", file=sys.stderr)
     elif ray is not None:  # workers run at once: their chunk times add up to more than the run took
-        left = config.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
+        left = r.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
         print(f"{config.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in {elapsed:.1f} s end "
               f"to end on {r.device} ({r.wall_s:.1f} s of chunk time, {r.compile_s:.1f} s of compile, summed "
               f"over workers); {len(r.skipped_chunks)} chunks resumed, {left} left", file=sys.stderr)
     else:
-        left = config.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
+        left = r.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
         print(f"{config.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in {r.wall_s:.1f} s "
               f"(+ compile {r.compile_s:.1f} s), {r.episodes_per_s:.2f} episodes/s on {r.device}; "
               f"{len(r.skipped_chunks)} chunks resumed, {left} left", file=sys.stderr)
     return r
+
+
+def header(config, out) -> str:
+    """The line a sweep starts with: its sizes, ticks, backend and config hash, and the folder."""
+    ticks = f"{config.ticks} ticks" if config.scaling is None else (
+        f"up to {config.ticks} ticks ({config.scaling.per_metre:g} s per optimal metre)")
+    return (f"{config.name}: {config.n_episodes} episodes ({len(config.arenas)} arenas x {len(config.algorithms)} "
+            f"algorithms x {len(config.noise)} noise points x {len(config.seeds)} seeds), {ticks}, "
+            f"backend {config.backend}, config {config.hash} -> {out}")

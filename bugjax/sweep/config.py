@@ -13,7 +13,9 @@ Format (every key optional unless marked; units SI)::
     # time_limit = { per_metre = 16.0, min = 60.0, max = 1200.0 }
     backend = "mjx"                         # "mjx" (batched JAX) or "mujoco" (MuJoCo C, a process pool)
     robot = "planar"                        # or "wheeled" (bugjax.robot.ROBOTS; "encoders" odometry)
-    chunk_size = 1024                       # episodes per compiled batch and per Parquet file (<= 2^20)
+    chunk_size = 1024                       # episodes per compiled batch and per Parquet file (<= 2^20),
+                                            #   or "auto": the most the device's memory holds
+                                            #   (bugjax.sweep.sizing; a resumed sweep keeps its size)
 
     [arenas]                                # required: generated seeds and/or arena JSON files
     seeds = { start = 0, count = 200 }      # or a list: [3, 7, 11]; at most 100,000 arenas
@@ -102,6 +104,8 @@ DEFAULT_ODOMETRY_MODEL = "heading"
 DEFAULT_FP_MODEL = "tick"
 SEED_MAX = limits.SEED_MAX
 MAX_EPISODES = limits.MAX_EPISODES
+AUTO = "auto"  # chunk_size sized to device memory when the sweep starts (bugjax.sweep.sizing)
+DEFAULT_CHUNK = 1024
 # Wheeled-robot axes of a noise point: (default, lowest, highest); encoder_ticks is an integer.
 WHEEL_AXES = {"wheel_radius_mismatch": (0.0, -0.4, 0.4), "wheel_base_error": (0.0, -0.4, 0.4),
               "encoder_ticks": (0, 0, 1_000_000), "calibration_sigma": (0.0, 0.0, 0.1),
@@ -230,7 +234,7 @@ class SweepConfig:
     seeds: tuple[int, ...]
     time_limit: float
     backend: str
-    chunk_size: int
+    chunk_size: int | str  # episodes, or AUTO until the engine sizes it (``resolved``)
     trajectories: Trajectories = field(default_factory=Trajectories)
     source: str = ""
     control: tuple[tuple[str, float], ...] = ()  # ControlParams overrides, sorted by name
@@ -293,8 +297,19 @@ class SweepConfig:
         return len(self.arenas) * len(self.algorithms) * len(self.noise) * len(self.seeds)
 
     @property
+    def auto_chunk(self) -> bool:
+        """Whether the chunk size is still ``"auto"`` (sized when the sweep starts)."""
+        return self.chunk_size == AUTO
+
+    @property
     def n_chunks(self) -> int:
+        if self.auto_chunk:
+            raise ValueError(f"{self.name}: chunk_size is still auto; size it first (bugjax.sweep.sizing)")
         return -(-self.n_episodes // self.chunk_size)
+
+    def resolved(self, chunk_size: int) -> "SweepConfig":
+        """This config with its chunk size fixed (the hash does not change: layout is not hashed)."""
+        return dataclasses.replace(self, chunk_size=int(chunk_size))
 
     def canonical(self) -> dict:
         """Everything that changes episode results, as plain JSON (the hashed form).
@@ -623,7 +638,7 @@ def _trajectories(table, n_arenas: int, algorithms, where: str = "trajectories")
 
 
 def parse(data: dict, source: str = "<config>", base: Path | None = None, backend: str | None = None,
-          chunk_size: int | None = None) -> SweepConfig:
+          chunk_size: int | str | None = None) -> SweepConfig:
     """Validate a parsed TOML table; ``backend``/``chunk_size`` override the config's (CLI flags)."""
     base = Path(base) if base is not None else Path.cwd()
     _keys(data, _TOP, source)
@@ -647,8 +662,8 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     chosen = backend if backend is not None else data.get("backend", "mjx")
     if chosen not in BACKENDS:
         _fail(f"{source}: backend", f"unknown backend {chosen!r}{closest(str(chosen), BACKENDS)}; known: {', '.join(BACKENDS)}")
-    chunk = _int(chunk_size if chunk_size is not None else data.get("chunk_size", 1024),
-                 f"{source}: chunk_size" if chunk_size is None else "--chunk-size", 1, limits.MAX_BATCH)
+    chunk = parse_chunk_size(chunk_size if chunk_size is not None else data.get("chunk_size", DEFAULT_CHUNK),
+                             f"{source}: chunk_size" if chunk_size is None else "--chunk-size")
     traj = _trajectories(data.get("trajectories", {}), len(arenas), algorithms, f"{source}: trajectories")
     control = _control(data.get("control", {}), f"{source}: control")
     robot = _robot(data.get("robot", "planar"), noise, f"{source}: robot")
@@ -663,6 +678,18 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
         _fail(f"{source}: trajectories", f"would record {recorded / 2**30:.1f} GiB of ticks (more than "
               f"{limits.MAX_TRAJECTORY_BYTES / 2**30:.0f} GiB); record fewer arenas or algorithms")
     return config
+
+
+def parse_chunk_size(value, where: str) -> int | str:
+    """``chunk_size`` / ``--chunk-size``: episodes in [1, MAX_BATCH], or ``"auto"`` (a CLI value
+    arrives as text: digits are read as the integer)."""
+    if isinstance(value, str) and value.strip().lstrip("+-").isdigit():
+        value = int(value)
+    if value == AUTO:
+        return AUTO
+    if isinstance(value, bool) or not isinstance(value, int):
+        _fail(where, f'must be an integer in [1, {limits.MAX_BATCH}] or "auto", got {value!r}')
+    return _int(value, where, 1, limits.MAX_BATCH)
 
 
 def _robot(value, noise, where: str) -> str:
@@ -703,7 +730,7 @@ def _control(table, where: str) -> tuple[tuple[str, float], ...]:
     return tuple(sorted((k, value(k, v)) for k, v in table.items()))
 
 
-def load(path, backend: str | None = None, chunk_size: int | None = None) -> SweepConfig:
+def load(path, backend: str | None = None, chunk_size: int | str | None = None) -> SweepConfig:
     """Read and validate the TOML config at ``path``, or a built-in one by name (``quick``)."""
     from bugjax.sweep import builtin
 

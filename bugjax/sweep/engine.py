@@ -32,7 +32,7 @@ import numpy as np
 from bugjax import __version__, limits
 from bugjax.sweep import arenas as arena_io
 from bugjax.sweep import plan as P
-from bugjax.sweep import storage, version
+from bugjax.sweep import sizing, storage, version
 from bugjax.sweep.config import SweepConfig
 
 
@@ -48,6 +48,12 @@ class SweepRun:
     wall_s: float = 0.0
     compile_s: float = 0.0
     device: str = ""
+    chunk_size: int = 0
+    sizing: object = None  # bugjax.sweep.sizing.Sizing when chunk_size auto was sized in this call
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.n_episodes // self.chunk_size)
 
     @property
     def episodes_per_s(self) -> float:
@@ -67,7 +73,7 @@ def manifest(config: SweepConfig) -> dict:
         "package_version": __version__,
         "n_episodes": config.n_episodes,
         "chunk_size": config.chunk_size,
-        "n_chunks": config.n_chunks,
+        "n_chunks": None if config.auto_chunk else config.n_chunks,
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
 
@@ -92,7 +98,8 @@ class Backend(abc.ABC):
     ``run_chunks(plan, ranges, todo)`` yields ``(chunk, metric columns, wall_s)`` for each chunk
     of ``todo``, in the order they finish, ``wall_s`` without the compile;
     ``trajectory_source(n)`` the backend that records the ``n`` trajectory episodes;
-    ``trajectories(plan, episodes)`` their long-format table; ``close()`` frees workers.
+    ``trajectories(plan, episodes)`` their long-format table; ``prepare(plan)`` compiles and
+    checks what it can before the folder is written; ``close()`` frees workers.
     """
 
     device = ""
@@ -108,6 +115,9 @@ class Backend(abc.ABC):
 
     def trajectory_source(self, n: int) -> "Backend":
         return self
+
+    def prepare(self, plan: P.Plan) -> None:
+        """Get ready to run ``plan``'s chunks (compile, check memory) before anything is written."""
 
     def close(self) -> None:
         pass
@@ -132,10 +142,11 @@ class LocalBackend(Backend):
 class MjxBackend(LocalBackend):
     """The batched MJX program (``bugjax.rollout.mjx.program``), sharded over ``devices``,
     compiled once for ``size`` episodes. ``programs``: the ``Programs`` cache it came from (its
-    trajectory program is taken from there too)."""
+    trajectory program is taken from there too). Before its first run the compiled program's
+    memory is checked against the device (``sizing.check``: one line naming what fits)."""
 
     def __init__(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None,
-                 arenas=None, programs: "Programs | None" = None):
+                 arenas=None, programs: "Programs | None" = None, check_memory: bool = True):
         from bugjax.control.state import HIT_CAPACITY
         from bugjax.rollout import mjx as R
         from bugjax.sweep import shard
@@ -145,10 +156,12 @@ class MjxBackend(LocalBackend):
         self.sharding = shard.sharding(devices)
         self.arenas = prepare(config) if arenas is None else arenas
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
-        limits.check_batch_memory(self.size, devices)
+        if check_memory:  # the estimate, before a compile; a probe of chunk_size auto is measured instead
+            limits.check_batch_memory(self.size, devices)
         self.jitted = R.program(self.arenas, scan_ticks(config, self.arenas), trajectories=trajectories, capacity=HIT_CAPACITY,
                                 registry=config.registry, sharding=self.sharding)
         self.compiled = None
+        self.checked = False
         self.compile_s = 0.0
         self.records = trajectories
         self.device = shard.describe(devices)
@@ -157,33 +170,60 @@ class MjxBackend(LocalBackend):
     def bound(self, config: SweepConfig) -> "MjxBackend":
         """This compiled program running ``config``'s episodes: ``config`` may differ from the one
         it was built for only in what the program takes as arguments (``[control]``, noise
-        values, seeds), never in arenas, robot, ticks, algorithms or chunk size."""
+        values, seeds, which algorithms), never in arenas, robot, ticks or registry."""
         if program_key(config) != program_key(self.config):
             raise ValueError(f"{config.name} needs another program than {self.config.name}")
         self.config = config
         return self
 
+    def host_inputs(self, plan: P.Plan):
+        """The program's arguments for ``plan`` (host numpy), padded to ``size``."""
+        from bugjax.sweep import shard
+
+        return program_args(self.config, plan.take(shard.pad(np.arange(len(plan)), self.size)))
+
     def inputs(self, plan: P.Plan):
         """The program's arguments for ``plan``, padded to ``size`` and placed on the mesh."""
         from bugjax.sweep import shard
 
-        p = plan.take(shard.pad(np.arange(len(plan)), self.size))
-        return shard.put(program_args(self.config, p), self.sharding)
+        return shard.put(self.host_inputs(plan), self.sharding)
 
-    def run(self, plan: P.Plan):
-        """Final episode states (and records) of ``plan``'s episodes, as host numpy trees."""
-        import jax
-
-        args = self.inputs(plan)
+    def compile(self, args):
+        """The compiled program (compiled here on first use, timed in ``compile_s``)."""
         if self.compiled is None:
             t0 = time.perf_counter()
             self.compiled = self.jitted.lower(*args).compile()
-            self.compile_s = time.perf_counter() - t0
-        final, records = self.compiled(*args)
-        n = len(plan)
+            self.compile_s += time.perf_counter() - t0
+        return self.compiled
+
+    def prepare(self, plan: P.Plan) -> None:
+        """Compile for ``plan``'s first episodes and check the program fits the device (``sizing.check``)."""
+        from bugjax.sweep import sizing
+
+        compiled = self.compile(self.inputs(plan.take(np.arange(min(self.size, len(plan))))))
+        sizing.check(compiled, self.size, self.devices)
+        self.checked = True
+
+    def execute(self, host_args, n: int):
+        """Final episode states (and records) of the first ``n`` episodes of ``host_args`` (the
+        program's arguments, ``size`` rows), as host numpy trees."""
+        import jax
+
+        from bugjax.sweep import shard, sizing
+
+        args = shard.put(host_args, self.sharding)
+        compiled = self.compile(args)
+        if not self.checked:
+            sizing.check(compiled, self.size, self.devices)
+            self.checked = True
+        final, records = compiled(*args)
         cut = lambda x: np.asarray(x)[:n]  # noqa: E731
         return jax.tree.map(cut, jax.device_get(final)), (
             None if records is None else jax.tree.map(cut, jax.device_get(records)))
+
+    def run(self, plan: P.Plan):
+        """Final episode states (and records) of ``plan``'s episodes, as host numpy trees."""
+        return self.execute(self.host_inputs(plan), len(plan))
 
     def trajectory_source(self, n: int) -> "MjxBackend":
         """The same program with per-tick records for ``n`` episodes (one more compile)."""
@@ -195,11 +235,15 @@ class MjxBackend(LocalBackend):
         _, records = self.run(plan)
         return _trajectory_table(self.config, episodes, records)
 
-    def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
+    def columns(self, final, arena_rows) -> dict[str, np.ndarray]:
+        """Metric columns of final states whose arenas are rows ``arena_rows`` of ``arenas``."""
         from bugjax.metrics import summarise
 
+        return _columns(summarise(final.metrics, self.arenas.optimal[np.asarray(arena_rows)]))
+
+    def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
         final, _ = self.run(plan)
-        return _columns(summarise(final.metrics, self.arenas.optimal[plan.arena]))
+        return self.columns(final, plan.arena)
 
 
 def prepare(config: SweepConfig, arenas=None, **build_kwargs):
@@ -220,18 +264,21 @@ def scan_ticks(config: SweepConfig, arenas) -> int:
     return config.ticks if arenas.limit is None else int(np.max(np.asarray(arenas.limit)))
 
 
-def program_key(config: SweepConfig) -> tuple:
-    """What a sweep's compiled MJX program depends on: configs with the same key run in one
-    program (everything else is an argument)."""
+def program_key(config: SweepConfig, arenas=None) -> tuple:
+    """What a sweep's compiled MJX program depends on besides its batch: the arenas (the config's,
+    or ``arenas``: ``(ArenaRef, spec)`` pairs, a union's), the robot, the algorithm registry and
+    the time limit. Configs with the same key run in one program (everything else, the algorithm
+    ids among it, is an argument)."""
     c = config.canonical()
-    fixed = {k: c.get(k) for k in ("algorithms", "arenas", "spec", "robot", "robot_model_sha256", "user_algorithms",
-                                    "time_limit")}
-    return json.dumps(fixed, sort_keys=True, default=str), config.ticks, config.chunk_size
+    pairs = [(r, config.spec) for r in config.arenas] if arenas is None else arenas
+    fixed = {k: c.get(k) for k in ("robot", "robot_model_sha256", "user_algorithms", "time_limit")}
+    fixed["arenas"] = [[r.canonical(), dict(spec)] for r, spec in pairs]
+    return json.dumps(fixed, sort_keys=True, default=str), config.ticks
 
 
 class Programs:
     """Compiled MJX programs kept for reuse: by program key (``program_key``), devices,
-    records and size, the ``most`` recently made. Pass one to several ``run`` calls (a study
+    records and batch size, the ``most`` recently made. Pass one to several ``run`` calls (a study
     set, resumed runs, configs differing only in ``[control]``) and each program compiles once;
     ``compiles`` counts the programs built."""
 
@@ -243,18 +290,27 @@ class Programs:
     def __len__(self) -> int:
         return len(self._programs)
 
-    def get(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None) -> MjxBackend:
-        """The program for ``config`` on ``devices`` (built on first use), bound to ``config``."""
-        key = (program_key(config), tuple(d.id for d in devices), trajectories, size)
+    def get(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None,
+            arenas=None, check_memory: bool = True) -> MjxBackend:
+        """The program for ``config`` on ``devices`` (built on first use), bound to ``config``;
+        ``arenas``: ``(ArenaRef, spec)`` pairs to run instead of the config's (a union's, whose
+        program ``bound`` does not check), ``size`` the batch (default the chunk size)."""
+        from bugjax.sweep import shard
+
+        batch = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
+        key = (program_key(config, arenas), tuple(d.id for d in devices), trajectories, batch)
         if key not in self._programs:
             # The trajectory program of a sweep steps the same prepared arenas as its main program.
             shared = next((b.arenas for k, b in self._programs.items() if k[0] == key[0]), None)
+            if shared is None and arenas is not None:
+                shared = prepare(config, [arena_io._arena(r, spec) for r, spec in arenas])
             if len(self._programs) >= self.most:
                 self._programs.pop(next(iter(self._programs)))
-            self._programs[key] = MjxBackend(config, devices, trajectories=trajectories, size=size, arenas=shared,
-                                             programs=self)
+            self._programs[key] = MjxBackend(config, devices, trajectories=trajectories, size=batch, arenas=shared,
+                                             programs=self, check_memory=check_memory)
             self.compiles += 1
-        return self._programs[key].bound(config)
+        backend = self._programs[key]
+        return backend if arenas is not None else backend.bound(config)
 
 
 def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
@@ -437,41 +493,43 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     head = manifest(config)
     code = head["code_version"]
     status = storage.check(out, head, force=force)
+    resume = status == "resume"
+    programs = Programs() if programs is None else programs
+    chosen, sizing_s = None, 0.0
+    if config.auto_chunk and resume:  # the layout on disk decides
+        config = config.resolved(storage.read_manifest(out)["chunk_size"])
+    elif config.auto_chunk:
+        arena_io.arenas(config, progress=progress)  # every arena built (and checked) before any compute
+        config, chosen, sizing_s = sizing.resolve(config, devices, ray, programs)
+        head = {**manifest(config), **({"chunk_sizing": chosen.record()} if chosen else {})}
     plan = P.flatten(config)
     ranges = P.chunk_ranges(len(plan), config.chunk_size)
-    resume = status == "resume"
     done = [i for i, r in enumerate(ranges) if resume and storage.chunk_done(out, i, config.hash, len(r), code)]
     todo = [i for i in range(len(ranges)) if i not in set(done)][:max_chunks]
     traj_rows = P.trajectory_rows(config, plan)
     traj_pending = len(traj_rows) > 0 and not (resume and storage.trajectories_done(out, config.trajectory_hash))
-    result = SweepRun(out, len(plan), [], done)
+    result = SweepRun(out, len(plan), [], done, chunk_size=config.chunk_size, sizing=chosen)
     if not todo and not traj_pending:
         return result
     arena_io.arenas(config, progress=progress)  # every arena built (and checked) before any compute or write
-    backend = _backend(config, devices, ray, Programs() if programs is None else programs)
+    backend = _backend(config, devices, ray, programs)
     result.device = backend.device
+    compiled_at_start = backend.compile_s - sizing_s  # a reused (cached) program does not compile again
+    try:
+        if todo:
+            backend.prepare(plan)
+    except BaseException:
+        backend.close()
+        raise
     if not resume:
         storage.create(out, head, replace=status == "replace")
     run_id = uuid.uuid4().hex[:8]
-    control = json.dumps(head["control"], sort_keys=True, separators=(",", ":"))
-    compiled_at_start = backend.compile_s  # a reused (cached) program does not compile again
     bar = tqdm(total=len(plan), initial=sum(len(ranges[i]) for i in done), unit="ep", desc=config.name,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
     try:
         for i, metrics, wall in backend.run_chunks(plan, ranges, todo):
             rows = np.arange(ranges[i].start, ranges[i].stop)
-            columns = {
-                "config_hash": np.full(len(rows), config.hash, dtype=object),
-                "code_version": np.full(len(rows), code, dtype=object),
-                "control": np.full(len(rows), control, dtype=object),
-                "package_version": np.full(len(rows), __version__, dtype=object),
-                "sweep": np.full(len(rows), config.name, dtype=object),
-                "backend": np.full(len(rows), config.backend, dtype=object),
-                "chunk": np.full(len(rows), i, np.int32),
-                **P.labels(config, plan, rows),
-                **metrics,
-            }
-            storage.write_chunk(out, i, columns, {
+            storage.write_chunk(out, i, chunk_columns(config, head, plan, i, rows, metrics), {
                 "config_hash": config.hash, "code_version": code, "wall_s": f"{wall:.3f}", "run_id": run_id,
                 "device": result.device,
                 "compile_s": f"{backend.compile_s - compiled_at_start:.3f}", "package_version": __version__,
@@ -482,14 +540,36 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             bar.update(len(rows))
         if traj_pending and len(done) + len(result.ran_chunks) == len(ranges):
             table = backend.trajectory_source(len(traj_rows)).trajectories(plan.take(traj_rows), traj_rows)
-            storage.write_trajectories(out, table, {"config_hash": config.hash, "code_version": code,
-                                                    "trajectory_hash": config.trajectory_hash,
-                                                    "every": str(config.trajectories.every)})
+            write_trajectories(out, config, code, table)
     finally:
         bar.close()
         backend.close()
     result.compile_s = backend.compile_s - compiled_at_start
     return result
+
+
+def chunk_columns(config: SweepConfig, head: dict, plan: P.Plan, index: int, rows: np.ndarray,
+                  metrics: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The result rows of chunk ``index`` (episodes ``rows`` of ``plan``) as ``storage.SCHEMA`` columns."""
+    n = len(rows)
+    control = json.dumps(head["control"], sort_keys=True, separators=(",", ":"))
+    return {
+        "config_hash": np.full(n, config.hash, dtype=object),
+        "code_version": np.full(n, head["code_version"], dtype=object),
+        "control": np.full(n, control, dtype=object),
+        "package_version": np.full(n, __version__, dtype=object),
+        "sweep": np.full(n, config.name, dtype=object),
+        "backend": np.full(n, config.backend, dtype=object),
+        "chunk": np.full(n, index, np.int32),
+        **P.labels(config, plan, rows),
+        **metrics,
+    }
+
+
+def write_trajectories(out: Path, config: SweepConfig, code: str, table: dict) -> None:
+    storage.write_trajectories(out, table, {"config_hash": config.hash, "code_version": code,
+                                            "trajectory_hash": config.trajectory_hash,
+                                            "every": str(config.trajectories.every)})
 
 
 def device_line(config: SweepConfig, devices: int | None = None) -> str:

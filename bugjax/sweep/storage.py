@@ -137,8 +137,8 @@ def _versions(root: Path, manifest: dict) -> set[str]:
 def check(root: Path, manifest: dict, force: bool = False) -> str:
     """What writing ``manifest``'s sweep into ``root`` means, without writing anything.
 
-    ``"new"`` (no results there), ``"resume"`` (results of the same config hash and code version)
-    or ``"replace"`` (another config's or code version's results, or files that are not a sweep,
+    ``"new"`` (no results there), ``"resume"`` (results of the same config hash and code version,
+    and the same chunk size unless the manifest's is ``"auto"``) or ``"replace"`` (another config's or code version's results, or files that are not a sweep,
     and ``force``); without ``force`` the last case raises a BugjaxError naming both hashes or
     both code versions.
     """
@@ -154,7 +154,8 @@ def check(root: Path, manifest: dict, force: bool = False) -> str:
                    f"{manifest.get('code_version', UNVERSIONED)} (the controller, rollout, physics or generator "
                    "changed)")
         else:
-            if old.get("chunk_size") != manifest.get("chunk_size"):
+            # "auto" resumes with the chunk size on disk (the engine reads it from the manifest)
+            if manifest.get("chunk_size") not in ("auto", old.get("chunk_size")):
                 raise BugjaxError(
                     f"{root} was run with chunk_size {old.get('chunk_size')}, this run asks for "
                     f"{manifest.get('chunk_size')}; pass --chunk-size {old.get('chunk_size')} to resume or --force "
