@@ -50,7 +50,8 @@ def test_auto_takes_every_episode_when_the_device_holds_them(reference, tmp_path
     assert run.chunk_size == 16 and run.ran_chunks == [0]
     manifest = storage.read_manifest(tmp_path / "auto")
     assert manifest["chunk_size"] == 16 and manifest["n_chunks"] == 1
-    assert manifest["chunk_sizing"]["probes"][0][0] == 16 and manifest["chunk_sizing"]["limit_source"] == "physical memory"
+    record = manifest["chunk_sizing"]
+    assert record["probes"][0][0] == 16 and record["limit_source"] == "physical memory"
     assert "a: chunk size auto -> 16 episodes, " in capsys.readouterr().err
     pd.testing.assert_frame_equal(_table(tmp_path / "auto"), _table(root / "ref"), check_exact=True)
 

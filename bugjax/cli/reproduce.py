@@ -1,7 +1,10 @@
 """`bugjax reproduce --out DIR`: the study's three sweeps (Fig. 11, 13, 14) and the report, in one go.
 
-Each study runs into DIR/<name> (resumable: re-running continues where it stopped), then the
-report is written to DIR/report (regenerated from the sweeps each time).
+Studies whose programs differ only in their arenas run as one compiled MJX program over the union
+of their unfinished episodes (bugjax.sweep.union), in batches sized to device memory unless
+--batch; each is written into DIR/<name> as `bugjax sweep` writes it (resumable: re-running
+continues where it stopped). Others (another robot, time limit, backend mujoco) run one by one.
+Then the report is written to DIR/report (regenerated from the sweeps each time).
 """
 
 from __future__ import annotations
@@ -19,7 +22,12 @@ def register(sub):
                    help=f"built-in configs or TOML files to run (default: {' '.join(STUDIES)})")
     p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the configs' backend")
     p.add_argument("--devices", type=int, metavar="N", help="devices (mjx) or processes (mujoco), as `sweep`")
-    p.add_argument("--chunk-size", type=int, metavar="K", help="episodes per chunk for every study, as `sweep`")
+    p.add_argument("--chunk-size", metavar="K|auto", help="episodes per chunk (Parquet file) for every study, "
+                                                         "as `sweep`")
+    p.add_argument("--batch", metavar="K|auto",
+                   help="episodes per compiled batch of the studies run as one program (default: auto, the most "
+                        "the device's memory holds; on a CPU the studies' largest chunk size, as a bigger batch "
+                        "runs no faster there and writes nothing for longer)")
     p.add_argument("--force", action="store_true", help="replace results of different configs")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     compile_cache.add_flag(p)
@@ -29,36 +37,83 @@ def register(sub):
 def run(args) -> int:
     from pathlib import Path
 
+    from bugjax.sweep.config import parse_chunk_size
+
+    batch = None if args.batch is None else parse_chunk_size(args.batch, "--batch")
     compile_cache.apply(args)
     reproduce(args.studies, Path(args.out), backend=args.backend, devices=args.devices, force=args.force,
-              progress=not args.quiet, chunk_size=args.chunk_size)
+              progress=not args.quiet, chunk_size=args.chunk_size, batch=batch)
     return 0
 
 
 def reproduce(studies, out, backend=None, devices=None, force=False, progress=True, resamples=10_000,
-              chunk_size=None):
-    """Validate every config first, run each into ``out/<name>``, then write ``out/report``."""
+              chunk_size=None, batch=None, programs=None):
+    """Validate every config first, run them into ``out/<name>`` (as one program where they can
+    share one, ``bugjax.sweep.union``), then write ``out/report``. ``batch``: the union's batch
+    (None: :func:`default_batch`); ``programs``: an ``engine.Programs`` to take compiled programs
+    from and keep them in."""
     import sys
 
-    from bugjax.cli.sweep import run_sweep
+    from bugjax.cli.sweep import check_devices, run_sweep
     from bugjax.errors import BugjaxError
     from bugjax.report.build import build_report
     from bugjax.sweep import config as C
+    from bugjax.sweep import union
+    from bugjax.sweep.engine import Programs
 
-    from bugjax.cli.sweep import check_devices
-
-    configs = [C.load(s, backend=backend, chunk_size=chunk_size) for s in studies]  # all configs checked before any compute
+    configs = [C.load(s, backend=backend, chunk_size=chunk_size) for s in studies]  # all checked before any compute
     for c in configs:
         check_devices(devices, c.backend)
     names = [c.name for c in configs]
     if len(set(names)) != len(names):
         raise BugjaxError(f"two studies share the name {next(n for n in names if names.count(n) > 1)!r}; "
                           "give each config its own name")
-    from bugjax.sweep.engine import Programs
-
-    programs = Programs()  # studies that share a program (same arenas, ticks, ...) compile it once
-    for c in configs:
-        run_sweep(c, out / c.name, devices=devices, force=force, progress=progress, programs=programs)
+    programs = Programs() if programs is None else programs  # a program the studies share compiles once
+    groups, notes = union.groups(configs, programs)
+    for note in notes:
+        print(note, file=sys.stderr)
+    for group in groups:
+        if len(group) == 1:
+            c = configs[group[0]]
+            run_sweep(c, out / c.name, devices=devices, force=force, progress=progress, programs=programs)
+        else:
+            run_union([configs[i] for i in group], out, devices, force, progress, batch, programs)
     report = build_report([out / c.name for c in configs], out / "report", force=True, n_resamples=resamples)
     print(f"wrote {report / 'report.md'}", file=sys.stderr)
     return report
+
+
+def run_union(configs, out, devices, force, progress, batch, programs):
+    """Run ``configs`` as one program (``bugjax.sweep.union.run``) and print what each did."""
+    import sys
+    import time
+
+    from bugjax.cli.sweep import header
+    from bugjax.sweep import engine, union
+
+    print(f"device: {engine.device_line(configs[0], devices)}", file=sys.stderr)
+    for c in configs:
+        print(header(c, out / c.name), file=sys.stderr)
+    names = ", ".join(c.name for c in configs)
+    batch = default_batch(configs, devices) if batch is None else batch
+    t0 = time.perf_counter()
+    u = union.run(configs, [out / c.name for c in configs], devices=devices, force=force, progress=progress,
+                  batch=batch, programs=programs)
+    rate = u.episodes / u.wall_s if u.wall_s > 0 else float("nan")
+    print(f"union of {names}: {u.episodes} episodes as one program in {u.batches} batches of {u.batch}, "
+          f"{u.wall_s:.1f} s (+ compile {u.compile_s:.1f} s), {rate:.2f} episodes/s on {u.device}; "
+          f"{time.perf_counter() - t0:.1f} s end to end", file=sys.stderr)
+    for c, r in zip(configs, u.runs):
+        left = r.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
+        print(f"{c.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in the union; "
+              f"{len(r.skipped_chunks)} chunks resumed, {left} left", file=sys.stderr)
+    return u
+
+
+def default_batch(configs, devices=None):
+    """The union's batch when none is given: ``"auto"`` on an accelerator; on a CPU the studies'
+    largest chunk size (throughput stops growing with the batch long before memory runs out)."""
+    from bugjax.sweep import shard
+
+    sizes = [c.chunk_size for c in configs if not c.auto_chunk]
+    return max(sizes) if sizes and shard.local_devices(devices)[0].platform == "cpu" else "auto"

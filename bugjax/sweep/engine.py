@@ -6,7 +6,10 @@ different config unless ``force``), builds the arenas, then runs the chunks not 
 * ``mjx``: one compiled program per sweep, ``jit(vmap(episode))`` of
   ``bugjax.rollout.mjx.episode_fn`` (``lax.scan`` over ticks, finished episodes frozen), with
   the batch axis sharded over the chosen local devices. Every chunk is padded to the same
-  size, so the program is compiled once (ahead of time, timed separately).
+  size, so the program is compiled once (ahead of time, timed separately) and checked against
+  the device's memory before the folder is written; ``chunk_size = "auto"`` is sized to that
+  memory first (``bugjax.sweep.sizing``). Several sweeps run as one program in
+  ``bugjax.sweep.union``, written through this module's ``chunk_columns``.
 * ``mujoco``: ``bugjax.rollout.mujoco.run_episodes`` (MuJoCo C physics, the controller tick
   batched over episodes in lockstep) in a pool of single-threaded CPU worker processes
   (``workers``, default one per core), a batch of episodes per task.
@@ -286,6 +289,18 @@ class Programs:
         self.most = most
         self.compiles = 0
         self._programs: dict = {}
+        self._arenas: dict = {}
+
+    def arenas(self, config: SweepConfig, arenas=None):
+        """``config``'s prepared arenas (or ``arenas``' pairs, a union's), built once per program key:
+        a sweep's main and trajectory programs, and a union over the same arenas, share them."""
+        key = program_key(config, arenas)
+        if key not in self._arenas:
+            if len(self._arenas) >= self.most:
+                self._arenas.pop(next(iter(self._arenas)))
+            built = None if arenas is None else [arena_io._arena(r, spec) for r, spec in arenas]
+            self._arenas[key] = prepare(config, built)
+        return self._arenas[key]
 
     def __len__(self) -> int:
         return len(self._programs)
@@ -300,14 +315,11 @@ class Programs:
         batch = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         key = (program_key(config, arenas), tuple(d.id for d in devices), trajectories, batch)
         if key not in self._programs:
-            # The trajectory program of a sweep steps the same prepared arenas as its main program.
-            shared = next((b.arenas for k, b in self._programs.items() if k[0] == key[0]), None)
-            if shared is None and arenas is not None:
-                shared = prepare(config, [arena_io._arena(r, spec) for r, spec in arenas])
             if len(self._programs) >= self.most:
                 self._programs.pop(next(iter(self._programs)))
-            self._programs[key] = MjxBackend(config, devices, trajectories=trajectories, size=batch, arenas=shared,
-                                             programs=self, check_memory=check_memory)
+            self._programs[key] = MjxBackend(config, devices, trajectories=trajectories, size=batch,
+                                             arenas=self.arenas(config, arenas), programs=self,
+                                             check_memory=check_memory)
             self.compiles += 1
         backend = self._programs[key]
         return backend if arenas is not None else backend.bound(config)

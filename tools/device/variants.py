@@ -2,8 +2,8 @@
 
     python3 tools/device/variants.py DEADLINE OUT CONFIG.toml [CONFIG.toml ...]
 
-Configs that share arenas, algorithms, ticks and chunk size share one compiled MJX program
-(``bugjax.sweep.engine.Programs``: the controller parameters and noise are its arguments), so
+Configs that share arenas, ticks and chunk size share one compiled MJX program
+(``bugjax.sweep.engine.Programs``: the algorithms, controller parameters and noise are its arguments), so
 it is compiled once and each further config costs only its run. A config is skipped when fewer than 40 s are left before DEADLINE (s).
 """
 

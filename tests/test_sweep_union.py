@@ -1,0 +1,128 @@
+"""Several sweeps as one program (``bugjax.sweep.union``, ``bugjax reproduce``) against each sweep run
+alone with the engine: the same table episode for episode, however the union is batched, resumed
+or not, and which sweeps may share a program at all.
+
+``a`` and ``b`` (tests/data/union) differ in noise axis, algorithms and ``[control]``; ``b``'s one
+arena is ``a``'s second, so the union's arenas are ``a``'s and its program at ``a``'s batch is
+``a``'s own program (compiled once, in the session's ``sweep_programs``).
+"""
+
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bugjax.cli.reproduce import reproduce
+from bugjax.sweep import config as C
+from bugjax.sweep import engine, storage, union
+
+DATA = Path(__file__).parent / "data" / "union"
+
+
+@pytest.fixture(scope="module")
+def alone(tmp_path_factory, sweep_programs):
+    """Each sweep run alone by the engine: the reference tables."""
+    root = tmp_path_factory.mktemp("alone")
+    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    for c in configs:
+        engine.run(c, root / c.name, progress=False, programs=sweep_programs)
+    return configs, root
+
+
+def _same_tables(out: Path, ref: Path, names=("a", "b")) -> None:
+    for name in names:
+        pd.testing.assert_frame_equal(storage.read_episodes(out / name), storage.read_episodes(ref / name),
+                                      check_exact=True)
+    assert storage.read_manifest(out / "a")["config_hash"] == storage.read_manifest(ref / "a")["config_hash"]
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "a" / storage.TRAJECTORIES),
+                                  pd.read_parquet(ref / "a" / storage.TRAJECTORIES), check_exact=True)
+
+
+def test_groups_join_sweeps_that_differ_only_in_per_episode_values(alone):
+    configs, _ = alone
+    a, b = configs
+    text = (DATA / "a.toml").read_text()
+    longer = C.parse({**tomllib.loads(text), "name": "longer", "time_limit": 20.0}, source="longer.toml")
+    mujoco = C.parse({**tomllib.loads(text), "name": "cpu", "backend": "mujoco"}, source="cpu.toml")
+    pillars = C.parse({**tomllib.loads(text), "name": "pillars", "arenas": {"seeds": [0, 1], "spec": {"pillars": 2}}},
+                      source="pillars.toml")
+    groups, notes = union.groups([a, longer, b, mujoco, pillars])
+    assert groups == [[0, 2], [1], [3], [4]]
+    assert notes == [
+        "longer: runs on its own (its program differs from a's in its time limit)",
+        "cpu: runs on its own (backend mujoco: MuJoCo C workers run each sweep apart)",
+        "pillars: runs on its own (its program differs from a's in its arena model sizes)",
+    ]
+
+
+def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep_programs):
+    configs, ref = alone
+    built = sweep_programs.compiles
+    # on a CPU the union's batch is the largest chunk size of the sweeps: a's 5
+    reproduce([str(DATA / "a.toml"), str(DATA / "b.toml")], tmp_path, progress=False, resamples=200,
+              programs=sweep_programs)
+    assert sweep_programs.compiles == built  # the union over a's arenas at a's batch is a's program
+    _same_tables(tmp_path, ref)
+    err = capsys.readouterr().err
+    assert "union of a, b: 20 episodes as one program in 4 batches of 5, " in err
+    assert "b: ran 4 episodes in 2 chunks in the union; 0 chunks resumed, 0 left" in err
+    for name, chunks in (("a", [5, 5, 5, 1]), ("b", [3, 1])):
+        folder = tmp_path / name
+        files = sorted(p.name for p in (folder / storage.EPISODES).iterdir())
+        assert files == [f"part-{i:05d}.parquet" for i in range(len(chunks))]  # the engine's layout
+        assert [len(pd.read_parquet(folder / storage.EPISODES / f)) for f in files] == chunks
+        infos = storage.chunk_info(folder)
+        assert {json.loads(i["union"])["sweeps"] == ["a", "b"] for i in infos} == {True}
+        assert len({i["run_id"] for i in infos}) == 1
+    assert (tmp_path / "report" / "report.md").exists()
+
+
+def test_union_in_other_batches_gives_the_same_tables(alone, tmp_path, sweep_programs):
+    _, ref = alone
+    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    run = union.run(configs, [tmp_path / c.name for c in configs], progress=False, batch="auto",
+                    programs=sweep_programs)
+    assert (run.batch, run.batches, run.episodes) == (20, 1, 20)  # the machine holds all: one batch
+    assert run.sizing.probes[0][0] == 20 and storage.read_manifest(tmp_path / "a")["chunk_size"] == 5
+    _same_tables(tmp_path, ref)
+
+
+def test_union_resumes_a_partly_done_sweep(alone, tmp_path, sweep_programs):
+    _, ref = alone
+    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    outs = [tmp_path / c.name for c in configs]
+    engine.run(configs[0], outs[0], progress=False, max_chunks=1, programs=sweep_programs)
+    first = (outs[0] / storage.EPISODES / "part-00000.parquet").read_bytes()
+    run = union.run(configs, outs, progress=False, batch=5, programs=sweep_programs)
+    assert run.episodes == 11 + 4  # only the episodes of chunks not on disk
+    a, b = run.runs
+    assert (a.skipped_chunks, sorted(a.ran_chunks), a.ran_episodes) == ([0], [1, 2, 3], 11)
+    assert (b.skipped_chunks, sorted(b.ran_chunks)) == ([], [0, 1])
+    assert (outs[0] / storage.EPISODES / "part-00000.parquet").read_bytes() == first  # not rewritten
+    _same_tables(tmp_path, ref)
+    again = union.run(configs, outs, progress=False, batch=5, programs=sweep_programs)
+    assert again.episodes == 0 and [r.ran_chunks for r in again.runs] == [[], []]
+
+
+def test_union_arena_rows_point_at_each_sweeps_own_arenas(alone):
+    """Host side: b's episodes run in the union's row of b's arena (a's arena 1)."""
+    configs, _ = alone
+    a, b = configs
+    pairs = list(dict.fromkeys((r, c.spec) for c in configs for r in c.arenas))
+    assert pairs == [(r, a.spec) for r in a.arenas]
+    from bugjax.sweep import plan as P
+
+    members = [union.Member(c, Path("."), {}, "new", np.array([pairs.index((r, c.spec)) for r in c.arenas]),
+                            P.flatten(c)) for c in configs]
+    who = np.array([0, 1, 1])
+    episodes = np.array([15, 0, 3])
+    arena, algorithm, noise, seed, _, control = union._args(members, who, episodes, 4)
+    assert arena.tolist() == [1, 1, 1, 1]  # a's episode 15 is in its arena 1; b's only arena is that one
+    ids = b.registry.ids
+    assert algorithm.tolist() == [ids["alg2"], ids["alg2"], ids["bug2"], ids["bug2"]]
+    assert np.allclose(noise.p_fp, [0.0, 0.0, 0.05, 0.05]) and np.allclose(noise.odo_sigma, [0.1, 0, 0, 0])
+    assert seed.tolist() == [1, 0, 0, 0]
+    assert np.allclose(control.corner_reach, [a.control_params().corner_reach, 0.8, 0.8, 0.8])
