@@ -169,12 +169,13 @@ class MjxBackend(LocalBackend):
         self.records = trajectories
         self.device = shard.describe(devices)
         self.programs = programs
+        self.key = program_key(config)  # what it was built for (Programs sets a union's)
 
     def bound(self, config: SweepConfig) -> "MjxBackend":
         """This compiled program running ``config``'s episodes: ``config`` may differ from the one
         it was built for only in what the program takes as arguments (``[control]``, noise
         values, seeds, which algorithms), never in arenas, robot, ticks or registry."""
-        if program_key(config) != program_key(self.config):
+        if program_key(config) != self.key:
             raise ValueError(f"{config.name} needs another program than {self.config.name}")
         self.config = config
         return self
@@ -320,6 +321,7 @@ class Programs:
             self._programs[key] = MjxBackend(config, devices, trajectories=trajectories, size=batch,
                                              arenas=self.arenas(config, arenas), programs=self,
                                              check_memory=check_memory)
+            self._programs[key].key = key[0]
             self.compiles += 1
         backend = self._programs[key]
         return backend if arenas is not None else backend.bound(config)
