@@ -46,12 +46,16 @@ MJX_CPU_PER_DEVICE = 32  # episodes per host CPU device of the mjx-cpu row
 
 def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None = None, robot_name: str | None = None):
     """The sweep config ``name`` (file or built-in) on the MJX backend, ``ticks`` overriding its
-    time limit, ``robot_name`` its robot (``bugjax.robot.ROBOTS``)."""
+    time limit, ``robot_name`` its robot (``bugjax.robot.ROBOTS``). A ``chunk_size = "auto"``
+    config is benched at the default chunk (``--chunk-size`` chooses another), as a bench times
+    the batches it is given rather than sizing them."""
     from bugjax import robot
     from bugjax.errors import lookup
     from bugjax.sweep import config as C
 
     config = C.load(name, backend="mjx", chunk_size=chunk_size)
+    if config.auto_chunk:
+        config = config.resolved(C.DEFAULT_CHUNK)
     if robot_name is not None:
         lookup(robot.ROBOTS, robot_name, "robot")
         if robot_name != "wheeled" and any(p.odometry_model == "encoders" for p in config.noise):
