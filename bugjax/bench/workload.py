@@ -8,10 +8,10 @@ odometry noise levels, 3000 ticks) in its canonical episode order (``bugjax.swee
   devices, chunks padded to one size), timed chunk by chunk as ``bugjax sweep`` runs them.
   ``setup_s`` is building the arenas and the batched model, ``compile_s`` the ahead-of-time
   compile, ``run_s`` the chunks (inputs to the device, run, metrics back to the host).
-* ``mujoco-c``: ``engine.MujocoBackend``, single-threaded worker processes (one per core by
+* ``mujoco-c``: ``mujoco_pool.MujocoBackend``, single-threaded worker processes (one per core by
   default) each running batches of episodes in lockstep (``bugjax.rollout.mujoco.run_episodes``:
   one batched controller call per tick), on the first ``cpu_sample`` episodes of the sample
-  (default ``engine.MUJOCO_BATCH`` per process); ``compile_s`` is the pool's start-up (spawn,
+  (default ``mujoco_pool.MUJOCO_BATCH`` per process); ``compile_s`` is the pool's start-up (spawn,
   imports, the compile of the batched controller tick in every worker, done by one warm-up
   task per worker before the clock starts). The row records what the workers' JAX ran on.
 * ``mjx-cpu`` (optional): the MJX program sharded over the host CPU devices (one per core when
@@ -147,10 +147,10 @@ def run_mujoco(config, plan, processes: int, substeps: int, batch: int | None = 
                isolate: bool = True) -> tuple[dict, dict]:
     """Run ``plan`` through the sweep engine's MuJoCo C workers: (row, metric columns).
     ``isolate=False``: workers keep this process's JAX environment (the CPU path before the fix)."""
-    from bugjax.sweep import engine
+    from bugjax.sweep import mujoco_pool
 
     t0 = time.perf_counter()
-    backend = engine.MujocoBackend(config, processes, batch or engine.MUJOCO_BATCH, isolate)
+    backend = mujoco_pool.MujocoBackend(config, processes, batch or mujoco_pool.MUJOCO_BATCH, isolate)
     try:
         workers = backend.warm(len(plan))
         startup_s = time.perf_counter() - t0
@@ -255,7 +255,7 @@ def bench(config, sample: int | None, cpu_sample: int | None, processes: int, de
     """The whole ``bugjax bench sweep`` measurement (see the module docstring) as a dict.
 
     ``mujoco_batches``: the MuJoCo C workers' lockstep batch sizes to time, a row each (default
-    ``engine.MUJOCO_BATCH``; 1 is the one-episode-at-a-time loop); ``inherited``: one more row,
+    ``mujoco_pool.MUJOCO_BATCH``; 1 is the one-episode-at-a-time loop); ``inherited``: one more row,
     one episode at a time in workers that keep this process's JAX environment (how the CPU path
     ran before its workers were made single-threaded). ``report(row)`` is called as each row is
     done (the CLI prints it).
@@ -267,7 +267,7 @@ def bench(config, sample: int | None, cpu_sample: int | None, processes: int, de
     if processes < 1:
         raise BugjaxError(f"--processes must be >= 1, got {processes}")
     plan = sample_plan(config, sample)
-    from bugjax.sweep.engine import MUJOCO_BATCH
+    from bugjax.sweep.mujoco_pool import MUJOCO_BATCH
 
     cpu_n = min(len(plan), cpu_sample if cpu_sample is not None else MUJOCO_BATCH * processes)
     if cpu_n < 1:
