@@ -49,3 +49,21 @@ def test_obstacle_section_compares_with_the_plain_arenas():
     furnished.loc[drop, "success"] = furnished.loc[drop, "success"] & (np.arange(drop.sum()) % 2 == 0)
     text = world.obstacle_section(pd.concat([df, furnished]))
     assert "with obstacles" in text and "walls only" in text and "for: Com1." in text
+
+
+def test_obstacle_section_pairs_the_plain_rows_by_arena_seed_and_level():
+    """Plain rows of arenas or levels the furnished sweep did not run are left out of both the
+    table and the regression: a comparison over other arenas would mix arena with obstacle effects."""
+    rng = np.random.default_rng(1)
+    base = dict(robot="planar", odometry_model="heading", p_fp=0.0, p_fn=0.0, distance_sigma=0.0, arena_size=14.0,
+                arena_index=0, algorithm="com1")
+    plain = pd.DataFrame({"arena_seed": np.repeat(np.arange(200), 3), "odometry_sigma": np.tile([0.0, 0.1, 0.15], 200)})
+    plain = plain.assign(success=plain["arena_seed"] < 20, furnished=False, **base)  # only the first 20 succeed
+    furnished = pd.DataFrame({"arena_seed": np.repeat(np.arange(20), 2), "odometry_sigma": np.tile([0.0, 0.1], 20)})
+    furnished = furnished.assign(success=rng.random(40) < 0.5, furnished=True, **base)
+    rows = world.paired_obstacle_rows(pd.concat([plain, furnished]))
+    walls = rows[~rows["furnished"]]
+    assert set(walls["arena_seed"]) == set(range(20)) and set(walls["odometry_sigma"]) == {0.0, 0.1}
+    text = world.obstacle_section(pd.concat([plain, furnished]))
+    line = next(r for r in text.splitlines() if r.startswith("| Com1 | walls only"))
+    assert line.rstrip(" |").split(" | ")[2:] == ["100.0", "100.0"] and "sigma 0.15" not in text

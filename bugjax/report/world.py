@@ -139,9 +139,20 @@ def size_section(df: pd.DataFrame, figures: list[str]) -> str:
     return "\n".join(parts) + "\n"
 
 
-def obstacle_section(df: pd.DataFrame) -> str:
+def paired_obstacle_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """The obstacle study's rows at the default size: the furnished ones, and the plain ones only
+    on their arena seeds and drift levels, so both columns of a comparison cover the same arenas."""
     rows = _rows(df)
     rows = rows[rows["arena_size"] == DEFAULT_SIZE]
+    furnished = rows[rows["furnished"]]
+    plain = rows[~rows["furnished"] & rows["odometry_sigma"].isin(furnished["odometry_sigma"].unique())]
+    if "arena_seed" in rows:
+        plain = plain[plain["arena_seed"].isin(furnished["arena_seed"].unique())]
+    return pd.concat([plain, furnished])
+
+
+def obstacle_section(df: pd.DataFrame) -> str:
+    rows = paired_obstacle_rows(df)
     success = rows.groupby(["algorithm", "furnished", "odometry_sigma"])["success"].mean().unstack()
     sigmas = list(success.columns)
     out = []
@@ -151,11 +162,11 @@ def obstacle_section(df: pd.DataFrame) -> str:
     n = rows[rows["furnished"]]["arena_index"].nunique()
     parts = ["## Obstacles inside rooms", "",
              f"Success (%) in {n} arenas with free-standing boxes at any yaw and round pillars in the rooms, "
-             "beside the same generator without obstacles where those rows are in the report:", "",
+             "beside the same arena seeds of the generator without obstacles where those rows are in the "
+             "report (the same walls; only the seeds and drift levels both sides ran):", "",
              table(["algorithm", "arenas"] + [f"sigma {s:g}" for s in sigmas], out), ""]
     if rows["furnished"].nunique() > 1:
-        both = rows[rows["odometry_sigma"].isin(rows[rows["furnished"]]["odometry_sigma"].unique())]
-        fits = interaction(both, "furnished", "obstacles")
+        fits = interaction(rows, "furnished", "obstacles")
         fit_rows = [[paper.NAMES.get(a, a)] + [f"{r[k]:.3g}" for k in ("sigma", "obstacles", "sigma:obstacles", "p")]
                     for a, r in fits.iterrows()]
         worse = [paper.NAMES.get(a, a) for a, r in fits.iterrows() if r["sigma:obstacles"] < 0 and r["p"] < 0.05]
