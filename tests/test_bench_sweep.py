@@ -49,6 +49,7 @@ def tiny(tmp_path_factory):
     return workload.load(str(path)), path, json.loads(out.read_text())
 
 
+@pytest.mark.slow  # the bench sweep fixture compiles for minutes; run with -m slow
 def test_json_holds_the_measured_fields(tiny):
     config, _, result = tiny
     assert result["target"] == "sweep"
@@ -70,6 +71,7 @@ def test_json_holds_the_measured_fields(tiny):
     assert cache["warm_cache_hits"] >= 1 and cache["warm_s"] > 0
 
 
+@pytest.mark.slow  # the bench sweep fixture compiles for minutes; run with -m slow
 def test_mujoco_c_pool_gives_the_same_episodes_as_mjx(tiny):
     _, _, result = tiny
     a = result["agreement"]
@@ -104,6 +106,7 @@ def test_profile_physics_part_replays_the_episodes(tiny):
     np.testing.assert_allclose(np.asarray(data.qpos)[live], np.asarray(real.data.qpos)[live], atol=1e-5)
 
 
+@pytest.mark.slow  # the bench sweep fixture compiles for minutes; run with -m slow
 def test_spread_mixes_the_workload_and_cycles(tiny):
     config, _, _ = tiny
     four = workload.spread(config, 4)
@@ -169,6 +172,7 @@ def test_bad_input_is_one_line_exit_2(argv, message, capsys):
     assert message in err and "\n" not in err
 
 
+@pytest.mark.slow  # the bench sweep fixture compiles for minutes; run with -m slow
 def test_sample_beyond_the_workload_and_slots_no_arena_fits(tiny, capsys):
     _, path, _ = tiny
     assert main(["bench", "sweep", "--config", str(path), "--sample", "9"]) == 2
