@@ -141,6 +141,17 @@ def test_studies_are_found_per_sweep(sweeps):
     assert best["false_positive/paper"].rate("alg1", 0.025) == pytest.approx(0.4)
     alone = analysis.best_by_study([r for r in results if r.sweep != "fig13"])
     assert alone["false_positive"].sweep == "fig13p"  # stands in only where no default study exists
+    # larger FP studies beyond the paper's (one of its algorithms; levels of their own) stand in only alone
+    rng = np.random.default_rng(5)
+    paper_levels = [0.0, 0.005, 0.01, 0.015, 0.02, 0.025]
+    for name, algorithms, levels in [("pair", ("alg2", "com"), paper_levels),
+                                     ("own", ("alg1", "alg2"), np.linspace(0, 0.1, 4))]:
+        frames = [_rows(name, f"hash{name}", a, {"p_fp": lv}, _outcomes(rng, 0.9, 200), rng.lognormal(1, .3, 200),
+                        np.arange(200, dtype=np.int32)) for a in algorithms for lv in levels]
+        (other,) = analysis.analyse(pd.concat(frames, ignore_index=True), n_resamples=200)
+        assert len(other.rows) > len(best["false_positive"].rows)
+        assert analysis.best_by_study(results + [other])["false_positive"].sweep == "fig13"
+        assert analysis.best_by_study([other])["false_positive"].sweep == name
     odo = next(r for r in results if r.study.key == "odometry")
     assert odo.rate("com", 0.2) == pytest.approx(0.40) and odo.rate("bug2", 0.05) == pytest.approx(0.50)
     se = 0.6 / (np.std(LEVELS) * np.sqrt(N_ARENAS * 5))

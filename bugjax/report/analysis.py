@@ -148,12 +148,19 @@ def best_by_study(results: list[StudyResult]) -> dict[str, StudyResult]:
 
     A default-FP-model result wins over any other FP model's, which stands in only where no
     default one exists; each other FP model's best is also kept under ``"<key>/<model>"``
-    (e.g. ``"false_positive/paper"``) for the findings about that model.
+    (e.g. ``"false_positive/paper"``) for the findings about that model. Before size, a result
+    that runs more of the paper study's algorithms wins, then one that holds all of the paper's
+    levels: a study beyond the paper that varies the same axis (two algorithms, or levels of its
+    own) stands in only where the paper's study is missing.
     """
     best: dict[str, StudyResult] = {}
     from bugjax.report.precision import exceeds  # precision draws figures, which import this module
 
-    rank = lambda r: (r.fp_model == DEFAULT_FP_MODEL, not exceeds(r.rows, r.study.axis), len(r.rows))  # noqa: E731
+    def rank(r):
+        covers = len(set(r.algorithms) & set(r.study.algorithms))
+        levels = all(np.isclose(r.levels, lv).any() for lv in r.study.levels)
+        return r.fp_model == DEFAULT_FP_MODEL, covers, levels, not exceeds(r.rows, r.study.axis), len(r.rows)
+
     for r in results:
         if r.zoo:
             continue

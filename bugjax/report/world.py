@@ -1,19 +1,23 @@
 """Report sections for the studies beyond the study's world: arena size and obstacles in rooms.
 
-Rows get two columns from their sweep's manifest (``label``): ``arena_size``, the side of the
-episode's arena (m; ``[arenas] sizes``, else the spec's size), and ``furnished``, whether its
-generator placed free-standing obstacles (``spec`` boxes or pillars > 0). Only the odometry axis
-may vary (every other noise axis at zero, the planar robot).
+Rows get columns from their sweep's manifest (``label``): ``arena_size``, the side of the
+episode's arena (m; ``[arenas] sizes``, else the spec's size), ``sized``, whether its sweep varies
+that side, ``furnished``, whether its generator placed free-standing obstacles (``spec`` boxes or
+pillars > 0), and ``time_limit``, the sweep's limit as its config writes it. Only the odometry
+axis may vary (every other noise axis at zero, the planar robot).
 
-- Arena size (``experiments/arena_size.toml``): success per (algorithm, size, sigma), and per
-  algorithm a logistic regression ``success ~ sigma * size`` (statsmodels); a negative
-  ``sigma:size`` interaction with p < 0.05 says drift hurts more in larger arenas.
+- Arena size (``experiments/arena_size.toml``): success per (algorithm, size, sigma) from the
+  sweeps that vary the size only (a fixed-size sweep has another time limit and other
+  algorithms), and per algorithm a logistic regression ``success ~ sigma * size`` (statsmodels);
+  a negative ``sigma:size`` interaction with p < 0.05 says drift hurts more in larger arenas.
 - Obstacles (``experiments/obstacles.toml``): success per (algorithm, sigma) in furnished arenas
-  beside the same seeds without obstacles (``fig11_odometry``) where those rows are present.
+  beside the same seeds without obstacles (``fig11_odometry``) where those rows are present, of a
+  fixed-size sweep with the same time limit, each episode once.
 """
 
 from __future__ import annotations
 
+import json
 import warnings
 from pathlib import Path
 
@@ -37,7 +41,9 @@ def label(df: pd.DataFrame, manifest: dict) -> pd.DataFrame:
     out = df.copy()
     index = out["arena_index"].to_numpy()
     out["arena_size"] = sizes[np.clip(index, 0, len(sizes) - 1)]
+    out["sized"] = len(set(sizes.tolist())) > 1
     out["furnished"] = bool(spec.get("boxes", 0) or spec.get("pillars", 0))
+    out["time_limit"] = json.dumps(config.get("time_limit"), sort_keys=True)
     return out
 
 
@@ -48,8 +54,14 @@ def _rows(df: pd.DataFrame) -> pd.DataFrame:
     return df[keep]
 
 
+def _sized(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the sweeps that vary the arena size, without obstacles."""
+    rows = _rows(df)
+    return rows[rows["sized"] & ~rows["furnished"]] if "sized" in rows else rows.iloc[:0]
+
+
 def has_size_study(df: pd.DataFrame) -> bool:
-    return _rows(df)["arena_size"].nunique() > 1
+    return _sized(df)["arena_size"].nunique() > 1
 
 
 def has_obstacle_study(df: pd.DataFrame) -> bool:
@@ -59,7 +71,7 @@ def has_obstacle_study(df: pd.DataFrame) -> bool:
 
 def size_success(df: pd.DataFrame) -> pd.DataFrame:
     """Success rate, index (algorithm, arena_size), columns odometry sigma."""
-    rows = _rows(df)
+    rows = _sized(df)
     return rows.groupby(["algorithm", "arena_size", "odometry_sigma"])["success"].mean().unstack()
 
 
@@ -89,7 +101,7 @@ def interaction(rows: pd.DataFrame, factor: str, name: str) -> pd.DataFrame:
 
 def size_interaction(df: pd.DataFrame) -> pd.DataFrame:
     """Per algorithm: logistic ``success ~ sigma * size`` (:func:`interaction`)."""
-    return interaction(_rows(df), "arena_size", "size")
+    return interaction(_sized(df), "arena_size", "size")
 
 
 def size_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
@@ -144,10 +156,17 @@ def paired_obstacle_rows(df: pd.DataFrame) -> pd.DataFrame:
     on their arena seeds and drift levels, so both columns of a comparison cover the same arenas."""
     rows = _rows(df)
     rows = rows[rows["arena_size"] == DEFAULT_SIZE]
+    if "sized" in rows:
+        rows = rows[~rows["sized"]]
     furnished = rows[rows["furnished"]]
-    plain = rows[~rows["furnished"] & rows["odometry_sigma"].isin(furnished["odometry_sigma"].unique())]
+    plain = rows[~rows["furnished"] & rows["odometry_sigma"].isin(furnished["odometry_sigma"].unique())
+                 & rows["algorithm"].isin(furnished["algorithm"].unique())]
+    if "time_limit" in rows:
+        plain = plain[plain["time_limit"].isin(furnished["time_limit"].unique())]
     if "arena_seed" in rows:
         plain = plain[plain["arena_seed"].isin(furnished["arena_seed"].unique())]
+        # sweeps that ran the same episode (fig11 and the zoo, say) count it once
+        plain = plain.drop_duplicates([c for c in ("arena_seed", "algorithm", "odometry_sigma", "seed") if c in plain])
     return pd.concat([plain, furnished])
 
 
