@@ -127,6 +127,51 @@ def test_near_com_leaves_only_within_three_metres_in_the_same_program_as_com():
     assert int(new.event[2]) == S.EV_LEAVE_FREE
 
 
+def test_a_program_narrowed_to_its_algorithms_steps_them_as_the_full_one_and_refuses_the_others():
+    narrow = BUILTIN.only(["distbug", "com", "alg2"])
+    assert narrow.dispatched == tuple(sorted(BUILTIN.id(a) for a in ("com", "alg2", "distbug")))
+    assert narrow.ids == BUILTIN.ids and narrow.events == BUILTIN.events  # ids and event codes unchanged
+    assert set(init_state(1, START, TARGET, registry=narrow).extra) == {"distbug"}
+    batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0, None)), static_argnums=4)
+    lost = np.full(22, 2.0)
+    lost[robot.RIGHT] = 0.4 - robot.BODY_RADIUS
+    items = []
+    for name, mode, xy in [("com", S.WALL_FOLLOWING, (3.0, 1.0)), ("alg2", S.FORWARD, (1.0, 0.0)),
+                           ("distbug", S.WALL_FOLLOWING, (6.0, 0.5)), ("alg2", S.WALL_FOLLOWING, (2.0, -1.0))]:
+        for reg in (BUILTIN, narrow):
+            st = dataclasses.replace(init_state(BUILTIN.id(name), START, TARGET, registry=reg), mode=jnp.int32(mode),
+                                     wf_mode=jnp.int32(S.WF_FOLLOW), hit_xy=jnp.array([1.0, -1.0], jnp.float32),
+                                     d_hit=jnp.float32(9.5))
+            items.append((reg, st, make_obs(jnp.asarray(lost, jnp.float32), jnp.asarray(xy, jnp.float32), 0.3,
+                                            jnp.asarray(TARGET, jnp.float32), float(np.linalg.norm(TARGET - xy)))))
+    out = {}
+    for reg in (BUILTIN, narrow):
+        mine = [(st, ob) for r, st, ob in items if r is reg]
+        st = jax.tree.map(lambda *xs: jnp.stack(xs), *[s for s, _ in mine])
+        ob = jax.tree.map(lambda *xs: jnp.stack(xs), *[o for _, o in mine])
+        st, cmd = batched(ControlParams(), st, ob, jnp.stack([KEY] * len(mine)), reg)
+        for _ in range(5):  # a few ticks on, through the algorithms' own rules and tracked state
+            st, cmd = batched(ControlParams(), st, ob, jnp.stack([KEY] * len(mine)), reg)
+        out[reg] = (dataclasses.replace(st, extra=st.extra["distbug"]), cmd)
+    for a, b in zip(jax.tree.leaves(out[BUILTIN]), jax.tree.leaves(out[narrow])):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+    with pytest.raises(BugjaxError, match=r"algorithm bug2 \(id 3\) is not in this program; it runs com, alg2, distbug"):
+        init_state(BUILTIN.id("bug2"), START, TARGET, registry=narrow)
+    with pytest.raises(BugjaxError, match="unknown algorithm 'distbugg'.*distbug"):
+        BUILTIN.only(["distbugg"])
+
+
+def test_the_sweep_program_dispatches_to_the_sweeps_algorithms_only(tmp_path):
+    from bugjax.sweep import config as C
+    from bugjax.sweep import engine
+
+    (tmp_path / "s.toml").write_text('algorithms = ["alg2", "wf", "bug1"]\n[arenas]\nseeds = [0]\n')
+    config = C.load(tmp_path / "s.toml")
+    assert engine.program_key(config)[2] == ("wf", "alg2", "bug1")  # id order
+    assert engine.program_registry(config).dispatched == (0, 5, 6)
+    assert engine.program_key(config, algorithms=["com"])[:2] == engine.program_key(config)[:2]
+
+
 def test_extra_state_is_declared_tracked_and_its_events_get_codes():
     """A spec with state of its own (the closest distance so far) and an event of its own."""
     def track(p, st, obs, f):

@@ -64,7 +64,8 @@ def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep
     # on a CPU the union's batch is the largest chunk size of the sweeps: a's 5
     reproduce([str(DATA / "a.toml"), str(DATA / "b.toml")], tmp_path, progress=False, resamples=200,
               programs=sweep_programs)
-    assert sweep_programs.compiles == built  # the union over a's arenas at a's batch is a's program
+    # the union dispatches to a's and b's algorithms: one program of its own, and one for the trajectories
+    assert sweep_programs.compiles == built + 2
     _same_tables(tmp_path, ref)
     err = capsys.readouterr().err
     assert "union of a, b: 20 episodes as one program in 4 batches of 5, " in err

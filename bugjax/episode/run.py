@@ -52,7 +52,7 @@ def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | N
     from bugjax import metrics
 
     alg = registry.id(algorithm) if isinstance(algorithm, str) else int(algorithm)
-    registry.check_ids(alg)
+    registry = registry.only([alg])  # compiles this algorithm only
     noise = N.make_noise() if noise is None else noise
     if backend == "mujoco":
         from bugjax.rollout.mujoco import run_episode

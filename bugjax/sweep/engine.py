@@ -149,7 +149,7 @@ class MjxBackend(LocalBackend):
     memory is checked against the device (``sizing.check``: one line naming what fits)."""
 
     def __init__(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None,
-                 arenas=None, programs: "Programs | None" = None, check_memory: bool = True):
+                 arenas=None, programs: "Programs | None" = None, check_memory: bool = True, algorithms=None):
         from bugjax.control.state import HIT_CAPACITY
         from bugjax.rollout import mjx as R
         from bugjax.sweep import shard
@@ -161,21 +161,23 @@ class MjxBackend(LocalBackend):
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         if check_memory:  # the estimate, before a compile; a probe of chunk_size auto is measured instead
             limits.check_batch_memory(self.size, devices)
+        self.registry = program_registry(config, algorithms)
         self.jitted = R.program(self.arenas, scan_ticks(config, self.arenas), trajectories=trajectories, capacity=HIT_CAPACITY,
-                                registry=config.registry, sharding=self.sharding)
+                                registry=self.registry, sharding=self.sharding)
         self.compiled = None
         self.checked = False
         self.compile_s = 0.0
         self.records = trajectories
         self.device = shard.describe(devices)
         self.programs = programs
-        self.key = program_key(config)  # what it was built for (Programs sets a union's)
+        self.key = program_key(config, algorithms=algorithms)  # what it was built for (Programs sets a union's)
 
     def bound(self, config: SweepConfig) -> "MjxBackend":
         """This compiled program running ``config``'s episodes: ``config`` may differ from the one
         it was built for only in what the program takes as arguments (``[control]``, noise
-        values, seeds, which algorithms), never in arenas, robot, ticks or registry."""
-        if program_key(config) != self.key:
+        values, seeds, which of its algorithms), never in arenas, robot, ticks or registry."""
+        key = program_key(config)
+        if key[:2] != self.key[:2] or not set(key[2]) <= set(self.key[2]):
             raise ValueError(f"{config.name} needs another program than {self.config.name}")
         self.config = config
         return self
@@ -232,8 +234,9 @@ class MjxBackend(LocalBackend):
     def trajectory_source(self, n: int) -> "MjxBackend":
         """The same program with per-tick records for ``n`` episodes (one more compile)."""
         if self.programs is None:
-            return MjxBackend(self.config, self.devices, trajectories=True, size=n, arenas=self.arenas)
-        return self.programs.get(self.config, self.devices, trajectories=True, size=n)
+            return MjxBackend(self.config, self.devices, trajectories=True, size=n, arenas=self.arenas,
+                              algorithms=self.key[2])
+        return self.programs.get(self.config, self.devices, trajectories=True, size=n, algorithms=self.key[2])
 
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
         _, records = self.run(plan)
@@ -268,16 +271,24 @@ def scan_ticks(config: SweepConfig, arenas) -> int:
     return config.ticks if arenas.limit is None else int(np.max(np.asarray(arenas.limit)))
 
 
-def program_key(config: SweepConfig, arenas=None) -> tuple:
+def program_registry(config: SweepConfig, algorithms=None):
+    """The registry a sweep's program compiles: the config's (built-ins, then its user
+    algorithms) dispatching only to ``algorithms`` (names; default the config's)."""
+    return config.registry.only(config.algorithms if algorithms is None else algorithms)
+
+
+def program_key(config: SweepConfig, arenas=None, algorithms=None) -> tuple:
     """What a sweep's compiled MJX program depends on besides its batch: the arenas (the config's,
-    or ``arenas``: ``(ArenaRef, spec)`` pairs, a union's), the robot, the algorithm registry and
-    the time limit. Configs with the same key run in one program (everything else, the algorithm
+    or ``arenas``: ``(ArenaRef, spec)`` pairs, a union's), the robot, the algorithm registry, the
+    time limit, and the algorithms it dispatches to (``algorithms``, default the config's; in
+    id order). Configs with the same key run in one program (everything else, the algorithm
     ids among it, is an argument)."""
     c = config.canonical()
     pairs = [(r, config.spec) for r in config.arenas] if arenas is None else arenas
     fixed = {k: c.get(k) for k in ("robot", "robot_model_sha256", "user_algorithms", "time_limit")}
     fixed["arenas"] = [[r.canonical(), dict(spec)] for r, spec in pairs]
-    return json.dumps(fixed, sort_keys=True, default=str), config.ticks
+    registry = program_registry(config, algorithms)
+    return json.dumps(fixed, sort_keys=True, default=str), config.ticks, tuple(registry.names[i] for i in registry.dispatched)
 
 
 class Programs:
@@ -295,7 +306,7 @@ class Programs:
     def arenas(self, config: SweepConfig, arenas=None):
         """``config``'s prepared arenas (or ``arenas``' pairs, a union's), built once per program key:
         a sweep's main and trajectory programs, and a union over the same arenas, share them."""
-        key = program_key(config, arenas)
+        key = program_key(config, arenas)[:2]  # the arenas do not depend on the algorithms
         if key not in self._arenas:
             if len(self._arenas) >= self.most:
                 self._arenas.pop(next(iter(self._arenas)))
@@ -307,20 +318,21 @@ class Programs:
         return len(self._programs)
 
     def get(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None,
-            arenas=None, check_memory: bool = True) -> MjxBackend:
+            arenas=None, check_memory: bool = True, algorithms=None) -> MjxBackend:
         """The program for ``config`` on ``devices`` (built on first use), bound to ``config``;
         ``arenas``: ``(ArenaRef, spec)`` pairs to run instead of the config's (a union's, whose
-        program ``bound`` does not check), ``size`` the batch (default the chunk size)."""
+        program ``bound`` does not check), ``size`` the batch (default the chunk size), ``algorithms``
+        the names it dispatches to (default the config's; a union's are all its sweeps')."""
         from bugjax.sweep import shard
 
         batch = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
-        key = (program_key(config, arenas), tuple(d.id for d in devices), trajectories, batch)
+        key = (program_key(config, arenas, algorithms), tuple(d.id for d in devices), trajectories, batch)
         if key not in self._programs:
             if len(self._programs) >= self.most:
                 self._programs.pop(next(iter(self._programs)))
             self._programs[key] = MjxBackend(config, devices, trajectories=trajectories, size=batch,
                                              arenas=self.arenas(config, arenas), programs=self,
-                                             check_memory=check_memory)
+                                             check_memory=check_memory, algorithms=algorithms)
             self._programs[key].key = key[0]
             self.compiles += 1
         backend = self._programs[key]

@@ -27,7 +27,7 @@ SINGLE_THREAD_FLAGS = ("--xla_cpu_multi_thread_eigen=false", "intra_op_paralleli
 def _episodes_task(task):
     """Worker side of the MuJoCo C backend: a batch of episodes in lockstep
     (``bugjax.rollout.mujoco.run_episodes``) -> [(summary dict, records or None)]."""
-    refs, spec, algorithms, points, seeds, limit, keep_records, control, robot, users = task
+    refs, spec, algorithms, points, seeds, limit, keep_records, control, robot, users, dispatched = task
     import jax
 
     from bugjax.control import ControlParams
@@ -38,7 +38,8 @@ def _episodes_task(task):
     arenas = [arena_io._arena(r, spec) for r in refs]
     ticks = [limit.ticks(a.optimal_length) for a in arenas]  # each arena's own limit when it scales
     results = run_episodes(arenas, algorithms, noise, seeds, ticks,
-                           ControlParams(**dict(control)), robot=robot, registry=registry_of(users),
+                           ControlParams(**dict(control)), robot=robot,
+                           registry=registry_of(users).only(dispatched),
                            records=keep_records)
     return [(r.summary, r.records) for r in results]
 
@@ -122,7 +123,8 @@ class MujocoBackend(LocalBackend):
             rows = np.minimum(np.arange(start, start + size), n - 1)  # the last batch padded
             tasks.append(([c.arenas[a] for a in plan.arena[rows]], c.spec,
                           [c.algorithms[g] for g in plan.algorithm[rows]], [c.noise[k] for k in plan.noise[rows]],
-                          plan.seed[rows], c.limit, keep_records, c.control, c.robot, c.user_algorithms))
+                          plan.seed[rows], c.limit, keep_records, c.control, c.robot, c.user_algorithms,
+                          tuple(c.algorithms)))
         done = [r for batch in self.pool.map(_episodes_task, tasks) for r in batch]
         return done[:n]
 

@@ -4,7 +4,8 @@ Sweeps whose programs differ only in their arenas share one (:func:`groups`: the
 algorithm registry, time limit and ticks, backend mjx, and arena models of the same static sizes:
 wall and pillar slots, walls stepped, turned boxes). Its arenas are the union of theirs, each
 ``(ArenaRef, spec)`` once, and every episode's arena index is mapped to its row there; all else an
-episode varies in (algorithm id, noise, seed, ``[control]``) is already a per-episode argument.
+episode varies in (algorithm id, noise, seed, ``[control]``) is already a per-episode argument. The
+program dispatches to every algorithm any of the sweeps runs.
 
 The episodes of each sweep's chunks not yet on disk are laid end to end, sweep after sweep, and
 run in batches of ``batch`` (``"auto"``: the most the device holds, ``bugjax.sweep.sizing``).
@@ -168,12 +169,13 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     episodes = np.concatenate([m.pending for m in members]).astype(np.int64)
     devs = shard.local_devices(devices)
     base = members[0].config
+    algorithms = _algorithms(members)
     total = UnionRun([], episodes=len(episodes), device=shard.describe(devs))
     sizing_s = 0.0
     if len(episodes) and batch == "auto":
         def measure(b: int) -> int:
             nonlocal sizing_s
-            backend = programs.get(base, devs, size=b, arenas=pairs, check_memory=False)
+            backend = programs.get(base, devs, size=b, arenas=pairs, check_memory=False, algorithms=algorithms)
             before = backend.compile_s
             n = min(b, len(episodes))
             compiled = backend.compile(shard.put(_args(members, who[:n], episodes[:n], b), backend.sharding))
@@ -199,7 +201,8 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         return total
     backend = None
     if len(episodes):  # compiled (and checked against the device) before any folder is written
-        backend = programs.get(base, devs, size=total.batch, arenas=pairs, check_memory=batch != "auto")
+        backend = programs.get(base, devs, size=total.batch, arenas=pairs, check_memory=batch != "auto",
+                               algorithms=algorithms)
         start = backend.compile_s - sizing_s
         first = _args(members, who[:total.batch], episodes[:total.batch], total.batch)
         sizing.check(backend.compile(shard.put(first, backend.sharding)), backend.size, devs, "--batch")
@@ -238,6 +241,11 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     return total
 
 
+def _algorithms(members: list[Member]) -> tuple[str, ...]:
+    """Every algorithm any member runs: the union program dispatches to all of them."""
+    return tuple(dict.fromkeys(a for m in members for a in m.config.algorithms))
+
+
 def _collect(m: Member, episodes: np.ndarray, columns: dict, wall: float, info: dict) -> None:
     """File ``episodes``' metric columns into their chunks; write each chunk that is complete."""
     c = m.config
@@ -271,7 +279,8 @@ def _trajectories(members: list[Member], programs, base: SweepConfig, devs, pair
     episodes = np.concatenate([members[k].traj_rows for k in ready])
     import jax
 
-    backend = programs.get(base, devs, trajectories=True, size=len(episodes), arenas=pairs)
+    backend = programs.get(base, devs, trajectories=True, size=len(episodes), arenas=pairs,
+                           algorithms=_algorithms(members))
     before = backend.compile_s
     _, records = backend.execute(_args(members, who, episodes, backend.size), len(episodes))
     for k in ready:

@@ -1,7 +1,7 @@
 """The algorithm registry: the built-in specs in id order, and the dispatch tables built from them.
 
-A ``Registry`` is the tuple of ``AlgorithmSpec`` a compiled program runs; an episode's algorithm
-is its position (``state.algorithm``). ``BUILTIN`` holds the study's six; a run with user
+A ``Registry`` is the tuple of ``AlgorithmSpec`` a run knows, and the ids its compiled program
+dispatches to (``Registry.only``); an episode's algorithm is its position (``state.algorithm``). ``BUILTIN`` holds the study's six; a run with user
 algorithms (``bugjax.control.user``) uses ``BUILTIN.extended(...)``, ids after the built-ins.
 Report names, colours, CLI choices and figure panels all read ``BUILTIN`` (adding an algorithm:
 its module here, one line in ``_SPECS``, its tests). After the study's six (ids 0-5, pinned) come
@@ -77,15 +77,37 @@ def _check(spec, where: str) -> AlgorithmSpec:
 
 @dataclasses.dataclass(frozen=True)
 class Registry:
-    """The algorithms one compiled program runs, in id order (hashable: a static argument)."""
+    """The algorithms a run knows, in id order, and the ids its compiled program dispatches to
+    (``active``, ascending; None: all). Hashable: a static argument.
+
+    Ids, names and event codes are always those of ``specs``; ``only`` narrows what is compiled.
+    Under ``vmap`` a ``lax.switch`` evaluates every branch for every episode, so a program that
+    dispatches only to its sweep's algorithms compiles faster and runs each tick for less.
+    """
 
     specs: tuple
+    active: tuple | None = None
 
     def __post_init__(self):
         names = [s.name for s in self.specs]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise BugjaxError(f"algorithm name {dup[0]!r} is used twice; give the spec another name")
+        if self.active is not None and (not self.active or list(self.active) != sorted(set(self.active))
+                                        or not all(0 <= i < len(self.specs) for i in self.active)):
+            raise ValueError(f"active ids must be distinct ascending ids of the registry, got {self.active!r}")
+
+    def only(self, algorithms) -> Registry:
+        """This registry dispatching only to ``algorithms`` (names or ids; unknown names raise
+        BugjaxError with the closest match)."""
+        ids = sorted({a if isinstance(a, int) else self.id(a) for a in algorithms})
+        self.check_ids(np.asarray(ids, np.int32))
+        return dataclasses.replace(self, active=None if ids == list(range(len(self.specs))) else tuple(ids))
+
+    @property
+    def dispatched(self) -> tuple[int, ...]:
+        """The ids the compiled program dispatches to."""
+        return tuple(range(len(self.specs))) if self.active is None else self.active
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -123,7 +145,8 @@ class Registry:
         raise KeyError(spec.name)
 
     def check_ids(self, ids) -> None:
-        """BugjaxError unless every id in ``ids`` (host values; tracers are skipped) is registered."""
+        """BugjaxError unless every id in ``ids`` (host values; tracers are skipped) is registered
+        and dispatched to."""
         a = _host(ids)
         if a is None:
             return
@@ -131,6 +154,11 @@ class Registry:
         if bad.size:
             raise BugjaxError(f"algorithm id {int(bad.flat[0])} is out of range: ids are 0..{len(self.specs) - 1} "
                               f"({', '.join(self.names)})")
+        if self.active is not None and a.size:
+            off = a[~np.isin(a, self.active)]
+            if off.size:
+                raise BugjaxError(f"algorithm {self.names[int(off.flat[0])]} (id {int(off.flat[0])}) is not in this "
+                                  f"program; it runs {', '.join(self.names[i] for i in self.active)}")
 
     # Dispatch: every hook through one lax.switch on the algorithm id.
     def call(self, hook: str, alg, *args):
@@ -140,7 +168,18 @@ class Registry:
         def cast(fn):
             return lambda *a: jax.tree.map(lambda x: jnp.asarray(x).astype(dtype), fn(*a))
 
-        return jax.lax.switch(alg, [cast(getattr(s, hook)) for s in self.specs], *args)
+        branches = [cast(getattr(self.specs[i], hook)) for i in self.dispatched]
+        if len(branches) == 1:
+            return branches[0](*args)
+        return jax.lax.switch(self._position(alg), branches, *args)
+
+    def _position(self, alg):
+        """The branch of id ``alg`` among the dispatched ones."""
+        if self.active is None:
+            return alg
+        where = np.zeros(len(self.specs), np.int32)
+        where[list(self.active)] = np.arange(len(self.active), dtype=np.int32)
+        return jnp.asarray(where)[alg]
 
     def table(self, field: str, alg):
         return jnp.asarray([getattr(s, field) for s in self.specs])[alg]
@@ -153,13 +192,16 @@ class Registry:
         return jnp.asarray([self.event_code(s, getattr(s, field)) for s in self.specs], jnp.int32)[alg]
 
     def init_extra(self, start, target) -> dict:
-        return {s.name: s.init_extra(start, target) for s in self.specs if s.extra}
+        """The extra state of every dispatched algorithm that declares one, by name."""
+        return {self.specs[i].name: self.specs[i].init_extra(start, target) for i in self.dispatched
+                if self.specs[i].extra}
 
     def track(self, params, st, obs, f) -> dict:
-        """Every algorithm's extra state after this tick; only the episode's own algorithm's
-        ``track`` applies (the others keep theirs)."""
+        """Every dispatched algorithm's extra state after this tick; only the episode's own
+        algorithm's ``track`` applies (the others keep theirs)."""
         out = {}
-        for i, s in enumerate(self.specs):
+        for i in self.dispatched:
+            s = self.specs[i]
             if s.extra:
                 new = s.track(params, st, obs, f)
                 new = st.extra[s.name] if new is None else new
