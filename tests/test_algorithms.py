@@ -127,34 +127,40 @@ def test_near_com_leaves_only_within_three_metres_in_the_same_program_as_com():
     assert int(new.event[2]) == S.EV_LEAVE_FREE
 
 
-def test_a_program_narrowed_to_its_algorithms_steps_them_as_the_full_one_and_refuses_the_others():
+def test_a_program_narrowed_to_its_algorithms_steps_them_as_the_full_one_and_refuses_the_others(step_batch):
     narrow = BUILTIN.only(["distbug", "com", "alg2"])
     assert narrow.dispatched == tuple(sorted(BUILTIN.id(a) for a in ("com", "alg2", "distbug")))
     assert narrow.ids == BUILTIN.ids and narrow.events == BUILTIN.events  # ids and event codes unchanged
     assert set(init_state(1, START, TARGET, registry=narrow).extra) == {"distbug"}
-    batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0, None)), static_argnums=4)
     lost = np.full(22, 2.0)
     lost[robot.RIGHT] = 0.4 - robot.BODY_RADIUS
-    items = []
-    for name, mode, xy in [("com", S.WALL_FOLLOWING, (3.0, 1.0)), ("alg2", S.FORWARD, (1.0, 0.0)),
-                           ("distbug", S.WALL_FOLLOWING, (6.0, 0.5)), ("alg2", S.WALL_FOLLOWING, (2.0, -1.0))]:
-        for reg in (BUILTIN, narrow):
+    cases = [("com", S.WALL_FOLLOWING, (3.0, 1.0)), ("alg2", S.FORWARD, (1.0, 0.0)),
+             ("distbug", S.WALL_FOLLOWING, (6.0, 0.5)), ("alg2", S.WALL_FOLLOWING, (2.0, -1.0))]
+
+    def items(reg):
+        out = []
+        for name, mode, xy in cases:
             st = dataclasses.replace(init_state(BUILTIN.id(name), START, TARGET, registry=reg), mode=jnp.int32(mode),
                                      wf_mode=jnp.int32(S.WF_FOLLOW), hit_xy=jnp.array([1.0, -1.0], jnp.float32),
                                      d_hit=jnp.float32(9.5))
-            items.append((reg, st, make_obs(jnp.asarray(lost, jnp.float32), jnp.asarray(xy, jnp.float32), 0.3,
-                                            jnp.asarray(TARGET, jnp.float32), float(np.linalg.norm(TARGET - xy)))))
-    out = {}
-    for reg in (BUILTIN, narrow):
-        mine = [(st, ob) for r, st, ob in items if r is reg]
-        st = jax.tree.map(lambda *xs: jnp.stack(xs), *[s for s, _ in mine])
-        ob = jax.tree.map(lambda *xs: jnp.stack(xs), *[o for _, o in mine])
-        st, cmd = batched(ControlParams(), st, ob, jnp.stack([KEY] * len(mine)), reg)
-        for _ in range(5):  # a few ticks on, through the algorithms' own rules and tracked state
-            st, cmd = batched(ControlParams(), st, ob, jnp.stack([KEY] * len(mine)), reg)
-        out[reg] = (dataclasses.replace(st, extra=st.extra["distbug"]), cmd)
-    for a, b in zip(jax.tree.leaves(out[BUILTIN]), jax.tree.leaves(out[narrow])):
+            out.append((st, make_obs(jnp.asarray(lost, jnp.float32), jnp.asarray(xy, jnp.float32), 0.3,
+                                     jnp.asarray(TARGET, jnp.float32), float(np.linalg.norm(TARGET - np.asarray(xy))))))
+        return out
+
+    stack = lambda xs: jax.tree.map(lambda *v: jnp.stack(v), *xs)  # noqa: E731
+    batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0, None)), static_argnums=4)
+    full, narrowed = items(BUILTIN), items(narrow)
+    obs = [o for _, o in full]
+    st = stack([s for s, _ in narrowed])
+    for _ in range(6):  # a few ticks on, through the algorithms' own rules and tracked state
+        states, commands = step_batch(full)  # the whole registry (the shared compiled step)
+        full = list(zip(states, obs))
+        st, cmd = batched(ControlParams(), st, stack(obs), jnp.stack([KEY] * len(cases)), narrow)
+    want = stack([dataclasses.replace(s, extra=s.extra["distbug"]) for s, _ in full])
+    got = dataclasses.replace(st, extra=st.extra["distbug"])
+    for a, b in zip(jax.tree.leaves(want), jax.tree.leaves(got)):
         assert np.array_equal(np.asarray(a), np.asarray(b))
+    assert np.array_equal(commands, np.asarray(cmd))
     with pytest.raises(BugjaxError, match=r"algorithm bug2 \(id 3\) is not in this program; it runs com, alg2, distbug"):
         init_state(BUILTIN.id("bug2"), START, TARGET, registry=narrow)
     with pytest.raises(BugjaxError, match="unknown algorithm 'distbugg'.*distbug"):

@@ -210,7 +210,7 @@ def test_mujoco_c_sweep_episodes_stop_at_their_arenas_limit():
     limit = TimeLimit(per_metre=0.2, lo=1.0, hi=30.0)
     refs = [ArenaRef(seed=0, size=10.0), ArenaRef(seed=0, size=14.0)]
     out = mujoco_pool._episodes_task((refs, (), ["wf", "wf"], [NoisePoint()] * 2, np.zeros(2, np.int64), limit,
-                                      False, (), "planar", ()))
+                                      False, (), "planar", (), ("wf",)))
     ticks = [summary["ticks"] for summary, _ in out]
     for summary, _ in out:
         assert not summary["success"]

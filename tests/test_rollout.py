@@ -361,6 +361,7 @@ def test_mujoco_c_and_mjx_run_the_same_episode(behaviour, arena, alg):
     assert np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max() < 0.15
 
 
+@pytest.mark.slow  # the MuJoCo C batch is checked against the runner by the engine's mujoco backend test
 def test_mujoco_c_lockstep_batch_runs_each_episode_as_alone():
     """Episodes run in lockstep (one batched controller call per tick) end exactly as run alone,
     the one that reaches its target early included: its physics stops and its state freezes

@@ -262,6 +262,7 @@ def test_report_of_a_real_sweep(tiny, tmp_path):
     assert main(["report", str(root / "full"), "--out", str(out)]) == 2  # exists: refused without --force
 
 
+@pytest.mark.slow  # reproduce is run by the union tests of the default suite
 def test_reproduce_runs_the_studies_and_the_report(tiny, tmp_path):
     """`bugjax reproduce` over a config file: one sub-folder per study plus the report."""
     _, root, _ = tiny

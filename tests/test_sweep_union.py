@@ -81,6 +81,7 @@ def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep
     assert (tmp_path / "report" / "report.md").exists()
 
 
+@pytest.mark.slow  # a second union compile; the union's tables are checked at the chunk batch by the default suite
 def test_union_in_other_batches_gives_the_same_tables(alone, tmp_path, sweep_programs):
     _, ref = alone
     configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
