@@ -161,7 +161,8 @@ def test_a_program_narrowed_to_its_algorithms_steps_them_as_the_full_one_and_ref
     for a, b in zip(jax.tree.leaves(want), jax.tree.leaves(got)):
         assert np.array_equal(np.asarray(a), np.asarray(b))
     assert np.array_equal(commands, np.asarray(cmd))
-    with pytest.raises(BugjaxError, match=r"algorithm bug2 \(id 3\) is not in this program; it runs com, alg2, distbug"):
+    off = r"algorithm bug2 \(id 3\) is not in this program; it runs com, alg2, distbug"
+    with pytest.raises(BugjaxError, match=off):
         init_state(BUILTIN.id("bug2"), START, TARGET, registry=narrow)
     with pytest.raises(BugjaxError, match="unknown algorithm 'distbugg'.*distbug"):
         BUILTIN.only(["distbugg"])

@@ -88,9 +88,10 @@ def test_obstacle_comparison_takes_each_plain_episode_once_and_only_at_the_same_
     base = dict(robot="planar", odometry_model="heading", p_fp=0.0, p_fn=0.0, distance_sigma=0.0, arena_size=14.0,
                 arena_index=0, algorithm="com1", odometry_sigma=0.0, seed=0, sized=False)
     seeds = np.arange(40)
-    furnished = pd.DataFrame({"arena_seed": seeds, "success": seeds % 2 == 0}).assign(furnished=True, time_limit="300.0",
-                                                                                     **base)
-    fig11 = pd.DataFrame({"arena_seed": seeds, "success": seeds < 30}).assign(furnished=False, time_limit="300.0", **base)
+    furnished = pd.DataFrame({"arena_seed": seeds, "success": seeds % 2 == 0})
+    furnished = furnished.assign(furnished=True, time_limit="300.0", **base)
+    fig11 = pd.DataFrame({"arena_seed": seeds, "success": seeds < 30})
+    fig11 = fig11.assign(furnished=False, time_limit="300.0", **base)
     zoo = pd.concat([fig11, fig11.assign(algorithm="bug1")])  # the same episodes again, and one not furnished
     scaled = fig11.assign(success=False, time_limit='{"per_metre": 20.0}')  # shorter limits: other episodes
     rows = world.paired_obstacle_rows(pd.concat([fig11, zoo, scaled, furnished]))

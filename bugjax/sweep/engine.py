@@ -162,8 +162,8 @@ class MjxBackend(LocalBackend):
         if check_memory:  # the estimate, before a compile; a probe of chunk_size auto is measured instead
             limits.check_batch_memory(self.size, devices)
         self.registry = program_registry(config, algorithms)
-        self.jitted = R.program(self.arenas, scan_ticks(config, self.arenas), trajectories=trajectories, capacity=HIT_CAPACITY,
-                                registry=self.registry, sharding=self.sharding)
+        self.jitted = R.program(self.arenas, scan_ticks(config, self.arenas), trajectories=trajectories,
+                                capacity=HIT_CAPACITY, registry=self.registry, sharding=self.sharding)
         self.compiled = None
         self.checked = False
         self.compile_s = 0.0
@@ -288,7 +288,8 @@ def program_key(config: SweepConfig, arenas=None, algorithms=None) -> tuple:
     fixed = {k: c.get(k) for k in ("robot", "robot_model_sha256", "user_algorithms", "time_limit")}
     fixed["arenas"] = [[r.canonical(), dict(spec)] for r, spec in pairs]
     registry = program_registry(config, algorithms)
-    return json.dumps(fixed, sort_keys=True, default=str), config.ticks, tuple(registry.names[i] for i in registry.dispatched)
+    dispatched = tuple(registry.names[i] for i in registry.dispatched)
+    return json.dumps(fixed, sort_keys=True, default=str), config.ticks, dispatched
 
 
 class Programs:

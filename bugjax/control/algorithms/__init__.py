@@ -1,11 +1,12 @@
 """The algorithm registry: the built-in specs in id order, and the dispatch tables built from them.
 
 A ``Registry`` is the tuple of ``AlgorithmSpec`` a run knows, and the ids its compiled program
-dispatches to (``Registry.only``); an episode's algorithm is its position (``state.algorithm``). ``BUILTIN`` holds the study's six; a run with user
-algorithms (``bugjax.control.user``) uses ``BUILTIN.extended(...)``, ids after the built-ins.
-Report names, colours, CLI choices and figure panels all read ``BUILTIN`` (adding an algorithm:
-its module here, one line in ``_SPECS``, its tests). After the study's six (ids 0-5, pinned) come
-the survey's Bug1, DistBug, Rev1, Rev2 and the paper's proposal, the fused loop detection.
+dispatches to (``Registry.only``); an episode's algorithm is its position (``state.algorithm``).
+``BUILTIN`` holds the study's six; a run with user algorithms (``bugjax.control.user``) uses
+``BUILTIN.extended(...)``, ids after the built-ins. Report names, colours, CLI choices and figure
+panels all read ``BUILTIN`` (adding an algorithm: its module here, one line in ``_SPECS``, its
+tests). After the study's six (ids 0-5, pinned) come the survey's Bug1, DistBug, Rev1, Rev2 and
+the paper's proposal, the fused loop detection.
 """
 
 from __future__ import annotations
@@ -100,7 +101,7 @@ class Registry:
     def only(self, algorithms) -> Registry:
         """This registry dispatching only to ``algorithms`` (names or ids; unknown names raise
         BugjaxError with the closest match)."""
-        ids = sorted({a if isinstance(a, int) else self.id(a) for a in algorithms})
+        ids = sorted({int(a) if isinstance(a, (int, np.integer)) else self.id(a) for a in algorithms})
         self.check_ids(np.asarray(ids, np.int32))
         return dataclasses.replace(self, active=None if ids == list(range(len(self.specs))) else tuple(ids))
 
@@ -160,7 +161,7 @@ class Registry:
                 raise BugjaxError(f"algorithm {self.names[int(off.flat[0])]} (id {int(off.flat[0])}) is not in this "
                                   f"program; it runs {', '.join(self.names[i] for i in self.active)}")
 
-    # Dispatch: every hook through one lax.switch on the algorithm id.
+    # Dispatch: every hook through one lax.switch on the algorithm's place among the dispatched.
     def call(self, hook: str, alg, *args):
         """``hook`` of algorithm ``alg`` applied to ``args``, results cast to the hook's dtype."""
         dtype = _HOOK_DTYPES[hook]
