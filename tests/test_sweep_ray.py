@@ -136,3 +136,23 @@ def test_ray_trajectories_equal_the_local_engine(cluster):
     local, remote = (pd.read_parquet(root / d / storage.TRAJECTORIES) for d in ("traj_local", "traj_ray"))
     assert local["episode"].nunique() == 1 and len(local) > 10
     pd.testing.assert_frame_equal(remote, local, check_exact=True)
+
+
+def test_a_worker_turns_the_compile_cache_on_in_its_own_folder_unless_the_driver_runs_without(tmp_path, monkeypatch):
+    """In process, no cluster: what a worker does with the cache before its first compile."""
+    from bugjax import compile_cache
+    from bugjax.sweep import arenas as arena_io
+
+    (tmp_path / "tiny.toml").write_text(TINY)
+    config = C.load(tmp_path / "tiny.toml")
+    arenas = arena_io.arenas(config, progress=False)
+    monkeypatch.delenv(compile_cache.JAX_ENV, raising=False)
+    monkeypatch.setenv(compile_cache.ENV, str(tmp_path / "node"))
+    try:
+        assert ray_backend.ChunkWorker(config, arenas, cache=True).info()["compile_cache"] == str(tmp_path / "node")
+        assert (tmp_path / "node").is_dir()
+        assert ray_backend.ChunkWorker(config, arenas, cache=False).info()["compile_cache"] is None
+        monkeypatch.setenv(compile_cache.JAX_ENV, str(tmp_path / "cluster"))  # the cluster's runtime_env names one
+        assert ray_backend.ChunkWorker(config, arenas).info()["compile_cache"] == str(tmp_path / "cluster")
+    finally:
+        compile_cache.disable()

@@ -40,10 +40,20 @@ class ChunkWorker:
     """One Ray worker: the sweep's MJX program on this process's devices, compiled on first use.
 
     ``arenas`` are the sweep's ``envgen.arena.Arena`` objects, built once by the driver.
+    ``cache``: whether the driver runs with the persistent compilation cache; the worker then
+    turns it on in its own node's cache folder (``bugjax.compile_cache.folder``), unless the
+    cluster's environment already names one, so a restarted worker or a second sweep of the same
+    shape loads its program instead of compiling it.
     """
 
-    def __init__(self, config: SweepConfig, arenas: list):
+    def __init__(self, config: SweepConfig, arenas: list, cache: bool = True):
+        from bugjax import compile_cache
         from bugjax.sweep import engine, shard
+
+        if not cache:
+            compile_cache.disable()
+        elif not os.environ.get(compile_cache.JAX_ENV):
+            compile_cache.enable()
 
         self.config = config
         self.plan = P.flatten(config)
@@ -53,7 +63,10 @@ class ChunkWorker:
         self.device = f"{socket.gethostname()}: {shard.describe(devices)}"
 
     def info(self) -> dict:
-        return {"pid": os.getpid(), "device": self.device, "versions": versions(self.config)}
+        from bugjax import compile_cache
+
+        return {"pid": os.getpid(), "device": self.device, "versions": versions(self.config),
+                "compile_cache": os.environ.get(compile_cache.JAX_ENV)}
 
     def chunk(self, index: int):
         """``(index, metric columns, wall_s, compile_s)`` of chunk ``index``."""
@@ -125,7 +138,10 @@ class RayBackend(Backend):
                            max_task_retries=RETRIES)(ChunkWorker)
         try:
             self._arenas = ray.put(arena_io.arenas(config))  # kept alive for restarted workers
-            self.workers = [actor.remote(config, self._arenas) for _ in range(n)]
+            from bugjax import compile_cache
+
+            cache = bool(os.environ.get(compile_cache.JAX_ENV))  # the driver's choice (--no-compile-cache)
+            self.workers = [actor.remote(config, self._arenas, cache) for _ in range(n)]
             infos = ray.get([w.info.remote() for w in self.workers])
             mine = versions(config)
             for info in infos:
