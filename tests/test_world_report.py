@@ -55,15 +55,18 @@ def test_rows_are_labelled_with_their_arena_size_and_obstacles():
     assert set(plain["time_limit"]) == {'{"per_metre": 20.0}'}
 
 
-def test_obstacle_section_compares_with_the_plain_arenas():
+def test_obstacle_section_compares_with_the_plain_arenas(tmp_path):
     df = _rows().assign(sized=False)
     df = df[df["arena_size"] == 14.0]
     furnished = df.assign(furnished=True)
     # With obstacles com1 loses half its successes at the largest sigma only.
     drop = (furnished["algorithm"] == "com1") & (furnished["odometry_sigma"] == 0.2)
     furnished.loc[drop, "success"] = furnished.loc[drop, "success"] & (np.arange(drop.sum()) % 2 == 0)
-    text = world.obstacle_section(pd.concat([df, furnished]))
+    paths = world.obstacle_figure(pd.concat([df, furnished]), tmp_path)
+    assert [p.name for p in paths if p.suffix == ".png"] == ["obstacles.png"] and all(p.exists() for p in paths)
+    text = world.obstacle_section(pd.concat([df, furnished]), [f"figures/{p.name}" for p in paths])
     assert "with obstacles" in text and "walls only" in text and "for: Com1." in text
+    assert "![obstacles](figures/obstacles.png)" in text
 
 
 def test_obstacle_section_pairs_the_plain_rows_by_arena_seed_and_level():

@@ -122,7 +122,8 @@ def build_report(
             paths = world.size_figure(df, tmp / "figures")
             sections.append(world.size_section(df, [f"figures/{p.name}" for p in paths]))
         if furnished:
-            sections.append(world.obstacle_section(df))
+            paths = world.obstacle_figure(df, tmp / "figures")
+            sections.append(world.obstacle_section(df, [f"figures/{p.name}" for p in paths]))
         sections += sensor.sections(df, tmp / "figures")
         (tmp / "report.md").write_text(markdown.document(__version__, summaries, verdicts, sections))
         (tmp / "findings.json").write_text(json.dumps(_ours(verdicts), indent=2) + "\n")

@@ -170,7 +170,32 @@ def paired_obstacle_rows(df: pd.DataFrame) -> pd.DataFrame:
     return pd.concat([plain, furnished])
 
 
-def obstacle_section(df: pd.DataFrame) -> str:
+def obstacle_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
+    """One panel per algorithm run with obstacles: success vs sigma, walls only (solid) and with
+    obstacles (dashed), over the paired rows (:func:`paired_obstacle_rows`)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = paired_obstacle_rows(df)
+    success = rows.groupby(["algorithm", "furnished", "odometry_sigma"])["success"].mean()
+    algorithms = list(dict.fromkeys(rows.loc[rows["furnished"], "algorithm"]))
+    fig, axes = plt.subplots(1, len(algorithms), figsize=(3 * len(algorithms), 3), sharey=True, squeeze=False)
+    for ax, alg in zip(axes[0], algorithms):
+        for furnished, style, name in ((False, "o-", "walls only"), (True, "s--", "with obstacles")):
+            if (alg, furnished) in success.index.droplevel(2):
+                curve = success.loc[(alg, furnished)]
+                ax.plot(curve.index, 100 * curve.to_numpy(), style, color=COLORS.get(alg, "black"), label=name)
+        ax.set_title(paper.NAMES.get(alg, alg), color=COLORS.get(alg, "black"))
+        ax.set_xlabel("odometry sigma (m/tick)")
+    axes[0][0].set_ylabel("success (%)")
+    axes[0][-1].legend(fontsize=8)
+    fig.tight_layout()
+    return save(fig, folder, "obstacles", dpi=120)
+
+
+def obstacle_section(df: pd.DataFrame, figures: list[str] = ()) -> str:
     rows = paired_obstacle_rows(df)
     success = rows.groupby(["algorithm", "furnished", "odometry_sigma"])["success"].mean().unstack()
     sigmas = list(success.columns)
@@ -193,4 +218,5 @@ def obstacle_section(df: pd.DataFrame) -> str:
                   table(["algorithm", "sigma", "obstacles", "sigma:obstacles", "p (sigma:obstacles)"], fit_rows), "",
                   (f"Drift hurts more with obstacles (p < 0.05) for: {', '.join(worse)}." if worse else
                    "No algorithm shows a significant negative sigma x obstacles interaction (p < 0.05)."), ""]
+    parts += [f"![obstacles]({f})" for f in figures if f.endswith(".png")] + [""]
     return "\n".join(parts) + "\n"
