@@ -170,6 +170,11 @@ def paired_obstacle_rows(df: pd.DataFrame) -> pd.DataFrame:
     return pd.concat([plain, furnished])
 
 
+def obstacle_success(rows: pd.DataFrame) -> pd.DataFrame:
+    """Success rate of paired obstacle rows, index (algorithm, furnished), columns odometry sigma."""
+    return rows.groupby(["algorithm", "furnished", "odometry_sigma"])["success"].mean().unstack()
+
+
 def obstacle_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
     """One panel per algorithm run with obstacles: success vs sigma, walls only (solid) and with
     obstacles (dashed), over the paired rows (:func:`paired_obstacle_rows`)."""
@@ -179,13 +184,13 @@ def obstacle_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     rows = paired_obstacle_rows(df)
-    success = rows.groupby(["algorithm", "furnished", "odometry_sigma"])["success"].mean()
+    success = obstacle_success(rows)
     algorithms = list(dict.fromkeys(rows.loc[rows["furnished"], "algorithm"]))
     fig, axes = plt.subplots(1, len(algorithms), figsize=(3 * len(algorithms), 3), sharey=True, squeeze=False)
     for ax, alg in zip(axes[0], algorithms):
         for furnished, style, name in ((False, "o-", "walls only"), (True, "s--", "with obstacles")):
-            if (alg, furnished) in success.index.droplevel(2):
-                curve = success.loc[(alg, furnished)]
+            if (alg, furnished) in success.index:
+                curve = success.loc[(alg, furnished)].dropna()
                 ax.plot(curve.index, 100 * curve.to_numpy(), style, color=COLORS.get(alg, "black"), label=name)
         ax.set_title(paper.NAMES.get(alg, alg), color=COLORS.get(alg, "black"))
         ax.set_xlabel("odometry sigma (m/tick)")
@@ -197,7 +202,7 @@ def obstacle_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
 
 def obstacle_section(df: pd.DataFrame, figures: list[str] = ()) -> str:
     rows = paired_obstacle_rows(df)
-    success = rows.groupby(["algorithm", "furnished", "odometry_sigma"])["success"].mean().unstack()
+    success = obstacle_success(rows)
     sigmas = list(success.columns)
     out = []
     for (alg, furnished), line in success.iterrows():
