@@ -82,8 +82,19 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
         left = r.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
         print(f"{config.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in {r.wall_s:.1f} s "
               f"(+ compile {r.compile_s:.1f} s), {r.episodes_per_s:.2f} episodes/s on {r.device}; "
-              f"{len(r.skipped_chunks)} chunks resumed, {left} left", file=sys.stderr)
+              f"{len(r.skipped_chunks)} chunks resumed, {left} left{_peak(config)}", file=sys.stderr)
     return r
+
+
+def _peak(config) -> str:
+    """``'; peak device memory 12.3 GiB'`` after a local MJX run on devices that report it, else ``''``
+    (a CPU reports no allocator statistics; the process's resident size says nothing of one sweep)."""
+    if config.backend != "mjx":
+        return ""
+    from bugjax.bench.host import format_bytes, peak_memory
+
+    peak = peak_memory()
+    return f"; peak device memory {format_bytes(peak['bytes'])}" if peak["source"] == "device" else ""
 
 
 def header(config, out) -> str:
