@@ -59,3 +59,43 @@ def sweep_programs():
     from bugjax.sweep import engine
 
     return engine.Programs(most=8)
+
+
+@pytest.fixture(scope="session")
+def compile_log():
+    """``with compile_log() as events``: what the MJX programs do meanwhile, in order:
+    ``("ahead", records)`` when a compile is started behind the run (``engine.compile_ahead``),
+    ``("compiled", records, thread name)`` when one compiled, ``("run", records)`` when one runs;
+    ``records``: whether it is a trajectory program."""
+    import contextlib
+    import threading
+
+    from bugjax.sweep import engine
+
+    @contextlib.contextmanager
+    def log():
+        events = []
+        compile, execute, ahead = engine.MjxBackend.compile, engine.MjxBackend.execute, engine.compile_ahead
+
+        def logged_compile(self, args):
+            before = self.compile_s
+            out = compile(self, args)
+            if self.compile_s != before:
+                events.append(("compiled", self.records, threading.current_thread().name))
+            return out
+
+        def logged_execute(self, host_args, n):
+            events.append(("run", self.records))
+            return execute(self, host_args, n)
+
+        def logged_ahead(backend, host_args):
+            events.append(("ahead", backend.records))
+            return ahead(backend, host_args)
+
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(engine.MjxBackend, "compile", logged_compile)
+            mp.setattr(engine.MjxBackend, "execute", logged_execute)
+            mp.setattr(engine, "compile_ahead", logged_ahead)
+            yield events
+
+    return log

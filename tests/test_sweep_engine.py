@@ -6,10 +6,13 @@ lets the resumed run reuse its compiled program.
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
+import threading
 import tomllib
+import types
 
 import numpy as np
 import pandas as pd
@@ -44,16 +47,21 @@ every = 1
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
+def tiny(tmp_path_factory, compile_log):
     root = tmp_path_factory.mktemp("engine")
     path = root / "tiny.toml"
     path.write_text(TINY)
     config = C.load(path)
-    run = engine.run(config, root / "full", progress=False, programs=PROGRAMS)
+    with compile_log() as events:
+        run = engine.run(config, root / "full", progress=False, programs=PROGRAMS)
+    EVENTS.extend(events)
+    COMPILED.update({b.records: b.compile_s for b in PROGRAMS._programs.values()})
     return config, root, run
 
 
 PROGRAMS = engine.Programs()  # the module's compiled programs, shared by its runs
+EVENTS = []  # what the programs of the full run did (conftest's compile_log)
+COMPILED = {}  # records -> the seconds that program compiled in the full run
 
 
 def _episodes(folder):
@@ -92,6 +100,46 @@ def test_trajectories_agree_with_the_metrics(tiny):
         steps = np.hypot(np.diff(t["x"]), np.diff(t["y"]))
         # the metric sums displacements up to the last tick run, the records stop at its start
         assert steps.sum() == pytest.approx(row["path_length"], abs=0.05)
+
+
+def test_trajectory_program_compiles_behind_the_chunks(tiny):
+    """The full run starts the trajectory compile in a thread before its first chunk, runs the
+    program compiled there after the last, and counts both programs' compiles once."""
+    _, _, run = tiny
+    ahead = ("compiled", True, "bugjax-compile-ahead")
+    assert EVENTS.count(ahead) == 1
+    assert [e for e in EVENTS if e != ahead] == [
+        ("compiled", False, "MainThread"), ("ahead", True), ("run", False), ("run", False), ("run", False),
+        ("run", True)]
+    assert sorted(COMPILED) == [False, True] and run.compile_s == pytest.approx(COMPILED[False] + COMPILED[True])
+
+
+def test_trajectories_left_after_the_chunks_run_alone_alike(tiny, compile_log):
+    """A folder whose chunks are all on disk but not its trajectories: no chunk to compile behind,
+    so the (cached) trajectory program runs in the foreground and writes the full run's table."""
+    config, root, _ = tiny
+    folder = root / "chunks-only"
+    shutil.copytree(root / "full", folder)
+    (folder / storage.TRAJECTORIES).unlink()
+    with compile_log() as events:
+        again = engine.run(config, folder, progress=False, programs=PROGRAMS)
+    assert (again.ran_chunks, again.compile_s, events) == ([], 0.0, [("run", True)])
+    pd.testing.assert_frame_equal(_trajectories(folder), _trajectories(root / "full"), check_exact=True)
+
+
+def test_compile_ahead_hands_its_error_to_the_caller():
+    """The compile runs in a daemon thread (an interrupted sweep does not wait for it) and its
+    error is raised by ``result()`` in the caller."""
+    seen = []
+
+    def compile(args):
+        seen.append(threading.current_thread().daemon)
+        raise BugjaxError("no room")
+
+    future = engine.compile_ahead(types.SimpleNamespace(sharding=None, compile=compile), ())
+    with pytest.raises(BugjaxError, match="no room"):
+        future.result(timeout=60)
+    assert seen == [True]
 
 
 def test_metrics_equal_the_single_episode_runner(tiny):

@@ -58,14 +58,19 @@ def test_groups_join_sweeps_that_differ_only_in_per_episode_values(alone):
     ]
 
 
-def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep_programs):
+def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep_programs, compile_log):
     configs, ref = alone
     built = sweep_programs.compiles
     # on a CPU the union's batch is the largest chunk size of the sweeps: a's 5
-    reproduce([str(DATA / "a.toml"), str(DATA / "b.toml")], tmp_path, progress=False, resamples=200,
-              programs=sweep_programs)
-    # the union dispatches to a's and b's algorithms: one program of its own, and one for the trajectories
+    with compile_log() as events:
+        reproduce([str(DATA / "a.toml"), str(DATA / "b.toml")], tmp_path, progress=False, resamples=200,
+                  programs=sweep_programs)
+    # the union dispatches to a's and b's algorithms: one program of its own, and one for the trajectories,
+    # compiled behind the union's batches
     assert sweep_programs.compiles == built + 2
+    ahead = ("compiled", True, "bugjax-compile-ahead")
+    assert [e for e in events if e != ahead] == [("compiled", False, "MainThread"), ("ahead", True)] + [
+        ("run", False)] * 4 + [("run", True)] and events.count(ahead) == 1
     _same_tables(tmp_path, ref)
     err = capsys.readouterr().err
     assert "union of a, b: 20 episodes as one program in 4 batches of 5, " in err

@@ -17,7 +17,10 @@ different config unless ``force``), builds the arenas, then runs the chunks not 
   here by this same loop.
 
 Each finished chunk is written atomically (``bugjax.sweep.storage``), so an interruption
-loses at most the chunk in flight. A tqdm bar shows episodes done, episodes/s and the ETA.
+loses at most the chunk in flight. A tqdm bar shows episodes done, episodes/s and the ETA. An mjx
+sweep's trajectory program (per-tick records of the ``[trajectories]`` episodes, a second program
+as slow to compile as the first) compiles in a thread behind the chunks (:func:`compile_ahead`) and
+runs after the last one.
 """
 
 from __future__ import annotations
@@ -25,8 +28,10 @@ from __future__ import annotations
 import abc
 import json
 import os
+import threading
 import time
 import uuid
+from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,7 +46,9 @@ from bugjax.sweep.config import SweepConfig
 
 @dataclass
 class SweepRun:
-    """What one call of :func:`run` did (times in seconds, compile excluded from ``wall_s``)."""
+    """What one call of :func:`run` did (times in seconds, compile excluded from ``wall_s``).
+    ``compile_s`` counts the main and the trajectory program; the trajectory compile of an mjx sweep
+    that ran chunks overlapped their ``wall_s`` (:func:`compile_ahead`)."""
 
     out: Path
     n_episodes: int
@@ -165,6 +172,7 @@ class MjxBackend(LocalBackend):
         self.jitted = R.program(self.arenas, scan_ticks(config, self.arenas), trajectories=trajectories,
                                 capacity=HIT_CAPACITY, registry=self.registry, sharding=self.sharding)
         self.compiled = None
+        self.compiling = threading.Lock()  # a compile ahead (a thread) and a run never compile twice
         self.checked = False
         self.compile_s = 0.0
         self.records = trajectories
@@ -195,11 +203,13 @@ class MjxBackend(LocalBackend):
         return shard.put(self.host_inputs(plan), self.sharding)
 
     def compile(self, args):
-        """The compiled program (compiled here on first use, timed in ``compile_s``)."""
-        if self.compiled is None:
-            t0 = time.perf_counter()
-            self.compiled = self.jitted.lower(*args).compile()
-            self.compile_s += time.perf_counter() - t0
+        """The compiled program (compiled here on first use, timed in ``compile_s``; a caller
+        arriving while another thread compiles it waits for that compile)."""
+        with self.compiling:
+            if self.compiled is None:
+                t0 = time.perf_counter()
+                self.compiled = self.jitted.lower(*args).compile()
+                self.compile_s += time.perf_counter() - t0
         return self.compiled
 
     def prepare(self, plan: P.Plan) -> None:
@@ -251,6 +261,25 @@ class MjxBackend(LocalBackend):
     def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
         final, _ = self.run(plan)
         return self.columns(final, plan.arena)
+
+
+def compile_ahead(backend: MjxBackend, host_args) -> Future:
+    """Compile ``backend``'s program for ``host_args`` (placed on its mesh here) in a thread, behind
+    what the caller runs meanwhile: a sweep's or a union's trajectory program behind its chunks. The
+    future's ``result()`` waits for it and raises the compile's error. A daemon thread, so an
+    interrupted sweep exits without waiting for the compile."""
+    from bugjax.sweep import shard
+
+    args, done = shard.put(host_args, backend.sharding), Future()
+
+    def work():
+        try:
+            done.set_result(backend.compile(args))
+        except BaseException as exc:  # noqa: BLE001 -- handed to the caller's result()
+            done.set_exception(exc)
+
+    threading.Thread(target=work, name="bugjax-compile-ahead", daemon=True).start()
+    return done
 
 
 def prepare(config: SweepConfig, arenas=None, **build_kwargs):
@@ -421,9 +450,14 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     backend = _backend(config, devices, ray, programs)
     result.device = backend.device
     compiled_at_start = backend.compile_s - sizing_s  # a reused (cached) program does not compile again
+    source = ahead = None
     try:
         if todo:
             backend.prepare(plan)
+        if todo and traj_pending and len(done) + len(todo) == len(ranges) and isinstance(backend, MjxBackend):
+            source = backend.trajectory_source(len(traj_rows))  # taken from ``programs`` here, compiled behind
+            traj_at_start = source.compile_s
+            ahead = compile_ahead(source, source.host_inputs(plan.take(traj_rows)))
     except BaseException:
         backend.close()
         raise
@@ -445,12 +479,19 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             result.wall_s += wall
             bar.update(len(rows))
         if traj_pending and len(done) + len(result.ran_chunks) == len(ranges):
-            table = backend.trajectory_source(len(traj_rows)).trajectories(plan.take(traj_rows), traj_rows)
+            if ahead is None:  # nothing ran before it (or not mjx): compiled here, as it runs
+                source = backend.trajectory_source(len(traj_rows))
+                traj_at_start = source.compile_s
+            else:
+                ahead.result()
+            table = source.trajectories(plan.take(traj_rows), traj_rows)
             write_trajectories(out, config, code, table)
+            if source is not backend:
+                result.compile_s += source.compile_s - traj_at_start
     finally:
         bar.close()
         backend.close()
-    result.compile_s = backend.compile_s - compiled_at_start
+    result.compile_s += backend.compile_s - compiled_at_start
     return result
 
 

@@ -14,7 +14,8 @@ file, manifest, hashes; ``engine.chunk_columns``) once its last episode is back.
 depends on its recorded seeds only, never on the batch it ran in, so each table is the one the
 sweep alone writes. A sweep's chunk files record the union's run id, compile time, their share of
 the run time and ``union`` (the sweeps, the batch); the sweeps' recorded trajectories run as one
-more program over all of them.
+more program over all of them, compiled in a thread behind the batches (``engine.compile_ahead``;
+the union's ``compile_s`` counts it, overlapping ``wall_s``).
 """
 
 from __future__ import annotations
@@ -207,6 +208,9 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         first = _args(members, who[:total.batch], episodes[:total.batch], total.batch)
         sizing.check(backend.compile(shard.put(first, backend.sharding)), backend.size, devs, "--batch")
         backend.checked = True
+    traj = _Trajectories(members, programs, base, devs, pairs)
+    if backend is not None:
+        traj.compile_ahead()  # behind the batches; with none to run it compiles as it runs
     for m in members:
         if m.status != "resume":
             storage.create(m.out, m.head, replace=m.status == "replace")
@@ -232,7 +236,7 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
                          info)
             bar.update(len(e))
         total.compile_s = (backend.compile_s - start) if backend else 0.0
-        total.compile_s += _trajectories(members, programs, base, devs, pairs)
+        total.compile_s += traj.run()
     finally:
         bar.close()
     for m in members:
@@ -268,24 +272,41 @@ def _collect(m: Member, episodes: np.ndarray, columns: dict, wall: float, info: 
             m.result.wall_s += back[1]
 
 
-def _trajectories(members: list[Member], programs, base: SweepConfig, devs, pairs) -> float:
-    """The recorded trajectories of every member whose chunks are all on disk, as one program;
-    returns the seconds it compiled."""
-    ready = [k for k, m in enumerate(members)
-             if m.traj_pending and len(m.result.skipped_chunks) + len(m.result.ran_chunks) == len(m.ranges)]
-    if not ready:
-        return 0.0
-    who = np.concatenate([np.full(len(members[k].traj_rows), k) for k in ready])
-    episodes = np.concatenate([members[k].traj_rows for k in ready])
-    import jax
+class _Trajectories:
+    """The recorded trajectories of every member that has them pending, as one program over all of
+    them: each member's chunks are all on disk once the union's episodes ran (or already were)."""
 
-    backend = programs.get(base, devs, trajectories=True, size=len(episodes), arenas=pairs,
-                           algorithms=_algorithms(members))
-    before = backend.compile_s
-    _, records = backend.execute(_args(members, who, episodes, backend.size), len(episodes))
-    for k in ready:
-        m = members[k]
-        mine = who == k
-        table = engine._trajectory_table(m.config, episodes[mine], jax.tree.map(lambda x: x[mine], records))
-        engine.write_trajectories(m.out, m.config, m.head["code_version"], table)
-    return backend.compile_s - before
+    def __init__(self, members: list[Member], programs, base: SweepConfig, devs, pairs):
+        self.members = members
+        self.ready = [k for k, m in enumerate(members) if m.traj_pending]
+        self.backend = self.ahead = None
+        if self.ready:
+            self.who = np.concatenate([np.full(len(members[k].traj_rows), k) for k in self.ready])
+            self.episodes = np.concatenate([members[k].traj_rows for k in self.ready])
+            self.backend = programs.get(base, devs, trajectories=True, size=len(self.episodes), arenas=pairs,
+                                        algorithms=_algorithms(members))
+            self.before = self.backend.compile_s
+
+    def args(self):
+        return _args(self.members, self.who, self.episodes, self.backend.size)
+
+    def compile_ahead(self) -> None:
+        """Start the program's compile in a thread, to run behind the union's batches."""
+        if self.backend is not None:
+            self.ahead = engine.compile_ahead(self.backend, self.args())
+
+    def run(self) -> float:
+        """Run the program and write each member's table; returns the seconds it compiled."""
+        if self.backend is None:
+            return 0.0
+        import jax
+
+        if self.ahead is not None:
+            self.ahead.result()
+        _, records = self.backend.execute(self.args(), len(self.episodes))
+        for k in self.ready:
+            m = self.members[k]
+            mine = self.who == k
+            table = engine._trajectory_table(m.config, self.episodes[mine], jax.tree.map(lambda x: x[mine], records))
+            engine.write_trajectories(m.out, m.config, m.head["code_version"], table)
+        return self.backend.compile_s - self.before
