@@ -142,6 +142,22 @@ def test_compile_ahead_hands_its_error_to_the_caller():
     assert seen == [True]
 
 
+def test_a_stopped_command_ends_without_waiting_for_a_compile_ahead():
+    """``bugjax`` stopped (interrupted, or a one-line error) while a program compiles behind it ends
+    at once with its own status, its output flushed (the compile here would take ten minutes)."""
+    script = textwrap.dedent("""
+        import time, types
+        from bugjax import cli
+        from bugjax.sweep import engine
+        engine.compile_ahead(types.SimpleNamespace(sharding=None, compile=lambda args: time.sleep(600)), ())
+        print("chunks kept", end="")
+        cli._leave(130)
+        raise SystemExit(0)
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert (done.returncode, done.stdout) == (130, "chunks kept")
+
+
 def test_metrics_equal_the_single_episode_runner(tiny):
     """MJX sweep rows against bugjax.rollout.run_episode (MuJoCo C physics) on the same episodes."""
     from bugjax.noise import make_noise

@@ -263,11 +263,20 @@ class MjxBackend(LocalBackend):
         return self.columns(final, plan.arena)
 
 
+AHEAD = "bugjax-compile-ahead"  # the name of compile_ahead's threads
+
+
+def compiling_ahead() -> bool:
+    """Whether a :func:`compile_ahead` thread still runs (a sweep stopped while it compiled)."""
+    return any(t.name == AHEAD and t.is_alive() for t in threading.enumerate())
+
+
 def compile_ahead(backend: MjxBackend, host_args) -> Future:
     """Compile ``backend``'s program for ``host_args`` (placed on its mesh here) in a thread, behind
     what the caller runs meanwhile: a sweep's or a union's trajectory program behind its chunks. The
     future's ``result()`` waits for it and raises the compile's error. A daemon thread, so an
-    interrupted sweep exits without waiting for the compile."""
+    interrupted sweep exits without waiting for the compile (the CLI ends such a process at once:
+    Python's own exit would abort in the thread's C++ frames, ``bugjax.cli.main``)."""
     from bugjax.sweep import shard
 
     args, done = shard.put(host_args, backend.sharding), Future()
@@ -278,7 +287,7 @@ def compile_ahead(backend: MjxBackend, host_args) -> Future:
         except BaseException as exc:  # noqa: BLE001 -- handed to the caller's result()
             done.set_exception(exc)
 
-    threading.Thread(target=work, name="bugjax-compile-ahead", daemon=True).start()
+    threading.Thread(target=work, name=AHEAD, daemon=True).start()
     return done
 
 
