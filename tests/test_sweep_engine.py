@@ -11,6 +11,7 @@ import subprocess
 import sys
 import textwrap
 import threading
+import time
 import tomllib
 import types
 
@@ -53,7 +54,9 @@ def tiny(tmp_path_factory, compile_log):
     path.write_text(TINY)
     config = C.load(path)
     with compile_log() as events:
+        t0 = time.perf_counter()
         run = engine.run(config, root / "full", progress=False, programs=PROGRAMS)
+        ELAPSED.append(time.perf_counter() - t0)
     EVENTS.extend(events)
     COMPILED.update({b.records: b.compile_s for b in PROGRAMS._programs.values()})
     return config, root, run
@@ -62,6 +65,7 @@ def tiny(tmp_path_factory, compile_log):
 PROGRAMS = engine.Programs()  # the module's compiled programs, shared by its runs
 EVENTS = []  # what the programs of the full run did (conftest's compile_log)
 COMPILED = {}  # records -> the seconds that program compiled in the full run
+ELAPSED = []  # the full run's seconds, end to end
 
 
 def _episodes(folder):
@@ -112,6 +116,16 @@ def test_trajectory_program_compiles_behind_the_chunks(tiny):
         ("compiled", False, "MainThread"), ("ahead", True), ("run", False), ("run", False), ("run", False),
         ("run", True)]
     assert sorted(COMPILED) == [False, True] and run.compile_s == pytest.approx(COMPILED[False] + COMPILED[True])
+
+
+def test_the_phases_of_a_run_add_up_to_its_time(tiny):
+    """Each step of the full run is timed once, in order, and the steps hold what they name: the
+    main compile inside ``compile``, the chunks' run inside ``chunks``, all within the call."""
+    _, _, run = tiny
+    assert list(run.phases) == ["setup", "arenas", "program", "compile", "chunks", "trajectories"]
+    assert set(run.phases) <= set(engine.PHASES) and min(run.phases.values()) >= 0
+    assert run.phases["compile"] >= COMPILED[False] and run.phases["chunks"] >= run.wall_s
+    assert sum(run.phases.values()) <= ELAPSED[0]
 
 
 def test_trajectories_left_after_the_chunks_run_alone_alike(tiny, compile_log):

@@ -83,6 +83,9 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
         print(f"{config.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in {r.wall_s:.1f} s "
               f"(+ compile {r.compile_s:.1f} s), {r.episodes_per_s:.2f} episodes/s on {r.device}; "
               f"{len(r.skipped_chunks)} chunks resumed, {left} left{_peak(config)}", file=sys.stderr)
+    if r.phases:
+        print(f"{config.name}: {elapsed:.1f} s in the engine: "
+              + ", ".join(f"{name} {s:.1f} s" for name, s in r.phases.items()), file=sys.stderr)
     return r
 
 

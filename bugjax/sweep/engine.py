@@ -32,7 +32,7 @@ import threading
 import time
 import uuid
 from concurrent.futures import Future
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +48,9 @@ from bugjax.sweep.config import SweepConfig
 class SweepRun:
     """What one call of :func:`run` did (times in seconds, compile excluded from ``wall_s``).
     ``compile_s`` counts the main and the trajectory program; the trajectory compile of an mjx sweep
-    that ran chunks overlapped their ``wall_s`` (:func:`compile_ahead`)."""
+    that ran chunks overlapped their ``wall_s`` (:func:`compile_ahead`). ``phases``: the seconds of
+    each :data:`PHASES` step this call took (those it did not take are absent), the profile of an
+    end-to-end run."""
 
     out: Path
     n_episodes: int
@@ -60,6 +62,7 @@ class SweepRun:
     device: str = ""
     chunk_size: int = 0
     sizing: object = None  # bugjax.sweep.sizing.Sizing when chunk_size auto was sized in this call
+    phases: dict = field(default_factory=dict)
 
     @property
     def n_chunks(self) -> int:
@@ -68,6 +71,29 @@ class SweepRun:
     @property
     def episodes_per_s(self) -> float:
         return self.ran_episodes / self.wall_s if self.wall_s > 0 else float("nan")
+
+
+PHASES = {
+    "setup": "the folder's check, the plan, what is done",
+    "arenas": "building and checking the arenas",
+    "sizing": "chunk_size auto: the probe compiles",
+    "program": "the batched model and the program (or its worker pool)",
+    "compile": "the main program's compile (and the memory check)",
+    "chunks": "running and writing the chunks",
+    "trajectories": "the trajectory program: waiting for its compile, running it, writing its table",
+}
+
+
+class _Clock:
+    """Adds the seconds since the last :meth:`lap` to ``phases[name]``."""
+
+    def __init__(self, phases: dict):
+        self.phases, self.t = phases, time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.phases[name] = self.phases.get(name, 0.0) + now - self.t
+        self.t = now
 
 
 def manifest(config: SweepConfig) -> dict:
@@ -440,11 +466,15 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     resume = status == "resume"
     programs = Programs() if programs is None else programs
     chosen, sizing_s = None, 0.0
+    phases = {}
+    clock = _Clock(phases)
     if config.auto_chunk and resume:  # the layout on disk decides
         config = config.resolved(storage.read_manifest(out)["chunk_size"])
     elif config.auto_chunk:
         arena_io.arenas(config, progress=progress)  # every arena built (and checked) before any compute
+        clock.lap("arenas")
         config, chosen, sizing_s = sizing.resolve(config, devices, ray, programs)
+        clock.lap("sizing")
         head = {**manifest(config), **({"chunk_sizing": chosen.record()} if chosen else {})}
     plan = P.flatten(config)
     ranges = P.chunk_ranges(len(plan), config.chunk_size)
@@ -452,11 +482,14 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     todo = [i for i in range(len(ranges)) if i not in set(done)][:max_chunks]
     traj_rows = P.trajectory_rows(config, plan)
     traj_pending = len(traj_rows) > 0 and not (resume and storage.trajectories_done(out, config.trajectory_hash))
-    result = SweepRun(out, len(plan), [], done, chunk_size=config.chunk_size, sizing=chosen)
+    result = SweepRun(out, len(plan), [], done, chunk_size=config.chunk_size, sizing=chosen, phases=phases)
     if not todo and not traj_pending:
         return result
+    clock.lap("setup")
     arena_io.arenas(config, progress=progress)  # every arena built (and checked) before any compute or write
+    clock.lap("arenas")
     backend = _backend(config, devices, ray, programs)
+    clock.lap("program")
     result.device = backend.device
     compiled_at_start = backend.compile_s - sizing_s  # a reused (cached) program does not compile again
     source = ahead = None
@@ -467,6 +500,8 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             source = backend.trajectory_source(len(traj_rows))  # taken from ``programs`` here, compiled behind
             traj_at_start = source.compile_s
             ahead = compile_ahead(source, source.host_inputs(plan.take(traj_rows)))
+        if todo:
+            clock.lap("compile")
     except BaseException:
         backend.close()
         raise
@@ -487,6 +522,8 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             result.ran_episodes += len(rows)
             result.wall_s += wall
             bar.update(len(rows))
+        if todo:
+            clock.lap("chunks")
         if traj_pending and len(done) + len(result.ran_chunks) == len(ranges):
             if ahead is None:  # nothing ran before it (or not mjx): compiled here, as it runs
                 source = backend.trajectory_source(len(traj_rows))
@@ -497,6 +534,7 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
             write_trajectories(out, config, code, table)
             if source is not backend:
                 result.compile_s += source.compile_s - traj_at_start
+            clock.lap("trajectories")
     finally:
         bar.close()
         backend.close()
