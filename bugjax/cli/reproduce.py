@@ -88,7 +88,7 @@ def run_union(configs, out, devices, force, progress, batch, programs):
     import sys
     import time
 
-    from bugjax.cli.sweep import header
+    from bugjax.cli.sweep import header, phases_line
     from bugjax.sweep import engine, union
 
     print(f"device: {engine.device_line(configs[0], devices)}", file=sys.stderr)
@@ -103,6 +103,8 @@ def run_union(configs, out, devices, force, progress, batch, programs):
     print(f"union of {names}: {u.episodes} episodes as one program in {u.batches} batches of {u.batch}, "
           f"{u.wall_s:.1f} s (+ compile {u.compile_s:.1f} s), {rate:.2f} episodes/s on {u.device}; "
           f"{time.perf_counter() - t0:.1f} s end to end", file=sys.stderr)
+    if u.phases:
+        print(phases_line(f"union of {names}", time.perf_counter() - t0, u.phases), file=sys.stderr)
     for c, r in zip(configs, u.runs):
         left = r.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
         print(f"{c.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in the union; "

@@ -84,9 +84,13 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
               f"(+ compile {r.compile_s:.1f} s), {r.episodes_per_s:.2f} episodes/s on {r.device}; "
               f"{len(r.skipped_chunks)} chunks resumed, {left} left{_peak(config)}", file=sys.stderr)
     if r.phases:
-        print(f"{config.name}: {elapsed:.1f} s in the engine: "
-              + ", ".join(f"{name} {s:.1f} s" for name, s in r.phases.items()), file=sys.stderr)
+        print(phases_line(config.name, elapsed, r.phases), file=sys.stderr)
     return r
+
+
+def phases_line(name: str, elapsed: float, phases: dict) -> str:
+    """``'fig11: 40.2 s in the engine: setup 0.0 s, arenas 1.9 s, ...'`` (``engine.PHASES``)."""
+    return f"{name}: {elapsed:.1f} s in the engine: " + ", ".join(f"{k} {v:.1f} s" for k, v in phases.items())
 
 
 def _peak(config) -> str:

@@ -101,7 +101,8 @@ class Member:
 
 @dataclasses.dataclass
 class UnionRun:
-    """What :func:`run` did: each sweep's ``SweepRun`` and the union's totals (seconds)."""
+    """What :func:`run` did: each sweep's ``SweepRun`` and the union's totals (seconds);
+    ``phases`` as ``engine.SweepRun``'s, for the union as a whole."""
 
     runs: list
     episodes: int = 0
@@ -111,6 +112,7 @@ class UnionRun:
     wall_s: float = 0.0
     device: str = ""
     sizing: object = None
+    phases: dict = dataclasses.field(default_factory=dict)
 
 
 def _layout(m: Member) -> None:
@@ -148,6 +150,8 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     from bugjax.sweep import arenas as arena_io
 
     programs = engine.Programs() if programs is None else programs
+    total = UnionRun([])
+    clock = engine._Clock(total.phases)
     pairs = list(dict.fromkeys((r, c.spec) for c in configs for r in c.arenas))
     where = {p: i for i, p in enumerate(pairs)}
     members = []
@@ -159,8 +163,10 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
             head = engine.manifest(c)
         members.append(Member(c, Path(out), head, status, np.array([where[(r, c.spec)] for r in c.arenas]),
                               P.flatten(c)))
+    clock.lap("setup")
     for c in configs:
         arena_io.arenas(c, progress=progress)
+    clock.lap("arenas")
     for m in members:
         if m.config.auto_chunk:  # a fresh sweep runs every episode, whatever its chunk size
             m.pending = np.arange(m.config.n_episodes)
@@ -171,7 +177,7 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     devs = shard.local_devices(devices)
     base = members[0].config
     algorithms = _algorithms(members)
-    total = UnionRun([], episodes=len(episodes), device=shard.describe(devs))
+    total.episodes, total.device = len(episodes), shard.describe(devs)
     sizing_s = 0.0
     if len(episodes) and batch == "auto":
         def measure(b: int) -> int:
@@ -186,6 +192,7 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         total.sizing = sizing.choose(measure, len(episodes), devs)
         total.batch = total.sizing.chunk_size
         print(total.sizing.line("union of " + ", ".join(c.name for c in configs)), file=sys.stderr)
+        clock.lap("sizing")
     elif len(episodes):
         total.batch = shard.padded(min(int(batch), len(episodes)), len(devs))
     for m in members:
@@ -204,10 +211,12 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     if len(episodes):  # compiled (and checked against the device) before any folder is written
         backend = programs.get(base, devs, size=total.batch, arenas=pairs, check_memory=batch != "auto",
                                algorithms=algorithms)
+        clock.lap("program")
         start = backend.compile_s - sizing_s
         first = _args(members, who[:total.batch], episodes[:total.batch], total.batch)
         sizing.check(backend.compile(shard.put(first, backend.sharding)), backend.size, devs, "--batch")
         backend.checked = True
+        clock.lap("compile")
     traj = _Trajectories(members, programs, base, devs, pairs)
     if backend is not None:
         traj.compile_ahead()  # behind the batches; with none to run it compiles as it runs
@@ -235,8 +244,12 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
                 _collect(members[k], e[w == k], {n: v[w == k] for n, v in columns.items()}, wall * np.mean(w == k),
                          info)
             bar.update(len(e))
+        if backend is not None:
+            clock.lap("chunks")
         total.compile_s = (backend.compile_s - start) if backend else 0.0
         total.compile_s += traj.run()
+        if traj.backend is not None:
+            clock.lap("trajectories")
     finally:
         bar.close()
     for m in members:
