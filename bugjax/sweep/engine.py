@@ -84,7 +84,7 @@ PHASES = {
 }
 
 
-class _Clock:
+class Clock:
     """Adds the seconds since the last :meth:`lap` to ``phases[name]``."""
 
     def __init__(self, phases: dict):
@@ -467,7 +467,7 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     programs = Programs() if programs is None else programs
     chosen, sizing_s = None, 0.0
     phases = {}
-    clock = _Clock(phases)
+    clock = Clock(phases)
     if config.auto_chunk and resume:  # the layout on disk decides
         config = config.resolved(storage.read_manifest(out)["chunk_size"])
     elif config.auto_chunk:

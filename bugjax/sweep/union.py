@@ -151,7 +151,7 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
 
     programs = engine.Programs() if programs is None else programs
     total = UnionRun([])
-    clock = engine._Clock(total.phases)
+    clock = engine.Clock(total.phases)
     pairs = list(dict.fromkeys((r, c.spec) for c in configs for r in c.arenas))
     where = {p: i for i, p in enumerate(pairs)}
     members = []
