@@ -117,6 +117,28 @@ def behaviour(rollout):
     return out
 
 
+def test_the_batched_program_is_the_single_episode_program_vmapped(rollout):
+    """``program`` (one scan over the vmapped tick) against ``vmap`` of ``episode_fn`` (a scan per
+    episode, batched by JAX): final states and every tick's record bit for bit, on noisy episodes."""
+    from bugjax.control import params as CP
+
+    arenas, run = rollout
+    idx = np.arange(BATCH, dtype=np.int32) % len(NAMES)
+    alg = np.array([ALGORITHMS[g] for _, g, _ in EPISODES], np.int32)
+    noise = R.broadcast_noise(N.NoiseParams(odo_sigma=0.05, odo_model=0, p_fp=0.02, p_fn=0.1, dist_sigma=0.2),
+                              BATCH)
+    seeds = np.arange(BATCH, dtype=np.int32)
+    side = np.full(BATCH, ControlParams().wall_side, np.int32)
+    got = run(idx, alg, noise, seeds, side)
+    want = jax.jit(jax.vmap(R.episode_fn(arenas, TICKS, True, S.HIT_CAPACITY)))(
+        idx, alg, noise, seeds, side, CP.batched(ControlParams(), BATCH, np))
+    assert np.asarray(got.metrics.hit_count).sum() > 0  # the episodes meet walls, not only open floor
+    for name, a, b in [("final", got.final, want[0]), ("records", got.records, want[1])]:
+        for (path, x), y in zip(jax.tree_util.tree_flatten_with_path(a)[0], jax.tree.leaves(b)):
+            x, y = np.asarray(x), np.asarray(y)
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), (name, jax.tree_util.keystr(path))
+
+
 def get(behaviour, arena, alg, p_fn=0.0):
     return behaviour[(arena, alg, p_fn)]
 

@@ -1,4 +1,4 @@
-"""Batched rollout on the MJX backend: B episodes (vmap) over T ticks (``lax.scan``), one program.
+"""Batched rollout on the MJX backend: B episodes over T ticks (``lax.scan`` of the vmapped tick), one program.
 
     arenas = prepare(list_of_envgen_arenas)           # host side, no compile
     run = make_rollout(arenas, ticks=3000)            # jitted; trajectories=True to record ticks
@@ -15,7 +15,8 @@ arenas), so results do not depend on batch layout. ``side`` (s_WF, default ``cpa
 argument, so new algorithms, noise levels, seeds or tunables never recompile for the same B.
 Finished episodes freeze (physics and controller masked). ``RolloutResult.metrics`` is a
 ``bugjax.metrics.Metrics`` with (B,) leaves; ``.records`` a ``core.TickRecord`` with (B, T, ...)
-leaves when ``trajectories=True``, else None. ``.final`` is the last ``EpisodeState``.
+leaves when ``trajectories=True``, else None. ``.final`` is the last ``EpisodeState``. A sweep's
+``program(..., record=K)`` records only the K episodes at the batch positions it is given.
 """
 
 from __future__ import annotations
@@ -148,7 +149,8 @@ def simulate(arenas: Arenas, idx, noise, cparams, carry: Carry, ticks: int, traj
 def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, registry: Registry = BUILTIN):
     """The single-episode program (not batched, not jitted): ``begin`` then ``ticks`` ``step``s;
     ``episode(idx, algorithm, noise, episode_seed, side, cparams) -> (final EpisodeState,
-    records or None)``, ``algorithm`` an id of ``registry``."""
+    records or None)``, ``algorithm`` an id of ``registry``. Its ``vmap`` is what ``program``
+    computes, bit for bit."""
 
     def episode(idx, algorithm, noise, episode_seed, side, cparams):
         carry = begin(arenas, idx, algorithm, episode_seed, side, capacity, registry)
@@ -158,16 +160,42 @@ def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, re
     return episode
 
 
-def program(arenas: Arenas, ticks: int, *, trajectories: bool = False, capacity: int = S.HIT_CAPACITY,
-            registry: Registry = BUILTIN, sharding=None):
-    """The batched episode program every caller runs: ``jit(vmap(episode_fn(...)))``, its batch
-    axis split by ``sharding`` (a ``jax.sharding.Sharding`` of the leading axis) when given.
-    Arguments and results as ``episode_fn``'s with a leading (B,) axis (``program_args`` lays
-    a sweep's episodes out)."""
-    batched = jax.vmap(episode_fn(arenas, ticks, trajectories, capacity, registry))
+def program(arenas: Arenas, ticks: int, *, trajectories: bool = False, record: int = 0,
+            capacity: int = S.HIT_CAPACITY, registry: Registry = BUILTIN, sharding=None):
+    """The batched episode program every caller runs, jitted: ``begin`` for every episode, then one
+    ``lax.scan`` over ``ticks`` of ``step`` vmapped over the batch (``vmap`` of ``episode_fn``
+    turned inside out, as JAX's scan batching does it, so that a tick may pick episodes out of the
+    batch); its batch axis split by ``sharding`` (a ``jax.sharding.NamedSharding`` of the leading
+    axis) when given.
+
+    ``(idx, algorithm, noise, episode_seed, side, cparams[, rec]) -> (final EpisodeState, records)``,
+    each argument and the final state with a leading (B,) axis (``engine.program_args`` lays a
+    sweep's out). ``records``: ``core.TickRecord`` of every episode, (B, T, ...), when
+    ``trajectories``; of the episodes at batch positions ``rec`` ((K,) int32, replicated over
+    the devices), (K, T, ...), when ``record`` = K > 0 (a static size: K records gathered per tick);
+    otherwise None and no ``rec``.
+    """
+    if trajectories and record:
+        raise ValueError("record every episode (trajectories) or K of them (record), not both")
+    begin_all = jax.vmap(lambda i, a, s, w: begin(arenas, i, a, s, w, capacity, registry))
+    step_all = jax.vmap(lambda i, n, c, carry: step(arenas, i, n, c, carry, registry))
+
+    def batched(idx, algorithm, noise, episode_seed, side, cparams, *rec):
+        def body(carry, _):
+            carry, ticked = step_all(idx, noise, cparams, carry)
+            if trajectories:
+                return carry, ticked
+            return carry, jax.tree.map(lambda x: x[rec[0]], ticked) if record else None
+
+        final, records = jax.lax.scan(body, begin_all(idx, algorithm, episode_seed, side), None, length=ticks)
+        return final.state, jax.tree.map(lambda x: jnp.swapaxes(x, 0, 1), records)
+
     if sharding is None:
         return jax.jit(batched)
-    return jax.jit(batched, in_shardings=sharding, out_shardings=sharding)
+    one = jax.sharding.NamedSharding(sharding.mesh, jax.sharding.PartitionSpec())
+    if not record:
+        return jax.jit(batched, in_shardings=sharding, out_shardings=sharding)
+    return jax.jit(batched, in_shardings=(sharding,) * 6 + (one,), out_shardings=(sharding, one))
 
 
 def make_rollout(arenas: Arenas, ticks: int = 3000, *, trajectories: bool = False,
