@@ -117,6 +117,7 @@ def behaviour(rollout):
     return out
 
 
+@pytest.mark.slow  # a second compile of the module's batch, and 1200 ticks of it
 def test_the_batched_program_is_the_single_episode_program_vmapped(rollout):
     """``program`` (one scan over the vmapped tick) against ``vmap`` of ``episode_fn`` (a scan per
     episode, batched by JAX): final states and every tick's record bit for bit, on noisy episodes."""
