@@ -64,38 +64,31 @@ def sweep_programs():
 @pytest.fixture(scope="session")
 def compile_log():
     """``with compile_log() as events``: what the MJX programs do meanwhile, in order:
-    ``("ahead", records)`` when a compile is started behind the run (``engine.compile_ahead``),
-    ``("compiled", records, thread name)`` when one compiled, ``("run", records)`` when one runs;
-    ``records``: whether it is a trajectory program."""
+    ``("compiled", K)`` when one compiled, ``("run", K, recorded)`` when one runs; ``K``: the
+    episodes of a batch the program records, ``recorded``: how many of them this run asked for."""
     import contextlib
-    import threading
 
     from bugjax.sweep import engine
 
     @contextlib.contextmanager
     def log():
         events = []
-        compile, execute, ahead = engine.MjxBackend.compile, engine.MjxBackend.execute, engine.compile_ahead
+        compile, execute = engine.MjxBackend.compile, engine.MjxBackend.execute
 
         def logged_compile(self, args):
             before = self.compile_s
             out = compile(self, args)
             if self.compile_s != before:
-                events.append(("compiled", self.records, threading.current_thread().name))
+                events.append(("compiled", self.record))
             return out
 
-        def logged_execute(self, host_args, n):
-            events.append(("run", self.records))
-            return execute(self, host_args, n)
-
-        def logged_ahead(backend, host_args):
-            events.append(("ahead", backend.records))
-            return ahead(backend, host_args)
+        def logged_execute(self, host_args, n, recorded=0):
+            events.append(("run", self.record, recorded))
+            return execute(self, host_args, n, recorded)
 
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(engine.MjxBackend, "compile", logged_compile)
             mp.setattr(engine.MjxBackend, "execute", logged_execute)
-            mp.setattr(engine, "compile_ahead", logged_ahead)
             yield events
 
     return log

@@ -10,10 +10,8 @@ import shutil
 import subprocess
 import sys
 import textwrap
-import threading
 import time
 import tomllib
-import types
 
 import numpy as np
 import pandas as pd
@@ -58,13 +56,13 @@ def tiny(tmp_path_factory, compile_log):
         run = engine.run(config, root / "full", progress=False, programs=PROGRAMS)
         ELAPSED.append(time.perf_counter() - t0)
     EVENTS.extend(events)
-    COMPILED.update({b.records: b.compile_s for b in PROGRAMS._programs.values()})
+    COMPILED.update({b.record: b.compile_s for b in PROGRAMS._programs.values()})
     return config, root, run
 
 
 PROGRAMS = engine.Programs()  # the module's compiled programs, shared by its runs
 EVENTS = []  # what the programs of the full run did (conftest's compile_log)
-COMPILED = {}  # records -> the seconds that program compiled in the full run
+COMPILED = {}  # episodes recorded per chunk (K) -> the seconds that program compiled in the full run
 ELAPSED = []  # the full run's seconds, end to end
 
 
@@ -106,16 +104,45 @@ def test_trajectories_agree_with_the_metrics(tiny):
         assert steps.sum() == pytest.approx(row["path_length"], abs=0.05)
 
 
-def test_trajectory_program_compiles_behind_the_chunks(tiny):
-    """The full run starts the trajectory compile in a thread before its first chunk, runs the
-    program compiled there after the last, and counts both programs' compiles once."""
+def test_one_program_runs_the_chunks_and_records_the_trajectories(tiny):
+    """The full run compiles one program, recording K = 3 episodes of a chunk (the trajectory
+    episodes 15-17, all in chunk 2), and asks for records only from the chunk that holds them."""
     _, _, run = tiny
-    ahead = ("compiled", True, "bugjax-compile-ahead")
-    assert EVENTS.count(ahead) == 1
-    assert [e for e in EVENTS if e != ahead] == [
-        ("compiled", False, "MainThread"), ("ahead", True), ("run", False), ("run", False), ("run", False),
-        ("run", True)]
-    assert sorted(COMPILED) == [False, True] and run.compile_s == pytest.approx(COMPILED[False] + COMPILED[True])
+    assert EVENTS == [("compiled", 3), ("run", 3, 0), ("run", 3, 0), ("run", 3, 3)]
+    assert sorted(COMPILED) == [3] and run.compile_s == pytest.approx(COMPILED[3])
+
+
+def test_trajectories_equal_the_record_everything_rollout(tiny):
+    """The sweep's table, row for row, against ``make_rollout(..., trajectories=True)`` (every
+    episode recorded, none picked) on the batch of chunk 2 as the sweep lays it out (episodes 14-17,
+    padded to 7 by repeating the last; the same layout, as XLA may round the last bit of a float
+    differently at another batch size); its metrics equal the sweep's rows of the chunk."""
+    import jax
+
+    from bugjax.metrics import summarise
+    from bugjax.rollout import mjx as R
+    from bugjax.sweep import plan as P
+    from bugjax.sweep import shard
+
+    config, root, _ = tiny
+    plan = P.flatten(config)
+    chunk = P.chunk_ranges(len(plan), config.chunk_size)[2]
+    traced = P.trajectory_rows(config, plan)
+    assert traced.tolist() == [15, 16, 17] and set(traced) <= set(chunk)
+    rows = shard.pad(np.arange(chunk.start, chunk.stop), config.chunk_size)
+    arena_idx, algorithm, noise, seed, side, cparams = engine.program_args(config, plan.take(rows))
+    rollout = R.make_rollout(PROGRAMS.arenas(config), config.ticks, trajectories=True,
+                             registry=engine.program_registry(config))
+    result = rollout(arena_idx, algorithm, noise, seed, side, cparams)
+    records = jax.tree.map(lambda x: np.asarray(x)[traced - chunk.start], result.records)
+    want = pd.DataFrame(engine._trajectory_table(config, traced, records))
+    got = _trajectories(root / "full")
+    assert len(got) == len(want) > 3 * 10
+    pd.testing.assert_frame_equal(got, want, check_exact=True, check_dtype=False)
+    metrics = jax.tree.map(lambda x: np.asarray(x)[:len(chunk)], result.metrics)
+    alone = pd.DataFrame(engine._columns(summarise(metrics, PROGRAMS.arenas(config).optimal[arena_idx[:len(chunk)]])))
+    sweep = _episodes(root / "full").iloc[chunk.start:chunk.stop].reset_index(drop=True)
+    pd.testing.assert_frame_equal(sweep[alone.columns], alone, check_exact=True, check_dtype=False)
 
 
 def test_the_phases_of_a_run_add_up_to_its_time(tiny):
@@ -124,52 +151,25 @@ def test_the_phases_of_a_run_add_up_to_its_time(tiny):
     _, _, run = tiny
     assert list(run.phases) == ["setup", "arenas", "program", "compile", "chunks", "trajectories"]
     assert set(run.phases) <= set(engine.PHASES) and min(run.phases.values()) >= 0
-    assert run.phases["compile"] >= COMPILED[False] and run.phases["chunks"] >= run.wall_s
+    assert run.phases["compile"] >= COMPILED[3] and run.phases["chunks"] >= run.wall_s
     assert sum(run.phases.values()) <= ELAPSED[0]
 
 
 def test_trajectories_left_after_the_chunks_run_alone_alike(tiny, compile_log):
-    """A folder whose chunks are all on disk but not its trajectories: no chunk to compile behind,
-    so the (cached) trajectory program runs in the foreground and writes the full run's table."""
+    """A folder whose chunks are all on disk but not its trajectories: the sweep's (cached) program
+    runs the three trajectory episodes once more, for their records alone, and writes the full
+    run's table; no chunk file is written again."""
     config, root, _ = tiny
     folder = root / "chunks-only"
     shutil.copytree(root / "full", folder)
     (folder / storage.TRAJECTORIES).unlink()
+    chunks = {p.name: p.read_bytes() for p in (folder / storage.EPISODES).iterdir()}
     with compile_log() as events:
         again = engine.run(config, folder, progress=False, programs=PROGRAMS)
-    assert (again.ran_chunks, again.compile_s, events) == ([], 0.0, [("run", True)])
+    assert (again.ran_chunks, again.compile_s, events) == ([], 0.0, [("run", 3, 3)])
+    assert list(again.phases) == ["setup", "arenas", "program", "trajectories"]
+    assert {p.name: p.read_bytes() for p in (folder / storage.EPISODES).iterdir()} == chunks
     pd.testing.assert_frame_equal(_trajectories(folder), _trajectories(root / "full"), check_exact=True)
-
-
-def test_compile_ahead_hands_its_error_to_the_caller():
-    """The compile runs in a daemon thread (an interrupted sweep does not wait for it) and its
-    error is raised by ``result()`` in the caller."""
-    seen = []
-
-    def compile(args):
-        seen.append(threading.current_thread().daemon)
-        raise BugjaxError("no room")
-
-    future = engine.compile_ahead(types.SimpleNamespace(sharding=None, compile=compile), ())
-    with pytest.raises(BugjaxError, match="no room"):
-        future.result(timeout=60)
-    assert seen == [True]
-
-
-def test_a_stopped_command_ends_without_waiting_for_a_compile_ahead():
-    """``bugjax`` stopped (interrupted, or a one-line error) while a program compiles behind it ends
-    at once with its own status, its output flushed (the compile here would take ten minutes)."""
-    script = textwrap.dedent("""
-        import time, types
-        from bugjax import cli
-        from bugjax.sweep import engine
-        engine.compile_ahead(types.SimpleNamespace(sharding=None, compile=lambda args: time.sleep(600)), ())
-        print("chunks kept", end="")
-        cli._leave(130)
-        raise SystemExit(0)
-    """)
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
-    assert (done.returncode, done.stdout) == (130, "chunks kept")
 
 
 def test_metrics_equal_the_single_episode_runner(tiny):
@@ -252,25 +252,21 @@ def test_resume_with_another_chunk_size_is_refused(tiny):
 
 @pytest.mark.slow  # minutes of CPU compile; run with -m slow
 def test_sharded_equals_unsharded_bit_for_bit(tiny):
-    """Four forced host devices (padding 7 -> 8 episodes per chunk) against the one-device run.
-
-    The subprocess runs the config without its trajectory subset (same config hash, one compile).
-    """
+    """Four forced host devices (padding 7 -> 8 episodes per chunk) against the one-device run,
+    the trajectory episodes' records gathered across the devices (one program)."""
     config, root, _ = tiny
-    plain = root / "tiny_plain.toml"
-    plain.write_text(TINY.split("[trajectories]")[0])
-    assert C.load(plain).hash == config.hash
     script = textwrap.dedent(f"""
         import jax
         assert len(jax.local_devices()) == 4
         from bugjax.sweep import config, engine
-        engine.run(config.load({str(plain)!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
+        engine.run(config.load({str(root / 'tiny.toml')!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
     """)
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4", "JAX_PLATFORMS": "cpu"}
     subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=900, cwd=root)  # installed package
     info = storage.chunk_info(root / "sharded")
     assert {i["device"] for i in info} == {"4 x cpu"}
     pd.testing.assert_frame_equal(_episodes(root / "sharded"), _episodes(root / "full"), check_exact=True)
+    pd.testing.assert_frame_equal(_trajectories(root / "sharded"), _trajectories(root / "full"), check_exact=True)
 
 
 def test_mujoco_backend_matches_the_runner_and_mjx(tiny):

@@ -128,7 +128,7 @@ def test_an_address_where_nothing_listens_fails_fast():
 
 @pytest.mark.slow
 def test_ray_trajectories_equal_the_local_engine(cluster):
-    """The trajectory subset runs on a worker, with its own program (one more compile)."""
+    """The trajectory subset is recorded by the worker that runs its chunk, in the chunk's program."""
     root, _ = cluster
     (root / "traj.toml").write_text(TINY + '[trajectories]\narenas = [1]\nalgorithms = ["bug2"]\nevery = 1\n')
     _run_local(root, "traj.toml", "traj_local")

@@ -23,16 +23,19 @@ DATA = Path(__file__).parent / "data" / "union"
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory, sweep_programs):
-    """a.toml run with its chunk of 5, and the bytes its compiled program needs."""
+    """a.toml run with its chunk of 5, and the bytes its compiled program needs (recording the 3
+    trajectory episodes its third chunk holds)."""
     root = tmp_path_factory.mktemp("sizing")
     config = C.load(DATA / "a.toml")
     engine.run(config, root / "ref", progress=False, programs=sweep_programs)
-    program = sweep_programs.get(config, shard.local_devices())
+    program = sweep_programs.get(config, shard.local_devices(), 3)
+    assert program.compiled is not None
     return config, root, sizing.program_bytes(program.compiled)
 
 
 def _untracked():
-    """a.toml without its trajectories (same hash, same program): only the chunks are sized."""
+    """a.toml without its trajectories (same hash; a program recording no episodes): only the chunks
+    are sized, and its table equals the reference's, whose program recorded 3 episodes a chunk."""
     data = tomllib.loads((DATA / "a.toml").read_text())
     del data["trajectories"]
     return C.parse(data, source=str(DATA / "a.toml"), chunk_size="auto")

@@ -9,6 +9,7 @@ arena is ``a``'s second, so the union's arenas are ``a``'s and its program at ``
 
 import json
 import re
+import shutil
 import tomllib
 from pathlib import Path
 
@@ -66,12 +67,10 @@ def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep
     with compile_log() as events:
         reproduce([str(DATA / "a.toml"), str(DATA / "b.toml")], tmp_path, progress=False, resamples=200,
                   programs=sweep_programs)
-    # the union dispatches to a's and b's algorithms: one program of its own, and one for the trajectories,
-    # compiled behind the union's batches
-    assert sweep_programs.compiles == built + 2
-    ahead = ("compiled", True, "bugjax-compile-ahead")
-    assert [e for e in events if e != ahead] == [("compiled", False, "MainThread"), ("ahead", True)] + [
-        ("run", False)] * 4 + [("run", True)] and events.count(ahead) == 1
+    # the union dispatches to a's and b's algorithms: one program of its own, recording K = 3 episodes of a
+    # batch (a's trajectory episodes 12-15: three in the third batch, one in the fourth)
+    assert sweep_programs.compiles == built + 1
+    assert events == [("compiled", 3), ("run", 3, 0), ("run", 3, 0), ("run", 3, 3), ("run", 3, 1)]
     _same_tables(tmp_path, ref)
     err = capsys.readouterr().err
     assert "union of a, b: 20 episodes as one program in 4 batches of 5, " in err
@@ -116,6 +115,27 @@ def test_union_resumes_a_partly_done_sweep(alone, tmp_path, sweep_programs):
     _same_tables(tmp_path, ref)
     again = union.run(configs, outs, progress=False, batch=5, programs=sweep_programs)
     assert again.episodes == 0 and [r.ran_chunks for r in again.runs] == [[], []]
+
+
+def test_union_records_the_trajectories_of_a_sweep_whose_chunks_are_done(alone, tmp_path, sweep_programs,
+                                                                        compile_log):
+    """a's chunks all on disk, its table deleted, b fresh: a's four trajectory episodes run after b's
+    episodes (batches [b0-b3, a12], [a13-a15]) in the cached program, for their records alone; a's chunk
+    files stay as they were."""
+    _, ref = alone
+    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    outs = [tmp_path / c.name for c in configs]
+    shutil.copytree(ref / "a", outs[0])
+    (outs[0] / storage.TRAJECTORIES).unlink()
+    chunks = {p.name: p.read_bytes() for p in (outs[0] / storage.EPISODES).iterdir()}
+    with compile_log() as events:
+        run = union.run(configs, outs, progress=False, batch=5, programs=sweep_programs)
+    assert [e for e in events if e[0] == "run"] == [("run", 3, 1), ("run", 3, 3)]
+    assert (run.episodes, run.batches) == (4 + 4, 2)
+    a, b = run.runs
+    assert (a.ran_chunks, a.ran_episodes, sorted(b.ran_chunks)) == ([], 0, [0, 1])
+    assert {p.name: p.read_bytes() for p in (outs[0] / storage.EPISODES).iterdir()} == chunks
+    _same_tables(tmp_path, ref)
 
 
 def test_union_arena_rows_point_at_each_sweeps_own_arenas(alone):

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
 
 from bugjax import __version__
@@ -67,22 +66,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except (BugjaxError, ArenaError) as exc:
         print(f"bugjax {args.command}: error: {exc}", file=sys.stderr)
-        return _leave(2)
+        return 2
     except KeyboardInterrupt:
         print("bugjax: interrupted", file=sys.stderr)
-        return _leave(130)
-
-
-def _leave(code: int) -> int:
-    """``code``; or, while a program still compiles in a thread behind a sweep that stopped
-    (``bugjax.sweep.engine.compile_ahead``), the process ended now with it: Python's exit would
-    kill that thread inside XLA's C++ frames and abort (status 134)."""
-    engine = sys.modules.get("bugjax.sweep.engine")
-    if engine is not None and engine.compiling_ahead():
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
-    return code
+        return 130
 
 
 if __name__ == "__main__":

@@ -3,24 +3,27 @@
 ``run(config, out)`` validates the output folder against the config (resume, or refuse a
 different config unless ``force``), builds the arenas, then runs the chunks not yet on disk:
 
-* ``mjx``: one compiled program per sweep, ``jit(vmap(episode))`` of
-  ``bugjax.rollout.mjx.episode_fn`` (``lax.scan`` over ticks, finished episodes frozen), with
-  the batch axis sharded over the chosen local devices. Every chunk is padded to the same
-  size, so the program is compiled once (ahead of time, timed separately) and checked against
-  the device's memory before the folder is written; ``chunk_size = "auto"`` is sized to that
-  memory first (``bugjax.sweep.sizing``). Several sweeps run as one program in
+* ``mjx``: one compiled program per sweep, ``bugjax.rollout.mjx.program`` (``lax.scan`` over
+  ticks of the vmapped episode step, finished episodes frozen), with the batch axis sharded over
+  the chosen local devices. Every chunk is padded to the same size, so the program is compiled
+  once (timed separately) and checked against the device's memory before the folder is written;
+  ``chunk_size = "auto"`` is sized to that memory first (``bugjax.sweep.sizing``). The same
+  program records the per-tick ``TickRecord``s of the ``[trajectories]`` episodes of a chunk
+  (K batch positions, K the most any chunk holds: :func:`records_per_chunk`), so the trajectory
+  table comes from the chunks themselves. Several sweeps run as one program in
   ``bugjax.sweep.union``, written through this module's ``chunk_columns``.
 * ``mujoco``: ``bugjax.rollout.mujoco.run_episodes`` (MuJoCo C physics, the controller tick
   batched over episodes in lockstep) in a pool of single-threaded CPU worker processes
-  (``workers``, default one per core), a batch of episodes per task (``bugjax.sweep.mujoco_pool``).
+  (``workers``, default one per core), a batch of episodes per task (``bugjax.sweep.mujoco_pool``);
+  its trajectory episodes run once more, with records, after the last chunk.
 * ``ray``: the mjx program's chunks on a Ray cluster (``bugjax.sweep.ray_backend``), written
   here by this same loop.
 
 Each finished chunk is written atomically (``bugjax.sweep.storage``), so an interruption
-loses at most the chunk in flight. A tqdm bar shows episodes done, episodes/s and the ETA. An mjx
-sweep's trajectory program (per-tick records of the ``[trajectories]`` episodes, a second program
-as slow to compile as the first) compiles in a thread behind the chunks (:func:`compile_ahead`) and
-runs after the last one.
+loses at most the chunk in flight. A tqdm bar shows episodes done, episodes/s and the ETA. The
+trajectory table is written once every chunk is on disk; trajectory episodes whose chunks ran in
+an earlier call (a resumed folder, a table deleted) run again through the same program, K at a
+time, their chunk files left as they are.
 """
 
 from __future__ import annotations
@@ -28,10 +31,8 @@ from __future__ import annotations
 import abc
 import json
 import os
-import threading
 import time
 import uuid
-from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -47,10 +48,9 @@ from bugjax.sweep.config import SweepConfig
 @dataclass
 class SweepRun:
     """What one call of :func:`run` did (times in seconds, compile excluded from ``wall_s``).
-    ``compile_s`` counts the main and the trajectory program; the trajectory compile of an mjx sweep
-    that ran chunks overlapped their ``wall_s`` (:func:`compile_ahead`). ``phases``: the seconds of
-    each :data:`PHASES` step this call took (those it did not take are absent), the profile of an
-    end-to-end run."""
+    ``compile_s``: the program's compile (one program; the trajectories are recorded in it).
+    ``phases``: the seconds of each :data:`PHASES` step this call took (those it did not take are
+    absent), the profile of an end-to-end run."""
 
     out: Path
     n_episodes: int
@@ -80,7 +80,7 @@ PHASES = {
     "program": "the batched model and the program (or its worker pool)",
     "compile": "the main program's compile (and the memory check)",
     "chunks": "running and writing the chunks",
-    "trajectories": "the trajectory program: waiting for its compile, running it, writing its table",
+    "trajectories": "the trajectory table: running the episodes not recorded with their chunks, writing it",
 }
 
 
@@ -131,26 +131,25 @@ class Backend(abc.ABC):
     """What the engine runs a sweep on. Every backend has ``device`` (in words) and
     ``compile_s`` (seconds compiled so far), and:
 
-    ``run_chunks(plan, ranges, todo)`` yields ``(chunk, metric columns, wall_s)`` for each chunk
-    of ``todo``, in the order they finish, ``wall_s`` without the compile;
-    ``trajectory_source(n)`` the backend that records the ``n`` trajectory episodes;
-    ``trajectories(plan, episodes)`` their long-format table; ``prepare(plan)`` compiles and
-    checks what it can before the folder is written; ``close()`` frees workers.
+    ``run_chunks(plan, ranges, todo, traced)`` yields ``(chunk, metric columns, wall_s, table)``
+    for each chunk of ``todo``, in the order they finish, ``wall_s`` without the compile, ``table``
+    the trajectory table of the chunk's episodes among ``traced`` (episode numbers) when the backend
+    records them with the chunk, else None; ``trajectories(plan, episodes)`` the table of episodes
+    recorded apart (their chunks ran before, or the backend records none with a chunk);
+    ``prepare(plan)`` compiles and checks what it can before the folder is written; ``close()``
+    frees workers.
     """
 
     device = ""
     compile_s = 0.0
 
     @abc.abstractmethod
-    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int]):
-        """Yield ``(chunk, metric columns, wall_s)`` for each chunk of ``todo`` as it finishes."""
+    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int], traced=()):
+        """Yield ``(chunk, metric columns, wall_s, table or None)`` for each chunk of ``todo`` as it finishes."""
 
     @abc.abstractmethod
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
-        """The long-format trajectory table of ``episodes``."""
-
-    def trajectory_source(self, n: int) -> "Backend":
-        return self
+        """The long-format trajectory table of ``episodes`` (``plan``: theirs, in order)."""
 
     def prepare(self, plan: P.Plan) -> None:
         """Get ready to run ``plan``'s chunks (compile, check memory) before anything is written."""
@@ -160,29 +159,34 @@ class Backend(abc.ABC):
 
 
 class LocalBackend(Backend):
-    """A backend of this process: it computes one chunk at a time with ``metrics(plan)``."""
+    """A backend of this process: it computes one chunk at a time with ``chunk``."""
 
     @abc.abstractmethod
     def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
         """Metric columns of ``plan``'s episodes."""
 
-    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int]):
+    def chunk(self, plan: P.Plan, rows: np.ndarray, traced: np.ndarray):
+        """``(metric columns, trajectory table or None)`` of episodes ``rows`` (consecutive) and
+        of ``traced`` among them; here None: the trajectories run apart (``trajectories``)."""
+        return self.metrics(plan.take(rows)), None
+
+    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int], traced=()):
         for i in todo:
             rows = np.arange(ranges[i].start, ranges[i].stop)
             compiled_before = self.compile_s
             t0 = time.perf_counter()
-            metrics = self.metrics(plan.take(rows))
-            yield i, metrics, time.perf_counter() - t0 - (self.compile_s - compiled_before)
+            metrics, table = self.chunk(plan, rows, rows[np.isin(rows, traced)])
+            yield i, metrics, time.perf_counter() - t0 - (self.compile_s - compiled_before), table
 
 
 class MjxBackend(LocalBackend):
     """The batched MJX program (``bugjax.rollout.mjx.program``), sharded over ``devices``,
-    compiled once for ``size`` episodes. ``programs``: the ``Programs`` cache it came from (its
-    trajectory program is taken from there too). Before its first run the compiled program's
-    memory is checked against the device (``sizing.check``: one line naming what fits)."""
+    compiled once for ``size`` episodes, recording the ticks of ``record`` (K) of them at the batch
+    positions it is given (0: none). Before its first run the compiled program's memory is checked
+    against the device (``sizing.check``: one line naming what fits)."""
 
-    def __init__(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None,
-                 arenas=None, programs: "Programs | None" = None, check_memory: bool = True, algorithms=None):
+    def __init__(self, config: SweepConfig, devices, record: int = 0, size: int | None = None,
+                 arenas=None, check_memory: bool = True, algorithms=None):
         from bugjax.control.state import HIT_CAPACITY
         from bugjax.rollout import mjx as R
         from bugjax.sweep import shard
@@ -195,15 +199,13 @@ class MjxBackend(LocalBackend):
         if check_memory:  # the estimate, before a compile; a probe of chunk_size auto is measured instead
             limits.check_batch_memory(self.size, devices)
         self.registry = program_registry(config, algorithms)
-        self.jitted = R.program(self.arenas, scan_ticks(config, self.arenas), trajectories=trajectories,
+        self.record = int(record)
+        self.jitted = R.program(self.arenas, scan_ticks(config, self.arenas), record=self.record,
                                 capacity=HIT_CAPACITY, registry=self.registry, sharding=self.sharding)
         self.compiled = None
-        self.compiling = threading.Lock()  # a compile ahead (a thread) and a run never compile twice
         self.checked = False
         self.compile_s = 0.0
-        self.records = trajectories
         self.device = shard.describe(devices)
-        self.programs = programs
         self.key = program_key(config, algorithms=algorithms)  # what it was built for (Programs sets a union's)
 
     def bound(self, config: SweepConfig) -> "MjxBackend":
@@ -216,26 +218,40 @@ class MjxBackend(LocalBackend):
         self.config = config
         return self
 
-    def host_inputs(self, plan: P.Plan):
-        """The program's arguments for ``plan`` (host numpy), padded to ``size``."""
+    def indexed(self, host_args: tuple, rec=()) -> tuple:
+        """The program's host arguments: ``host_args`` (``program_args``, ``size`` rows) and, when it
+        records K episodes, their batch positions ``rec`` (at most K) padded to K with position 0
+        (records :meth:`execute` drops)."""
+        rec = np.asarray(rec, np.int32)
+        if len(rec) > self.record:
+            raise ValueError(f"{len(rec)} episodes to record; the program records {self.record}")
+        if not self.record:
+            return tuple(host_args)
+        return (*host_args, np.concatenate([rec, np.zeros(self.record - len(rec), np.int32)]))
+
+    def host_inputs(self, plan: P.Plan, rec=()):
+        """The program's arguments for ``plan`` (host numpy), padded to ``size``, recording the
+        episodes at positions ``rec`` of ``plan``."""
         from bugjax.sweep import shard
 
-        return program_args(self.config, plan.take(shard.pad(np.arange(len(plan)), self.size)))
+        return self.indexed(program_args(self.config, plan.take(shard.pad(np.arange(len(plan)), self.size))), rec)
+
+    def place(self, host_args):
+        """``host_args`` on the mesh: the per-episode ones split over it, the record positions on every device."""
+        from bugjax.sweep import shard
+
+        return (*shard.put(host_args[:6], self.sharding), *shard.put(host_args[6:], shard.replicated(self.sharding)))
 
     def inputs(self, plan: P.Plan):
         """The program's arguments for ``plan``, padded to ``size`` and placed on the mesh."""
-        from bugjax.sweep import shard
-
-        return shard.put(self.host_inputs(plan), self.sharding)
+        return self.place(self.host_inputs(plan))
 
     def compile(self, args):
-        """The compiled program (compiled here on first use, timed in ``compile_s``; a caller
-        arriving while another thread compiles it waits for that compile)."""
-        with self.compiling:
-            if self.compiled is None:
-                t0 = time.perf_counter()
-                self.compiled = self.jitted.lower(*args).compile()
-                self.compile_s += time.perf_counter() - t0
+        """The compiled program (compiled here on first use, timed in ``compile_s``)."""
+        if self.compiled is None:
+            t0 = time.perf_counter()
+            self.compiled = self.jitted.lower(*args).compile()
+            self.compile_s += time.perf_counter() - t0
         return self.compiled
 
     def prepare(self, plan: P.Plan) -> None:
@@ -246,37 +262,45 @@ class MjxBackend(LocalBackend):
         sizing.check(compiled, self.size, self.devices)
         self.checked = True
 
-    def execute(self, host_args, n: int):
-        """Final episode states (and records) of the first ``n`` episodes of ``host_args`` (the
-        program's arguments, ``size`` rows), as host numpy trees."""
+    def execute(self, host_args, n: int, recorded: int = 0):
+        """Final episode states of the first ``n`` episodes of ``host_args`` (:meth:`indexed`'s,
+        ``size`` rows) and the records of the first ``recorded`` positions it names (None when 0),
+        as host numpy trees."""
         import jax
 
-        from bugjax.sweep import shard, sizing
+        from bugjax.sweep import sizing
 
-        args = shard.put(host_args, self.sharding)
+        args = self.place(host_args)
         compiled = self.compile(args)
         if not self.checked:
             sizing.check(compiled, self.size, self.devices)
             self.checked = True
         final, records = compiled(*args)
-        cut = lambda x: np.asarray(x)[:n]  # noqa: E731
-        return jax.tree.map(cut, jax.device_get(final)), (
-            None if records is None else jax.tree.map(cut, jax.device_get(records)))
+        final = jax.tree.map(lambda x: np.asarray(x)[:n], jax.device_get(final))
+        if not recorded:
+            return final, None
+        return final, jax.tree.map(lambda x: np.asarray(x)[:recorded], jax.device_get(records))
 
-    def run(self, plan: P.Plan):
-        """Final episode states (and records) of ``plan``'s episodes, as host numpy trees."""
-        return self.execute(self.host_inputs(plan), len(plan))
+    def run(self, plan: P.Plan, rec=()):
+        """Final episode states of ``plan``'s episodes and the records of those at positions ``rec``
+        (None when none), as host numpy trees."""
+        return self.execute(self.host_inputs(plan, rec), len(plan), len(rec))
 
-    def trajectory_source(self, n: int) -> "MjxBackend":
-        """The same program with per-tick records for ``n`` episodes (one more compile)."""
-        if self.programs is None:
-            return MjxBackend(self.config, self.devices, trajectories=True, size=n, arenas=self.arenas,
-                              algorithms=self.key[2])
-        return self.programs.get(self.config, self.devices, trajectories=True, size=n, algorithms=self.key[2])
+    def chunk(self, plan: P.Plan, rows: np.ndarray, traced: np.ndarray):
+        final, records = self.run(plan.take(rows), traced - rows[0])
+        table = _trajectory_table(self.config, traced, records) if len(traced) else None
+        return self.columns(final, plan.arena[rows]), table
 
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
-        _, records = self.run(plan)
-        return _trajectory_table(self.config, episodes, records)
+        """The table of ``episodes`` through this program, ``record`` of them per run."""
+        if not self.record:
+            raise ValueError("the program records no ticks")
+        parts = []
+        for lo in range(0, len(episodes), self.record):
+            span = np.arange(lo, min(lo + self.record, len(episodes)))
+            _, records = self.run(plan.take(span), np.arange(len(span)))
+            parts.append(_trajectory_table(self.config, episodes[span], records))
+        return joined(parts)
 
     def columns(self, final, arena_rows) -> dict[str, np.ndarray]:
         """Metric columns of final states whose arenas are rows ``arena_rows`` of ``arenas``."""
@@ -289,32 +313,17 @@ class MjxBackend(LocalBackend):
         return self.columns(final, plan.arena)
 
 
-AHEAD = "bugjax-compile-ahead"  # the name of compile_ahead's threads
+def records_per_chunk(config: SweepConfig, traced: np.ndarray) -> int:
+    """K of a sweep's program: the most of the episodes ``traced`` that any one chunk holds (0: none)."""
+    traced = np.asarray(traced, np.int64)
+    return int(np.bincount(traced // config.chunk_size).max()) if len(traced) else 0
 
 
-def compiling_ahead() -> bool:
-    """Whether a :func:`compile_ahead` thread still runs (a sweep stopped while it compiled)."""
-    return any(t.name == AHEAD and t.is_alive() for t in threading.enumerate())
-
-
-def compile_ahead(backend: MjxBackend, host_args) -> Future:
-    """Compile ``backend``'s program for ``host_args`` (placed on its mesh here) in a thread, behind
-    what the caller runs meanwhile: a sweep's or a union's trajectory program behind its chunks. The
-    future's ``result()`` waits for it and raises the compile's error. A daemon thread, so an
-    interrupted sweep exits without waiting for the compile (the CLI ends such a process at once:
-    Python's own exit would abort in the thread's C++ frames, ``bugjax.cli.main``)."""
-    from bugjax.sweep import shard
-
-    args, done = shard.put(host_args, backend.sharding), Future()
-
-    def work():
-        try:
-            done.set_result(backend.compile(args))
-        except BaseException as exc:  # noqa: BLE001 -- handed to the caller's result()
-            done.set_exception(exc)
-
-    threading.Thread(target=work, name=AHEAD, daemon=True).start()
-    return done
+def joined(parts: list[dict]) -> dict[str, np.ndarray]:
+    """Trajectory tables of different episodes as one, in episode order (each episode's ticks in order)."""
+    table = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    order = np.argsort(table["episode"], kind="stable")
+    return {k: v[order] for k, v in table.items()}
 
 
 def prepare(config: SweepConfig, arenas=None, **build_kwargs):
@@ -358,7 +367,7 @@ def program_key(config: SweepConfig, arenas=None, algorithms=None) -> tuple:
 
 class Programs:
     """Compiled MJX programs kept for reuse: by program key (``program_key``), devices,
-    records and batch size, the ``most`` recently made. Pass one to several ``run`` calls (a study
+    episodes recorded (K) and batch size, the ``most`` recently made. Pass one to several ``run`` calls (a study
     set, resumed runs, configs differing only in ``[control]``) and each program compiles once;
     ``compiles`` counts the programs built."""
 
@@ -370,7 +379,7 @@ class Programs:
 
     def arenas(self, config: SweepConfig, arenas=None):
         """``config``'s prepared arenas (or ``arenas``' pairs, a union's), built once per program key:
-        a sweep's main and trajectory programs, and a union over the same arenas, share them."""
+        a sweep's programs (by batch and records), and a union over the same arenas, share them."""
         key = program_key(config, arenas)[:2]  # the arenas do not depend on the algorithms
         if key not in self._arenas:
             if len(self._arenas) >= self.most:
@@ -382,22 +391,23 @@ class Programs:
     def __len__(self) -> int:
         return len(self._programs)
 
-    def get(self, config: SweepConfig, devices, trajectories: bool = False, size: int | None = None,
+    def get(self, config: SweepConfig, devices, record: int = 0, size: int | None = None,
             arenas=None, check_memory: bool = True, algorithms=None) -> MjxBackend:
         """The program for ``config`` on ``devices`` (built on first use), bound to ``config``;
-        ``arenas``: ``(ArenaRef, spec)`` pairs to run instead of the config's (a union's, whose
-        program ``bound`` does not check), ``size`` the batch (default the chunk size), ``algorithms``
-        the names it dispatches to (default the config's; a union's are all its sweeps')."""
+        ``record``: the episodes of a batch it records (K); ``arenas``: ``(ArenaRef, spec)`` pairs to
+        run instead of the config's (a union's, whose program ``bound`` does not check), ``size`` the
+        batch (default the chunk size), ``algorithms`` the names it dispatches to (default the
+        config's; a union's are all its sweeps')."""
         from bugjax.sweep import shard
 
         batch = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
-        key = (program_key(config, arenas, algorithms), tuple(d.id for d in devices), trajectories, batch)
+        key = (program_key(config, arenas, algorithms), tuple(d.id for d in devices), int(record), batch)
         if key not in self._programs:
             if len(self._programs) >= self.most:
                 self._programs.pop(next(iter(self._programs)))
-            self._programs[key] = MjxBackend(config, devices, trajectories=trajectories, size=batch,
-                                             arenas=self.arenas(config, arenas), programs=self,
-                                             check_memory=check_memory, algorithms=algorithms)
+            self._programs[key] = MjxBackend(config, devices, record=record, size=batch,
+                                             arenas=self.arenas(config, arenas), check_memory=check_memory,
+                                             algorithms=algorithms)
             self._programs[key].key = key[0]
             self.compiles += 1
         backend = self._programs[key]
@@ -488,19 +498,14 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     clock.lap("setup")
     arena_io.arenas(config, progress=progress)  # every arena built (and checked) before any compute or write
     clock.lap("arenas")
-    backend = _backend(config, devices, ray, programs)
+    traced = traj_rows if traj_pending else traj_rows[:0]  # recorded with their chunks where the backend can
+    backend = _backend(config, devices, ray, programs, records_per_chunk(config, traced))
     clock.lap("program")
     result.device = backend.device
     compiled_at_start = backend.compile_s - sizing_s  # a reused (cached) program does not compile again
-    source = ahead = None
     try:
         if todo:
             backend.prepare(plan)
-        if todo and traj_pending and len(done) + len(todo) == len(ranges) and isinstance(backend, MjxBackend):
-            source = backend.trajectory_source(len(traj_rows))  # taken from ``programs`` here, compiled behind
-            traj_at_start = source.compile_s
-            ahead = compile_ahead(source, source.host_inputs(plan.take(traj_rows)))
-        if todo:
             clock.lap("compile")
     except BaseException:
         backend.close()
@@ -510,9 +515,13 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     run_id = uuid.uuid4().hex[:8]
     bar = tqdm(total=len(plan), initial=sum(len(ranges[i]) for i in done), unit="ep", desc=config.name,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
+    tables, recorded = [], []
     try:
-        for i, metrics, wall in backend.run_chunks(plan, ranges, todo):
+        for i, metrics, wall, table in backend.run_chunks(plan, ranges, todo, traced):
             rows = np.arange(ranges[i].start, ranges[i].stop)
+            if table is not None:
+                tables.append(table)
+                recorded.append(traced[np.isin(traced, rows)])
             storage.write_chunk(out, i, chunk_columns(config, head, plan, i, rows, metrics), {
                 "config_hash": config.hash, "code_version": code, "wall_s": f"{wall:.3f}", "run_id": run_id,
                 "device": result.device,
@@ -525,15 +534,10 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
         if todo:
             clock.lap("chunks")
         if traj_pending and len(done) + len(result.ran_chunks) == len(ranges):
-            if ahead is None:  # nothing ran before it (or not mjx): compiled here, as it runs
-                source = backend.trajectory_source(len(traj_rows))
-                traj_at_start = source.compile_s
-            else:
-                ahead.result()
-            table = source.trajectories(plan.take(traj_rows), traj_rows)
-            write_trajectories(out, config, code, table)
-            if source is not backend:
-                result.compile_s += source.compile_s - traj_at_start
+            left = np.setdiff1d(traced, np.concatenate([traced[:0], *recorded]))
+            if len(left):  # their chunks ran in an earlier call (or the backend records apart)
+                tables.append(backend.trajectories(plan.take(left), left))
+            write_trajectories(out, config, code, joined(tables))
             clock.lap("trajectories")
     finally:
         bar.close()
@@ -575,15 +579,17 @@ def device_line(config: SweepConfig, devices: int | None = None) -> str:
     return shard.device_line(shard.local_devices(devices))
 
 
-def _backend(config: SweepConfig, devices: int | None, ray: str | None, programs: Programs) -> Backend:
+def _backend(config: SweepConfig, devices: int | None, ray: str | None, programs: Programs,
+             record: int = 0) -> Backend:
+    """The backend ``run`` uses; an MJX program records ``record`` episodes of a chunk."""
     if ray is not None:
         from bugjax.sweep import ray_backend
 
-        return ray_backend.RayBackend(config, ray, devices)
+        return ray_backend.RayBackend(config, ray, devices, record)
     if config.backend == "mujoco":
         from bugjax.sweep.mujoco_pool import MujocoBackend
 
         return MujocoBackend(config, devices)
     from bugjax.sweep import shard
 
-    return programs.get(config, shard.local_devices(devices))
+    return programs.get(config, shard.local_devices(devices), record)

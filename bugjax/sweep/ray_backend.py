@@ -5,8 +5,9 @@ compiling the sweep's program once and running chunk after chunk.
 would be; the engine still does everything else (manifest, resume and version checks, the
 row columns, the atomic chunk writes), so a Ray run writes the same table as a local one.
 A worker is a Ray actor holding a :class:`bugjax.sweep.engine.MjxBackend` on the device(s)
-Ray gave it. The driver keeps one chunk in flight per worker and hands out the next as each
-finishes, writing chunks in the order they finish; so a worker that dies loses only its
+Ray gave it, recording the ``[trajectories]`` episodes of its chunks in the same program. The
+driver keeps one chunk in flight per worker and hands out the next as each finishes, writing
+chunks in the order they finish; so a worker that dies loses only its
 chunk in flight. Ray restarts it (``max_restarts``) and runs that chunk again
 (``max_task_retries``); a worker that dies more often than :data:`RETRIES` times stops the
 sweep, keeping the chunks written (run again to resume).
@@ -39,14 +40,15 @@ def versions(config: SweepConfig) -> dict:
 class ChunkWorker:
     """One Ray worker: the sweep's MJX program on this process's devices, compiled on first use.
 
-    ``arenas`` are the sweep's ``envgen.arena.Arena`` objects, built once by the driver.
+    ``arenas`` are the sweep's ``envgen.arena.Arena`` objects, built once by the driver; ``record``
+    the episodes of a chunk the program records (``engine.records_per_chunk``).
     ``cache``: whether the driver runs with the persistent compilation cache; the worker then
     turns it on in its own node's cache folder (``bugjax.compile_cache.folder``), unless the
     cluster's environment already names one, so a restarted worker or a second sweep of the same
     shape loads its program instead of compiling it.
     """
 
-    def __init__(self, config: SweepConfig, arenas: list, cache: bool = True):
+    def __init__(self, config: SweepConfig, arenas: list, cache: bool = True, record: int = 0):
         from bugjax import compile_cache
         from bugjax.sweep import engine, shard
 
@@ -59,7 +61,7 @@ class ChunkWorker:
         self.plan = P.flatten(config)
         self.ranges = P.chunk_ranges(len(self.plan), config.chunk_size)
         devices = shard.local_devices()
-        self.backend = engine.MjxBackend(config, devices, arenas=engine.prepare(config, arenas))
+        self.backend = engine.MjxBackend(config, devices, record, arenas=engine.prepare(config, arenas))
         self.device = f"{socket.gethostname()}: {shard.describe(devices)}"
 
     def info(self) -> dict:
@@ -68,16 +70,16 @@ class ChunkWorker:
         return {"pid": os.getpid(), "device": self.device, "versions": versions(self.config),
                 "compile_cache": os.environ.get(compile_cache.JAX_ENV)}
 
-    def chunk(self, index: int):
-        """``(index, metric columns, wall_s, compile_s)`` of chunk ``index``."""
+    def chunk(self, index: int, traced=()):
+        """``(index, metric columns, wall_s, compile_s, trajectory table or None)`` of chunk ``index``,
+        the table of its episodes among ``traced``."""
         before = self.backend.compile_s
-        _, metrics, wall = next(self.backend.run_chunks(self.plan, self.ranges, [index]))
-        return index, metrics, wall, self.backend.compile_s - before
+        _, metrics, wall, table = next(self.backend.run_chunks(self.plan, self.ranges, [index], traced))
+        return index, metrics, wall, self.backend.compile_s - before, table
 
     def trajectories(self, episodes):
-        """The trajectory table of ``episodes`` (one more compile, with per-tick records)."""
-        b = self.backend.trajectory_source(len(episodes))
-        return b.trajectories(self.plan.take(episodes), episodes)
+        """The trajectory table of ``episodes`` whose chunks ran before (the same program)."""
+        return self.backend.trajectories(self.plan.take(episodes), episodes)
 
 
 def _check_reachable(address: str) -> None:
@@ -115,10 +117,10 @@ class RayBackend(Backend):
     """The engine's backend for ``--ray``: chunks fanned out over Ray workers (see the module doc).
 
     ``workers``: how many (default one per GPU of the cluster, else one per CPU), never more
-    than the sweep has chunks.
+    than the sweep has chunks; ``record``: the episodes of a chunk their program records.
     """
 
-    def __init__(self, config: SweepConfig, address: str, workers: int | None = None):
+    def __init__(self, config: SweepConfig, address: str, workers: int | None = None, record: int = 0):
         if config.backend != "mjx":
             raise BugjaxError(f"--ray runs the mjx backend, this sweep asks for {config.backend}; "
                               "pass --backend mjx or drop --ray")
@@ -128,6 +130,7 @@ class RayBackend(Backend):
 
         self.config = config
         self.compile_s = 0.0
+        self.traced = ()
         self.owns_connection = connect(address)
         import ray
 
@@ -141,7 +144,7 @@ class RayBackend(Backend):
             from bugjax import compile_cache
 
             cache = bool(os.environ.get(compile_cache.JAX_ENV))  # the driver's choice (--no-compile-cache)
-            self.workers = [actor.remote(config, self._arenas, cache) for _ in range(n)]
+            self.workers = [actor.remote(config, self._arenas, cache, record) for _ in range(n)]
             infos = ray.get([w.info.remote() for w in self.workers])
             mine = versions(config)
             for info in infos:
@@ -155,17 +158,20 @@ class RayBackend(Backend):
         self.device = f"Ray, {n} workers of {' / '.join(kinds)} ({len(ray.nodes())} nodes)"
 
     def _submit(self, worker, index: int):
-        return worker.chunk.remote(index)
+        r = self.ranges[index]
+        return worker.chunk.remote(index, self.traced[(self.traced >= r.start) & (self.traced < r.stop)])
 
-    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int]):
-        """The engine's ``run_chunks`` on the workers: ``(chunk, metric columns, wall_s)`` in the
-        order chunks finish; ``wall_s`` is the worker's time on the chunk, compile excluded."""
+    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int], traced=()):
+        """The engine's ``run_chunks`` on the workers: ``(chunk, metric columns, wall_s, table)`` in
+        the order chunks finish; ``wall_s`` is the worker's time on the chunk, compile excluded."""
+        import numpy as np
         import ray
         from ray.exceptions import RayActorError
 
         if len(ranges) != self.config.n_chunks:
             raise ValueError(f"{len(ranges)} chunk ranges for a sweep of {self.config.n_chunks} chunks")
         queue, flight = list(todo), {}
+        self.ranges, self.traced = ranges, np.asarray(traced, np.int64)
 
         def hand_out(worker):
             if queue:
@@ -178,13 +184,13 @@ class RayBackend(Backend):
             (ref,), _ = ray.wait(list(flight), num_returns=1)
             i, worker = flight.pop(ref)
             try:
-                _, metrics, wall, compile_s = ray.get(ref)
+                _, metrics, wall, compile_s, table = ray.get(ref)
             except RayActorError as exc:
                 raise BugjaxError(f"chunk {i}: its Ray worker died more than {RETRIES} times "
                                   f"({type(exc).__name__}); the chunks written are kept, run again to resume") from None
             self.compile_s += compile_s
             hand_out(worker)
-            yield i, metrics, wall
+            yield i, metrics, wall, table
 
     def trajectories(self, plan: P.Plan, episodes):
         import ray

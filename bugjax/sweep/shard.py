@@ -39,6 +39,13 @@ def sharding(devices):
     return NamedSharding(Mesh(np.asarray(devices), (AXIS,)), PartitionSpec(AXIS))
 
 
+def replicated(sharding_):
+    """The NamedSharding of an array held whole on every device of ``sharding_``'s mesh."""
+    from jax.sharding import NamedSharding, PartitionSpec
+
+    return NamedSharding(sharding_.mesh, PartitionSpec())
+
+
 def padded(n: int, n_devices: int) -> int:
     """``n`` rounded up to a multiple of ``n_devices``."""
     return -(-n // n_devices) * n_devices

@@ -12,7 +12,10 @@ is the program that runs, so sizing costs no compile of its own. Otherwise a sec
 the batch the first one's bytes per episode allow (an upper bound, as they hold the fixed part
 too), separates the fixed part from the per-episode part, and the largest batch that line allows
 is compiled and checked (falling back to the second probe should memory grow faster than the
-line). Chunk size is left out of the config hash: the choice changes the layout, never a result.
+line). Each probe is the program as it runs, with the records of the ``[trajectories]`` episodes
+its chunks would hold (``engine.records_per_chunk``; K episodes x ticks x ``limits.RECORD_BYTES``,
+a few tens of MB for the study's figures). Chunk size is left out of the config hash: the choice
+changes the layout, never a result.
 """
 
 from __future__ import annotations
@@ -149,10 +152,12 @@ def resolve(config, devices: int | None = None, ray: str | None = None, programs
     programs = engine.Programs() if programs is None else programs
     devs = shard.local_devices(devices)
     plan = P.flatten(config)
+    traced = P.trajectory_rows(config, plan)  # a fresh sweep: every trajectory is pending
     spent = []
 
     def measure(batch: int) -> int:
-        backend = programs.get(config.resolved(batch), devs, size=batch, check_memory=False)
+        layout = config.resolved(batch)
+        backend = programs.get(layout, devs, engine.records_per_chunk(layout, traced), size=batch, check_memory=False)
         before = backend.compile_s
         compiled = backend.compile(backend.inputs(plan.take(np.arange(min(batch, len(plan))))))
         spent.append(backend.compile_s - before)

@@ -13,9 +13,11 @@ Each sweep keeps its own folder: its chunk is written the way ``bugjax sweep`` w
 file, manifest, hashes; ``engine.chunk_columns``) once its last episode is back. An episode
 depends on its recorded seeds only, never on the batch it ran in, so each table is the one the
 sweep alone writes. A sweep's chunk files record the union's run id, compile time, their share of
-the run time and ``union`` (the sweeps, the batch); the sweeps' recorded trajectories run as one
-more program over all of them, compiled in a thread behind the batches (``engine.compile_ahead``;
-the union's ``compile_s`` counts it, overlapping ``wall_s``).
+the run time and ``union`` (the sweeps, the batch). The program records the ticks of the sweeps'
+``[trajectories]`` episodes in the batch that runs them (K positions, K the most any batch holds,
+:func:`records_per_batch`); those whose chunks are already on disk run after the union's own
+episodes, in its last batches, for their records alone. Each sweep's trajectory table is written
+once all of its episodes ran.
 """
 
 from __future__ import annotations
@@ -96,12 +98,14 @@ class Member:
     result: engine.SweepRun = None
     traj_rows: np.ndarray = None
     traj_pending: bool = False
+    tables: list = dataclasses.field(default_factory=list)  # trajectory tables of the episodes recorded
     buffers: dict = dataclasses.field(default_factory=dict)  # chunk -> [episodes back, wall_s, columns]
 
 
 @dataclasses.dataclass
 class UnionRun:
     """What :func:`run` did: each sweep's ``SweepRun`` and the union's totals (seconds);
+    ``episodes``: the rows it ran (trajectory episodes run again for their records among them);
     ``phases`` as ``engine.SweepRun``'s, for the union as a whole."""
 
     runs: list
@@ -123,10 +127,19 @@ def _layout(m: Member) -> None:
     done = [i for i, r in enumerate(m.ranges) if resume and storage.chunk_done(m.out, i, c.hash, len(r), code)]
     todo = [r for i, r in enumerate(m.ranges) if i not in set(done)]
     m.pending = np.concatenate([np.arange(r.start, r.stop) for r in todo]) if todo else np.zeros(0, np.int64)
-    m.plan = P.flatten(c)
-    m.traj_rows = P.trajectory_rows(c, m.plan)
-    m.traj_pending = len(m.traj_rows) > 0 and not (resume and storage.trajectories_done(m.out, c.trajectory_hash))
     m.result = engine.SweepRun(m.out, c.n_episodes, [], done, chunk_size=c.chunk_size)
+
+
+def _traced(m: Member) -> None:
+    """The member's trajectory episodes and whether its table is still to write (any chunk size)."""
+    m.traj_rows = P.trajectory_rows(m.config, m.plan)
+    m.traj_pending = len(m.traj_rows) > 0 and not (
+        m.status == "resume" and storage.trajectories_done(m.out, m.config.trajectory_hash))
+
+
+def records_per_batch(traced: np.ndarray, batch: int) -> int:
+    """K of the union's program: the most rows flagged in ``traced`` that any batch of ``batch`` holds."""
+    return int(np.add.reduceat(traced.astype(np.int64), np.arange(0, len(traced), batch)).max()) if len(traced) else 0
 
 
 def _args(members: list[Member], who: np.ndarray, episodes: np.ndarray, size: int):
@@ -168,12 +181,22 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         arena_io.arenas(c, progress=progress)
     clock.lap("arenas")
     for m in members:
+        _traced(m)
         if m.config.auto_chunk:  # a fresh sweep runs every episode, whatever its chunk size
             m.pending = np.arange(m.config.n_episodes)
         else:
             _layout(m)
-    who = np.concatenate([np.full(len(m.pending), k) for k, m in enumerate(members)])
-    episodes = np.concatenate([m.pending for m in members]).astype(np.int64)
+    # the rows the program runs: every pending episode (kept), then the pending trajectory episodes
+    # whose chunks are on disk (run for their records alone)
+    again = [np.setdiff1d(m.traj_rows, m.pending) if m.traj_pending else m.pending[:0] for m in members]
+    who = np.concatenate([np.full(len(m.pending), k) for k, m in enumerate(members)]
+                         + [np.full(len(r), k) for k, r in enumerate(again)]).astype(np.int64)
+    episodes = np.concatenate([m.pending for m in members] + again).astype(np.int64)
+    kept = np.arange(len(episodes)) < sum(len(m.pending) for m in members)
+    traced = np.zeros(len(episodes), bool)
+    for k, m in enumerate(members):
+        if m.traj_pending:
+            traced |= (who == k) & np.isin(episodes, m.traj_rows)
     devs = shard.local_devices(devices)
     base = members[0].config
     algorithms = _algorithms(members)
@@ -182,10 +205,11 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     if len(episodes) and batch == "auto":
         def measure(b: int) -> int:
             nonlocal sizing_s
-            backend = programs.get(base, devs, size=b, arenas=pairs, check_memory=False, algorithms=algorithms)
+            backend = programs.get(base, devs, records_per_batch(traced, b), size=b, arenas=pairs, check_memory=False,
+                                   algorithms=algorithms)
             before = backend.compile_s
             n = min(b, len(episodes))
-            compiled = backend.compile(shard.put(_args(members, who[:n], episodes[:n], b), backend.sharding))
+            compiled = backend.compile(backend.place(backend.indexed(_args(members, who[:n], episodes[:n], b))))
             sizing_s += backend.compile_s - before
             return sizing.program_bytes(compiled)
 
@@ -204,22 +228,18 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
             _layout(m)
         m.result.device = total.device
         m.result.sizing = total.sizing
-    if not len(episodes) and not any(m.traj_pending for m in members):
+    if not len(episodes):
         total.runs = [m.result for m in members]
         return total
-    backend = None
-    if len(episodes):  # compiled (and checked against the device) before any folder is written
-        backend = programs.get(base, devs, size=total.batch, arenas=pairs, check_memory=batch != "auto",
-                               algorithms=algorithms)
-        clock.lap("program")
-        start = backend.compile_s - sizing_s
-        first = _args(members, who[:total.batch], episodes[:total.batch], total.batch)
-        sizing.check(backend.compile(shard.put(first, backend.sharding)), backend.size, devs, "--batch")
-        backend.checked = True
-        clock.lap("compile")
-    traj = _Trajectories(members, programs, base, devs, pairs)
-    if backend is not None:
-        traj.compile_ahead()  # behind the batches; with none to run it compiles as it runs
+    # compiled (and checked against the device) before any folder is written
+    backend = programs.get(base, devs, records_per_batch(traced, total.batch), size=total.batch, arenas=pairs,
+                           check_memory=batch != "auto", algorithms=algorithms)
+    clock.lap("program")
+    start = backend.compile_s - sizing_s
+    first = _args(members, who[:total.batch], episodes[:total.batch], total.batch)
+    sizing.check(backend.compile(backend.place(backend.indexed(first))), backend.size, devs, "--batch")
+    backend.checked = True
+    clock.lap("compile")
     for m in members:
         if m.status != "resume":
             storage.create(m.out, m.head, replace=m.status == "replace")
@@ -227,12 +247,13 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     names = "+".join(c.name for c in configs)
     bar = tqdm(total=len(episodes), unit="ep", desc=names, disable=not progress, dynamic_ncols=True)
     try:
-        for lo in range(0, len(episodes), total.batch or 1):
-            w, e = who[lo:lo + total.batch], episodes[lo:lo + total.batch]
+        for lo in range(0, len(episodes), total.batch):
+            part = slice(lo, lo + total.batch)
+            w, e, keep, rec = who[part], episodes[part], kept[part], np.flatnonzero(traced[part])
             args = _args(members, w, e, total.batch)
             before = backend.compile_s
             t0 = time.perf_counter()
-            final, _ = backend.execute(args, len(e))
+            final, records = backend.execute(backend.indexed(args, rec), len(e), len(rec))
             wall = time.perf_counter() - t0 - (backend.compile_s - before)
             columns = backend.columns(final, args[0][:len(e)])
             total.batches += 1
@@ -240,15 +261,20 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
             compile_s = backend.compile_s - start
             info = {"run_id": run_id, "device": total.device, "compile_s": f"{compile_s:.3f}",
                     "union": json.dumps({"sweeps": [c.name for c in configs], "batch": total.batch})}
-            for k in dict.fromkeys(w.tolist()):
-                _collect(members[k], e[w == k], {n: v[w == k] for n, v in columns.items()}, wall * np.mean(w == k),
-                         info)
+            for k in dict.fromkeys(w[keep].tolist()):
+                mine = keep & (w == k)
+                _collect(members[k], e[mine], {n: v[mine] for n, v in columns.items()}, wall * np.mean(mine), info)
+            for k in dict.fromkeys(w[rec].tolist()):
+                mine = w[rec] == k
+                members[k].tables.append(engine._trajectory_table(
+                    members[k].config, e[rec][mine], _take(records, mine)))
             bar.update(len(e))
-        if backend is not None:
-            clock.lap("chunks")
-        total.compile_s = (backend.compile_s - start) if backend else 0.0
-        total.compile_s += traj.run()
-        if traj.backend is not None:
+        clock.lap("chunks")
+        total.compile_s = backend.compile_s - start
+        for m in members:
+            if m.traj_pending:  # every episode of the member is on disk now
+                engine.write_trajectories(m.out, m.config, m.head["code_version"], engine.joined(m.tables))
+        if any(m.traj_pending for m in members):
             clock.lap("trajectories")
     finally:
         bar.close()
@@ -256,6 +282,13 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         m.result.compile_s = total.compile_s
     total.runs = [m.result for m in members]
     return total
+
+
+def _take(records, mask: np.ndarray):
+    """The records (host numpy leaves, leading axis the recorded episodes) where ``mask`` is set."""
+    import jax
+
+    return jax.tree.map(lambda x: x[mask], records)
 
 
 def _algorithms(members: list[Member]) -> tuple[str, ...]:
@@ -283,43 +316,3 @@ def _collect(m: Member, episodes: np.ndarray, columns: dict, wall: float, info: 
             m.result.ran_chunks.append(int(i))
             m.result.ran_episodes += len(r)
             m.result.wall_s += back[1]
-
-
-class _Trajectories:
-    """The recorded trajectories of every member that has them pending, as one program over all of
-    them: each member's chunks are all on disk once the union's episodes ran (or already were)."""
-
-    def __init__(self, members: list[Member], programs, base: SweepConfig, devs, pairs):
-        self.members = members
-        self.ready = [k for k, m in enumerate(members) if m.traj_pending]
-        self.backend = self.ahead = None
-        if self.ready:
-            self.who = np.concatenate([np.full(len(members[k].traj_rows), k) for k in self.ready])
-            self.episodes = np.concatenate([members[k].traj_rows for k in self.ready])
-            self.backend = programs.get(base, devs, trajectories=True, size=len(self.episodes), arenas=pairs,
-                                        algorithms=_algorithms(members))
-            self.before = self.backend.compile_s
-
-    def args(self):
-        return _args(self.members, self.who, self.episodes, self.backend.size)
-
-    def compile_ahead(self) -> None:
-        """Start the program's compile in a thread, to run behind the union's batches."""
-        if self.backend is not None:
-            self.ahead = engine.compile_ahead(self.backend, self.args())
-
-    def run(self) -> float:
-        """Run the program and write each member's table; returns the seconds it compiled."""
-        if self.backend is None:
-            return 0.0
-        import jax
-
-        if self.ahead is not None:
-            self.ahead.result()
-        _, records = self.backend.execute(self.args(), len(self.episodes))
-        for k in self.ready:
-            m = self.members[k]
-            mine = self.who == k
-            table = engine._trajectory_table(m.config, self.episodes[mine], jax.tree.map(lambda x: x[mine], records))
-            engine.write_trajectories(m.out, m.config, m.head["code_version"], table)
-        return self.backend.compile_s - self.before
