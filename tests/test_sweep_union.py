@@ -34,13 +34,22 @@ def alone(tmp_path_factory, sweep_programs):
     return configs, root
 
 
-def _same_tables(out: Path, ref: Path, names=("a", "b")) -> None:
+def _same_tables(out: Path, ref: Path, names=("a", "b"), same_batch: bool = True) -> None:
+    """The episode tables equal bit for bit, and a's trajectory table too when its episodes were
+    recorded at the batch size they ran at alone (``same_batch``); at another batch size XLA may
+    round the last bit of a recorded float differently (the measured distance), so then the
+    integer columns are equal and the floats within a few float32 ulps."""
     for name in names:
         pd.testing.assert_frame_equal(storage.read_episodes(out / name), storage.read_episodes(ref / name),
                                       check_exact=True)
     assert storage.read_manifest(out / "a")["config_hash"] == storage.read_manifest(ref / "a")["config_hash"]
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "a" / storage.TRAJECTORIES),
-                                  pd.read_parquet(ref / "a" / storage.TRAJECTORIES), check_exact=True)
+    got, want = (pd.read_parquet(d / "a" / storage.TRAJECTORIES) for d in (out, ref))
+    if same_batch:
+        pd.testing.assert_frame_equal(got, want, check_exact=True)
+        return
+    floats = [c for c in want.columns if want[c].dtype.kind == "f"]
+    pd.testing.assert_frame_equal(got.drop(columns=floats), want.drop(columns=floats), check_exact=True)
+    pd.testing.assert_frame_equal(got[floats], want[floats], check_exact=False, rtol=1e-6, atol=1e-6)
 
 
 def test_groups_join_sweeps_that_differ_only_in_per_episode_values(alone):
@@ -97,7 +106,7 @@ def test_union_in_other_batches_gives_the_same_tables(alone, tmp_path, sweep_pro
                     programs=sweep_programs)
     assert (run.batch, run.batches, run.episodes) == (20, 1, 20)  # the machine holds all: one batch
     assert run.sizing.probes[0][0] == 20 and storage.read_manifest(tmp_path / "a")["chunk_size"] == 5
-    _same_tables(tmp_path, ref)
+    _same_tables(tmp_path, ref, same_batch=False)  # a's trajectories recorded in a batch of 20, alone of 5
 
 
 def test_union_resumes_a_partly_done_sweep(alone, tmp_path, sweep_programs):
