@@ -9,6 +9,7 @@ arena is ``a``'s second, so the union's arenas are ``a``'s and its program at ``
 
 import json
 import re
+import shutil
 import tomllib
 from pathlib import Path
 
@@ -33,13 +34,22 @@ def alone(tmp_path_factory, sweep_programs):
     return configs, root
 
 
-def _same_tables(out: Path, ref: Path, names=("a", "b")) -> None:
+def _same_tables(out: Path, ref: Path, names=("a", "b"), same_batch: bool = True) -> None:
+    """The episode tables equal bit for bit, and a's trajectory table too when its episodes were
+    recorded at the batch size they ran at alone (``same_batch``); at another batch size XLA may
+    round the last bit of a recorded float differently (the measured distance), so then the
+    integer columns are equal and the floats within a few float32 ulps."""
     for name in names:
         pd.testing.assert_frame_equal(storage.read_episodes(out / name), storage.read_episodes(ref / name),
                                       check_exact=True)
     assert storage.read_manifest(out / "a")["config_hash"] == storage.read_manifest(ref / "a")["config_hash"]
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "a" / storage.TRAJECTORIES),
-                                  pd.read_parquet(ref / "a" / storage.TRAJECTORIES), check_exact=True)
+    got, want = (pd.read_parquet(d / "a" / storage.TRAJECTORIES) for d in (out, ref))
+    if same_batch:
+        pd.testing.assert_frame_equal(got, want, check_exact=True)
+        return
+    floats = [c for c in want.columns if want[c].dtype.kind == "f"]
+    pd.testing.assert_frame_equal(got.drop(columns=floats), want.drop(columns=floats), check_exact=True)
+    pd.testing.assert_frame_equal(got[floats], want[floats], check_exact=False, rtol=1e-6, atol=1e-6)
 
 
 def test_groups_join_sweeps_that_differ_only_in_per_episode_values(alone):
@@ -66,12 +76,10 @@ def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep
     with compile_log() as events:
         reproduce([str(DATA / "a.toml"), str(DATA / "b.toml")], tmp_path, progress=False, resamples=200,
                   programs=sweep_programs)
-    # the union dispatches to a's and b's algorithms: one program of its own, and one for the trajectories,
-    # compiled behind the union's batches
-    assert sweep_programs.compiles == built + 2
-    ahead = ("compiled", True, "bugjax-compile-ahead")
-    assert [e for e in events if e != ahead] == [("compiled", False, "MainThread"), ("ahead", True)] + [
-        ("run", False)] * 4 + [("run", True)] and events.count(ahead) == 1
+    # the union dispatches to a's and b's algorithms: one program of its own, recording K = 3 episodes of a
+    # batch (a's trajectory episodes 12-15: three in the third batch, one in the fourth)
+    assert sweep_programs.compiles == built + 1
+    assert events == [("compiled", 3), ("run", 3, 0), ("run", 3, 0), ("run", 3, 3), ("run", 3, 1)]
     _same_tables(tmp_path, ref)
     err = capsys.readouterr().err
     assert "union of a, b: 20 episodes as one program in 4 batches of 5, " in err
@@ -98,7 +106,7 @@ def test_union_in_other_batches_gives_the_same_tables(alone, tmp_path, sweep_pro
                     programs=sweep_programs)
     assert (run.batch, run.batches, run.episodes) == (20, 1, 20)  # the machine holds all: one batch
     assert run.sizing.probes[0][0] == 20 and storage.read_manifest(tmp_path / "a")["chunk_size"] == 5
-    _same_tables(tmp_path, ref)
+    _same_tables(tmp_path, ref, same_batch=False)  # a's trajectories recorded in a batch of 20, alone of 5
 
 
 def test_union_resumes_a_partly_done_sweep(alone, tmp_path, sweep_programs):
@@ -116,6 +124,27 @@ def test_union_resumes_a_partly_done_sweep(alone, tmp_path, sweep_programs):
     _same_tables(tmp_path, ref)
     again = union.run(configs, outs, progress=False, batch=5, programs=sweep_programs)
     assert again.episodes == 0 and [r.ran_chunks for r in again.runs] == [[], []]
+
+
+def test_union_records_the_trajectories_of_a_sweep_whose_chunks_are_done(alone, tmp_path, sweep_programs,
+                                                                        compile_log):
+    """a's chunks all on disk, its table deleted, b fresh: a's four trajectory episodes run after b's
+    episodes (batches [b0-b3, a12], [a13-a15]) in the cached program, for their records alone; a's chunk
+    files stay as they were."""
+    _, ref = alone
+    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    outs = [tmp_path / c.name for c in configs]
+    shutil.copytree(ref / "a", outs[0])
+    (outs[0] / storage.TRAJECTORIES).unlink()
+    chunks = {p.name: p.read_bytes() for p in (outs[0] / storage.EPISODES).iterdir()}
+    with compile_log() as events:
+        run = union.run(configs, outs, progress=False, batch=5, programs=sweep_programs)
+    assert [e for e in events if e[0] == "run"] == [("run", 3, 1), ("run", 3, 3)]
+    assert (run.episodes, run.batches) == (4 + 4, 2)
+    a, b = run.runs
+    assert (a.ran_chunks, a.ran_episodes, sorted(b.ran_chunks)) == ([], 0, [0, 1])
+    assert {p.name: p.read_bytes() for p in (outs[0] / storage.EPISODES).iterdir()} == chunks
+    _same_tables(tmp_path, ref)
 
 
 def test_union_arena_rows_point_at_each_sweeps_own_arenas(alone):
