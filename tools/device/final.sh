@@ -5,7 +5,8 @@
 #    episode at a time and in lockstep batches of 32 (the best CPU path);
 # 2) fig11 end to end with an empty compilation cache (a fresh process, timed from its start) and
 #    its episode-by-episode agreement with study_h100's fig11 (experiments/compare_sweeps.py);
-# 3) `bench sweep` of the scale sweep's first 65,536 episodes as one chunk on the GPU (the rate at
+# 3) `bench sweep` of the scale sweep's first 65,536 episodes as one chunk on the GPU, without the
+#    cold/warm compile probe that ran it past its step (the rate at
 #    the scale batch, and the 600k run projected from it);
 # 4) `bugjax reproduce` cold (empty cache), then warm (the cache it filled, a new folder);
 # 5) the physics floor's GPU timing.
@@ -32,7 +33,7 @@ step fig11_cold 90 env BUGJAX_CACHE_DIR=/tmp/t/cache_fig11 python3 -m bugjax swe
   step compare_fig11 15 python3 experiments/compare_sweeps.py /tmp/t/fig11 \
     experiments/results/study_h100/sweeps/fig11_odometry --json $OUT/compare_fig11.json
 step bench_scale 110 python3 -m bugjax bench sweep --config experiments/scale.toml --sample 65536 \
-  --chunk-size 65536 --no-mujoco --json $OUT/bench_scale_gpu.json
+  --chunk-size 65536 --no-mujoco --no-compile-cache --json $OUT/bench_scale_gpu.json
 step reproduce_cold 110 env BUGJAX_CACHE_DIR=/tmp/t/cache_rep python3 -m bugjax reproduce --out /tmp/t/rep_cold --quiet &&
   step reproduce_warm 45 env BUGJAX_CACHE_DIR=/tmp/t/cache_rep python3 -m bugjax reproduce --out /tmp/t/rep_warm --quiet
 step physics_floor 170 python3 -m experiments.physics_floor --time-only --variants unroll5 unroll10 newton2/2 \
