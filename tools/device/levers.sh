@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Device job: fig11 end to end, cold (an empty compilation cache each), under XLA GPU flag sets that
-# may cut compile time (autotuning off, Triton GEMM off) or launch latency, each with its
+# may cut compile time (autotuning off), each with its
 # episode-by-episode agreement with study_h100's fig11; then `bugjax reproduce` cold and warm with
 # the default flags. Summary in $OUT/levers.txt, sweeps (no caches) in $OUT/levers.tgz.
 # usage: levers.sh TOTAL_DEADLINE
@@ -25,7 +25,7 @@ fig11() {  # fig11 NAME XLA_FLAGS
 }
 fig11 default ""
 fig11 autotune0 "--xla_gpu_autotune_level=0"
-fig11 notriton "--xla_gpu_autotune_level=0 --xla_gpu_enable_triton_gemm=false"
+
 timed reproduce_cold 110 env BUGJAX_CACHE_DIR=/tmp/l/cache_rep python3 -m bugjax reproduce --out /tmp/l/rep_cold &&
   timed reproduce_warm 60 env BUGJAX_CACHE_DIR=/tmp/l/cache_rep python3 -m bugjax reproduce --out /tmp/l/rep_warm
 tar czf $OUT/levers.tgz -C /tmp/l --exclude 'cache_*' . 2>/dev/null; ls -la $OUT
