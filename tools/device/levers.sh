@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Device job: fig11 end to end, cold (an empty compilation cache each), under XLA GPU flag sets that
-# may cut compile time (autotuning off), each with its
-# episode-by-episode agreement with study_h100's fig11; then `bugjax reproduce` cold and warm with
-# the default flags. Summary in $OUT/levers.txt, sweeps (no caches) in $OUT/levers.tgz.
+# may cut compile time, each with its episode-by-episode agreement with study_h100's fig11, most
+# needed first: fig11 with the default flags, `bugjax reproduce` cold and warm, fig11 with XLA's
+# autotuning off, then `bench sweep` of the scale batch (65,536 episodes, no MuJoCo C). Summary in $OUT/levers.txt, sweeps (no caches) in $OUT/levers.tgz.
 # usage: levers.sh TOTAL_DEADLINE
 t0=$(date +%s); total=$1
 left() { echo $(( total - ($(date +%s) - t0) )); }
@@ -24,8 +24,9 @@ fig11() {  # fig11 NAME XLA_FLAGS
       --json /tmp/l/compare_$1.json 2>&1 | tail -n 4 | tee -a $OUT/levers.txt
 }
 fig11 default ""
-fig11 autotune0 "--xla_gpu_autotune_level=0"
-
 timed reproduce_cold 110 env BUGJAX_CACHE_DIR=/tmp/l/cache_rep python3 -m bugjax reproduce --out /tmp/l/rep_cold &&
   timed reproduce_warm 60 env BUGJAX_CACHE_DIR=/tmp/l/cache_rep python3 -m bugjax reproduce --out /tmp/l/rep_warm
+fig11 autotune0 "--xla_gpu_autotune_level=0"
+timed bench_scale 120 python3 -m bugjax bench sweep --config experiments/scale.toml --sample 65536 \
+  --chunk-size 65536 --no-mujoco --no-compile-cache --json /tmp/l/bench_scale_gpu.json
 tar czf $OUT/levers.tgz -C /tmp/l --exclude 'cache_*' . 2>/dev/null; ls -la $OUT
