@@ -20,7 +20,7 @@ import pytest
 from bugjax.cli import main
 from bugjax.errors import BugjaxError
 from bugjax.sweep import config as C
-from bugjax.sweep import engine, storage
+from bugjax.sweep import backend, engine, storage
 
 TINY = """
 name = "tiny"
@@ -135,12 +135,12 @@ def test_trajectories_equal_the_record_everything_rollout(tiny):
                              registry=engine.program_registry(config))
     result = rollout(arena_idx, algorithm, noise, seed, side, cparams)
     records = jax.tree.map(lambda x: np.asarray(x)[traced - chunk.start], result.records)
-    want = pd.DataFrame(engine._trajectory_table(config, traced, records))
+    want = pd.DataFrame(backend._trajectory_table(config, traced, records))
     got = _trajectories(root / "full")
     assert len(got) == len(want) > 3 * 10
     pd.testing.assert_frame_equal(got, want, check_exact=True, check_dtype=False)
     metrics = jax.tree.map(lambda x: np.asarray(x)[:len(chunk)], result.metrics)
-    alone = pd.DataFrame(engine._columns(summarise(metrics, PROGRAMS.arenas(config).optimal[arena_idx[:len(chunk)]])))
+    alone = pd.DataFrame(backend._columns(summarise(metrics, PROGRAMS.arenas(config).optimal[arena_idx[:len(chunk)]])))
     sweep = _episodes(root / "full").iloc[chunk.start:chunk.stop].reset_index(drop=True)
     pd.testing.assert_frame_equal(sweep[alone.columns], alone, check_exact=True, check_dtype=False)
 

@@ -28,7 +28,6 @@ time, their chunk files left as they are.
 
 from __future__ import annotations
 
-import abc
 import json
 import os
 import time
@@ -42,6 +41,7 @@ from bugjax import __version__, limits
 from bugjax.sweep import arenas as arena_io
 from bugjax.sweep import plan as P
 from bugjax.sweep import sizing, storage, version
+from bugjax.sweep.backend import Backend, LocalBackend, _columns, _trajectory_table, joined
 from bugjax.sweep.config import SweepConfig
 
 
@@ -120,63 +120,6 @@ def _noise_params(config: SweepConfig, noise_idx: np.ndarray):
 
     points = [jax.tree.map(np.asarray, p.params()) for p in config.noise]
     return jax.tree.map(lambda *leaves: np.stack(leaves)[np.asarray(noise_idx)], *points)
-
-
-def _columns(summaries: list[dict]) -> dict[str, np.ndarray]:
-    names = [name for name, _ in storage.METRIC_COLUMNS]
-    return {n: np.array([s[n] for s in summaries]) for n in names}
-
-
-class Backend(abc.ABC):
-    """What the engine runs a sweep on. Every backend has ``device`` (in words) and
-    ``compile_s`` (seconds compiled so far), and:
-
-    ``run_chunks(plan, ranges, todo, traced)`` yields ``(chunk, metric columns, wall_s, table)``
-    for each chunk of ``todo``, in the order they finish, ``wall_s`` without the compile, ``table``
-    the trajectory table of the chunk's episodes among ``traced`` (episode numbers) when the backend
-    records them with the chunk, else None; ``trajectories(plan, episodes)`` the table of episodes
-    recorded apart (their chunks ran before, or the backend records none with a chunk);
-    ``prepare(plan)`` compiles and checks what it can before the folder is written; ``close()``
-    frees workers.
-    """
-
-    device = ""
-    compile_s = 0.0
-
-    @abc.abstractmethod
-    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int], traced=()):
-        """Yield ``(chunk, metric columns, wall_s, table or None)`` for each chunk of ``todo`` as it finishes."""
-
-    @abc.abstractmethod
-    def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
-        """The long-format trajectory table of ``episodes`` (``plan``: theirs, in order)."""
-
-    def prepare(self, plan: P.Plan) -> None:
-        """Get ready to run ``plan``'s chunks (compile, check memory) before anything is written."""
-
-    def close(self) -> None:
-        pass
-
-
-class LocalBackend(Backend):
-    """A backend of this process: it computes one chunk at a time with ``chunk``."""
-
-    @abc.abstractmethod
-    def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
-        """Metric columns of ``plan``'s episodes."""
-
-    def chunk(self, plan: P.Plan, rows: np.ndarray, traced: np.ndarray):
-        """``(metric columns, trajectory table or None)`` of episodes ``rows`` (consecutive) and
-        of ``traced`` among them; here None: the trajectories run apart (``trajectories``)."""
-        return self.metrics(plan.take(rows)), None
-
-    def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int], traced=()):
-        for i in todo:
-            rows = np.arange(ranges[i].start, ranges[i].stop)
-            compiled_before = self.compile_s
-            t0 = time.perf_counter()
-            metrics, table = self.chunk(plan, rows, rows[np.isin(rows, traced)])
-            yield i, metrics, time.perf_counter() - t0 - (self.compile_s - compiled_before), table
 
 
 class MjxBackend(LocalBackend):
@@ -319,13 +262,6 @@ def records_per_chunk(config: SweepConfig, traced: np.ndarray) -> int:
     return int(np.bincount(traced // config.chunk_size).max()) if len(traced) else 0
 
 
-def joined(parts: list[dict]) -> dict[str, np.ndarray]:
-    """Trajectory tables of different episodes as one, in episode order (each episode's ticks in order)."""
-    table = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    order = np.argsort(table["episode"], kind="stable")
-    return {k: v[order] for k, v in table.items()}
-
-
 def prepare(config: SweepConfig, arenas=None, **build_kwargs):
     """``bugjax.rollout.mjx.Arenas`` of the config's arenas (or of ``arenas``), with the per-arena
     tick limits when the time limit scales with the optimal path."""
@@ -433,27 +369,6 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
         np.full(b, params.wall_side, np.int32),  # s_WF: -1 (wall on the left) unless [control] says
         batched(params, b),
     )
-
-
-def _trajectory_table(config: SweepConfig, episodes: np.ndarray, records) -> dict[str, np.ndarray]:
-    """Long-format rows (episode, tick, ...) of the recorded ticks, thinned, until each episode ends."""
-    every = config.trajectories.every
-    tick = np.asarray(records.tick)  # (E, T)
-    keep = ~np.asarray(records.done) & (tick % every == 0)
-    e_idx, t_idx = np.nonzero(keep)
-    pose = np.asarray(records.pose)[e_idx, t_idx]
-    est = np.asarray(records.est_xy)[e_idx, t_idx]
-    return {
-        "episode": episodes[e_idx].astype(np.int64),
-        "tick": tick[e_idx, t_idx].astype(np.int32),
-        "x": pose[:, 0], "y": pose[:, 1], "yaw": pose[:, 2],
-        "est_x": est[:, 0], "est_y": est[:, 1],
-        "distance": np.asarray(records.distance)[e_idx, t_idx],
-        "mode": np.asarray(records.mode)[e_idx, t_idx].astype(np.int32),
-        "wf_mode": np.asarray(records.wf_mode)[e_idx, t_idx].astype(np.int32),
-        "side": np.asarray(records.side)[e_idx, t_idx].astype(np.int32),
-        "event": np.asarray(records.event)[e_idx, t_idx].astype(np.int32),
-    }
 
 
 def run(config: SweepConfig, out, devices: int | None = None, force: bool = False, progress: bool = True,

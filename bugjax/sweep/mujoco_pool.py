@@ -17,7 +17,7 @@ import numpy as np
 from bugjax.sweep import arenas as arena_io
 from bugjax.sweep import plan as P
 from bugjax.sweep.config import SweepConfig
-from bugjax.sweep.engine import LocalBackend, _columns, _trajectory_table
+from bugjax.sweep.backend import LocalBackend, _columns, _trajectory_table
 
 
 MUJOCO_BATCH = 32  # episodes a MuJoCo C worker runs in lockstep (one batched controller call per tick)

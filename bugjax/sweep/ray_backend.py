@@ -24,7 +24,7 @@ import socket
 
 from bugjax.errors import BugjaxError
 from bugjax.sweep import plan as P
-from bugjax.sweep.engine import Backend
+from bugjax.sweep.backend import Backend
 from bugjax.sweep.config import SweepConfig
 
 RETRIES = 3  # restarts of a dead worker, and runs again of the chunk it held
