@@ -161,13 +161,13 @@ def behaviour(config, variants: dict, episodes: int) -> dict:
     import jax
 
     from bugjax.bench import workload as W
-    from bugjax.sweep import engine
+    from bugjax.sweep import mjx_program
 
     plan = W.spread(config, episodes)
     columns = {}
     for name, variant in variants.items():
-        arenas = engine.prepare(config, **variant.build())
-        backend = engine.MjxBackend(config, jax.devices()[:1], size=len(plan), arenas=arenas)
+        arenas = mjx_program.prepare(config, **variant.build())
+        backend = mjx_program.MjxBackend(config, jax.devices()[:1], size=len(plan), arenas=arenas)
         columns[name] = backend.metrics(plan)
         print(f"  behaviour {name}: compile {backend.compile_s:.1f} s", flush=True)
     ref = columns[next(iter(variants))]

@@ -54,11 +54,11 @@ def step_batch():
 
 @pytest.fixture(scope="session")
 def sweep_programs():
-    """One ``bugjax.sweep.engine.Programs`` for the sweep tests of the session: a program two
+    """One ``bugjax.sweep.mjx_program.Programs`` for the sweep tests of the session: a program two
     modules run (the same arenas, ticks and batch) compiles once."""
-    from bugjax.sweep import engine
+    from bugjax.sweep import mjx_program
 
-    return engine.Programs(most=8)
+    return mjx_program.Programs(most=8)
 
 
 @pytest.fixture(scope="session")
@@ -68,12 +68,12 @@ def compile_log():
     episodes of a batch the program records, ``recorded``: how many of them this run asked for."""
     import contextlib
 
-    from bugjax.sweep import engine
+    from bugjax.sweep import mjx_program
 
     @contextlib.contextmanager
     def log():
         events = []
-        compile, execute = engine.MjxBackend.compile, engine.MjxBackend.execute
+        compile, execute = mjx_program.MjxBackend.compile, mjx_program.MjxBackend.execute
 
         def logged_compile(self, args):
             before = self.compile_s
@@ -87,8 +87,8 @@ def compile_log():
             return execute(self, host_args, n, recorded)
 
         with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(engine.MjxBackend, "compile", logged_compile)
-            mp.setattr(engine.MjxBackend, "execute", logged_execute)
+            mp.setattr(mjx_program.MjxBackend, "compile", logged_compile)
+            mp.setattr(mjx_program.MjxBackend, "execute", logged_execute)
             yield events
 
     return log

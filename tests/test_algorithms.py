@@ -170,13 +170,13 @@ def test_a_program_narrowed_to_its_algorithms_steps_them_as_the_full_one_and_ref
 
 def test_the_sweep_program_dispatches_to_the_sweeps_algorithms_only(tmp_path):
     from bugjax.sweep import config as C
-    from bugjax.sweep import engine
+    from bugjax.sweep import mjx_program
 
     (tmp_path / "s.toml").write_text('algorithms = ["alg2", "wf", "bug1"]\n[arenas]\nseeds = [0]\n')
     config = C.load(tmp_path / "s.toml")
-    assert engine.program_key(config)[2] == ("wf", "alg2", "bug1")  # id order
-    assert engine.program_registry(config).dispatched == (0, 5, 6)
-    assert engine.program_key(config, algorithms=["com"])[:2] == engine.program_key(config)[:2]
+    assert mjx_program.program_key(config)[2] == ("wf", "alg2", "bug1")  # id order
+    assert mjx_program.program_registry(config).dispatched == (0, 5, 6)
+    assert mjx_program.program_key(config, algorithms=["com"])[:2] == mjx_program.program_key(config)[:2]
 
 
 def test_extra_state_is_declared_tracked_and_its_events_get_codes():

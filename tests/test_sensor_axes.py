@@ -12,7 +12,7 @@ import pytest
 
 from bugjax.cli import main
 from bugjax.errors import BugjaxError
-from bugjax.sweep import config, engine, plan
+from bugjax.sweep import config, mjx_program, plan
 
 BASE = """
 algorithms = ["com1", "alg2"]
@@ -43,7 +43,7 @@ def test_sensor_axes_form_a_grid_and_reach_the_rollout_and_the_rows():
     assert (c.noise[4].nlos_bias, c.noise[4].nlos_sigma) == (0.5, 0.2)
     assert (c.noise[5].fp_model, c.noise[5].alias_scale) == ("aliasing", 0.3)
     p = plan.flatten(c)
-    noise = engine._noise_params(c, p.noise)
+    noise = mjx_program._noise_params(c, p.noise)
     rows = plan.labels(c, p, np.arange(len(p)))
     for field, column in (("range_sigma", "range_sigma"), ("p_dropout", "range_dropout"),
                           ("nlos_bias", "nlos_bias"), ("nlos_sigma", "nlos_sigma"), ("alias_scale", "alias_scale")):

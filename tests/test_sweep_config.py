@@ -225,7 +225,7 @@ def test_the_robot_model_enters_the_hash_by_content(monkeypatch):
 
 def test_control_table_takes_zero_margins_and_listed_model_switches():
     from bugjax.control import ControlParams
-    from bugjax.sweep.engine import program_args
+    from bugjax.sweep.mjx_program import program_args
     from bugjax.sweep.plan import flatten
 
     c = _parse(BASE + "\n[control]\nfree_box = 0.0\ncorner_model = 1\nwall_side = 1\n")

@@ -20,7 +20,7 @@ import pytest
 from bugjax.cli import main
 from bugjax.errors import BugjaxError
 from bugjax.sweep import config as C
-from bugjax.sweep import backend, engine, storage
+from bugjax.sweep import backend, engine, mjx_program, storage
 
 TINY = """
 name = "tiny"
@@ -60,7 +60,7 @@ def tiny(tmp_path_factory, compile_log):
     return config, root, run
 
 
-PROGRAMS = engine.Programs()  # the module's compiled programs, shared by its runs
+PROGRAMS = mjx_program.Programs()  # the module's compiled programs, shared by its runs
 EVENTS = []  # what the programs of the full run did (conftest's compile_log)
 COMPILED = {}  # episodes recorded per chunk (K) -> the seconds that program compiled in the full run
 ELAPSED = []  # the full run's seconds, end to end
@@ -130,9 +130,9 @@ def test_trajectories_equal_the_record_everything_rollout(tiny):
     traced = P.trajectory_rows(config, plan)
     assert traced.tolist() == [15, 16, 17] and set(traced) <= set(chunk)
     rows = shard.pad(np.arange(chunk.start, chunk.stop), config.chunk_size)
-    arena_idx, algorithm, noise, seed, side, cparams = engine.program_args(config, plan.take(rows))
+    arena_idx, algorithm, noise, seed, side, cparams = mjx_program.program_args(config, plan.take(rows))
     rollout = R.make_rollout(PROGRAMS.arenas(config), config.ticks, trajectories=True,
-                             registry=engine.program_registry(config))
+                             registry=mjx_program.program_registry(config))
     result = rollout(arena_idx, algorithm, noise, seed, side, cparams)
     records = jax.tree.map(lambda x: np.asarray(x)[traced - chunk.start], result.records)
     want = pd.DataFrame(backend._trajectory_table(config, traced, records))
@@ -199,7 +199,7 @@ def test_fp_model_flows_into_the_noise_params_and_the_rows(tiny):
     assert (_episodes(root / "full")["fp_model"] == "tick").all()
     mixed = C.parse(tomllib.loads(TINY + '[[noise.points]]\np_fp = 0.05\nfp_model = "paper"\n'), source="m.toml")
     plan = P.flatten(mixed)
-    noise = engine._noise_params(mixed, plan.noise)
+    noise = mjx_program._noise_params(mixed, plan.noise)
     rows = P.labels(mixed, plan, np.arange(len(plan)))
     expected = np.array([mixed.noise[n].fp_model for n in plan.noise])
     assert set(expected) == {"tick", "paper"}

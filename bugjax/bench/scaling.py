@@ -31,9 +31,9 @@ REPEATS = 3  # each row runs at least this often; the fastest run is reported (s
 
 def _row(prepared, config, plan, ticks: int, min_seconds: float, arena_index=None, **labels) -> dict:
     from bugjax.rollout import mjx as R
-    from bugjax.sweep import engine
+    from bugjax.sweep import mjx_program
 
-    program = R.program(prepared, ticks, registry=engine.program_registry(config))
+    program = R.program(prepared, ticks, registry=mjx_program.program_registry(config))
     args = W.arguments(config, plan, arena_index)
     t = host.timed(program, args, min_seconds, REPEATS)
     final, _ = t.result

@@ -4,7 +4,7 @@ The workload is a sweep config (default ``fig11_odometry``: 200 arenas x 6 algor
 odometry noise levels, 3000 ticks) in its canonical episode order (``bugjax.sweep.plan``);
 ``sample`` keeps its first N episodes. Each backend is the sweep engine's own:
 
-* ``mjx``: ``engine.MjxBackend`` (one compiled ``jit(vmap(episode))`` sharded over the local
+* ``mjx``: ``mjx_program.MjxBackend`` (one compiled ``jit(vmap(episode))`` sharded over the local
   devices, chunks padded to one size), timed chunk by chunk as ``bugjax sweep`` runs them.
   ``setup_s`` is building the arenas and the batched model, ``compile_s`` the ahead-of-time
   compile, ``run_s`` the chunks (inputs to the device, run, metrics back to the host).
@@ -82,10 +82,10 @@ def spread(config, b: int, keep=None):
 
 
 def arguments(config, plan, arena_index=None) -> tuple:
-    """The episode program's arguments for ``plan`` (``bugjax.sweep.engine.program_args``)."""
-    from bugjax.sweep import engine
+    """The episode program's arguments for ``plan`` (``bugjax.sweep.mjx_program.program_args``)."""
+    from bugjax.sweep import mjx_program
 
-    return engine.program_args(config, plan, arena_index)
+    return mjx_program.program_args(config, plan, arena_index)
 
 
 def sample_plan(config, sample: int | None):
@@ -116,14 +116,14 @@ def run_mjx(config, plan, devices, chunk_size: int | None = None, backend_name: 
     """Run ``plan`` through the sweep engine's MJX program on ``devices``: (row, metric columns)."""
     import jax
 
-    from bugjax.sweep import engine
+    from bugjax.sweep import mjx_program
     from bugjax.sweep import plan as P
     from bugjax.sweep import shard
 
     chunk = min(chunk_size or config.chunk_size, len(plan))
     with jax.default_device(devices[0]):
         t0 = time.perf_counter()
-        backend = engine.MjxBackend(config, devices, size=chunk)
+        backend = mjx_program.MjxBackend(config, devices, size=chunk)
         setup_s = time.perf_counter() - t0
         parts, run_s = [], 0.0
         ranges = P.chunk_ranges(len(plan), backend.size)
@@ -184,7 +184,7 @@ def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, de
     import jax
 
     from bugjax import compile_cache
-    from bugjax.sweep import engine, shard
+    from bugjax.sweep import mjx_program, shard
 
     hits = []
     jax.monitoring.register_event_listener(
@@ -193,7 +193,7 @@ def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, de
     plan = sample_plan(config, sample)
     devs = shard.local_devices(devices)
     with jax.default_device(devs[0]):
-        backend = engine.MjxBackend(config, devs, size=min(chunk_size or config.chunk_size, len(plan)))
+        backend = mjx_program.MjxBackend(config, devs, size=min(chunk_size or config.chunk_size, len(plan)))
         args = backend.inputs(plan.take(np.arange(min(len(plan), backend.size))))
         _, seconds = host.compiled(backend.jitted, args)
     return {"compile_s": seconds, "cache_hits": len(hits)}

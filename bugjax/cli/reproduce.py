@@ -50,7 +50,7 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
               chunk_size=None, batch=None, programs=None):
     """Validate every config first, run them into ``out/<name>`` (as one program where they can
     share one, ``bugjax.sweep.union``), then write ``out/report``. ``batch``: the union's batch
-    (None: :func:`default_batch`); ``programs``: an ``engine.Programs`` to take compiled programs
+    (None: :func:`default_batch`); ``programs``: an ``mjx_program.Programs`` to take compiled programs
     from and keep them in."""
     import sys
 
@@ -59,7 +59,7 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
     from bugjax.report.build import build_report
     from bugjax.sweep import config as C
     from bugjax.sweep import union
-    from bugjax.sweep.engine import Programs
+    from bugjax.sweep.mjx_program import Programs
 
     configs = [C.load(s, backend=backend, chunk_size=chunk_size) for s in studies]  # all checked before any compute
     for c in configs:

@@ -59,7 +59,7 @@ def check_devices(devices, backend: str) -> None:
 
 def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None, ray=None, programs=None):
     """Run one sweep and print a one-line summary; returns the engine's ``SweepRun``. ``programs``:
-    an ``engine.Programs`` shared with other sweeps of this process (one compile per program)."""
+    an ``mjx_program.Programs`` shared with other sweeps of this process (one compile per program)."""
     import sys
     import time
 

@@ -2,7 +2,7 @@
 
 A backend turns a plan's chunks into metric columns (``storage.METRIC_COLUMNS``) and its
 ``[trajectories]`` episodes into a long-format trajectory table; ``bugjax.sweep.engine`` writes
-both the same way whichever backend ran them. The backends, MJX (``bugjax.sweep.engine.MjxBackend``),
+both the same way whichever backend ran them. The backends, MJX (``bugjax.sweep.mjx_program``),
 MuJoCo C (``bugjax.sweep.mujoco_pool``) and Ray (``bugjax.sweep.ray_backend``), share this
 interface and these table builders, so their tables agree column for column.
 """

@@ -4,7 +4,7 @@ compiling the sweep's program once and running chunk after chunk.
 ``bugjax sweep CONFIG --ray ADDRESS|auto`` puts :class:`RayBackend` where the local backend
 would be; the engine still does everything else (manifest, resume and version checks, the
 row columns, the atomic chunk writes), so a Ray run writes the same table as a local one.
-A worker is a Ray actor holding a :class:`bugjax.sweep.engine.MjxBackend` on the device(s)
+A worker is a Ray actor holding a :class:`bugjax.sweep.mjx_program.MjxBackend` on the device(s)
 Ray gave it, recording the ``[trajectories]`` episodes of its chunks in the same program. The
 driver keeps one chunk in flight per worker and hands out the next as each finishes, writing
 chunks in the order they finish; so a worker that dies loses only its
@@ -41,7 +41,7 @@ class ChunkWorker:
     """One Ray worker: the sweep's MJX program on this process's devices, compiled on first use.
 
     ``arenas`` are the sweep's ``envgen.arena.Arena`` objects, built once by the driver; ``record``
-    the episodes of a chunk the program records (``engine.records_per_chunk``).
+    the episodes of a chunk the program records (``mjx_program.records_per_chunk``).
     ``cache``: whether the driver runs with the persistent compilation cache; the worker then
     turns it on in its own node's cache folder (``bugjax.compile_cache.folder``), unless the
     cluster's environment already names one, so a restarted worker or a second sweep of the same
@@ -50,7 +50,7 @@ class ChunkWorker:
 
     def __init__(self, config: SweepConfig, arenas: list, cache: bool = True, record: int = 0):
         from bugjax import compile_cache
-        from bugjax.sweep import engine, shard
+        from bugjax.sweep import mjx_program, shard
 
         if not cache:
             compile_cache.disable()
@@ -61,7 +61,7 @@ class ChunkWorker:
         self.plan = P.flatten(config)
         self.ranges = P.chunk_ranges(len(self.plan), config.chunk_size)
         devices = shard.local_devices()
-        self.backend = engine.MjxBackend(config, devices, record, arenas=engine.prepare(config, arenas))
+        self.backend = mjx_program.MjxBackend(config, devices, record, arenas=mjx_program.prepare(config, arenas))
         self.device = f"{socket.gethostname()}: {shard.describe(devices)}"
 
     def info(self) -> dict:

@@ -13,7 +13,7 @@ the batch the first one's bytes per episode allow (an upper bound, as they hold 
 too), separates the fixed part from the per-episode part, and the largest batch that line allows
 is compiled and checked (falling back to the second probe should memory grow faster than the
 line). Each probe is the program as it runs, with the records of the ``[trajectories]`` episodes
-its chunks would hold (``engine.records_per_chunk``; K episodes x ticks x ``limits.RECORD_BYTES``,
+its chunks would hold (``mjx_program.records_per_chunk``; K episodes x ticks x ``limits.RECORD_BYTES``,
 a few tens of MB for the study's figures). Chunk size is left out of the config hash: the choice
 changes the layout, never a result.
 """
@@ -133,12 +133,12 @@ def check(compiled, batch: int, devices: list, option: str = "--chunk-size") -> 
 def resolve(config, devices: int | None = None, ray: str | None = None, programs=None):
     """``(config with chunk_size auto fixed, Sizing or None, seconds compiled)`` for ``devices``
     of this machine (their count, default all), the choice's line on stderr; the probes' programs
-    are kept in ``programs`` (an ``engine.Programs``). MuJoCo C takes ``DEFAULT_CHUNK``."""
+    are kept in ``programs`` (an ``mjx_program.Programs``). MuJoCo C takes ``DEFAULT_CHUNK``."""
     import sys
 
     import numpy as np
 
-    from bugjax.sweep import engine, shard
+    from bugjax.sweep import mjx_program, shard
     from bugjax.sweep import plan as P
     from bugjax.sweep.config import DEFAULT_CHUNK
 
@@ -149,7 +149,7 @@ def resolve(config, devices: int | None = None, ray: str | None = None, programs
         print(f"{config.name}: chunk size auto sizes MJX programs; the mujoco backend takes {DEFAULT_CHUNK}",
               file=sys.stderr)
         return config.resolved(DEFAULT_CHUNK), None, 0.0
-    programs = engine.Programs() if programs is None else programs
+    programs = mjx_program.Programs() if programs is None else programs
     devs = shard.local_devices(devices)
     plan = P.flatten(config)
     traced = P.trajectory_rows(config, plan)  # a fresh sweep: every trajectory is pending
@@ -157,7 +157,7 @@ def resolve(config, devices: int | None = None, ray: str | None = None, programs
 
     def measure(batch: int) -> int:
         layout = config.resolved(batch)
-        backend = programs.get(layout, devs, engine.records_per_chunk(layout, traced), size=batch, check_memory=False)
+        backend = programs.get(layout, devs, mjx_program.records_per_chunk(layout, traced), size=batch, check_memory=False)
         before = backend.compile_s
         compiled = backend.compile(backend.inputs(plan.take(np.arange(min(batch, len(plan))))))
         spent.append(backend.compile_s - before)

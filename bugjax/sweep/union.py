@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from bugjax import __version__
-from bugjax.sweep import engine, shard, sizing, storage
+from bugjax.sweep import engine, mjx_program, shard, sizing, storage
 from bugjax.sweep import plan as P
 from bugjax.sweep.backend import _trajectory_table, joined
 from bugjax.sweep.config import SweepConfig
@@ -40,7 +40,7 @@ from bugjax.sweep.config import SweepConfig
 FIELDS = ("backend", "robot", "robot model", "user algorithms", "time limit", "ticks", "arena model sizes")
 
 
-def _key(config: SweepConfig, programs: engine.Programs) -> tuple:
+def _key(config: SweepConfig, programs: mjx_program.Programs) -> tuple:
     """:data:`FIELDS`' values of ``config``, the arena model sizes from its prepared arenas."""
     c = config.canonical()
     head = (config.backend, c["robot"], c["robot_model_sha256"], json.dumps(c.get("user_algorithms")),
@@ -57,13 +57,13 @@ def model_sizes(arenas) -> tuple:
     return static + (slots, arenas.limit is not None)
 
 
-def groups(configs: list[SweepConfig], programs: engine.Programs | None = None) -> tuple[list[list[int]], list[str]]:
+def groups(configs: list[SweepConfig], programs: mjx_program.Programs | None = None) -> tuple[list[list[int]], list[str]]:
     """Indices of ``configs`` that can share a program, in first-seen order, and one line for each
     config that runs alone although others were given, saying why. ``programs`` keeps the
     arenas prepared here for the runs."""
     if len(configs) == 1:
         return [[0]], []
-    programs = engine.Programs() if programs is None else programs
+    programs = mjx_program.Programs() if programs is None else programs
     keys = [_key(c, programs) for c in configs]
     found: dict = {}
     for i, k in enumerate(keys):
@@ -150,20 +150,20 @@ def _args(members: list[Member], who: np.ndarray, episodes: np.ndarray, size: in
     parts = []
     for k in dict.fromkeys(who.tolist()):
         m = members[k]
-        parts.append(engine.program_args(m.config, m.plan.take(episodes[who == k]), m.rows))
+        parts.append(mjx_program.program_args(m.config, m.plan.take(episodes[who == k]), m.rows))
     joined = jax.tree.map(lambda *x: np.concatenate(x), *parts)
     return jax.tree.map(lambda x: shard.pad(x, size), joined)
 
 
 def run(configs: list[SweepConfig], outs: list, devices: int | None = None, force: bool = False,
-        progress: bool = True, batch="auto", programs: engine.Programs | None = None) -> UnionRun:
+        progress: bool = True, batch="auto", programs: mjx_program.Programs | None = None) -> UnionRun:
     """Run (or resume) ``configs`` (one group of :func:`groups`) into ``outs`` as one program; see
     the module docstring. ``batch``: episodes per compiled batch, or ``"auto"``."""
     from tqdm import tqdm
 
     from bugjax.sweep import arenas as arena_io
 
-    programs = engine.Programs() if programs is None else programs
+    programs = mjx_program.Programs() if programs is None else programs
     total = UnionRun([])
     clock = engine.Clock(total.phases)
     pairs = list(dict.fromkeys((r, c.spec) for c in configs for r in c.arenas))
