@@ -114,11 +114,11 @@ WHEEL_AXES = {"wheel_radius_mismatch": (0.0, -0.4, 0.4), "wheel_base_error": (0.
 SENSOR_AXES = {"range_sigma": (0.0, 0.0, limits.MAX_RANGE_SIGMA), "range_dropout": (0.0, 0.0, 1.0),
                "range_spurious": (0.0, 0.0, 1.0), "nlos_bias": (0.0, 0.0, limits.MAX_NLOS),
                "nlos_sigma": (0.0, 0.0, limits.MAX_NLOS), "alias_scale": (0.1, 1e-3, limits.MAX_ALIAS_SCALE)}
+# ControlParams fields that [control] does not set: the recognition rates and FP model come from [noise].
+NOT_CONTROL = ("p_fp", "p_fn", "fp_model", "alias_scale")
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
         "episodes", "trajectories", "control", "robot")
-# Controller tunables a config may set ([control]); the recognition rates come from [noise].
-_NOT_CONTROL = ("p_fp", "p_fn", "fp_model", "alias_scale")
 _ARENAS = ("seeds", "files", "spec", "sizes")
 _TIME_LIMIT = ("per_metre", "min", "max")
 _MODELS = ("odometry_model", "fp_model")
@@ -274,7 +274,7 @@ class SweepConfig:
 
         params = self.control_params()
         return {f.name: _json_number(getattr(params, f.name)) for f in dataclasses.fields(params)
-                if f.name not in _NOT_CONTROL}
+                if f.name not in NOT_CONTROL}
 
     @property
     def registry(self):
@@ -716,7 +716,7 @@ def _control(table, where: str) -> tuple[tuple[str, float], ...]:
     from bugjax.control import ControlParams
     from bugjax.control.params import INT_VALUES
 
-    known = tuple(f.name for f in dataclasses.fields(ControlParams) if f.name not in _NOT_CONTROL)
+    known = tuple(f.name for f in dataclasses.fields(ControlParams) if f.name not in NOT_CONTROL)
     _keys(table, known, where)
 
     def value(k, v):
