@@ -38,9 +38,9 @@ ABLATIONS = {"edge": {"edge": "turn"},
 def arenas_of(path: Path) -> tuple[list[int], dict]:
     """The generator seeds and ArenaSpec overrides of a sweep config (read as ``bugjax sweep`` does)."""
     from bugjax.errors import BugjaxError
-    from bugjax.sweep import config as sweep_config
+    from bugjax.sweep import toml_config
 
-    config = sweep_config.load(path)
+    config = toml_config.load(path)
     if any(ref.file for ref in config.arenas):
         raise BugjaxError(f"{path}: arena files have no generator statistics; give a config of seeds")
     return [ref.seed for ref in config.arenas], dict(config.spec)

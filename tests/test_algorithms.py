@@ -169,11 +169,10 @@ def test_a_program_narrowed_to_its_algorithms_steps_them_as_the_full_one_and_ref
 
 
 def test_the_sweep_program_dispatches_to_the_sweeps_algorithms_only(tmp_path):
-    from bugjax.sweep import config as C
-    from bugjax.sweep import mjx_program
+    from bugjax.sweep import mjx_program, toml_config
 
     (tmp_path / "s.toml").write_text('algorithms = ["alg2", "wf", "bug1"]\n[arenas]\nseeds = [0]\n')
-    config = C.load(tmp_path / "s.toml")
+    config = toml_config.load(tmp_path / "s.toml")
     assert mjx_program.program_key(config)[2] == ("wf", "alg2", "bug1")  # id order
     assert mjx_program.program_registry(config).dispatched == (0, 5, 6)
     assert mjx_program.program_key(config, algorithms=["com"])[:2] == mjx_program.program_key(config)[:2]
@@ -202,21 +201,21 @@ def test_extra_state_is_declared_tracked_and_its_events_get_codes():
 
 
 def test_a_sweep_config_names_a_user_algorithm_relative_to_itself_and_hashes_its_content(tmp_path):
-    from bugjax.sweep import config as C
+    from bugjax.sweep import toml_config
 
     (tmp_path / "algos").mkdir()
     bug = tmp_path / "algos" / "near.py"
     bug.write_text(EXAMPLE.read_text())
     cfg = tmp_path / "sweep.toml"
     cfg.write_text('algorithms = ["alg2", "./algos/near.py:NearCom"]\n[arenas]\nseeds = [0]\n')
-    first = C.load(str(cfg))
+    first = toml_config.load(str(cfg))
     assert first.algorithms == ("alg2", "near_com") and first.registry.id("near_com") == len(BUILTIN.specs)
     spec = first.registry.spec("near_com")
     bug.write_text(EXAMPLE.read_text().replace("3.0", "2.0"))
     with pytest.raises(BugjaxError, match="near.py: changed since the config was read"):
         first.registry
-    second = C.load(str(cfg))
+    second = toml_config.load(str(cfg))
     assert second.hash != first.hash and second.registry.spec("near_com") is not spec
     bug.unlink()
     with pytest.raises(BugjaxError, match=r"algorithms\[1\]: algorithm file .*near.py: no such file"):
-        C.load(str(cfg))
+        toml_config.load(str(cfg))

@@ -39,14 +39,13 @@ def test_mujoco_episodes_match_the_recorded_ones():
 
 @pytest.mark.slow
 def test_mjx_sweep_matches_the_recorded_table_with_a_user_algorithm_beside(tmp_path):
-    from bugjax.sweep import config as C
-    from bugjax.sweep import engine
+    from bugjax.sweep import engine, toml_config
 
     text = (GOLDEN / "golden.toml").read_text()
     user = (DATA / "user_algorithm" / "near_com.py").resolve()
     text = text.replace('"alg2"]', f'"alg2", "{user}:NearCom"]').replace("chunk_size = 36", "chunk_size = 42")
     (tmp_path / "golden.toml").write_text(text)
-    config = C.load(str(tmp_path / "golden.toml"))
+    config = toml_config.load(str(tmp_path / "golden.toml"))
     assert config.algorithms[-1] == "near_com" and config.n_chunks == 1
     engine.run(config, tmp_path / "out", progress=False)
     got = pd.read_parquet(tmp_path / "out" / "episodes.parquet")

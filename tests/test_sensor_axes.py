@@ -12,7 +12,7 @@ import pytest
 
 from bugjax.cli import main
 from bugjax.errors import BugjaxError
-from bugjax.sweep import config, mjx_program, plan
+from bugjax.sweep import mjx_program, plan, toml_config
 
 BASE = """
 algorithms = ["com1", "alg2"]
@@ -23,7 +23,7 @@ EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 
 
 def _parse(text):
-    return config.parse(tomllib.loads(textwrap.dedent(text)), source="t.toml")
+    return toml_config.parse(tomllib.loads(textwrap.dedent(text)), source="t.toml")
 
 
 def test_sensor_axes_form_a_grid_and_reach_the_rollout_and_the_rows():
@@ -82,15 +82,15 @@ def test_bad_sensor_axes_are_one_line_errors(extra, message):
 
 
 def test_study_configs_hold_their_grids():
-    rn = config.load(str(EXPERIMENTS / "range_noise.toml"))
+    rn = toml_config.load(str(EXPERIMENTS / "range_noise.toml"))
     assert set(rn.algorithms) == {"wf", "com", "com1", "bug2", "alg1", "alg2"}
     assert {p.range_sigma for p in rn.noise} > {0.0} and {p.range_dropout for p in rn.noise} > {0.0}
     assert {p.range_spurious for p in rn.noise} > {0.0}
-    nlos = config.load(str(EXPERIMENTS / "nlos.toml"))
+    nlos = toml_config.load(str(EXPERIMENTS / "nlos.toml"))
     assert set(nlos.algorithms) == {"com1", "alg2"}
     assert any(p.nlos_bias > 0 for p in nlos.noise) and any(p.distance_sigma > 0 and p.nlos_bias == 0
                                                             for p in nlos.noise)
-    alias = config.load(str(EXPERIMENTS / "aliasing.toml"))
+    alias = toml_config.load(str(EXPERIMENTS / "aliasing.toml"))
     assert set(alias.algorithms) == {"alg1", "alg2"}
     assert {p.fp_model for p in alias.noise} == {"aliasing", "tick"}
 

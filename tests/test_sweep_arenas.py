@@ -5,14 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from bugjax.sweep import arenas as arena_io
-from bugjax.sweep import config as C
+from bugjax.sweep import toml_config
 
 
 def test_parallel_generation_gives_the_serial_arenas_in_config_order():
     from envgen import ArenaSpec
     from envgen.generate import generate
 
-    config = C.parse({"name": "par", "algorithms": ["com"], "arenas": {"seeds": [7, 3, 11, 5]}}, source="par.toml")
+    config = toml_config.parse({"name": "par", "algorithms": ["com"], "arenas": {"seeds": [7, 3, 11, 5]}},
+                               source="par.toml")
     got = arena_io.arenas(config, workers=2, parallel_from=1)
     assert [a.seed for a in got] == [7, 3, 11, 5]
     for a in got:

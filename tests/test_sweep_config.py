@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bugjax.errors import BugjaxError
-from bugjax.sweep import builtin, config
+from bugjax.sweep import builtin, toml_config
 
 BASE = """
 algorithms = ["com", "alg2"]
@@ -19,22 +19,22 @@ seeds = { start = 3, count = 4 }
 def _parse(text, **kw):
     import tomllib
 
-    return config.parse(tomllib.loads(textwrap.dedent(text)), source="t.toml", **kw)
+    return toml_config.parse(tomllib.loads(textwrap.dedent(text)), source="t.toml", **kw)
 
 
 def test_study_configs_expand_to_the_papers_grids():
-    fig11 = config.load("fig11_odometry")
+    fig11 = toml_config.load("fig11_odometry")
     assert fig11.n_episodes == 200 * 6 * 5
     assert [p.odometry_sigma for p in fig11.noise] == [0.0, 0.05, 0.10, 0.15, 0.20]
-    fig13 = config.load("fig13_recognition.toml")
+    fig13 = toml_config.load("fig13_recognition.toml")
     pts = [(p.p_fp, p.p_fn) for p in fig13.noise]
     # union of the p_FP sweep at p_FN = 0 and the p_FN sweep at p_FP = 0; (0, 0) once
     assert pts == [(fp, 0.0) for fp in (0.0, 0.005, 0.01, 0.015, 0.02, 0.025)] + [
         (0.0, fn) for fn in (0.2, 0.4, 0.6, 0.8, 1.0)]
     assert fig13.n_episodes == 100 * 2 * 11
-    fig14 = config.load("fig14_distance")
+    fig14 = toml_config.load("fig14_distance")
     assert [p.distance_sigma for p in fig14.noise] == [0, 1, 2, 3, 4, 5, 6] and fig14.algorithms == ("com1", "alg2")
-    quick = config.load("quick")
+    quick = toml_config.load("quick")
     assert set(quick.algorithms) == {"wf", "com", "com1", "bug2", "alg1", "alg2"} and quick.ticks == 3000
     assert {"fig11_odometry", "fig13_recognition", "fig14_distance", "quick"} <= set(builtin.names())
 
@@ -90,7 +90,7 @@ def test_fp_model_in_noise_grids_and_points():
     """)
     assert [(p.p_fp, p.fp_model) for p in c.noise] == [(0.0, "paper"), (0.01, "paper"), (0.01, "tick"), (0.02, "paper")]
     assert [p.fp_model for p in _parse(BASE + "[noise]\np_fp = 0.01\n").noise] == ["tick"]
-    paper = config.load("fig13_fp_paper")
+    paper = toml_config.load("fig13_fp_paper")
     assert paper.algorithms == ("alg1", "alg2") and paper.n_episodes == 100 * 2 * 6
     assert [(p.p_fp, p.p_fn, p.fp_model) for p in paper.noise] == [
         (fp, 0.0, "paper") for fp in (0.0, 0.005, 0.01, 0.015, 0.02, 0.025)]
@@ -161,11 +161,11 @@ def test_bad_config_names_the_key(text, message):
 
 def test_unreadable_and_invalid_files(tmp_path):
     with pytest.raises(BugjaxError, match="cannot read config .*missing.toml.*built-in name: .*fig11_odometry"):
-        config.load(tmp_path / "missing.toml")
+        toml_config.load(tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("algorithms = [\n")
     with pytest.raises(BugjaxError, match="not valid TOML"):
-        config.load(bad)
+        toml_config.load(bad)
 
 
 def test_control_table_sets_controller_tunables_and_enters_the_hash():

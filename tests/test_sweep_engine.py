@@ -19,8 +19,7 @@ import pytest
 
 from bugjax.cli import main
 from bugjax.errors import BugjaxError
-from bugjax.sweep import config as C
-from bugjax.sweep import backend, engine, mjx_program, storage
+from bugjax.sweep import backend, engine, mjx_program, storage, toml_config
 
 TINY = """
 name = "tiny"
@@ -50,7 +49,7 @@ def tiny(tmp_path_factory, compile_log):
     root = tmp_path_factory.mktemp("engine")
     path = root / "tiny.toml"
     path.write_text(TINY)
-    config = C.load(path)
+    config = toml_config.load(path)
     with compile_log() as events:
         t0 = time.perf_counter()
         run = engine.run(config, root / "full", progress=False, programs=PROGRAMS)
@@ -197,7 +196,8 @@ def test_fp_model_flows_into_the_noise_params_and_the_rows(tiny):
 
     config, root, _ = tiny
     assert (_episodes(root / "full")["fp_model"] == "tick").all()
-    mixed = C.parse(tomllib.loads(TINY + '[[noise.points]]\np_fp = 0.05\nfp_model = "paper"\n'), source="m.toml")
+    mixed = toml_config.parse(tomllib.loads(TINY + '[[noise.points]]\np_fp = 0.05\nfp_model = "paper"\n'),
+                              source="m.toml")
     plan = P.flatten(mixed)
     noise = mjx_program._noise_params(mixed, plan.noise)
     rows = P.labels(mixed, plan, np.arange(len(plan)))
@@ -228,7 +228,7 @@ def test_resume_after_interruption_gives_the_same_parquet(tiny):
 def test_changed_config_is_refused_and_force_replaces(tiny, tmp_path):
     config, root, _ = tiny
     before = (root / "full" / storage.MANIFEST).read_text()
-    changed = C.parse({**tomllib.loads(TINY), "time_limit": 20.0}, source="changed.toml")
+    changed = toml_config.parse({**tomllib.loads(TINY), "time_limit": 20.0}, source="changed.toml")
     with pytest.raises(BugjaxError, match=r"holds results of another config .* pass --force"):
         engine.run(changed, root / "full", progress=False)
     assert (root / "full" / storage.MANIFEST).read_text() == before
@@ -244,7 +244,7 @@ def test_changed_config_is_refused_and_force_replaces(tiny, tmp_path):
 
 def test_resume_with_another_chunk_size_is_refused(tiny):
     config, root, _ = tiny
-    other = C.load(root / "tiny.toml", chunk_size=5)
+    other = toml_config.load(root / "tiny.toml", chunk_size=5)
     assert other.hash == config.hash
     with pytest.raises(BugjaxError, match="was run with chunk_size 7, this run asks for 5; pass --chunk-size 7"):
         engine.run(other, root / "full", progress=False)
@@ -258,8 +258,8 @@ def test_sharded_equals_unsharded_bit_for_bit(tiny):
     script = textwrap.dedent(f"""
         import jax
         assert len(jax.local_devices()) == 4
-        from bugjax.sweep import config, engine
-        engine.run(config.load({str(root / 'tiny.toml')!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
+        from bugjax.sweep import engine, toml_config
+        engine.run(toml_config.load({str(root / 'tiny.toml')!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
     """)
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4", "JAX_PLATFORMS": "cpu"}
     subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=900, cwd=root)  # installed package
@@ -271,7 +271,7 @@ def test_sharded_equals_unsharded_bit_for_bit(tiny):
 
 def test_mujoco_backend_matches_the_runner_and_mjx(tiny):
     config, root, _ = tiny
-    mj = C.load(root / "tiny.toml", backend="mujoco")
+    mj = toml_config.load(root / "tiny.toml", backend="mujoco")
     assert mj.hash != config.hash  # results of different backends never mix
     engine.run(mj, root / "mujoco", devices=2, progress=False, max_chunks=1)
     ours, ref = _episodes(root / "mujoco"), _episodes(root / "full").iloc[:7]

@@ -21,8 +21,7 @@ import ray
 from bugjax import __version__
 from bugjax.cli import main
 from bugjax.errors import BugjaxError
-from bugjax.sweep import config as C
-from bugjax.sweep import engine, ray_backend, storage
+from bugjax.sweep import engine, ray_backend, storage, toml_config
 
 TINY = """
 name = "raytiny"
@@ -42,8 +41,8 @@ def _cache_env(root) -> dict:
 def _run_local(root, toml: str, out: str) -> None:
     """The local engine in a subprocess (the installed package), filling the compilation cache."""
     script = textwrap.dedent(f"""
-        from bugjax.sweep import config, engine
-        engine.run(config.load({str(root / toml)!r}), {str(root / out)!r}, progress=False)
+        from bugjax.sweep import engine, toml_config
+        engine.run(toml_config.load({str(root / toml)!r}), {str(root / out)!r}, progress=False)
     """)
     env = {**os.environ, **_cache_env(root)}
     subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=900, cwd=root)
@@ -55,7 +54,7 @@ def cluster(tmp_path_factory):
     (root / "tiny.toml").write_text(TINY)
     _run_local(root, "tiny.toml", "local")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": _cache_env(root)})
-    yield root, C.load(root / "tiny.toml")
+    yield root, toml_config.load(root / "tiny.toml")
     ray.shutdown()
 
 
@@ -132,7 +131,7 @@ def test_ray_trajectories_equal_the_local_engine(cluster):
     root, _ = cluster
     (root / "traj.toml").write_text(TINY + '[trajectories]\narenas = [1]\nalgorithms = ["bug2"]\nevery = 1\n')
     _run_local(root, "traj.toml", "traj_local")
-    engine.run(C.load(root / "traj.toml"), root / "traj_ray", progress=False, ray="auto")
+    engine.run(toml_config.load(root / "traj.toml"), root / "traj_ray", progress=False, ray="auto")
     local, remote = (pd.read_parquet(root / d / storage.TRAJECTORIES) for d in ("traj_local", "traj_ray"))
     assert local["episode"].nunique() == 1 and len(local) > 10
     pd.testing.assert_frame_equal(remote, local, check_exact=True)
@@ -144,7 +143,7 @@ def test_a_worker_turns_the_compile_cache_on_in_its_own_folder_unless_the_driver
     from bugjax.sweep import arenas as arena_io
 
     (tmp_path / "tiny.toml").write_text(TINY)
-    config = C.load(tmp_path / "tiny.toml")
+    config = toml_config.load(tmp_path / "tiny.toml")
     arenas = arena_io.arenas(config, progress=False)
     monkeypatch.delenv(compile_cache.JAX_ENV, raising=False)
     monkeypatch.setenv(compile_cache.ENV, str(tmp_path / "node"))

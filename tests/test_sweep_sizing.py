@@ -15,8 +15,7 @@ import pytest
 
 from bugjax.cli import main
 from bugjax.errors import BugjaxError
-from bugjax.sweep import config as C
-from bugjax.sweep import engine, shard, sizing, storage
+from bugjax.sweep import engine, shard, sizing, storage, toml_config
 
 DATA = Path(__file__).parent / "data" / "union"
 
@@ -26,7 +25,7 @@ def reference(tmp_path_factory, sweep_programs):
     """a.toml run with its chunk of 5, and the bytes its compiled program needs (recording the 3
     trajectory episodes its third chunk holds)."""
     root = tmp_path_factory.mktemp("sizing")
-    config = C.load(DATA / "a.toml")
+    config = toml_config.load(DATA / "a.toml")
     engine.run(config, root / "ref", progress=False, programs=sweep_programs)
     program = sweep_programs.get(config, shard.local_devices(), 3)
     assert program.compiled is not None
@@ -38,7 +37,7 @@ def _untracked():
     are sized, and its table equals the reference's, whose program recorded 3 episodes a chunk."""
     data = tomllib.loads((DATA / "a.toml").read_text())
     del data["trajectories"]
-    return C.parse(data, source=str(DATA / "a.toml"), chunk_size="auto")
+    return toml_config.parse(data, source=str(DATA / "a.toml"), chunk_size="auto")
 
 
 def _table(folder):
@@ -47,7 +46,7 @@ def _table(folder):
 
 def test_auto_takes_every_episode_when_the_device_holds_them(reference, tmp_path, capsys, sweep_programs):
     config, root, _ = reference
-    auto = C.load(DATA / "a.toml", chunk_size="auto")
+    auto = toml_config.load(DATA / "a.toml", chunk_size="auto")
     assert auto.hash == config.hash  # the layout is not hashed
     run = engine.run(auto, tmp_path / "auto", progress=False, programs=sweep_programs)
     assert run.chunk_size == 16 and run.ran_chunks == [0]
@@ -79,7 +78,7 @@ def test_auto_under_a_small_memory_limit_takes_a_smaller_chunk(reference, tmp_pa
 def test_auto_resumes_with_the_chunk_size_on_disk(reference, tmp_path, sweep_programs):
     config, root, _ = reference
     engine.run(config, tmp_path / "part", progress=False, max_chunks=1, programs=sweep_programs)
-    run = engine.run(C.load(DATA / "a.toml", chunk_size="auto"), tmp_path / "part", progress=False,
+    run = engine.run(toml_config.load(DATA / "a.toml", chunk_size="auto"), tmp_path / "part", progress=False,
                      programs=sweep_programs)
     assert run.chunk_size == 5 and run.skipped_chunks == [0] and run.ran_chunks == [1, 2, 3]
     assert run.sizing is None  # nothing measured: the layout on disk decides
@@ -127,9 +126,10 @@ def test_bad_chunk_sizes_are_one_line_errors(tmp_path, capsys, monkeypatch):
 
 
 def test_the_scale_sweep_sizes_its_chunks():
-    scale = C.load("scale")
+    scale = toml_config.load("scale")
     assert scale.auto_chunk and scale.n_episodes == 600_000
     assert engine.manifest(scale)["chunk_size"] == "auto" and engine.manifest(scale)["n_chunks"] is None
     with pytest.raises(ValueError, match="chunk_size is still auto"):
         scale.n_chunks
-    assert C.load("fig11_odometry").chunk_size == 1000 and C.load("quick").chunk_size == 120  # the others keep theirs
+    # The others keep theirs.
+    assert toml_config.load("fig11_odometry").chunk_size == 1000 and toml_config.load("quick").chunk_size == 120

@@ -18,8 +18,7 @@ import pandas as pd
 import pytest
 
 from bugjax.cli.reproduce import reproduce
-from bugjax.sweep import config as C
-from bugjax.sweep import engine, storage, union
+from bugjax.sweep import engine, storage, toml_config, union
 
 DATA = Path(__file__).parent / "data" / "union"
 
@@ -28,7 +27,7 @@ DATA = Path(__file__).parent / "data" / "union"
 def alone(tmp_path_factory, sweep_programs):
     """Each sweep run alone by the engine: the reference tables."""
     root = tmp_path_factory.mktemp("alone")
-    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    configs = [toml_config.load(DATA / "a.toml"), toml_config.load(DATA / "b.toml")]
     for c in configs:
         engine.run(c, root / c.name, progress=False, programs=sweep_programs)
     return configs, root
@@ -56,10 +55,10 @@ def test_groups_join_sweeps_that_differ_only_in_per_episode_values(alone):
     configs, _ = alone
     a, b = configs
     text = (DATA / "a.toml").read_text()
-    longer = C.parse({**tomllib.loads(text), "name": "longer", "time_limit": 20.0}, source="longer.toml")
-    mujoco = C.parse({**tomllib.loads(text), "name": "cpu", "backend": "mujoco"}, source="cpu.toml")
-    pillars = C.parse({**tomllib.loads(text), "name": "pillars", "arenas": {"seeds": [0, 1], "spec": {"pillars": 2}}},
-                      source="pillars.toml")
+    longer = toml_config.parse({**tomllib.loads(text), "name": "longer", "time_limit": 20.0}, source="longer.toml")
+    mujoco = toml_config.parse({**tomllib.loads(text), "name": "cpu", "backend": "mujoco"}, source="cpu.toml")
+    pillars = toml_config.parse({**tomllib.loads(text), "name": "pillars",
+                                 "arenas": {"seeds": [0, 1], "spec": {"pillars": 2}}}, source="pillars.toml")
     groups, notes = union.groups([a, longer, b, mujoco, pillars])
     assert groups == [[0, 2], [1], [3], [4]]
     assert notes == [
@@ -101,7 +100,7 @@ def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep
 @pytest.mark.slow  # a second union compile; the union's tables are checked at the chunk batch by the default suite
 def test_union_in_other_batches_gives_the_same_tables(alone, tmp_path, sweep_programs):
     _, ref = alone
-    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    configs = [toml_config.load(DATA / "a.toml"), toml_config.load(DATA / "b.toml")]
     run = union.run(configs, [tmp_path / c.name for c in configs], progress=False, batch="auto",
                     programs=sweep_programs)
     assert (run.batch, run.batches, run.episodes) == (20, 1, 20)  # the machine holds all: one batch
@@ -111,7 +110,7 @@ def test_union_in_other_batches_gives_the_same_tables(alone, tmp_path, sweep_pro
 
 def test_union_resumes_a_partly_done_sweep(alone, tmp_path, sweep_programs):
     _, ref = alone
-    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    configs = [toml_config.load(DATA / "a.toml"), toml_config.load(DATA / "b.toml")]
     outs = [tmp_path / c.name for c in configs]
     engine.run(configs[0], outs[0], progress=False, max_chunks=1, programs=sweep_programs)
     first = (outs[0] / storage.EPISODES / "part-00000.parquet").read_bytes()
@@ -132,7 +131,7 @@ def test_union_records_the_trajectories_of_a_sweep_whose_chunks_are_done(alone, 
     episodes (batches [b0-b3, a12], [a13-a15]) in the cached program, for their records alone; a's chunk
     files stay as they were."""
     _, ref = alone
-    configs = [C.load(DATA / "a.toml"), C.load(DATA / "b.toml")]
+    configs = [toml_config.load(DATA / "a.toml"), toml_config.load(DATA / "b.toml")]
     outs = [tmp_path / c.name for c in configs]
     shutil.copytree(ref / "a", outs[0])
     (outs[0] / storage.TRAJECTORIES).unlink()

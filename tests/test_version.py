@@ -12,8 +12,7 @@ import pytest
 import bugjax
 import envgen
 from bugjax.errors import BugjaxError
-from bugjax.sweep import config as C
-from bugjax.sweep import engine, storage, version
+from bugjax.sweep import engine, storage, toml_config, version
 
 SCRIPT = "import bugjax; from bugjax.sweep import version; print(bugjax.__file__); print(version.code_version())"
 
@@ -76,7 +75,7 @@ def _folder_with_chunk(root: Path, config, chunk_version: str) -> Path:
 
 
 def test_resume_over_another_code_version_is_refused(tmp_path, monkeypatch):
-    config = C.parse(TINY)
+    config = toml_config.parse(TINY)
     folder = _folder_with_chunk(tmp_path / "sweep", config, version.code_version())
     assert storage.check(folder, engine.manifest(config)) == "resume"
     assert storage.chunk_done(folder, 0, config.hash, 1, version.code_version())
@@ -92,7 +91,7 @@ def test_resume_over_another_code_version_is_refused(tmp_path, monkeypatch):
 
 
 def test_a_chunk_of_another_version_under_a_matching_manifest_is_refused(tmp_path):
-    config = C.parse(TINY)
+    config = toml_config.parse(TINY)
     folder = _folder_with_chunk(tmp_path / "sweep", config, "fedcba9876543210")
     with pytest.raises(BugjaxError, match=rf"code version fedcba9876543210, this code is version "
                                           rf"{version.code_version()}"):
@@ -102,7 +101,7 @@ def test_a_chunk_of_another_version_under_a_matching_manifest_is_refused(tmp_pat
 def test_manifest_records_the_version_and_every_controller_value():
     from bugjax.control import ControlParams
 
-    config = C.parse({**TINY, "control": {"d_ref": 0.45}})
+    config = toml_config.parse({**TINY, "control": {"d_ref": 0.45}})
     m = engine.manifest(config)
     assert m["code_version"] == version.code_version() and len(m["code_version"]) == 16
     assert m["control"]["d_ref"] == 0.45 and m["control"]["t_d"] == ControlParams().t_d
@@ -110,8 +109,9 @@ def test_manifest_records_the_version_and_every_controller_value():
 
 
 def test_config_hash_and_version_are_the_same_in_another_process():
-    config = C.load("fig11_odometry")
-    script = ("from bugjax.sweep import config, engine; m = engine.manifest(config.load('fig11_odometry')); "
+    config = toml_config.load("fig11_odometry")
+    script = ("from bugjax.sweep import engine, toml_config; "
+              "m = engine.manifest(toml_config.load('fig11_odometry')); "
               "print(m['config_hash'], m['code_version'])")
     out = subprocess.run([sys.executable, "-c", script], check=True, capture_output=True, text=True,
                          timeout=300).stdout.split()

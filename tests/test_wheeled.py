@@ -182,25 +182,26 @@ def test_wheeled_robot_never_tunnels_or_sinks_a_centimetre(c_run, room):
 # --------------------------------------------------------------------------------- sweep configs
 def test_config_robot_and_wheel_axes():
     from bugjax.errors import BugjaxError
-    from bugjax.sweep import config as C
+    from bugjax.sweep import toml_config
 
     base = {"algorithms": ["com"], "arenas": {"seeds": [0]}}
-    plain = C.parse(base)
+    plain = toml_config.parse(base)
     # Wheel axes at their defaults and robot = "planar" leave the hash of older configs alone.
-    same = C.parse({**base, "robot": "planar", "noise": {"floor_friction": 1.0, "wheel_radius_mismatch": 0.0}})
+    same = toml_config.parse({**base, "robot": "planar",
+                              "noise": {"floor_friction": 1.0, "wheel_radius_mismatch": 0.0}})
     assert same.hash == plain.hash
-    wheeled = C.parse({**base, "robot": "wheeled", "noise": {"odometry_model": "encoders",
-                                                             "wheel_radius_mismatch": [0.0, 0.02],
-                                                             "floor_friction": [1.0, 0.2]}})
+    wheeled = toml_config.parse({**base, "robot": "wheeled", "noise": {"odometry_model": "encoders",
+                                                                       "wheel_radius_mismatch": [0.0, 0.02],
+                                                                       "floor_friction": [1.0, 0.2]}})
     assert wheeled.hash != plain.hash and len(wheeled.noise) == 4
     assert {(p.wheel_radius_mismatch, p.floor_friction) for p in wheeled.noise} == {
         (0.0, 1.0), (0.0, 0.2), (0.02, 1.0), (0.02, 0.2)}
     with pytest.raises(BugjaxError, match='robot = "wheeled"'):
-        C.parse({**base, "noise": {"odometry_model": "encoders"}})
+        toml_config.parse({**base, "noise": {"odometry_model": "encoders"}})
     with pytest.raises(BugjaxError, match="did you mean 'wheeled'"):
-        C.parse({**base, "robot": "wheel"})
+        toml_config.parse({**base, "robot": "wheel"})
     with pytest.raises(BugjaxError, match="floor_friction"):
-        C.parse({**base, "robot": "wheeled", "noise": {"floor_friction": 0.0}})
+        toml_config.parse({**base, "robot": "wheeled", "noise": {"floor_friction": 0.0}})
 
 
 # ------------------------------------------------------------------------------ rollout parity

@@ -308,7 +308,7 @@ def test_cli_episode_and_sweep_configs_take_the_new_algorithms(tmp_path):
     from bugjax.cli import main
     from bugjax.report import paper
     from bugjax.report.figures import COLORS
-    from bugjax.sweep import config as C
+    from bugjax.sweep import toml_config
     from envgen.io_json import save
 
     save(ARENAS["box"], tmp_path / "box.json")
@@ -320,7 +320,7 @@ def test_cli_episode_and_sweep_configs_take_the_new_algorithms(tmp_path):
     assert "Q reached after a full loop" in (out / "transitions.log").read_text()
     cfg = tmp_path / "zoo.toml"
     cfg.write_text('algorithms = ["bug1", "distbug", "rev1", "rev2", "fused", "alg2"]\n[arenas]\nseeds = [0]\n')
-    config = C.load(str(cfg))
+    config = toml_config.load(str(cfg))
     assert [config.registry.id(a) for a in config.algorithms] == [6, 7, 8, 9, 10, 5]
     assert [paper.NAMES[a] for a in NEW] == ["Bug1", "DistBug", "Rev1", "Rev2", "Fused"]
     assert len({COLORS[a] for a in BUILTIN.names}) == len(BUILTIN.names)

@@ -51,11 +51,12 @@ def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None 
     the batches it is given rather than sizing them."""
     from bugjax import robot
     from bugjax.errors import lookup
-    from bugjax.sweep import config as C
+    from bugjax.sweep import toml_config
+    from bugjax.sweep.config import DEFAULT_CHUNK
 
-    config = C.load(name, backend="mjx", chunk_size=chunk_size)
+    config = toml_config.load(name, backend="mjx", chunk_size=chunk_size)
     if config.auto_chunk:
-        config = config.resolved(C.DEFAULT_CHUNK)
+        config = config.resolved(DEFAULT_CHUNK)
     if robot_name is not None:
         lookup(robot.ROBOTS, robot_name, "robot")
         if robot_name != "wheeled" and any(p.odometry_model == "encoders" for p in config.noise):

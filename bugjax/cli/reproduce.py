@@ -37,7 +37,7 @@ def register(sub):
 def run(args) -> int:
     from pathlib import Path
 
-    from bugjax.sweep.config import parse_chunk_size
+    from bugjax.sweep.toml_config import parse_chunk_size
 
     batch = None if args.batch is None else parse_chunk_size(args.batch, "--batch")
     compile_cache.apply(args)
@@ -57,11 +57,11 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
     from bugjax.cli.sweep import check_devices, run_sweep
     from bugjax.errors import BugjaxError
     from bugjax.report.build import build_report
-    from bugjax.sweep import config as C
-    from bugjax.sweep import union
+    from bugjax.sweep import toml_config, union
     from bugjax.sweep.mjx_program import Programs
 
-    configs = [C.load(s, backend=backend, chunk_size=chunk_size) for s in studies]  # all checked before any compute
+    # All checked before any compute.
+    configs = [toml_config.load(s, backend=backend, chunk_size=chunk_size) for s in studies]
     for c in configs:
         check_devices(devices, c.backend)
     names = [c.name for c in configs]

@@ -39,10 +39,10 @@ def register(sub):
 def run(args) -> int:
     from pathlib import Path
 
-    from bugjax.sweep import config as C
+    from bugjax.sweep import toml_config
 
     limits.bound(args.max_chunks, "--max-chunks", limits.MAX_EPISODES)
-    config = C.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
+    config = toml_config.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
     check_devices(args.devices, config.backend)
     compile_cache.apply(args)
     out = Path(args.out) if args.out else Path("out") / config.name

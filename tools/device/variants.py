@@ -16,12 +16,12 @@ from pathlib import Path
 
 def main(argv) -> int:
     from bugjax.cli.sweep import run_sweep
-    from bugjax.sweep import config as C
+    from bugjax.sweep import toml_config
     from bugjax.sweep.mjx_program import Programs
 
     t0 = time.time()
     deadline, out, paths = float(argv[0]), Path(argv[1]), argv[2:]
-    configs = [C.load(p) for p in paths]
+    configs = [toml_config.load(p) for p in paths]
     programs = Programs()  # configs that differ only in arguments ([control], noise) share one program
     for config, path in zip(configs, paths):
         left = deadline - (time.time() - t0)
