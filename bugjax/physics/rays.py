@@ -11,7 +11,9 @@ rangefinder to 1e-4 m; ``bugjax bench physics`` measures both.
 
 Boxes may be turned about z (``yaw``: the arena's free-standing obstacles at any yaw): the ray is
 then turned into each box's frame before the same slab test. Round pillars (cylinders standing on
-the floor) are a 2-D ray-circle test, :func:`cast_circles`.
+the floor) are a 2-D ray-circle test, :func:`cast_circles`. :func:`box_spans` and
+:func:`circle_spans` give the whole stretch of each ray inside each shape (entry and exit), which
+the casts reduce to the nearest face and ``bugjax.physics.crossings`` merges into walls.
 
 Semantics follow MuJoCo's box ray test: the distance is to the first face crossed at t >= 0, so a
 ray starting inside a box reads the distance to the face it leaves through (footbot.xml starts the
@@ -32,12 +34,13 @@ def _slab(p, inv, half):
     return jnp.minimum(t1, t2), jnp.maximum(t1, t2)
 
 
-def cast(origin, direction, pos, size, yaw=None):
-    """Distance along each ray to the nearest box, ``inf`` where none is hit.
+def box_spans(origin, direction, pos, size, yaw=None):
+    """Where each ray is inside each box: ``(t_near, t_far, hit)``, each (R, S).
 
-    origin, direction: (R, 3) world ray origins and unit directions (direction z is ignored: rays
-    are horizontal). pos, size: (S, 3) box centres and half sizes. yaw: (S,) box turns about z
-    (rad), or None for axis-aligned boxes (the walls' fast path). Returns (R,).
+    ``t_near`` and ``t_far`` are the ray parameters (metres along the unit direction) at which the
+    ray's line enters and leaves the box's footprint; ``hit`` marks the boxes at the ray's height
+    that the line crosses (``t_near <= t_far``) at some t >= 0 (parked slots never). Where ``hit``
+    is False the two are finite but meaningless. Arguments as :func:`cast`, which is the nearest face of these spans.
     """
     d = direction[:, None, :2]
     p = origin[:, None, :2] - pos[None, :, :2]  # (R, S, 2) ray origin in box coordinates
@@ -50,9 +53,33 @@ def cast(origin, direction, pos, size, yaw=None):
     t_near = jnp.max(lo, axis=-1)
     t_far = jnp.min(hi, axis=-1)
     level = jnp.abs(origin[:, None, 2] - pos[None, :, 2]) <= size[None, :, 2]
-    hit = level & (t_near <= t_far) & (t_far >= 0)
+    return t_near, t_far, level & (t_near <= t_far) & (t_far >= 0)
+
+
+def cast(origin, direction, pos, size, yaw=None):
+    """Distance along each ray to the nearest box, ``inf`` where none is hit.
+
+    origin, direction: (R, 3) world ray origins and unit directions (direction z is ignored: rays
+    are horizontal). pos, size: (S, 3) box centres and half sizes. yaw: (S,) box turns about z
+    (rad), or None for axis-aligned boxes (the walls' fast path). Returns (R,).
+    """
+    t_near, t_far, hit = box_spans(origin, direction, pos, size, yaw)
     t = jnp.where(t_near >= 0, t_near, t_far)
     return jnp.min(jnp.where(hit, t, jnp.inf), axis=-1)
+
+
+def circle_spans(origin, direction, pos, size):
+    """Where each ray is inside each upright cylinder: ``(t_near, t_far, hit)``, each (R, P), as
+    :func:`box_spans` (arguments as :func:`cast_circles`)."""
+    d = direction[:, None, :2]
+    p = origin[:, None, :2] - pos[None, :, :2]  # (R, P, 2)
+    b = jnp.sum(p * d, axis=-1)
+    c = jnp.sum(p * p, axis=-1) - size[None, :, 0] ** 2
+    disc = b * b - c
+    root = jnp.sqrt(jnp.maximum(disc, 0.0))
+    t_near, t_far = -b - root, -b + root
+    level = jnp.abs(origin[:, None, 2] - pos[None, :, 2]) <= size[None, :, 1]
+    return t_near, t_far, level & (disc >= 0) & (t_far >= 0)
 
 
 def cast_circles(origin, direction, pos, size):
@@ -62,15 +89,7 @@ def cast_circles(origin, direction, pos, size):
     column 1 (MuJoCo's cylinder size), the rest unused. As MuJoCo's ray test, a ray starting
     inside a cylinder reads the distance to where it leaves it. Returns (R,).
     """
-    d = direction[:, None, :2]
-    p = origin[:, None, :2] - pos[None, :, :2]  # (R, P, 2)
-    b = jnp.sum(p * d, axis=-1)
-    c = jnp.sum(p * p, axis=-1) - size[None, :, 0] ** 2
-    disc = b * b - c
-    root = jnp.sqrt(jnp.maximum(disc, 0.0))
-    t_near, t_far = -b - root, -b + root
-    level = jnp.abs(origin[:, None, 2] - pos[None, :, 2]) <= size[None, :, 1]
-    hit = level & (disc >= 0) & (t_far >= 0)
+    t_near, t_far, hit = circle_spans(origin, direction, pos, size)
     t = jnp.where(t_near >= 0, t_near, t_far)
     return jnp.min(jnp.where(hit, t, jnp.inf), axis=-1, initial=jnp.inf)
 
