@@ -1,6 +1,7 @@
 """Range-sensor noise and NLOS distance: draw statistics over many seeds, exactness at zero, the
-key schedule beside the older draws, and the wall count against a brute-force segment-box test
-on generated and hand-made arenas (both backends' wall representations)."""
+key schedule beside the older draws, and the wall count (solid stretches of the robot-target
+segment through the union of the shapes) against a brute-force dense sampling of the segment on
+generated and hand-made arenas (junctions, pillars, parked slots; both backends' slots)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from bugjax import robot
 from bugjax.errors import BugjaxError
 from bugjax.physics import crossings
 from bugjax.physics import walls as W
+from bugjax.physics.model import PARK_Z
 
 KEYS = jax.random.split(jax.random.PRNGKey(7), 4000)
 RAYS = robot.N_RAYS
@@ -107,10 +109,29 @@ def test_bad_sensor_noise_is_a_one_line_error(kwargs, match):
 
 # --- the NLOS wall count -------------------------------------------------------------------------
 
-def brute_count(walls, a, b) -> int:
-    """Boxes (cx, cy, hx, hy) whose interior the segment a-b passes through (Liang-Barsky clip)."""
+def brute_count(a, b, walls, obstacles=(), pillars=(), step=1e-3) -> int:
+    """Walls crossed from ``a`` to ``b``: points every ``step`` m along the segment tested against
+    the union of the boxes (cx, cy, hx, hy), turned boxes (cx, cy, hx, hy, yaw) and pillars
+    (cx, cy, r), counting the steps from outside to inside (outside before ``a``)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    n = max(1, int(np.ceil(np.hypot(*(b - a)) / step)))
+    xy = a + (np.arange(n + 1) / n)[:, None] * (b - a)  # (n + 1, 2), both ends
+    inside = np.zeros(len(xy), bool)
+    rows = [np.append(np.asarray(w, float)[:4], 0.0) for w in walls] + [np.asarray(o, float) for o in obstacles]
+    for cx, cy, hx, hy, yaw in rows:
+        dx, dy = xy[:, 0] - cx, xy[:, 1] - cy
+        c, s = np.cos(yaw), np.sin(yaw)
+        inside |= (np.abs(c * dx + s * dy) <= hx) & (np.abs(c * dy - s * dx) <= hy)
+    for cx, cy, r in pillars:
+        inside |= np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) <= r
+    return int(inside[0]) + int(np.sum(inside[1:] & ~inside[:-1]))
+
+
+def boxes_entered(walls, a, b) -> int:
+    """Boxes (cx, cy, hx, hy) whose interior the segment a-b passes through (Liang-Barsky clip),
+    each box on its own: more than the walls where the segment goes through a junction."""
     count = 0
-    d = b - a
+    a, d = np.asarray(a, float), np.asarray(b, float) - np.asarray(a, float)
     for cx, cy, hx, hy in walls:
         lo, hi = 0.0, 1.0
         for p, q in ((-d[0], a[0] - (cx - hx)), (d[0], (cx + hx) - a[0]),
@@ -150,9 +171,11 @@ def test_wall_count_matches_brute_force_on_generated_arenas(seed):
     pos, size = W.pack(arena.walls, arena.wall_height, len(arena.walls) + 5)  # with parked slots
     got = np.asarray(_count(jnp.asarray(xy, jnp.float32), jnp.asarray(arena.target, jnp.float32),
                             pos, size, 0.05))
-    want = np.array([brute_count(arena.walls, p, np.asarray(arena.target)) for p in xy])
-    assert np.mean(got == want) > 0.99, np.flatnonzero(got != want)  # float32 vs float64 at grazing hits
+    want = np.array([brute_count(p, arena.target, arena.walls) for p in xy])
+    assert np.mean(got == want) > 0.99, np.flatnonzero(got != want)  # float32 and sampling at grazing hits
     assert want.max() >= 2  # the arenas have segments through several walls
+    boxes = np.array([boxes_entered(arena.walls, p, arena.target) for p in xy])
+    assert np.any(boxes > want)  # and through junctions, where the union counts fewer walls than boxes
 
 
 def test_wall_count_on_a_hand_made_arena_and_the_mjx_slots():
@@ -173,6 +196,108 @@ def test_wall_count_on_a_hand_made_arena_and_the_mjx_slots():
     assert count([0.0, 0.0], [6.5, 0.0]) == 2
 
 
+def crossed(a, b, walls, obstacles=(), pillars=(), extra=None) -> int:
+    """The count on slots packed as the backends pack them: walls then turned boxes, parked slots
+    after them, pillars in 8 cylinder slots; ``extra`` (pos, size) box slots appended as given."""
+    rows = [list(w) + [0.0] for w in walls] + [list(o) for o in obstacles]
+    slots = len(rows) + 7
+    pos, size = W.pack(rows, 0.5, slots)
+    yaw = W.pack_yaw(rows, slots)
+    if extra is not None:
+        pos, size = np.concatenate([pos, extra[0]]), np.concatenate([size, extra[1]])
+        yaw = np.concatenate([yaw, np.zeros(len(extra[0]))])
+    p_pos, p_size = W.pack_pillars(pillars, 0.5, 8)
+    return int(crossings.walls_crossed(jnp.array(a, jnp.float32), jnp.array(b, jnp.float32), pos, size, 0.25,
+                                       yaw, p_pos, p_size))
+
+
+BAR = [1.0, 0.0, 1.0, 0.05]  # x in [0, 2], y in [-0.05, 0.05]
+JUNCTIONS = {  # name: (walls, turned boxes, pillars, robot, target, walls crossed)
+    "collinear boxes touching, crossed at the joint": (
+        [[-1, 0, 1, 0.05], [1, 0, 1, 0.05]], [], [], (-0.02, -1.0), (0.02, 1.0), 1),
+    "collinear boxes touching, crossed along the joint face": (
+        [[-1, 0, 1, 0.05], [1, 0, 1, 0.05]], [], [], (0.0, -1.0), (0.0, 1.0), 1),
+    "collinear boxes touching, crossed obliquely over the joint": (
+        [[-1, 0, 1, 0.05], [1, 0, 1, 0.05]], [], [], (-0.3, -1.0), (0.3, 1.0), 1),
+    "collinear boxes overlapping": (
+        [[-0.9, 0, 1, 0.05], [0.9, 0, 1, 0.05]], [], [], (-0.2, -1.0), (0.1, 1.0), 1),
+    "L junction of touching boxes, through the corner": (
+        [BAR, [0.05, 1.025, 0.05, 0.975]], [], [], (-0.5, -0.5), (0.5, 0.5), 1),
+    "L junction of overlapping boxes, through the corner": (
+        [BAR, [0.05, 1.0, 0.05, 1.0]], [], [], (-0.4, -0.6), (0.6, 0.4), 1),
+    "T junction, through the joint": (
+        [[0, 0, 1, 0.05], [0, 0.55, 0.05, 0.5]], [], [], (0.02, -1.0), (-0.02, 1.5), 1),
+    "T junction, bar then stem through the free corner": (
+        [[0, 0, 1, 0.05], [0, 0.55, 0.05, 0.5]], [], [], (0.5, -0.5), (-0.3, 0.8), 2),
+    "two parallel walls 0.5 m apart": (
+        [[-0.3, 0, 0.05, 1], [0.3, 0, 0.05, 1]], [], [], (-1.0, 0.1), (1.0, -0.2), 2),
+    "target between the two parallel walls": (
+        [[-0.3, 0, 0.05, 1], [0.3, 0, 0.05, 1]], [], [], (-1.0, 0.1), (0.0, 0.0), 1),
+    "pillar touching a wall": (
+        [[0, 0, 0.05, 1]], [], [[0.25, 0, 0.2]], (-1.0, 0.0), (1.0, 0.0), 1),
+    "pillar overlapping a wall": (
+        [[0, 0, 0.05, 1]], [], [[0.2, 0, 0.2]], (-1.0, 0.1), (1.0, 0.1), 1),
+    "pillar with a 5 cm gap to the wall": (
+        [[0, 0, 0.05, 1]], [], [[0.3, 0, 0.2]], (-1.0, 0.0), (1.0, 0.0), 2),
+    "turned box across a wall": (
+        [[0, 0, 1, 0.05]], [[0, 0, 0.8, 0.05, 0.7]], [], (0.05, -1.0), (-0.05, 1.0), 1),
+    "turned box and wall apart": (
+        [[0, 0, 1, 0.05]], [[0, 0.6, 0.8, 0.05, 0.7]], [], (0.05, -1.0), (-0.05, 1.5), 2),
+}
+
+
+@pytest.mark.parametrize("name", list(JUNCTIONS))
+def test_wall_count_merges_touching_and_overlapping_shapes(name):
+    walls, turned, pillars, a, b, want = JUNCTIONS[name]
+    assert brute_count(a, b, walls, turned, pillars) == want  # the case is what its name says
+    assert crossed(a, b, walls, turned, pillars) == want
+    assert crossed(b, a, walls, turned, pillars) == want  # from the other side
+
+
+def test_parked_slots_never_count_nor_join_two_walls():
+    walls = [[-0.3, 0, 0.05, 1], [0.3, 0, 0.05, 1]]
+    # a slot parked below the floor that would fill the gap between the walls at the ray height
+    bridge = (np.array([[0.0, 0.0, PARK_Z]]), np.array([[0.5, 1.0, 0.05]]))
+    for a, b in [((-1.0, 0.0), (1.0, 0.0)), ((0.0, -1.0), (0.0, 1.0)), ((-1.0, 0.5), (1.0, -0.5))]:
+        want = brute_count(a, b, walls)
+        assert crossed(a, b, walls, extra=bridge) == want
+    assert crossed((-1.0, 0.0), (1.0, 0.0), walls, extra=bridge) == 2
+    assert crossed((0.0, -1.0), (0.0, 1.0), walls, extra=bridge) == 0  # through the parked slots' place
+    assert crossed((0.0, -1.0), (0.0, 1.0), [], extra=bridge) == 0  # no shape at all but parked ones
+
+
+def test_wall_count_is_zero_at_the_target():
+    walls, _, pillars, *_ = JUNCTIONS["pillar touching a wall"]
+    for b in [(1.0, 0.0), (-0.5, 0.3), (0.06 + 1e-3, 0.9)]:
+        assert crossed(b, b, walls, (), pillars) == 0
+    assert crossed((-1.0, 0.0), (-0.0501, 0.0), walls, (), pillars) == 0  # up to the wall's face
+
+
+def test_both_backends_count_the_same_walls_turned_boxes_and_pillars():
+    import dataclasses
+
+    from envgen.generate import generate
+    from envgen.spec import ArenaSpec
+    from bugjax.physics import mjx_backend as P
+    from bugjax.rollout import mjx as rollout_mjx
+    from bugjax.rollout import mujoco as rollout_mujoco
+
+    arena = generate(dataclasses.replace(ArenaSpec(), boxes=5, pillars=4, obstacle_yaw="any"), seed=3)
+    assert len(arena.obstacles) and len(arena.pillars)
+    xy = free_points(arena, 200, np.random.default_rng(5)).astype(np.float32)
+    target = np.asarray(arena.target, np.float32)
+    model = P.select_arena(P.build([arena]), 0)
+    mjx_count = np.asarray(jax.jit(jax.vmap(lambda p: rollout_mjx.walls_crossed(model, p, target)))(xy))
+    height = float(model.ray_pos[0, 2])
+    slots = [np.repeat(x, len(xy), axis=0) for x in rollout_mujoco._nlos_slots([arena], height)]
+    mujoco_count = np.asarray(rollout_mujoco._crossed(xy, np.repeat(target[None], len(xy), 0), slots[0], slots[1],
+                                                      height, *slots[2:]))
+    np.testing.assert_array_equal(mjx_count, mujoco_count)
+    want = np.array([brute_count(p, target, arena.walls, arena.obstacles, arena.pillars) for p in xy])
+    assert np.mean(mjx_count == want) > 0.99, np.flatnonzero(mjx_count != want)
+    assert want.max() >= 2
+
+
 @pytest.mark.slow
 def test_mujoco_episode_distance_carries_the_bias_of_each_wall_crossed():
     from envgen.generate import generate
@@ -183,6 +308,6 @@ def test_mujoco_episode_distance_carries_the_bias_of_each_wall_crossed():
     r = run_episode(arena, "com", noise=N.make_noise(nlos_bias=bias), episode_seed=0, ticks=300)
     xy = np.asarray(r.records.pose)[:, :2]
     excess = np.asarray(r.records.distance) - np.hypot(*(np.asarray(arena.target) - xy).T)
-    want = np.array([brute_count(arena.walls, p, np.asarray(arena.target)) for p in xy]) * bias
+    want = np.array([brute_count(p, arena.target, arena.walls) for p in xy]) * bias
     assert np.mean(np.abs(excess - want) < 1e-3) > 0.99
     assert want.max() > 0
