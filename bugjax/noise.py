@@ -19,10 +19,11 @@ episode is reproducible from its two seeds alone and does not depend on the batc
   physics' (the floor friction ``floor_friction`` and the accelerations), so the estimate drifts
   where the wheels slide. The estimated heading drifts too, and the controller sees it.
 - Distance to target: ``N(d, sigma)`` each tick, ``d`` from the position estimate. NLOS
-  (UWB-like radio ranging): each wall box that the true robot-target segment crosses adds a
-  positive bias ``nlos_bias`` and the variance ``nlos_sigma ** 2`` (its own draw), so ``k`` walls
-  add ``N(k nlos_bias, k nlos_sigma ** 2)`` (``nlos_error``; the count is the physics backend's,
-  ``bugjax.physics.crossings``).
+  (UWB-like radio ranging): each wall that the true robot-target segment crosses (a solid stretch
+  of the segment through the union of the arena's boxes and pillars, so touching or overlapping
+  boxes are one wall) adds a positive bias ``nlos_bias`` and the variance ``nlos_sigma ** 2`` (its
+  own draw), so ``k`` walls add ``N(k nlos_bias, k nlos_sigma ** 2)`` (``nlos_error``; the count
+  is the physics backend's, ``bugjax.physics.crossings``).
 - Range sensor (``noisy_ranges``): each ray that returns (reads below ``RANGE_MAX``) gets
   ``N(0, range_sigma)``, clipped to [0, RANGE_MAX]; independently per ray and tick a spurious short
   return (probability ``p_spurious``) reads uniform in [0, true reading), and a dropout
@@ -91,7 +92,7 @@ class NoiseParams:
     range_sigma        per-ray Gaussian range noise on returns, metres
     p_dropout          per ray and tick: no return (reads RANGE_MAX)
     p_spurious         per ray and tick: a spurious short return, uniform in [0, true reading)
-    nlos_bias          distance bias per wall box crossed by the robot-target segment, metres
+    nlos_bias          distance bias per wall crossed by the robot-target segment, metres
     nlos_sigma         extra distance noise per wall crossed: variance nlos_sigma ** 2 each, metres
     alias_scale        ``aliasing`` FP model: rms range difference (m) at which the similarity is 1/e
     """

@@ -8,7 +8,8 @@
   ``tick(command)``, ``observe()``, ``model``, ``data``; pausable after every tick.
 - ``bugjax.physics.model``: the robot MJCF with wall slots, index layout, timing constants.
 - ``bugjax.physics.rays``: the hand-written 2-D ray cast (default rangefinder path).
-- ``bugjax.physics.crossings``: wall boxes crossed by the robot-target segment (NLOS ranging).
+- ``bugjax.physics.crossings``: walls (solid stretches of the union of the arena's shapes)
+  crossed by the robot-target segment (NLOS ranging).
 - ``bugjax.physics.walls``: arena walls as slot arrays, nearest-wall capacity check.
 - ``bugjax.physics.timing``: the timestep measurement.
 

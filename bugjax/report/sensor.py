@@ -258,9 +258,9 @@ def nlos_section(df, figures: list[str], counts) -> str:
     how = ("over wall counts at uniform free positions of the sweep's first arenas (bugjax.experiments.nlos_match)"
            if counts is not None else "not computed (no generated arenas): Gaussian levels paired by rank")
     parts = ["## NLOS distance to target", "",
-             "A UWB-like ranging model (line-of-sight N(d, sigma0^2), plus bias and variance per wall box between "
-             "robot and target) against Gaussian distance noise of the same mean absolute error; the mean error "
-             f"is {how}. Differences are paired by arena (95 % interval).", "",
+             "A UWB-like ranging model (line-of-sight N(d, sigma0^2), plus bias and variance per wall between "
+             "robot and target, touching boxes one wall) against Gaussian distance noise of the same mean "
+             f"absolute error; the mean error is {how}. Differences are paired by arena (95 % interval).", "",
              table(header, table_rows), ""]
     parts += [f"![NLOS]({f})" for f in figures if f.endswith(".png")] + [""]
     parts += ["**Answer** (success under NLOS vs the matched Gaussian): " + "; ".join(answers) + ".", ""]

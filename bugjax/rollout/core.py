@@ -125,8 +125,9 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
             registry: Registry = BUILTIN, crossed=None):
     """One tick: ``(next EpisodeState, command (2,), TickRecord)``. ``wheels``: (2,) left and right
     wheel angles (needed by the ``encoders`` odometry model; zeros when None); ``registry``
-    (static) holds the episode's algorithm; ``crossed``: the wall boxes between the true position
-    and the target (``bugjax.physics.crossings``; 0 when None), for the NLOS distance error."""
+    (static) holds the episode's algorithm; ``crossed``: the walls between the true position and
+    the target (solid stretches of the segment, ``bugjax.physics.crossings``; 0 when None), for
+    the NLOS distance error."""
     crossed = jnp.zeros((), jnp.int32) if crossed is None else crossed
     wheels = jnp.zeros(2, jnp.float32) if wheels is None else jnp.asarray(wheels, jnp.float32)
     pose = jnp.asarray(pose, jnp.float32)

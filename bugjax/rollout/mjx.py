@@ -128,7 +128,8 @@ def step(arenas: Arenas, idx, noise: N.NoiseParams, cparams: ControlParams, carr
 
 
 def walls_crossed(model: P.ArenaModel, xy, target):
-    """Walls, turned boxes and pillars between ``xy`` and the target (the NLOS count)."""
+    """Walls between ``xy`` and the target (the NLOS count): the solid stretches of the segment
+    through the union of the walls, turned boxes and pillars (``bugjax.physics.crossings``)."""
     return crossings.walls_crossed(xy, target, model.wall_pos, model.wall_size, model.ray_pos[0, 2],
                                    model.wall_yaw if model.rotated else None,
                                    model.pillar_pos if model.pillar_ids else None,
