@@ -38,6 +38,17 @@ def test_bootstrap_success_rates_60_vs_90_percent_differ_but_89_vs_91_do_not():
     assert similar.loc["a", "b"] == 1 and p.loc["a", "b"] > 0.3
 
 
+def test_bootstrap_pairs_in_processes_give_the_one_process_matrix(monkeypatch):
+    """Pairs sent to worker processes draw from their own seeds: the same p-values as in one process."""
+    rng = np.random.default_rng(3)
+    samples = {k: rng.normal(m, 1.0, 150) for k, m in zip("abcd", (0.0, 0.1, 0.3, 0.0))}
+    one = stats.bootstrap_similarity(samples, n_resamples=2000, seed=4, workers=1)[1]
+    monkeypatch.setattr(stats, "PARALLEL_DRAWS", 0)
+    many = stats.bootstrap_similarity(samples, n_resamples=2000, seed=4, workers=2)[1]
+    assert np.array_equal(one.to_numpy(), many.to_numpy())
+    assert len(np.unique(one.to_numpy()[np.triu_indices(4, 1)])) > 1  # the pairs did differ
+
+
 def test_bootstrap_pvalue_is_calibrated_under_the_null():
     """Under H0 the test rejects at about its level alpha (here over 300 null pairs)."""
     rng = np.random.default_rng(5)

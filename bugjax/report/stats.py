@@ -14,7 +14,10 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +25,9 @@ import pandas as pd
 
 N_RESAMPLES = 10_000
 ALPHA = 0.05
+# Draws (pooled values x resamples, summed over pairs) above which the pairs run in processes:
+# the fig11 study (1,000 episodes per algorithm) stays in one, ten times its data does not.
+PARALLEL_DRAWS = 500_000_000
 
 
 def _clean(values) -> np.ndarray:
@@ -57,23 +63,39 @@ def bootstrap_pvalue(a, b, n_resamples: int = N_RESAMPLES, seed: int = 0, block:
     return (1 + extreme) / (1 + n_resamples)
 
 
+def _pvalue(job) -> float:
+    a, b, n_resamples, seed = job
+    return bootstrap_pvalue(a, b, n_resamples, seed)
+
+
 def bootstrap_similarity(
-    samples: dict[str, np.ndarray], n_resamples: int = N_RESAMPLES, alpha: float = ALPHA, seed: int = 0
+    samples: dict[str, np.ndarray], n_resamples: int = N_RESAMPLES, alpha: float = ALPHA, seed: int = 0,
+    workers: int | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(similar, pvalues): symmetric matrices over ``samples``' keys, in their order.
 
     ``similar`` holds 1 where the null hypothesis (same distribution) is kept at level
     ``alpha`` and 0 where it is rejected, as the paper's Tables D.2/D.3; the diagonal is 1.
     Each pair gets its own seed derived from ``seed`` and the pair's position, so a matrix
-    is reproducible and a pair's value does not depend on which other pairs are tested.
+    is reproducible and a pair's value does not depend on which other pairs are tested, nor on
+    where it runs: pairs large enough to be worth a process (:data:`PARALLEL_DRAWS` draws) run
+    in ``workers`` processes (default one per core), with the same p-values as one process.
     """
     names = list(samples)
     p = pd.DataFrame(1.0, index=names, columns=names)
-    for i, a in enumerate(names):
-        for j in range(i + 1, len(names)):
-            b = names[j]
-            pair_seed = np.random.SeedSequence([seed, i, j]).generate_state(1)[0]
-            p.loc[a, b] = p.loc[b, a] = bootstrap_pvalue(samples[a], samples[b], n_resamples, int(pair_seed))
+    pairs = [(i, j) for i in range(len(names)) for j in range(i + 1, len(names))]
+    jobs = [(samples[names[i]], samples[names[j]], n_resamples,
+             int(np.random.SeedSequence([seed, i, j]).generate_state(1)[0])) for i, j in pairs]
+    draws = sum((len(a) + len(b)) * n_resamples for a, b, _, _ in jobs)
+    workers = min(len(jobs), os.cpu_count() or 1) if workers is None else min(workers, len(jobs))
+    if workers > 1 and draws >= PARALLEL_DRAWS:
+        ctx = multiprocessing.get_context("spawn")  # never fork a process that runs JAX threads
+        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+            values = list(pool.map(_pvalue, jobs))
+    else:
+        values = [_pvalue(job) for job in jobs]
+    for (i, j), value in zip(pairs, values):
+        p.iloc[i, j] = p.iloc[j, i] = value
     similar = (p >= alpha).astype(int)
     similar[p.isna()] = -1
     return similar, p
