@@ -51,6 +51,23 @@ def test_sensor_axes_form_a_grid_and_reach_the_rollout_and_the_rows():
     assert set(np.asarray(noise.fp_model)[rows["fp_model"] == "aliasing"]) == {2}
 
 
+def test_only_a_program_that_counts_nlos_walls_runs_nlos_noise():
+    """A sweep without NLOS noise compiles a program that skips the wall count; that program
+    refuses an NLOS sweep, while a counting program runs both."""
+    import jax
+
+    plain = _parse(BASE + "[noise]\np_fp = [0.0, 0.01]\n")
+    nlos = _parse(BASE + "[noise]\nnlos_bias = [0.0, 0.5]\n")
+    assert not plain.nlos and nlos.nlos
+    programs = mjx_program.Programs()
+    counting = programs.get(nlos, jax.devices()[:1])
+    skipping = programs.get(plain, jax.devices()[:1])
+    assert counting.nlos and not skipping.nlos and programs.compiles == 2
+    assert counting.bound(plain) is counting
+    with pytest.raises(ValueError, match="needs another program"):
+        skipping.bound(nlos)
+
+
 def test_hash_keeps_old_configs_and_tracks_every_new_value():
     plain = _parse(BASE + "[noise]\np_fp = [0.0, 0.01]\n")
     defaults = _parse(BASE + "[noise]\np_fp = [0.0, 0.01]\nrange_sigma = 0.0\nnlos_bias = 0.0\nalias_scale = 0.1\n")

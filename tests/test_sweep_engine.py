@@ -115,7 +115,8 @@ def test_trajectories_equal_the_record_everything_rollout(tiny):
     """The sweep's table, row for row, against ``make_rollout(..., trajectories=True)`` (every
     episode recorded, none picked) on the batch of chunk 2 as the sweep lays it out (episodes 14-17,
     padded to 7 by repeating the last; the same layout, as XLA may round the last bit of a float
-    differently at another batch size); its metrics equal the sweep's rows of the chunk."""
+    differently at another batch size); its metrics equal the sweep's rows of the chunk. The sweep
+    has no NLOS noise, so its program skips the NLOS wall count that the rollout makes."""
     import jax
 
     from bugjax.metrics import summarise
@@ -124,6 +125,7 @@ def test_trajectories_equal_the_record_everything_rollout(tiny):
     from bugjax.sweep import shard
 
     config, root, _ = tiny
+    assert not config.nlos
     plan = P.flatten(config)
     chunk = P.chunk_ranges(len(plan), config.chunk_size)[2]
     traced = P.trajectory_rows(config, plan)

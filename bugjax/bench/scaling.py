@@ -33,7 +33,7 @@ def _row(prepared, config, plan, ticks: int, min_seconds: float, arena_index=Non
     from bugjax.rollout import mjx as R
     from bugjax.sweep import mjx_program
 
-    program = R.program(prepared, ticks, registry=mjx_program.program_registry(config))
+    program = R.program(prepared, ticks, registry=mjx_program.program_registry(config), nlos=config.nlos)
     args = W.arguments(config, plan, arena_index)
     t = host.timed(program, args, min_seconds, REPEATS)
     final, _ = t.result

@@ -107,13 +107,15 @@ def begin(arenas: Arenas, idx, algorithm, episode_seed, side, capacity: int = S.
 
 
 def step(arenas: Arenas, idx, noise: N.NoiseParams, cparams: ControlParams, carry: Carry,
-         registry: Registry = BUILTIN) -> tuple[Carry, core.TickRecord]:
+         registry: Registry = BUILTIN, nlos: bool = True) -> tuple[Carry, core.TickRecord]:
     """One control tick: observe, ``core.advance`` (noise, controller, metrics), then the physics
     tick under the command; a done episode's physics is frozen (masked, not skipped), and so is
-    an episode past its arena's own tick limit (``Arenas.limit``)."""
+    an episode past its arena's own tick limit (``Arenas.limit``). ``nlos`` (static): count the
+    walls between the robot and the target for the NLOS distance error; a program whose episodes
+    have no NLOS noise passes False and skips the count (the error is 0 at any count)."""
     model = P.select_arena(arenas.model, idx)
     pose, ranges = P.observe(model, carry.data)
-    crossed = walls_crossed(model, pose[:2], arenas.target[idx])
+    crossed = walls_crossed(model, pose[:2], arenas.target[idx]) if nlos else None
     nxt, command, record = core.advance(cparams, noise, carry.state, pose, ranges, P.clearance(model, pose[:2]),
                                         P.wheels(model, carry.data), registry, crossed)
     frozen = nxt.done
@@ -137,17 +139,18 @@ def walls_crossed(model: P.ArenaModel, xy, target):
 
 
 def simulate(arenas: Arenas, idx, noise, cparams, carry: Carry, ticks: int, trajectories: bool = False,
-             registry: Registry = BUILTIN):
+             registry: Registry = BUILTIN, nlos: bool = True):
     """``ticks`` steps from ``carry`` (``lax.scan``): ``(Carry, TickRecord (T, ...) or None)``."""
 
     def body(c, _):
-        c, record = step(arenas, idx, noise, cparams, c, registry)
+        c, record = step(arenas, idx, noise, cparams, c, registry, nlos)
         return c, (record if trajectories else None)
 
     return jax.lax.scan(body, carry, None, length=ticks)
 
 
-def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, registry: Registry = BUILTIN):
+def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, registry: Registry = BUILTIN,
+               nlos: bool = True):
     """The single-episode program (not batched, not jitted): ``begin`` then ``ticks`` ``step``s;
     ``episode(idx, algorithm, noise, episode_seed, side, cparams) -> (final EpisodeState,
     records or None)``, ``algorithm`` an id of ``registry``. Its ``vmap`` is what ``program``
@@ -155,14 +158,14 @@ def episode_fn(arenas: Arenas, ticks: int, trajectories: bool, capacity: int, re
 
     def episode(idx, algorithm, noise, episode_seed, side, cparams):
         carry = begin(arenas, idx, algorithm, episode_seed, side, capacity, registry)
-        final, records = simulate(arenas, idx, noise, cparams, carry, ticks, trajectories, registry)
+        final, records = simulate(arenas, idx, noise, cparams, carry, ticks, trajectories, registry, nlos)
         return final.state, records
 
     return episode
 
 
 def program(arenas: Arenas, ticks: int, *, trajectories: bool = False, record: int = 0,
-            capacity: int = S.HIT_CAPACITY, registry: Registry = BUILTIN, sharding=None):
+            capacity: int = S.HIT_CAPACITY, registry: Registry = BUILTIN, sharding=None, nlos: bool = True):
     """The batched episode program every caller runs, jitted: ``begin`` for every episode, then one
     ``lax.scan`` over ``ticks`` of ``step`` vmapped over the batch (``vmap`` of ``episode_fn``
     turned inside out, as JAX's scan batching does it, so that a tick may pick episodes out of the
@@ -174,12 +177,13 @@ def program(arenas: Arenas, ticks: int, *, trajectories: bool = False, record: i
     sweep's out). ``records``: ``core.TickRecord`` of every episode, (B, T, ...), when
     ``trajectories``; of the episodes at batch positions ``rec`` ((K,) int32, replicated over
     the devices), (K, T, ...), when ``record`` = K > 0 (a static size: K records gathered per tick);
-    otherwise None and no ``rec``.
+    otherwise None and no ``rec``. ``nlos``: whether ``step`` counts NLOS walls (False only for
+    a batch without NLOS noise: the same results, without the count).
     """
     if trajectories and record:
         raise ValueError("record every episode (trajectories) or K of them (record), not both")
     begin_all = jax.vmap(lambda i, a, s, w: begin(arenas, i, a, s, w, capacity, registry))
-    step_all = jax.vmap(lambda i, n, c, carry: step(arenas, i, n, c, carry, registry))
+    step_all = jax.vmap(lambda i, n, c, carry: step(arenas, i, n, c, carry, registry, nlos))
 
     def batched(idx, algorithm, noise, episode_seed, side, cparams, *rec):
         def body(carry, _):

@@ -125,6 +125,9 @@ def run_episodes(arenas, algorithms, noise: N.NoiseParams | None = None, episode
     boxes, live = _walls(arenas)
     height = float(sims[0].layout.ray_pos[0, 2])
     nlos = _nlos_slots(arenas, height)
+    # The NLOS wall count only where an episode has NLOS noise (the error is 0 at any count).
+    counted = bool(np.any(noise.nlos_bias != 0) or np.any(noise.nlos_sigma != 0))
+    no_walls = np.zeros(b, np.int32)
     targets = np.array([a.target for a in arenas], np.float32)
     es = _stacked([core.begin(int(ids[i]), np.asarray(a.start, np.float32), np.asarray(a.target, np.float32),
                               N.episode_key(int(a.seed or 0), int(seeds[i])), int(side[i]), capacity,
@@ -142,7 +145,8 @@ def run_episodes(arenas, algorithms, noise: N.NoiseParams | None = None, episode
             wheels[i] = sims[i].wheels()
         gap = M.clearance(boxes[:, :, :2], boxes[:, :, 2:], live, pose[:, None, :2], np)
         gap = np.minimum(gap, [_obstacle_gap(a, pose[i, :2]) for i, a in enumerate(arenas)])
-        crossed = _crossed(pose[:, :2].astype(np.float32), targets, nlos[0], nlos[1], height, *nlos[2:])
+        crossed = (_crossed(pose[:, :2].astype(np.float32), targets, nlos[0], nlos[1], height, *nlos[2:])
+                   if counted else no_walls)
         es, command, record = tick(batch_params, noise, es, pose, ranges, gap, wheels, crossed=crossed)
         done, command = jax.device_get((es.done, command))
         if records or on_tick is not None:

@@ -215,6 +215,12 @@ class SweepConfig:
         return int(math.ceil(self.time_limit / CONTROL_DT - 1e-9))
 
     @property
+    def nlos(self) -> bool:
+        """Whether any episode has an NLOS distance error (``nlos_bias`` or ``nlos_sigma``): only
+        then does the program count the walls between the robot and the target."""
+        return any(p.nlos_bias or p.nlos_sigma for p in self.noise)
+
+    @property
     def n_episodes(self) -> int:
         return len(self.arenas) * len(self.algorithms) * len(self.noise) * len(self.seeds)
 

@@ -45,7 +45,7 @@ class MjxBackend(LocalBackend):
     against the device (``sizing.check``: one line naming what fits)."""
 
     def __init__(self, config: SweepConfig, devices, record: int = 0, size: int | None = None,
-                 arenas=None, check_memory: bool = True, algorithms=None):
+                 arenas=None, check_memory: bool = True, algorithms=None, nlos: bool | None = None):
         from bugjax.control.state import HIT_CAPACITY
         from bugjax.rollout import mjx as R
         from bugjax.sweep import shard
@@ -59,20 +59,23 @@ class MjxBackend(LocalBackend):
             limits.check_batch_memory(self.size, devices)
         self.registry = program_registry(config, algorithms)
         self.record = int(record)
+        self.nlos = config.nlos if nlos is None else bool(nlos)
         self.jitted = R.program(self.arenas, scan_ticks(config, self.arenas), record=self.record,
-                                capacity=HIT_CAPACITY, registry=self.registry, sharding=self.sharding)
+                                capacity=HIT_CAPACITY, registry=self.registry, sharding=self.sharding,
+                                nlos=self.nlos)
         self.compiled = None
         self.checked = False
         self.compile_s = 0.0
         self.device = shard.describe(devices)
-        self.key = program_key(config, algorithms=algorithms)  # what it was built for (Programs sets a union's)
+        self.key = program_key(config, algorithms=algorithms, nlos=self.nlos)  # what it was built for (Programs sets a union's)
 
     def bound(self, config: SweepConfig) -> "MjxBackend":
         """This compiled program running ``config``'s episodes: ``config`` may differ from the one
         it was built for only in what the program takes as arguments (``[control]``, noise
-        values, seeds, which of its algorithms), never in arenas, robot, ticks or registry."""
+        values, seeds, which of its algorithms), never in arenas, robot, ticks or registry, and
+        NLOS noise only if the program counts NLOS walls."""
         key = program_key(config)
-        if key[:2] != self.key[:2] or not set(key[2]) <= set(self.key[2]):
+        if key[:2] != self.key[:2] or not set(key[2]) <= set(self.key[2]) or key[3] > self.key[3]:
             raise ValueError(f"{config.name} needs another program than {self.config.name}")
         self.config = config
         return self
@@ -202,19 +205,20 @@ def program_registry(config: SweepConfig, algorithms=None):
     return config.registry.only(config.algorithms if algorithms is None else algorithms)
 
 
-def program_key(config: SweepConfig, arenas=None, algorithms=None) -> tuple:
+def program_key(config: SweepConfig, arenas=None, algorithms=None, nlos: bool | None = None) -> tuple:
     """What a sweep's compiled MJX program depends on besides its batch: the arenas (the config's,
     or ``arenas``: ``(ArenaRef, spec)`` pairs, a union's), the robot, the algorithm registry, the
-    time limit, and the algorithms it dispatches to (``algorithms``, default the config's; in
-    id order). Configs with the same key run in one program (everything else, the algorithm
-    ids among it, is an argument)."""
+    time limit, the algorithms it dispatches to (``algorithms``, default the config's; in
+    id order) and whether it counts NLOS walls (``nlos``, default ``config.nlos``). Configs with
+    the same key run in one program (everything else, the algorithm ids among it, is an
+    argument)."""
     c = config.canonical()
     pairs = [(r, config.spec) for r in config.arenas] if arenas is None else arenas
     fixed = {k: c.get(k) for k in ("robot", "robot_model_sha256", "user_algorithms", "time_limit")}
     fixed["arenas"] = [[r.canonical(), dict(spec)] for r, spec in pairs]
     registry = program_registry(config, algorithms)
     dispatched = tuple(registry.names[i] for i in registry.dispatched)
-    return json.dumps(fixed, sort_keys=True, default=str), config.ticks, dispatched
+    return json.dumps(fixed, sort_keys=True, default=str), config.ticks, dispatched, config.nlos if nlos is None else bool(nlos)
 
 
 class Programs:
@@ -244,22 +248,23 @@ class Programs:
         return len(self._programs)
 
     def get(self, config: SweepConfig, devices, record: int = 0, size: int | None = None,
-            arenas=None, check_memory: bool = True, algorithms=None) -> MjxBackend:
+            arenas=None, check_memory: bool = True, algorithms=None, nlos: bool | None = None) -> MjxBackend:
         """The program for ``config`` on ``devices`` (built on first use), bound to ``config``;
         ``record``: the episodes of a batch it records (K); ``arenas``: ``(ArenaRef, spec)`` pairs to
         run instead of the config's (a union's, whose program ``bound`` does not check), ``size`` the
         batch (default the chunk size), ``algorithms`` the names it dispatches to (default the
-        config's; a union's are all its sweeps')."""
+        config's; a union's are all its sweeps'), ``nlos`` whether it counts NLOS walls (default
+        the config's; a union's: any of its sweeps')."""
         from bugjax.sweep import shard
 
         batch = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
-        key = (program_key(config, arenas, algorithms), tuple(d.id for d in devices), int(record), batch)
+        key = (program_key(config, arenas, algorithms, nlos), tuple(d.id for d in devices), int(record), batch)
         if key not in self._programs:
             if len(self._programs) >= self.most:
                 self._programs.pop(next(iter(self._programs)))
             self._programs[key] = MjxBackend(config, devices, record=record, size=batch,
                                              arenas=self.arenas(config, arenas), check_memory=check_memory,
-                                             algorithms=algorithms)
+                                             algorithms=algorithms, nlos=key[0][3])
             self._programs[key].key = key[0]
             self.compiles += 1
         backend = self._programs[key]

@@ -201,13 +201,14 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     devs = shard.local_devices(devices)
     base = members[0].config
     algorithms = _algorithms(members)
+    nlos = any(m.config.nlos for m in members)
     total.episodes, total.device = len(episodes), shard.describe(devs)
     sizing_s = 0.0
     if len(episodes) and batch == "auto":
         def measure(b: int) -> int:
             nonlocal sizing_s
             backend = programs.get(base, devs, records_per_batch(traced, b), size=b, arenas=pairs, check_memory=False,
-                                   algorithms=algorithms)
+                                   algorithms=algorithms, nlos=nlos)
             before = backend.compile_s
             n = min(b, len(episodes))
             compiled = backend.compile(backend.place(backend.indexed(_args(members, who[:n], episodes[:n], b))))
@@ -234,7 +235,7 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         return total
     # compiled (and checked against the device) before any folder is written
     backend = programs.get(base, devs, records_per_batch(traced, total.batch), size=total.batch, arenas=pairs,
-                           check_memory=batch != "auto", algorithms=algorithms)
+                           check_memory=batch != "auto", algorithms=algorithms, nlos=nlos)
     clock.lap("program")
     start = backend.compile_s - sizing_s
     first = _args(members, who[:total.batch], episodes[:total.batch], total.batch)
