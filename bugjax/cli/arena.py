@@ -12,12 +12,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from bugjax.limits import SEED_MAX  # as the sweep configs' seeds
+
 PROGRESS_MIN = 20  # show a progress bar from this many arenas on
 # Most arenas per call: each takes 0.2-0.6 s (the MJCF load check included) and 20 kB of files
 # on the 2-core development machine, so this bound is about an hour and 0.2 GB; larger sets
 # belong in a sweep config, which generates its arenas as it needs them.
 MAX_COUNT = 10_000
-SEED_MAX = 2**31 - 1  # as the sweep configs' seeds
 
 
 def register(sub):

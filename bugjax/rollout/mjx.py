@@ -173,7 +173,7 @@ def program(arenas: Arenas, ticks: int, *, trajectories: bool = False, record: i
     axis) when given.
 
     ``(idx, algorithm, noise, episode_seed, side, cparams[, rec]) -> (final EpisodeState, records)``,
-    each argument and the final state with a leading (B,) axis (``engine.program_args`` lays a
+    each argument and the final state with a leading (B,) axis (``mjx_program.program_args`` lays a
     sweep's out). ``records``: ``core.TickRecord`` of every episode, (B, T, ...), when
     ``trajectories``; of the episodes at batch positions ``rec`` ((K,) int32, replicated over
     the devices), (K, T, ...), when ``record`` = K > 0 (a static size: K records gathered per tick);
