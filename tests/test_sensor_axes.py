@@ -43,7 +43,7 @@ def test_sensor_axes_form_a_grid_and_reach_the_rollout_and_the_rows():
     assert (c.noise[4].nlos_bias, c.noise[4].nlos_sigma) == (0.5, 0.2)
     assert (c.noise[5].fp_model, c.noise[5].alias_scale) == ("aliasing", 0.3)
     p = plan.flatten(c)
-    noise = mjx_program._noise_params(c, p.noise)
+    noise = mjx_program.noise_params(c, p.noise)
     rows = plan.labels(c, p, np.arange(len(p)))
     for field, column in (("range_sigma", "range_sigma"), ("p_dropout", "range_dropout"),
                           ("nlos_bias", "nlos_bias"), ("nlos_sigma", "nlos_sigma"), ("alias_scale", "alias_scale")):

@@ -136,12 +136,12 @@ def test_trajectories_equal_the_record_everything_rollout(tiny):
                              registry=mjx_program.program_registry(config))
     result = rollout(arena_idx, algorithm, noise, seed, side, cparams)
     records = jax.tree.map(lambda x: np.asarray(x)[traced - chunk.start], result.records)
-    want = pd.DataFrame(backend._trajectory_table(config, traced, records))
+    want = pd.DataFrame(backend.trajectory_table(config, traced, records))
     got = _trajectories(root / "full")
     assert len(got) == len(want) > 3 * 10
     pd.testing.assert_frame_equal(got, want, check_exact=True, check_dtype=False)
     metrics = jax.tree.map(lambda x: np.asarray(x)[:len(chunk)], result.metrics)
-    alone = pd.DataFrame(backend._columns(summarise(metrics, PROGRAMS.arenas(config).optimal[arena_idx[:len(chunk)]])))
+    alone = pd.DataFrame(backend.metric_columns(summarise(metrics, PROGRAMS.arenas(config).optimal[arena_idx[:len(chunk)]])))
     sweep = _episodes(root / "full").iloc[chunk.start:chunk.stop].reset_index(drop=True)
     pd.testing.assert_frame_equal(sweep[alone.columns], alone, check_exact=True, check_dtype=False)
 
@@ -201,7 +201,7 @@ def test_fp_model_flows_into_the_noise_params_and_the_rows(tiny):
     mixed = toml_config.parse(tomllib.loads(TINY + '[[noise.points]]\np_fp = 0.05\nfp_model = "paper"\n'),
                               source="m.toml")
     plan = P.flatten(mixed)
-    noise = mjx_program._noise_params(mixed, plan.noise)
+    noise = mjx_program.noise_params(mixed, plan.noise)
     rows = P.labels(mixed, plan, np.arange(len(plan)))
     expected = np.array([mixed.noise[n].fp_model for n in plan.noise])
     assert set(expected) == {"tick", "paper"}

@@ -19,7 +19,8 @@ from bugjax.sweep import storage
 from bugjax.sweep.config import SweepConfig
 
 
-def _columns(summaries: list[dict]) -> dict[str, np.ndarray]:
+def metric_columns(summaries: list[dict]) -> dict[str, np.ndarray]:
+    """The result columns (``storage.METRIC_COLUMNS``) of per-episode summaries, one array each."""
     names = [name for name, _ in storage.METRIC_COLUMNS]
     return {n: np.array([s[n] for s in summaries]) for n in names}
 
@@ -83,7 +84,7 @@ def joined(parts: list[dict]) -> dict[str, np.ndarray]:
     return {k: v[order] for k, v in table.items()}
 
 
-def _trajectory_table(config: SweepConfig, episodes: np.ndarray, records) -> dict[str, np.ndarray]:
+def trajectory_table(config: SweepConfig, episodes: np.ndarray, records) -> dict[str, np.ndarray]:
     """Long-format rows (episode, tick, ...) of the recorded ticks, thinned, until each episode ends."""
     every = config.trajectories.every
     tick = np.asarray(records.tick)  # (E, T)

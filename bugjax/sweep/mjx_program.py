@@ -26,11 +26,11 @@ import numpy as np
 from bugjax import limits
 from bugjax.sweep import arenas as arena_io
 from bugjax.sweep import plan as P
-from bugjax.sweep.backend import LocalBackend, _columns, _trajectory_table, joined
+from bugjax.sweep.backend import LocalBackend, metric_columns, trajectory_table, joined
 from bugjax.sweep.config import SweepConfig
 
 
-def _noise_params(config: SweepConfig, noise_idx: np.ndarray):
+def noise_params(config: SweepConfig, noise_idx: np.ndarray):
     """``bugjax.noise.NoiseParams`` with (B,) host leaves for the episodes' noise points."""
     import jax
 
@@ -150,7 +150,7 @@ class MjxBackend(LocalBackend):
 
     def chunk(self, plan: P.Plan, rows: np.ndarray, traced: np.ndarray):
         final, records = self.run(plan.take(rows), traced - rows[0])
-        table = _trajectory_table(self.config, traced, records) if len(traced) else None
+        table = trajectory_table(self.config, traced, records) if len(traced) else None
         return self.columns(final, plan.arena[rows]), table
 
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
@@ -161,14 +161,14 @@ class MjxBackend(LocalBackend):
         for lo in range(0, len(episodes), self.record):
             span = np.arange(lo, min(lo + self.record, len(episodes)))
             _, records = self.run(plan.take(span), np.arange(len(span)))
-            parts.append(_trajectory_table(self.config, episodes[span], records))
+            parts.append(trajectory_table(self.config, episodes[span], records))
         return joined(parts)
 
     def columns(self, final, arena_rows) -> dict[str, np.ndarray]:
         """Metric columns of final states whose arenas are rows ``arena_rows`` of ``arenas``."""
         from bugjax.metrics import summarise
 
-        return _columns(summarise(final.metrics, self.arenas.optimal[np.asarray(arena_rows)]))
+        return metric_columns(summarise(final.metrics, self.arenas.optimal[np.asarray(arena_rows)]))
 
     def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
         final, _ = self.run(plan)
@@ -285,7 +285,7 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     return (
         arenas.astype(np.int32),
         alg_ids[plan.algorithm],
-        _noise_params(config, plan.noise),
+        noise_params(config, plan.noise),
         plan.seed.astype(np.int32),
         np.full(b, params.wall_side, np.int32),  # s_WF: -1 (wall on the left) unless [control] says
         batched(params, b),

@@ -17,7 +17,7 @@ import numpy as np
 from bugjax.sweep import arenas as arena_io
 from bugjax.sweep import plan as P
 from bugjax.sweep.config import SweepConfig
-from bugjax.sweep.backend import LocalBackend, _columns, _trajectory_table
+from bugjax.sweep.backend import LocalBackend, metric_columns, trajectory_table
 
 
 MUJOCO_BATCH = 32  # episodes a MuJoCo C worker runs in lockstep (one batched controller call per tick)
@@ -129,14 +129,14 @@ class MujocoBackend(LocalBackend):
         return done[:n]
 
     def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
-        return _columns([summary for summary, _ in self._map(plan, False)])
+        return metric_columns([summary for summary, _ in self._map(plan, False)])
 
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
         import jax
 
         parts = []
         for e, (_, rec) in zip(episodes, self._map(plan, True)):
-            parts.append(_trajectory_table(self.config, np.array([e]), jax.tree.map(lambda x: x[None], rec)))
+            parts.append(trajectory_table(self.config, np.array([e]), jax.tree.map(lambda x: x[None], rec)))
         return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
     def close(self):

@@ -34,7 +34,7 @@ import numpy as np
 from bugjax import __version__
 from bugjax.sweep import engine, mjx_program, shard, sizing, storage
 from bugjax.sweep import plan as P
-from bugjax.sweep.backend import _trajectory_table, joined
+from bugjax.sweep.backend import trajectory_table, joined
 from bugjax.sweep.config import SweepConfig
 
 FIELDS = ("backend", "robot", "robot model", "user algorithms", "time limit", "ticks", "arena model sizes")
@@ -268,7 +268,7 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
                 _collect(members[k], e[mine], {n: v[mine] for n, v in columns.items()}, wall * np.mean(mine), info)
             for k in dict.fromkeys(w[rec].tolist()):
                 mine = w[rec] == k
-                members[k].tables.append(_trajectory_table(
+                members[k].tables.append(trajectory_table(
                     members[k].config, e[rec][mine], _take(records, mine)))
             bar.update(len(e))
         clock.lap("chunks")
