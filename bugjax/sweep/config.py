@@ -1,7 +1,7 @@
 """Sweep configs: the validated, frozen :class:`SweepConfig`, its parts and its hash.
 
-``bugjax.sweep.toml_config`` reads and validates the TOML form (its docstring is the format);
-the plan, the backends, storage and the report take the :class:`SweepConfig` it returns.
+``bugjax.sweep.toml_config`` reads and validates the TOML form (its docstring and ``noise_grid``'s
+are the format); the plan, the backends, storage and the report take the :class:`SweepConfig` it returns.
 
 The sensor axes (``SENSOR_AXES``: range noise, NLOS, the aliasing scale) enter a point's hashed
 form only where they differ from their defaults (``alias_scale`` always under the ``aliasing``
