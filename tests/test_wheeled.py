@@ -217,36 +217,37 @@ def test_wheeled_episodes_agree_on_mjx_and_mujoco_c():
     from bugjax.rollout import mjx as R
     from bugjax.rollout.mujoco import run_episode
 
-    ticks = 900
-    arenas = R.prepare([BOX], wall_slots=8, robot="wheeled")
-    run = R.make_rollout(arenas, ticks, trajectories=True)
-    noise = N.NoiseParams(odo_model=N.ODOMETRY_MODELS["encoders"], radius_mismatch=np.array([m for _, m, _ in ROLLOUT]),
-                          floor_friction=np.array([f for *_, f in ROLLOUT]))
-    res = run(np.zeros(len(ROLLOUT), np.int32), [ALGORITHMS[a] for a, _, _ in ROLLOUT], noise,
-              np.zeros(len(ROLLOUT), np.int32))
-    rows = M.summarise(res.metrics, arenas.optimal[[0] * len(ROLLOUT)])
-    records = jax.tree.map(np.asarray, res.records)
-    for i, (alg, m, mu) in enumerate(ROLLOUT):
-        n = rows[i]["ticks"]
-        rec = jax.tree.map(lambda x: x[i, :n], records)
-        c = run_episode(BOX, alg, N.make_noise(odo_model="encoders", radius_mismatch=m, floor_friction=mu),
-                        ticks=ticks, robot="wheeled")
-        assert c.summary["success"] == rows[i]["success"] and c.summary["hit_count"] == rows[i]["hit_count"]
-        # float32 MJX vs float64 C: the encoder estimate integrates the wheels' small differences,
-        # so the episodes may end a couple of ticks apart; the same modes in the same order, the
-        # same length to 1 %, the same path to 10 cm over the ticks both ran. Measured: 3.3 cm for
-        # Com after 76 s (a 25 m path), 8.7 cm for Bug2 after 90 s; the planar robot stays within
-        # 1 cm (tests/test_rollout.py): wheels slipping against walls amplify float32 differences.
-        collapse = lambda modes: [int(x) for j, x in enumerate(modes) if j == 0 or x != modes[j - 1]]  # noqa: E731
-        assert collapse(c.records.mode) == collapse(rec.mode)
-        assert abs(len(c.records.mode) - n) <= 0.01 * n + 2
-        k = min(n, len(c.records.mode))
-        deviation = np.abs(rec.pose[:k, :2] - c.records.pose[:k, :2]).max()
-        print(f"{alg} mismatch {m} friction {mu}: {n} vs {len(c.records.mode)} ticks, path deviation {deviation:.4f} m")
-        assert deviation < 0.1
-        # The path length is the true path (the physics' poses), not the estimate's.
-        true_path = np.hypot(*np.diff(rec.pose[:, :2], axis=0).T).sum()
-        assert rows[i]["path_length"] == pytest.approx(true_path, rel=0.02)
-        if m > 0:
-            assert np.abs(rec.est_xy - rec.pose[:, :2]).max() > 0.05  # the estimate drifted
-    assert rows[0]["success"] and rows[2]["success"]  # Com and Com1 get around the box
+    # In float64 the two backends step the same physics (MJX vs MuJoCo C to 1e-7 m, as
+    # physics.mjx_backend says). In float32 the encoder estimate and the wheels slipping
+    # against walls amplify rounding: Wall Following on the slippery floor drifts 0.3 m apart
+    # over its 900 ticks (1e-6 m at tick 100, 0.4 mm at 300, 1.4 cm at 500), so float32 shows
+    # no backend difference a bound could name.
+    with jax.enable_x64(True):
+        ticks = 900
+        arenas = R.prepare([BOX], wall_slots=8, robot="wheeled")
+        run = R.make_rollout(arenas, ticks, trajectories=True)
+        noise = N.NoiseParams(odo_model=N.ODOMETRY_MODELS["encoders"], radius_mismatch=np.array([m for _, m, _ in ROLLOUT]),
+                              floor_friction=np.array([f for *_, f in ROLLOUT]))
+        res = run(np.zeros(len(ROLLOUT), np.int32), [ALGORITHMS[a] for a, _, _ in ROLLOUT], noise,
+                  np.zeros(len(ROLLOUT), np.int32))
+        rows = M.summarise(res.metrics, arenas.optimal[[0] * len(ROLLOUT)])
+        records = jax.tree.map(np.asarray, res.records)
+        for i, (alg, m, mu) in enumerate(ROLLOUT):
+            n = rows[i]["ticks"]
+            rec = jax.tree.map(lambda x: x[i, :n], records)
+            c = run_episode(BOX, alg, N.make_noise(odo_model="encoders", radius_mismatch=m, floor_friction=mu),
+                            ticks=ticks, robot="wheeled")
+            assert c.summary["success"] == rows[i]["success"] and c.summary["hit_count"] == rows[i]["hit_count"]
+            # The same modes tick for tick, the same episode length, the same path to 10 um.
+            assert len(c.records.mode) == n and np.array_equal(np.asarray(c.records.mode), rec.mode)
+            deviation = np.abs(rec.pose[:, :2] - c.records.pose[:, :2]).max()
+            print(f"{alg} mismatch {m} friction {mu}: {n} ticks, path deviation {deviation:.2e} m")
+            assert deviation < 1e-5
+            # The path length is the true path (the physics' poses), not the estimate's.
+            true_path = np.hypot(*np.diff(rec.pose[:, :2], axis=0).T).sum()
+            assert rows[i]["path_length"] == pytest.approx(true_path, rel=0.02)
+            if m > 0:
+                assert np.abs(rec.est_xy - rec.pose[:, :2]).max() > 0.05  # the estimate drifted
+        # Com1 (exact wheels) gets around the box; Com, with its 2 % radius mismatch, drifts onto the
+        # arena wall and reaches the target only at tick 1,210 (MuJoCo C), after this test's 900.
+        assert rows[2]["success"] and not rows[0]["success"]
