@@ -220,7 +220,7 @@ def test_wheeled_episodes_agree_on_mjx_and_mujoco_c():
     # In float64 the two backends step the same physics (MJX vs MuJoCo C to 1e-7 m, as
     # physics.mjx_backend says). In float32 the encoder estimate and the wheels slipping
     # against walls amplify rounding: Wall Following on the slippery floor drifts 0.3 m apart
-    # over its 900 ticks (1e-6 m at tick 100, 0.4 mm at 300, 1.4 cm at 500), so float32 shows
+    # over its 900 ticks (3e-6 m at tick 100, 0.4 mm at 300, 1.4 cm at 500), so float32 shows
     # no backend difference a bound could name.
     with jax.enable_x64(True):
         ticks = 900
