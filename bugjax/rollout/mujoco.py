@@ -124,9 +124,9 @@ def run_episodes(arenas, algorithms, noise: N.NoiseParams | None = None, episode
         sim.set_floor_friction(float(mu))
     boxes, live = _walls(arenas)
     height = float(sims[0].layout.ray_pos[0, 2])
-    nlos = _nlos_slots(arenas, height)
     # The NLOS wall count only where an episode has NLOS noise (the error is 0 at any count).
     counted = bool(np.any(noise.nlos_bias != 0) or np.any(noise.nlos_sigma != 0))
+    nlos = _nlos_slots(arenas, height) if counted else None
     no_walls = np.zeros(b, np.int32)
     targets = np.array([a.target for a in arenas], np.float32)
     es = _stacked([core.begin(int(ids[i]), np.asarray(a.start, np.float32), np.asarray(a.target, np.float32),

@@ -9,7 +9,7 @@ batch positions, K the most any chunk holds: :func:`records_per_chunk`), so the 
 comes from the chunks themselves.
 
 A program depends on :func:`program_key` (arenas, robot, algorithm registry, time limit, the
-algorithms it dispatches to) besides its batch; all else an episode varies in is an argument
+algorithms it dispatches to, whether it counts NLOS walls) besides its batch; all else an episode varies in is an argument
 (:func:`program_args`). :class:`Programs` keeps compiled programs by that key, so resumed runs,
 sweeps differing only in arguments and a union of sweeps (``bugjax.sweep.union``) compile each
 program once. The local sweep loop (``bugjax.sweep.engine``), the Ray workers
