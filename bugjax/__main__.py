@@ -1,5 +1,7 @@
+"""``python -m bugjax``: the console script."""
+
 import sys
 
-from bugjax.cli import main
+from bugjax._src.cli import main
 
 sys.exit(main())

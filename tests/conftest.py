@@ -1,11 +1,11 @@
 """Test-session setup: the persistent compilation cache of the commands the tests run goes to a
-temporary folder, never to the user's cache (``bugjax.compile_cache``)."""
+temporary folder, never to the user's cache (``bugjax._src.compile_cache``)."""
 
 import os
 import shutil
 import tempfile
 
-from bugjax import compile_cache
+from bugjax._src import compile_cache
 
 _FOLDER = tempfile.mkdtemp(prefix="bugjax-test-cache-")
 
@@ -31,7 +31,7 @@ def step_batch():
     import jax.numpy as jnp
     import numpy as np
 
-    from bugjax.control import ControlParams, step
+    from bugjax._src.control import ControlParams, step
 
     batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
     size = 6
@@ -54,9 +54,9 @@ def step_batch():
 
 @pytest.fixture(scope="session")
 def sweep_programs():
-    """One ``bugjax.sweep.mjx_program.Programs`` for the sweep tests of the session: a program two
+    """One ``bugjax._src.sweep.mjx_program.Programs`` for the sweep tests of the session: a program two
     modules run (the same arenas, ticks and batch) compiles once."""
-    from bugjax.sweep import mjx_program
+    from bugjax._src.sweep import mjx_program
 
     return mjx_program.Programs(most=8)
 
@@ -68,7 +68,7 @@ def compile_log():
     episodes of a batch the program records, ``recorded``: how many of them this run asked for."""
     import contextlib
 
-    from bugjax.sweep import mjx_program
+    from bugjax._src.sweep import mjx_program
 
     @contextlib.contextmanager
     def log():

@@ -13,12 +13,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bugjax import robot
-from bugjax.control import BUILTIN, AlgorithmSpec, ControlParams, init_state, make_obs, step
-from bugjax.control import state as S
-from bugjax.control import user
-from bugjax.control.algorithms import COLORS, NAMES
-from bugjax.errors import BugjaxError
+from bugjax._src import robot
+from bugjax._src.control import BUILTIN, AlgorithmSpec, ControlParams, init_state, make_obs, step
+from bugjax._src.control import state as S
+from bugjax._src.control import user
+from bugjax._src.control.registry import COLORS, NAMES
+from bugjax._src.errors import BugjaxError
 
 DATA = Path(__file__).parent / "data" / "user_algorithm"
 EXAMPLE = DATA / "near_com.py"
@@ -63,16 +63,16 @@ def _write(tmp_path, text, name="bug.py"):
     ("def f(:\n", "X", "syntax error at line 1"),
     ("raise RuntimeError('boom')\n", "X", "importing it raised RuntimeError: boom"),
     ("X = 1\n", "Y", "has no attribute 'Y'"),
-    ("X = 1\n", "X", "X: is a int, not a bugjax.control.spec.AlgorithmSpec"),
-    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=3)\n", "X",
+    ("X = 1\n", "X", "X: is a int, not a bugjax._src.control.spec.AlgorithmSpec"),
+    ("from bugjax._src.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=3)\n", "X",
      "leave must be a function"),
-    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='x y', leave=print)\n", "X",
+    ("from bugjax._src.control import AlgorithmSpec\nX = AlgorithmSpec(name='x y', leave=print)\n", "X",
      "name must be an identifier"),
-    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=print, memory=1)\n", "X",
+    ("from bugjax._src.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=print, memory=1)\n", "X",
      "memory must be True or False"),
-    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=print, extra={'q': 2})\n",
+    ("from bugjax._src.control import AlgorithmSpec\nX = AlgorithmSpec(name='x', leave=print, extra={'q': 2})\n",
      "X", "extra\\['q'\\] must be \\(shape tuple, dtype\\)"),
-    ("from bugjax.control import AlgorithmSpec\nX = AlgorithmSpec(name='com', leave=print)\n", "X",
+    ("from bugjax._src.control import AlgorithmSpec\nX = AlgorithmSpec(name='com', leave=print)\n", "X",
      "name 'com' is a built-in"),
 ])
 def test_broken_user_modules_are_one_line_errors_naming_the_file(tmp_path, text, attr, message):
@@ -83,7 +83,7 @@ def test_broken_user_modules_are_one_line_errors_naming_the_file(tmp_path, text,
 
 
 def test_a_broken_user_module_exits_2_from_the_cli(tmp_path, capsys):
-    from bugjax.cli import main
+    from bugjax._src.cli import main
 
     code = main(["episode", "--seed", "0", "--algorithm", str(tmp_path / "none.py") + ":X",
                  "--out", str(tmp_path / "ep")])
@@ -169,7 +169,7 @@ def test_a_program_narrowed_to_its_algorithms_steps_them_as_the_full_one_and_ref
 
 
 def test_the_sweep_program_dispatches_to_the_sweeps_algorithms_only(tmp_path):
-    from bugjax.sweep import mjx_program, toml_config
+    from bugjax._src.sweep import mjx_program, toml_config
 
     (tmp_path / "s.toml").write_text('algorithms = ["alg2", "wf", "bug1"]\n[arenas]\nseeds = [0]\n')
     config = toml_config.load(tmp_path / "s.toml")
@@ -201,7 +201,7 @@ def test_extra_state_is_declared_tracked_and_its_events_get_codes():
 
 
 def test_a_sweep_config_names_a_user_algorithm_relative_to_itself_and_hashes_its_content(tmp_path):
-    from bugjax.sweep import toml_config
+    from bugjax._src.sweep import toml_config
 
     (tmp_path / "algos").mkdir()
     bug = tmp_path / "algos" / "near.py"

@@ -11,10 +11,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bugjax import noise as N
-from bugjax import robot
-from bugjax.control import ALGORITHMS, ControlParams, hitpoints, init_state, make_obs, step
-from bugjax.control import state as S
+from bugjax._src import noise as N
+from bugjax._src import robot
+from bugjax._src.control import ALGORITHMS, ControlParams, hitpoints, init_state, make_obs, step
+from bugjax._src.control import state as S
 
 TARGET = jnp.array([10.0, 0.0])
 KEYS = jax.random.split(jax.random.PRNGKey(11), 4000)

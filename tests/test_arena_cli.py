@@ -7,7 +7,7 @@ from pathlib import Path
 import mujoco
 import pytest
 
-from bugjax.cli import main
+from bugjax._src.cli import main
 from envgen import io_json
 from envgen.generate import generate
 

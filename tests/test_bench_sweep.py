@@ -17,8 +17,8 @@ import sys
 import numpy as np
 import pytest
 
-from bugjax.bench import parts, workload
-from bugjax.cli import main
+from bugjax._src.bench import parts, workload
+from bugjax._src.cli import main
 
 TINY = """
 name = "tiny_bench"
@@ -89,7 +89,7 @@ def test_profile_physics_part_replays_the_episodes(tiny):
     the episode program's next ticks do (a command off by one tick would move it elsewhere)."""
     import jax
 
-    from bugjax.rollout import mjx as R
+    from bugjax._src.rollout import mjx as R
 
     config, _, _ = tiny
     k = 6
@@ -135,11 +135,11 @@ def test_agreement_names_the_episodes_that_differ():
 def test_host_devices_only_before_jax_starts(tmp_path):
     import jax  # noqa: F401  (started in this process: too late to ask for host devices)
 
-    from bugjax.bench import host
+    from bugjax._src.bench import host
 
     before = os.environ.get("XLA_FLAGS")
     assert not host.host_devices(4) and os.environ.get("XLA_FLAGS") == before
-    code = ("import os, sys; from bugjax.bench import host; assert 'jax' not in sys.modules; "
+    code = ("import os, sys; from bugjax._src.bench import host; assert 'jax' not in sys.modules; "
             "print(host.host_devices(3), os.environ['XLA_FLAGS'])")
     env = {**os.environ, "XLA_FLAGS": "--xla_cpu_use_thunk_runtime=true --xla_force_host_platform_device_count=9"}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from bugjax import compile_cache
+from bugjax._src import compile_cache
 from envgen.arena import from_boxes
 from envgen.io_json import save
 
@@ -29,8 +29,8 @@ def test_folder_follows_the_environment(monkeypatch, tmp_path):
 # Runs `bugjax episode` in this process and prints how many programs came from the cache.
 COUNT_HITS = """
 import sys, jax
-from bugjax import compile_cache
-from bugjax.cli import main
+from bugjax._src import compile_cache
+from bugjax._src.cli import main
 hits = []
 jax.monitoring.register_event_listener(lambda e, **_: hits.append(e) if e == compile_cache.HITS_EVENT else None)
 assert main(sys.argv[1:]) == 0

@@ -12,12 +12,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bugjax import noise as N
-from bugjax import robot
-from bugjax.control import ALGORITHMS, ControlParams, algorithm_id, hitpoints, init_state, make_obs, step
-from bugjax.control import state as S
-from bugjax.control.obs import features
-from bugjax.errors import BugjaxError
+from bugjax._src import noise as N
+from bugjax._src import robot
+from bugjax._src.control import ALGORITHMS, ControlParams, algorithm_id, hitpoints, init_state, make_obs, step
+from bugjax._src.control import state as S
+from bugjax._src.control.obs import features
+from bugjax._src.errors import BugjaxError
 
 P = ControlParams()
 STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))  # one compile per batch size, shared
@@ -296,7 +296,7 @@ def test_one_program_runs_every_algorithm():
 
 
 def test_corner_reach_arcs_at_once_around_a_far_wall_end():
-    from bugjax.control.wall_following import around_corner
+    from bugjax._src.control.wall_following import around_corner
 
     side = jnp.int32(1)  # wall on the right: the arc turns clockwise (omega < 0)
     near, far = jnp.array([0.6, -0.45]), jnp.array([1.6, -0.45])
@@ -309,7 +309,7 @@ def test_corner_reach_arcs_at_once_around_a_far_wall_end():
 
 
 def test_wall_line_hit_sees_an_oblique_wall_the_nearest_reading_misses():
-    from bugjax.control.obs import FAR, wall_distance
+    from bugjax._src.control.obs import FAR, wall_distance
 
     head_on = wall_ranges([(0.0, 0.45)])
     oblique = wall_ranges([(1.2, 0.45)])  # wall 69 deg to the left: the wedge sees it at a slant
@@ -425,7 +425,7 @@ def test_wall_following_stays_on_the_wall_with_the_study_corner():
     from envgen.generate import generate
     from envgen.spec import BUGJAX_V1, ArenaSpec
 
-    from bugjax.rollout import run_episode
+    from bugjax._src.rollout import run_episode
 
     arena = generate(ArenaSpec(**BUGJAX_V1), 10)
     ours = dataclasses.replace(P, corner_model=1, wall_side=1, wf_start=1, beta=np.pi / 2 - 0.52,

@@ -13,9 +13,9 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from bugjax.cli import main
-from bugjax.control import state as S
-from bugjax.episode import transitions as T
+from bugjax._src.cli import main
+from bugjax._src.control import state as S
+from bugjax._src.episode import transitions as T
 from envgen.arena import from_boxes
 from envgen.io_json import save
 

@@ -23,8 +23,8 @@ KEYS = ["arena_seed", "algorithm", "odometry_sigma", "p_fp", "p_fn", "distance_s
 
 def test_mujoco_episodes_match_the_recorded_ones():
     from envgen.generate import generate
-    from bugjax.noise import make_noise
-    from bugjax.rollout.mujoco import run_episode
+    from bugjax._src.noise import make_noise
+    from bugjax._src.rollout.mujoco import run_episode
 
     for want in json.loads((GOLDEN / "mujoco.json").read_text()):
         arena = generate(seed=want["seed"])
@@ -39,7 +39,7 @@ def test_mujoco_episodes_match_the_recorded_ones():
 
 @pytest.mark.slow
 def test_mjx_sweep_matches_the_recorded_table_with_a_user_algorithm_beside(tmp_path):
-    from bugjax.sweep import engine, toml_config
+    from bugjax._src.sweep import engine, toml_config
 
     text = (GOLDEN / "golden.toml").read_text()
     user = (DATA / "user_algorithm" / "near_com.py").resolve()

@@ -12,12 +12,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bugjax import noise as N
-from bugjax import robot
-from bugjax.control import BUILTIN, ControlParams, init_state, make_obs
-from bugjax.control import state as S
-from bugjax.rollout import core
-from bugjax.rollout.mujoco import run_episode
+from bugjax._src import noise as N
+from bugjax._src import robot
+from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs
+from bugjax._src.control import state as S
+from bugjax._src.rollout import core
+from bugjax._src.rollout.mujoco import run_episode
 from envgen.arena import from_boxes
 
 P = ControlParams()

@@ -5,7 +5,7 @@ from importlib import resources
 
 import pytest
 
-from bugjax.episode.run import simulate
+from bugjax._src.episode.run import simulate
 from envgen import io_json
 
 NAMES = ("fig2_simple", "fig3_challenging", "fig4_direction")

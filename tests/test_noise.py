@@ -8,8 +8,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bugjax import noise as N
-from bugjax.errors import BugjaxError
+from bugjax._src import noise as N
+from bugjax._src.errors import BugjaxError
 
 KEYS = jax.random.split(jax.random.PRNGKey(3), 20000)
 

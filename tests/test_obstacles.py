@@ -16,10 +16,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from bugjax import robot
-from bugjax.physics import mjx_backend as mb
-from bugjax.physics import walls as W
-from bugjax.physics.mujoco_backend import Episode
+from bugjax._src import robot
+from bugjax._src.physics import mjx_backend as mb
+from bugjax._src.physics import walls as W
+from bugjax._src.physics.mujoco_backend import Episode
 from envgen import io_json, mesh, mjcf, obstacles
 from envgen.arena import from_boxes
 from envgen.errors import ArenaError
@@ -178,9 +178,9 @@ def test_nearest_wall_capacity_covers_28_m_arenas(spec):
 
 @pytest.mark.slow  # minutes of CPU compile; run with -m slow
 def test_episodes_freeze_at_their_arenas_time_limit(furnished_room):
-    from bugjax.control import ALGORITHMS
-    from bugjax.noise import make_noise
-    from bugjax.rollout import mjx as R
+    from bugjax._src.control import ALGORITHMS
+    from bugjax._src.noise import make_noise
+    from bugjax._src.rollout import mjx as R
 
     arenas = R.prepare([furnished_room, furnished_room], limit=[6, 25])
     run = R.make_rollout(arenas, ticks=25, trajectories=True)
@@ -196,7 +196,7 @@ def test_episodes_freeze_at_their_arenas_time_limit(furnished_room):
 
 
 def test_limits_mirror_envgens_bounds():
-    from bugjax import limits
+    from bugjax._src import limits
     from envgen import spec
 
     assert limits.MAX_ARENA_SIZE == spec.MAX_LENGTH and limits.MAX_OBSTACLES == spec.MAX_OBSTACLES
@@ -204,8 +204,8 @@ def test_limits_mirror_envgens_bounds():
 
 def test_mujoco_c_sweep_episodes_stop_at_their_arenas_limit():
     """Two arenas of different sizes in one lockstep batch: each episode stops at its own limit."""
-    from bugjax.sweep import mujoco_pool
-    from bugjax.sweep.config import ArenaRef, NoisePoint, TimeLimit
+    from bugjax._src.sweep import mujoco_pool
+    from bugjax._src.sweep.config import ArenaRef, NoisePoint, TimeLimit
 
     limit = TimeLimit(per_metre=0.2, lo=1.0, hi=30.0)
     refs = [ArenaRef(seed=0, size=10.0), ArenaRef(seed=0, size=14.0)]
@@ -219,7 +219,7 @@ def test_mujoco_c_sweep_episodes_stop_at_their_arenas_limit():
 
 
 def test_mjx_rangefinder_path_refuses_obstacles(furnished_room):
-    from bugjax.errors import BugjaxError
+    from bugjax._src.errors import BugjaxError
 
     with pytest.raises(BugjaxError, match='rays="mjx" reads axis-aligned wall slots only'):
         mb.build([furnished_room], rays="mjx")

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from bugjax.cli import main
+from bugjax._src.cli import main
 
 
 @pytest.mark.parametrize(

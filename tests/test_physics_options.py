@@ -1,6 +1,6 @@
 """Physics option overrides reach both backends alike, and the substep loop's unroll is a schedule.
 
-``bugjax.physics.model.with_options`` rewrites the robot MJCF's ``<option>``; the MJX backend
+``bugjax._src.physics.model.with_options`` rewrites the robot MJCF's ``<option>``; the MJX backend
 takes the text as ``build(robot_xml=...)`` and MuJoCo C through ``arena_to_mjcf(robot=...)``.
 ``build(unroll=...)`` fuses substeps of a tick per iteration of the substep loop.
 """
@@ -16,11 +16,11 @@ from mujoco import mjx
 
 from envgen.arena import from_boxes
 from envgen.mjcf import arena_to_mjcf
-from bugjax.errors import BugjaxError
-from bugjax.physics import mjx_backend as mb
-from bugjax.physics import model as robot_model
-from bugjax.physics import timing
-from bugjax.physics.mujoco_backend import Episode
+from bugjax._src.errors import BugjaxError
+from bugjax._src.physics import mjx_backend as mb
+from bugjax._src.physics import model as robot_model
+from bugjax._src.physics import timing
+from bugjax._src.physics.mujoco_backend import Episode
 
 SCRIPT = timing.SCRIPT[:90]  # drive into the wall at x = 2 (contact from tick ~66), turn, slide
 

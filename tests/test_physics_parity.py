@@ -1,6 +1,6 @@
 """MJX backend vs MuJoCo C on one hand-made room: the scripted wall hit, slide and corner turn.
 
-The script (``bugjax.physics.timing.SCRIPT``, 300 ticks) drives into the wall at x = 2, turns,
+The script (``bugjax._src.physics.timing.SCRIPT``, 300 ticks) drives into the wall at x = 2, turns,
 slides along that wall into the corner, turns in the corner and arcs away. Both backends run it
 from the same start; the MJX program is compiled once per module (float32, as in sweeps) and once
 more with 64-bit floats for the strict per-tick range check (float32 integration alone drifts the
@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from envgen.arena import from_boxes
-from bugjax import robot
-from bugjax.physics import mjx_backend as mb
-from bugjax.physics import timing
-from bugjax.physics.mujoco_backend import Episode
+from bugjax._src import robot
+from bugjax._src.physics import mjx_backend as mb
+from bugjax._src.physics import timing
+from bugjax._src.physics.mujoco_backend import Episode
 
 WALL_X = 2.0 - 0.05  # inner face of the wall the script drives into
 

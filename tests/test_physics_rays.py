@@ -8,8 +8,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from bugjax.physics import rays
-from bugjax.physics import walls as W
+from bugjax._src.physics import rays
+from bugjax._src.physics import walls as W
 
 HEIGHT = 0.25  # ray height: wall mid-height
 

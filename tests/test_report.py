@@ -9,10 +9,10 @@ import pyarrow.parquet as pq
 import pytest
 from scipy.stats import norm
 
-from bugjax.cli import main
-from bugjax.errors import BugjaxError
-from bugjax.report import analysis, build
-from bugjax.sweep import storage
+from bugjax._src.cli import main
+from bugjax._src.errors import BugjaxError
+from bugjax._src.report import analysis, build
+from bugjax._src.sweep import storage
 
 LEVELS = [0.0, 0.05, 0.10, 0.15, 0.20]
 # Success fractions per algorithm and odometry level, chosen so that some findings hold and

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bugjax.report import analysis, build, precision
-from bugjax.sweep import storage
+from bugjax._src.report import analysis, build, precision
+from bugjax._src.sweep import storage
 
 AXIS = "odometry_sigma"
 

@@ -10,12 +10,12 @@ import pytest
 
 from envgen.arena import from_boxes
 from envgen.mjcf import arena_to_mjcf
-from bugjax import robot
-from bugjax.errors import BugjaxError
-from bugjax.physics import model as robot_model
-from bugjax.physics import mjx_backend as mb
-from bugjax.physics import timing
-from bugjax.physics.mujoco_backend import Episode
+from bugjax._src import robot
+from bugjax._src.errors import BugjaxError
+from bugjax._src.physics import model as robot_model
+from bugjax._src.physics import mjx_backend as mb
+from bugjax._src.physics import timing
+from bugjax._src.physics.mujoco_backend import Episode
 
 
 @pytest.fixture(scope="module")

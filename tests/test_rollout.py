@@ -21,12 +21,12 @@ import jax
 import numpy as np
 import pytest
 
-from bugjax import metrics as M
-from bugjax import noise as N
-from bugjax.control import ALGORITHMS, ControlParams
-from bugjax.control import state as S
-from bugjax.rollout import mjx as R
-from bugjax.rollout.mujoco import run_episode, run_episodes
+from bugjax._src import metrics as M
+from bugjax._src import noise as N
+from bugjax._src.control import ALGORITHMS, ControlParams
+from bugjax._src.control import state as S
+from bugjax._src.rollout import mjx as R
+from bugjax._src.rollout.mujoco import run_episode, run_episodes
 from envgen.arena import from_boxes
 
 TICKS = 1200
@@ -121,7 +121,7 @@ def behaviour(rollout):
 def test_the_batched_program_is_the_single_episode_program_vmapped(rollout):
     """``program`` (one scan over the vmapped tick) against ``vmap`` of ``episode_fn`` (a scan per
     episode, batched by JAX): final states and every tick's record bit for bit, on noisy episodes."""
-    from bugjax.control import params as CP
+    from bugjax._src.control import params as CP
 
     arenas, run = rollout
     idx = np.arange(BATCH, dtype=np.int32) % len(NAMES)

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bugjax.cli import main
-from bugjax.errors import BugjaxError
-from bugjax.sweep import mjx_program, plan, toml_config
+from bugjax._src.cli import main
+from bugjax._src.errors import BugjaxError
+from bugjax._src.sweep import mjx_program, plan, toml_config
 
 BASE = """
 algorithms = ["com1", "alg2"]

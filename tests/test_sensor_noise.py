@@ -10,12 +10,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bugjax import noise as N
-from bugjax import robot
-from bugjax.errors import BugjaxError
-from bugjax.physics import crossings
-from bugjax.physics import walls as W
-from bugjax.physics.model import PARK_Z
+from bugjax._src import noise as N
+from bugjax._src import robot
+from bugjax._src.errors import BugjaxError
+from bugjax._src.physics import crossings
+from bugjax._src.physics import walls as W
+from bugjax._src.physics.model import PARK_Z
 
 KEYS = jax.random.split(jax.random.PRNGKey(7), 4000)
 RAYS = robot.N_RAYS
@@ -180,7 +180,7 @@ def test_wall_count_matches_brute_force_on_generated_arenas(seed):
 
 def test_wall_count_on_a_hand_made_arena_and_the_mjx_slots():
     from envgen.arena import from_boxes
-    from bugjax.physics import mjx_backend as P
+    from bugjax._src.physics import mjx_backend as P
 
     walls = [[0, 6.95, 7, 0.05], [0, -6.95, 7, 0.05], [6.95, 0, 0.05, 7], [-6.95, 0, 0.05, 7],
              [-2, 0, 0.1, 3], [2, 0, 0.1, 3], [5.5, 0, 0.1, 3]]
@@ -278,9 +278,9 @@ def test_both_backends_count_the_same_walls_turned_boxes_and_pillars():
 
     from envgen.generate import generate
     from envgen.spec import ArenaSpec
-    from bugjax.physics import mjx_backend as P
-    from bugjax.rollout import mjx as rollout_mjx
-    from bugjax.rollout import mujoco as rollout_mujoco
+    from bugjax._src.physics import mjx_backend as P
+    from bugjax._src.rollout import mjx as rollout_mjx
+    from bugjax._src.rollout import mujoco as rollout_mujoco
 
     arena = generate(dataclasses.replace(ArenaSpec(), boxes=5, pillars=4, obstacle_yaw="any"), seed=3)
     assert len(arena.obstacles) and len(arena.pillars)
@@ -301,7 +301,7 @@ def test_both_backends_count_the_same_walls_turned_boxes_and_pillars():
 @pytest.mark.slow
 def test_mujoco_episode_distance_carries_the_bias_of_each_wall_crossed():
     from envgen.generate import generate
-    from bugjax.rollout.mujoco import run_episode
+    from bugjax._src.rollout.mujoco import run_episode
 
     arena = generate(seed=1)
     bias = 0.7

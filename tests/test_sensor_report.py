@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 
 from bugjax.experiments.nlos_match import folded_mean, matched_sigma
-from bugjax.report import sensor
-from bugjax.sweep.storage import SENSOR_DEFAULTS
+from bugjax._src.report import sensor
+from bugjax._src.sweep.storage import SENSOR_DEFAULTS
 
 N = 20  # arenas per setting
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.special import expit
 
-from bugjax.report import stats
+from bugjax._src.report import stats
 
 
 def test_bootstrap_identical_samples_are_similar():

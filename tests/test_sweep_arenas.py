@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bugjax.sweep import arenas as arena_io
-from bugjax.sweep import toml_config
+from bugjax._src.sweep import arenas as arena_io
+from bugjax._src.sweep import toml_config
 
 
 def test_parallel_generation_gives_the_serial_arenas_in_config_order():

@@ -6,8 +6,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from bugjax.errors import BugjaxError
-from bugjax.sweep import builtin, toml_config
+from bugjax._src.errors import BugjaxError
+from bugjax._src.sweep import builtin, toml_config
 
 BASE = """
 algorithms = ["com", "alg2"]
@@ -137,7 +137,7 @@ def test_hash_covers_both_noise_models():
         ("chunk_size = 2.5\n" + BASE, "chunk_size: must be an integer"),
         (BASE + "[trajectories]\narenas = [7]\n", "trajectories.arenas[0]: must be in [0, 3], got 7"),
         (BASE + '[trajectories]\nalgorithms = ["bug2"]\n', "'bug2' is not one of the sweep's algorithms"),
-        # every size, count and duration has an upper bound (bugjax.limits), checked before any allocation
+        # every size, count and duration has an upper bound (bugjax._src.limits), checked before any allocation
         ("time_limit = 1e12\n" + BASE, "time_limit: must be <= 3600 s per episode, got 1e+12"),
         ("chunk_size = 2000000\n" + BASE, "chunk_size: must be in [1, 1048576], got 2000000"),
         ('algorithms = ["com"]\n[arenas]\nseeds = { start = 0, count = 2000000000 }\n',
@@ -171,7 +171,7 @@ def test_unreadable_and_invalid_files(tmp_path):
 def test_control_table_sets_controller_tunables_and_enters_the_hash():
     import dataclasses
 
-    from bugjax.control import ControlParams
+    from bugjax._src.control import ControlParams
 
     plain = _parse(BASE)
     reach = _parse(BASE + "\n[control]\ncorner_reach = 1.0\nd_ref = 0.45\n")
@@ -195,8 +195,8 @@ def test_control_table_sets_controller_tunables_and_enters_the_hash():
 def test_a_changed_controller_default_changes_the_hash(monkeypatch):
     import dataclasses
 
-    import bugjax.control
-    from bugjax.control import ControlParams
+    import bugjax._src.control
+    from bugjax._src.control import ControlParams
 
     before = _parse(BASE)
     hashes = before.hash, before.trajectory_hash
@@ -205,7 +205,7 @@ def test_a_changed_controller_default_changes_the_hash(monkeypatch):
     class Wider(ControlParams):
         t_d: float = ControlParams().t_d + 0.05
 
-    monkeypatch.setattr(bugjax.control, "ControlParams", Wider)
+    monkeypatch.setattr(bugjax._src.control, "ControlParams", Wider)
     after = _parse(BASE)
     assert after.control == () and after.control_params().t_d == Wider().t_d
     assert after.hash != hashes[0] and after.trajectory_hash != hashes[1]
@@ -214,7 +214,7 @@ def test_a_changed_controller_default_changes_the_hash(monkeypatch):
 
 
 def test_the_robot_model_enters_the_hash_by_content(monkeypatch):
-    from bugjax.physics import model
+    from bugjax._src.physics import model
 
     before = _parse(BASE).hash
     assert _parse(BASE).canonical()["robot_model"] == "footbot.xml"
@@ -224,9 +224,9 @@ def test_the_robot_model_enters_the_hash_by_content(monkeypatch):
 
 
 def test_control_table_takes_zero_margins_and_listed_model_switches():
-    from bugjax.control import ControlParams
-    from bugjax.sweep.mjx_program import program_args
-    from bugjax.sweep.plan import flatten
+    from bugjax._src.control import ControlParams
+    from bugjax._src.sweep.mjx_program import program_args
+    from bugjax._src.sweep.plan import flatten
 
     c = _parse(BASE + "\n[control]\nfree_box = 0.0\ncorner_model = 1\nwall_side = 1\n")
     assert dict(c.control) == {"free_box": 0.0, "corner_model": 1.0, "wall_side": 1.0}
@@ -243,7 +243,7 @@ def test_control_table_takes_zero_margins_and_listed_model_switches():
 
 
 def test_arena_sizes_cross_the_seeds_and_scale_the_spec():
-    from bugjax.sweep import arenas as arena_io
+    from bugjax._src.sweep import arenas as arena_io
 
     c = _parse(BASE + "sizes = [10.0, 28.0]\n")
     assert [(a.seed, a.size) for a in c.arenas] == [(s, z) for z in (10.0, 28.0) for s in (3, 4, 5, 6)]

@@ -17,9 +17,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bugjax.cli import main
-from bugjax.errors import BugjaxError
-from bugjax.sweep import backend, engine, mjx_program, storage, toml_config
+from bugjax._src.cli import main
+from bugjax._src.errors import BugjaxError
+from bugjax._src.sweep import backend, engine, mjx_program, storage, toml_config
 
 TINY = """
 name = "tiny"
@@ -119,10 +119,10 @@ def test_trajectories_equal_the_record_everything_rollout(tiny):
     has no NLOS noise, so its program skips the NLOS wall count that the rollout makes."""
     import jax
 
-    from bugjax.metrics import summarise
-    from bugjax.rollout import mjx as R
-    from bugjax.sweep import plan as P
-    from bugjax.sweep import shard
+    from bugjax._src.metrics import summarise
+    from bugjax._src.rollout import mjx as R
+    from bugjax._src.sweep import plan as P
+    from bugjax._src.sweep import shard
 
     config, root, _ = tiny
     assert not config.nlos
@@ -174,10 +174,10 @@ def test_trajectories_left_after_the_chunks_run_alone_alike(tiny, compile_log):
 
 
 def test_metrics_equal_the_single_episode_runner(tiny):
-    """MJX sweep rows against bugjax.rollout.run_episode (MuJoCo C physics) on the same episodes."""
-    from bugjax.noise import make_noise
-    from bugjax.rollout import run_episode
-    from bugjax.sweep import arenas
+    """MJX sweep rows against bugjax._src.rollout.run_episode (MuJoCo C physics) on the same episodes."""
+    from bugjax._src.noise import make_noise
+    from bugjax._src.rollout import run_episode
+    from bugjax._src.sweep import arenas
 
     config, root, _ = tiny
     df = _episodes(root / "full")
@@ -193,8 +193,8 @@ def test_metrics_equal_the_single_episode_runner(tiny):
 
 
 def test_fp_model_flows_into_the_noise_params_and_the_rows(tiny):
-    from bugjax.noise import FP_MODELS
-    from bugjax.sweep import plan as P
+    from bugjax._src.noise import FP_MODELS
+    from bugjax._src.sweep import plan as P
 
     config, root, _ = tiny
     assert (_episodes(root / "full")["fp_model"] == "tick").all()
@@ -260,7 +260,7 @@ def test_sharded_equals_unsharded_bit_for_bit(tiny):
     script = textwrap.dedent(f"""
         import jax
         assert len(jax.local_devices()) == 4
-        from bugjax.sweep import engine, toml_config
+        from bugjax._src.sweep import engine, toml_config
         engine.run(toml_config.load({str(root / 'tiny.toml')!r}), {str(root / 'sharded')!r}, devices=4, progress=False)
     """)
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4", "JAX_PLATFORMS": "cpu"}

@@ -18,10 +18,10 @@ import pandas as pd
 import pytest
 import ray
 
-from bugjax import __version__
-from bugjax.cli import main
-from bugjax.errors import BugjaxError
-from bugjax.sweep import engine, ray_backend, storage, toml_config
+from bugjax._src import __version__
+from bugjax._src.cli import main
+from bugjax._src.errors import BugjaxError
+from bugjax._src.sweep import engine, ray_backend, storage, toml_config
 
 TINY = """
 name = "raytiny"
@@ -41,7 +41,7 @@ def _cache_env(root) -> dict:
 def _run_local(root, toml: str, out: str) -> None:
     """The local engine in a subprocess (the installed package), filling the compilation cache."""
     script = textwrap.dedent(f"""
-        from bugjax.sweep import engine, toml_config
+        from bugjax._src.sweep import engine, toml_config
         engine.run(toml_config.load({str(root / toml)!r}), {str(root / out)!r}, progress=False)
     """)
     env = {**os.environ, **_cache_env(root)}
@@ -139,8 +139,8 @@ def test_ray_trajectories_equal_the_local_engine(cluster):
 
 def test_a_worker_turns_the_compile_cache_on_in_its_own_folder_unless_the_driver_runs_without(tmp_path, monkeypatch):
     """In process, no cluster: what a worker does with the cache before its first compile."""
-    from bugjax import compile_cache
-    from bugjax.sweep import arenas as arena_io
+    from bugjax._src import compile_cache
+    from bugjax._src.sweep import arenas as arena_io
 
     (tmp_path / "tiny.toml").write_text(TINY)
     config = toml_config.load(tmp_path / "tiny.toml")

@@ -1,4 +1,4 @@
-"""``chunk_size = "auto"`` (``bugjax.sweep.sizing``): the chunk the device's memory holds, measured
+"""``chunk_size = "auto"`` (``bugjax._src.sweep.sizing``): the chunk the device's memory holds, measured
 from the compiled program, with the same table as any other chunk size; an explicit chunk that
 does not fit and bad values are refused in one line.
 
@@ -13,9 +13,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from bugjax.cli import main
-from bugjax.errors import BugjaxError
-from bugjax.sweep import engine, shard, sizing, storage, toml_config
+from bugjax._src.cli import main
+from bugjax._src.errors import BugjaxError
+from bugjax._src.sweep import engine, shard, sizing, storage, toml_config
 
 DATA = Path(__file__).parent / "data" / "union"
 

@@ -1,4 +1,4 @@
-"""Several sweeps as one program (``bugjax.sweep.union``, ``bugjax reproduce``) against each sweep run
+"""Several sweeps as one program (``bugjax._src.sweep.union``, ``bugjax reproduce``) against each sweep run
 alone with the engine: the same table episode for episode, however the union is batched, resumed
 or not, and which sweeps may share a program at all.
 
@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bugjax.cli.reproduce import reproduce
-from bugjax.sweep import engine, storage, toml_config, union
+from bugjax._src.cli.reproduce import reproduce
+from bugjax._src.sweep import engine, storage, toml_config, union
 
 DATA = Path(__file__).parent / "data" / "union"
 
@@ -152,7 +152,7 @@ def test_union_arena_rows_point_at_each_sweeps_own_arenas(alone):
     a, b = configs
     pairs = list(dict.fromkeys((r, c.spec) for c in configs for r in c.arenas))
     assert pairs == [(r, a.spec) for r in a.arenas]
-    from bugjax.sweep import plan as P
+    from bugjax._src.sweep import plan as P
 
     members = [union.Member(c, Path("."), {}, "new", np.array([pairs.index((r, c.spec)) for r in c.arenas]),
                             P.flatten(c)) for c in configs]

@@ -11,10 +11,10 @@ import pytest
 
 import bugjax
 import envgen
-from bugjax.errors import BugjaxError
-from bugjax.sweep import engine, storage, toml_config, version
+from bugjax._src.errors import BugjaxError
+from bugjax._src.sweep import engine, storage, toml_config, version
 
-SCRIPT = "import bugjax; from bugjax.sweep import version; print(bugjax.__file__); print(version.code_version())"
+SCRIPT = "import bugjax; from bugjax._src.sweep import version; print(bugjax.__file__); print(version.code_version())"
 
 
 @pytest.fixture()
@@ -47,8 +47,8 @@ def test_version_is_the_same_from_the_install_and_a_source_tree(source_copy):
     assert _version_in(source_copy) == version.code_version()
 
 
-@pytest.mark.parametrize("changed", ["bugjax/control/params.py", "bugjax/physics/mjx_backend.py",
-                                     "bugjax/rollout/core.py", "bugjax/noise.py", "envgen/generate.py"])
+@pytest.mark.parametrize("changed", ["bugjax/_src/control/params.py", "bugjax/_src/physics/mjx_backend.py",
+                                     "bugjax/_src/rollout/core.py", "bugjax/_src/noise.py", "envgen/generate.py"])
 def test_a_changed_source_changes_the_version(source_copy, changed):
     path = source_copy / changed
     path.write_text(path.read_text() + "# one more line\n")
@@ -99,7 +99,7 @@ def test_a_chunk_of_another_version_under_a_matching_manifest_is_refused(tmp_pat
 
 
 def test_manifest_records_the_version_and_every_controller_value():
-    from bugjax.control import ControlParams
+    from bugjax._src.control import ControlParams
 
     config = toml_config.parse({**TINY, "control": {"d_ref": 0.45}})
     m = engine.manifest(config)
@@ -110,7 +110,7 @@ def test_manifest_records_the_version_and_every_controller_value():
 
 def test_config_hash_and_version_are_the_same_in_another_process():
     config = toml_config.load("fig11_odometry")
-    script = ("from bugjax.sweep import engine, toml_config; "
+    script = ("from bugjax._src.sweep import engine, toml_config; "
               "m = engine.manifest(toml_config.load('fig11_odometry')); "
               "print(m['config_hash'], m['code_version'])")
     out = subprocess.run([sys.executable, "-c", script], check=True, capture_output=True, text=True,

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bugjax.report import wheel
+from bugjax._src.report import wheel
 
 ALGOS = ("com", "bug2", "wf")
 

@@ -3,7 +3,7 @@ MuJoCo C vs MJX parity on the scripted wall hit, slide and corner turn.
 
 The square drive (1.05 m legs at 0.35 m/s, in-place quarter turns at 0.785 rad/s, 5 still ticks
 between) runs on MuJoCo C, commanded tick by tick as the controller would; the encoder estimate
-is ``bugjax.noise``'s dead reckoning of the wheel joints' angles with the believed geometry.
+is ``bugjax._src.noise``'s dead reckoning of the wheel joints' angles with the believed geometry.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from envgen.arena import from_boxes
-from bugjax import noise as N
-from bugjax import robot
-from bugjax.physics import mjx_backend as mb
-from bugjax.physics import timing
-from bugjax.physics.mujoco_backend import Episode
+from bugjax._src import noise as N
+from bugjax._src import robot
+from bugjax._src.physics import mjx_backend as mb
+from bugjax._src.physics import timing
+from bugjax._src.physics.mujoco_backend import Episode
 
 LEG_TICKS, TURN_TICKS, STILL_TICKS = 30, 20, 5
 SPEED, TURN = 0.35, (np.pi / 2) / (TURN_TICKS * robot.CONTROL_DT)
@@ -181,8 +181,8 @@ def test_wheeled_robot_never_tunnels_or_sinks_a_centimetre(c_run, room):
 
 # --------------------------------------------------------------------------------- sweep configs
 def test_config_robot_and_wheel_axes():
-    from bugjax.errors import BugjaxError
-    from bugjax.sweep import toml_config
+    from bugjax._src.errors import BugjaxError
+    from bugjax._src.sweep import toml_config
 
     base = {"algorithms": ["com"], "arenas": {"seeds": [0]}}
     plain = toml_config.parse(base)
@@ -212,10 +212,10 @@ ROLLOUT = [("com", 0.02, 0.5), ("bug2", 0.02, 0.5), ("com1", 0.0, 1.0), ("wf", 0
 
 @pytest.mark.slow
 def test_wheeled_episodes_agree_on_mjx_and_mujoco_c():
-    from bugjax import metrics as M
-    from bugjax.control import ALGORITHMS
-    from bugjax.rollout import mjx as R
-    from bugjax.rollout.mujoco import run_episode
+    from bugjax._src import metrics as M
+    from bugjax._src.control import ALGORITHMS
+    from bugjax._src.rollout import mjx as R
+    from bugjax._src.rollout.mujoco import run_episode
 
     # In float64 the two backends step the same physics (MJX vs MuJoCo C to 1e-7 m, as
     # physics.mjx_backend says). In float32 the encoder estimate and the wheels slipping

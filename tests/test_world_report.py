@@ -4,7 +4,7 @@ regression finds a drift x size interaction that is there and none where there i
 import numpy as np
 import pandas as pd
 
-from bugjax.report import world
+from bugjax._src.report import world
 
 
 def _rows(n=400, seed=0):

@@ -22,13 +22,13 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bugjax import metrics as M
-from bugjax import noise as N
-from bugjax import robot
-from bugjax.control import BUILTIN, ControlParams, init_state, make_obs, step
-from bugjax.control import state as S
-from bugjax.rollout import mjx as R
-from bugjax.rollout.mujoco import run_episode
+from bugjax._src import metrics as M
+from bugjax._src import noise as N
+from bugjax._src import robot
+from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs, step
+from bugjax._src.control import state as S
+from bugjax._src.rollout import mjx as R
+from bugjax._src.rollout.mujoco import run_episode
 from envgen.arena import from_boxes
 
 P = ControlParams()
@@ -305,10 +305,10 @@ def test_new_algorithms_run_on_the_wheeled_robot_with_encoder_odometry(alg):
 def test_cli_episode_and_sweep_configs_take_the_new_algorithms(tmp_path):
     import json
 
-    from bugjax.cli import main
-    from bugjax.report import paper
-    from bugjax.report.figures import COLORS
-    from bugjax.sweep import toml_config
+    from bugjax._src.cli import main
+    from bugjax._src.report import paper
+    from bugjax._src.report.figures import COLORS
+    from bugjax._src.sweep import toml_config
     from envgen.io_json import save
 
     save(ARENAS["box"], tmp_path / "box.json")

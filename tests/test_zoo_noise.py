@@ -8,10 +8,10 @@ import jax
 import numpy as np
 import pytest
 
-from bugjax import metrics as M
-from bugjax import noise as N
-from bugjax.control import BUILTIN
-from bugjax.rollout.mujoco import run_episode
+from bugjax._src import metrics as M
+from bugjax._src import noise as N
+from bugjax._src.control import BUILTIN
+from bugjax._src.rollout.mujoco import run_episode
 from envgen.arena import from_boxes
 
 TICKS = 250
@@ -78,7 +78,7 @@ def test_new_algorithms_on_the_wheeled_robot_with_encoder_odometry(alg):
 
 @pytest.mark.slow
 def test_one_mjx_program_runs_a_noisy_batch_of_every_algorithm():
-    from bugjax.rollout import mjx as R
+    from bugjax._src.rollout import mjx as R
 
     arenas = R.prepare([BOX], wall_slots=8)
     run = R.make_rollout(arenas, 300)

@@ -3,7 +3,7 @@
     python3 tools/device/variants.py DEADLINE OUT CONFIG.toml [CONFIG.toml ...]
 
 Configs that share arenas, ticks and chunk size share one compiled MJX program
-(``bugjax.sweep.mjx_program.Programs``: the algorithms, controller parameters and noise are its arguments), so
+(``bugjax._src.sweep.mjx_program.Programs``: the algorithms, controller parameters and noise are its arguments), so
 it is compiled once and each further config costs only its run. A config is skipped when fewer than 40 s are left before DEADLINE (s).
 """
 
@@ -15,9 +15,9 @@ from pathlib import Path
 
 
 def main(argv) -> int:
-    from bugjax.cli.sweep import run_sweep
-    from bugjax.sweep import toml_config
-    from bugjax.sweep.mjx_program import Programs
+    from bugjax._src.cli.sweep import run_sweep
+    from bugjax._src.sweep import toml_config
+    from bugjax._src.sweep.mjx_program import Programs
 
     t0 = time.time()
     deadline, out, paths = float(argv[0]), Path(argv[1]), argv[2:]

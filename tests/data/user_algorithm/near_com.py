@@ -1,6 +1,6 @@
 """NearCom: Com, but it leaves the wall only once the target is within 3 m."""
 
-from bugjax.control import AlgorithmSpec
+from bugjax._src.control import AlgorithmSpec
 
 
 def leave(params, state, obs, ctx):

@@ -1,0 +1,179 @@
+"""`bugjax episode`: run one episode on MuJoCo C or MJX and write its debugging outputs.
+
+Writes ``DIR/trajectory.csv`` (one row per tick), ``summary.json`` (success, time to goal, path,
+optimal and normalised length, hit count, and the configuration), ``trajectory.png`` (top-down,
+paper Fig. 10 style), ``transitions.log`` (tick, from-mode, to-mode, reason); ``--video`` adds a
+MuJoCo-rendered MP4 (offscreen: MUJOCO_GL=egl or osmesa) and ``--viewer`` opens MuJoCo's
+interactive viewer (needs a display). An existing non-empty DIR is refused unless ``--force``.
+"""
+
+from __future__ import annotations
+
+from bugjax._src import compile_cache
+
+
+def register(sub):
+    p = sub.add_parser(
+        "episode", help="run one episode (MuJoCo C or MJX): trajectory, plot, transition log, video",
+        description="Run one bug-algorithm episode and write trajectory.csv, summary.json, "
+                    "trajectory.png and transitions.log into --out (optionally an MP4 video).")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--arena", metavar="FILE.json", help="arena file (bugjax arena ... writes one)")
+    src.add_argument("--seed", type=int, metavar="S", help="generate the arena of this seed")
+    p.add_argument("--size", type=float, default=None, metavar="M",
+                   help="with --seed: arena side in metres (default 14; start, target, clear squares scale)")
+    from bugjax._src.cli.arena import add_obstacle_options
+
+    add_obstacle_options(p)
+    p.add_argument("--algorithm", required=True, metavar="NAME",
+                   help="a registered algorithm (wf, com, com1, bug2, alg1, alg2, ...; an unknown name lists "
+                        "them), or FILE.py:SPEC for an AlgorithmSpec in your own file")
+    p.add_argument("--backend", default="mujoco", help="mujoco (C, CPU; default) or mjx")
+    p.add_argument("--odometry-noise", type=float, default=0.0, metavar="SIGMA",
+                   help="odometry drift, m per tick (study: 0..0.2)")
+    p.add_argument("--odometry-model", default="heading", metavar="MODEL",
+                   help="heading (study: along the true heading; default), isotropic or encoders (wheeled robot)")
+    p.add_argument("--fp", type=float, default=0.0, metavar="P", help="false-positive rate per draw (see --fp-model)")
+    p.add_argument("--fp-model", default="tick", metavar="MODEL",
+                   help="tick (a draw every wall-following tick, one reversal per obstacle; default), paper "
+                        "(a draw every second, every FP reverses) or aliasing (as tick, the rate scaled by "
+                        "the similarity of the ranges to a stored hit point's)")
+    p.add_argument("--alias-scale", type=float, default=0.1, metavar="M",
+                   help="aliasing FP model: rms range difference (m) at which the similarity is 1/e (default 0.1)")
+    p.add_argument("--fn", type=float, default=0.0, metavar="P", help="false-negative rate per obstacle encounter")
+    p.add_argument("--distance-noise", type=float, default=0.0, metavar="SIGMA",
+                   help="distance-to-target noise, m")
+    p.add_argument("--nlos-bias", type=float, default=0.0, metavar="M",
+                   help="NLOS distance bias per wall between the robot and the target, m")
+    p.add_argument("--nlos-sigma", type=float, default=0.0, metavar="M",
+                   help="NLOS extra distance noise per wall crossed, m")
+    p.add_argument("--range-noise", type=float, default=0.0, metavar="SIGMA",
+                   help="per-ray Gaussian rangefinder noise on returns, m")
+    p.add_argument("--range-dropout", type=float, default=0.0, metavar="P",
+                   help="per ray and tick: probability of no return (reads the 2 m maximum)")
+    p.add_argument("--range-spurious", type=float, default=0.0, metavar="P",
+                   help="per ray and tick: probability of a spurious short return")
+    p.add_argument("--robot", default="planar", metavar="NAME",
+                   help="planar (default: the study's kinematic base) or wheeled (two wheels on a floor)")
+    p.add_argument("--wheel-mismatch", type=float, default=0.0, metavar="FRAC",
+                   help="encoders odometry: believed right - left wheel radius over the true (0.01 = 1 %%)")
+    p.add_argument("--base-error", type=float, default=0.0, metavar="FRAC",
+                   help="encoders odometry: believed over true half base, minus 1")
+    p.add_argument("--encoder-ticks", type=int, default=0, metavar="N",
+                   help="encoders odometry: ticks per wheel revolution (0 = exact angles)")
+    p.add_argument("--floor-friction", type=float, default=1.0, metavar="MU",
+                   help="wheeled robot: the floor's sliding friction (default 1.0)")
+    p.add_argument("--episode-seed", type=int, default=0, metavar="K", help="episode seed (noise draws)")
+    p.add_argument("--side", default="left", metavar="SIDE",
+                   help="wall-following direction: left (s_WF=-1, the study's, default) or right")
+    p.add_argument("--time-limit", type=float, default=300.0, metavar="SECONDS", help="episode length (default 300)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be new or empty)")
+    p.add_argument("--video", metavar="FILE.mp4", help="also render an MP4 video of the episode")
+    p.add_argument("--viewer", action="store_true", help="show the episode in MuJoCo's viewer")
+    p.add_argument("--force", action="store_true", help="replace an existing output folder / video")
+    compile_cache.add_flag(p)
+    p.set_defaults(func=run)  # envgen ArenaErrors are reported by bugjax._src.cli.main like BugjaxError
+
+
+def _arena(args):
+    from pathlib import Path
+
+    from bugjax._src.errors import BugjaxError
+
+    if args.arena is not None:
+        from envgen.io_json import load
+
+        if not Path(args.arena).is_file():
+            raise BugjaxError(f"arena file {args.arena} does not exist; write one with `bugjax arena`")
+        if args.size is not None or args.boxes or args.pillars:
+            raise BugjaxError("--size, --boxes and --pillars apply to --seed (a generated arena), not to --arena")
+        return load(args.arena), str(args.arena)
+    from bugjax._src.cli.arena import obstacle_spec
+    from envgen.generate import generate
+    from envgen.spec import MAX_LENGTH, ArenaSpec
+
+    spec = ArenaSpec()
+    if args.size is not None:
+        if not 0 < args.size <= MAX_LENGTH:
+            raise BugjaxError(f"--size must be in (0, {MAX_LENGTH:g}] m, got {args.size:g}")
+        spec = spec.with_size(args.size)
+    return generate(obstacle_spec(spec, args), seed=args.seed), None
+
+
+def run(args) -> int:
+    import math
+    import os
+
+    if args.video is not None:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # MuJoCo picks its GL backend at import
+    from pathlib import Path
+
+    from bugjax._src import limits
+    from bugjax._src import noise as N
+    from bugjax._src import robot
+    from bugjax._src.control.user import registry_for
+    from bugjax._src.episode import run as E
+    from bugjax._src.errors import BugjaxError, lookup
+
+    registry, (name,) = registry_for([args.algorithm])
+    alg = registry.id(name)
+    backend = lookup(E.BACKENDS, args.backend, "backend")
+    side = lookup({"right": 1, "left": -1}, args.side, "wall-following side")
+    if not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise BugjaxError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
+    limits.bound(args.time_limit, "--time-limit", limits.MAX_TIME_LIMIT, lo=0, what="seconds per episode")
+    limits.bound(args.episode_seed, "--episode-seed", limits.SEED_MAX, lo=0)
+    limits.bound(args.seed, "--seed", limits.SEED_MAX, lo=0)
+    from bugjax._src.robot import ROBOTS
+
+    lookup(ROBOTS, args.robot, "robot")
+    robot_name = args.robot
+    if args.odometry_model == "encoders" and robot_name != "wheeled":
+        raise BugjaxError("--odometry-model encoders reads wheel joints; pass --robot wheeled")
+    noise = N.make_noise(args.odometry_noise, args.odometry_model, args.fp, args.fn, args.distance_noise,
+                         args.fp_model, args.wheel_mismatch, args.base_error, args.encoder_ticks, 0.0,
+                         args.floor_friction, args.range_noise, args.range_dropout, args.range_spurious,
+                         args.nlos_bias, args.nlos_sigma, args.alias_scale)
+    out = Path(args.out)
+    E.check_target(out, args.force)
+    if args.video is not None and Path(args.video).exists() and not args.force:
+        raise BugjaxError(f"video file {args.video} already exists; choose another path or pass --force")
+    viewer = None
+    if args.viewer:
+        from bugjax._src.episode import viewer as V
+
+        V.require_display()
+        viewer = V.LiveViewer() if backend == "mujoco" else None
+    arena, arena_file = _arena(args)
+    compile_cache.apply(args)
+    ticks = max(1, round(args.time_limit / robot.CONTROL_DT))
+    try:
+        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, side=side, on_tick=viewer,
+                             robot=robot_name, registry=registry)
+    finally:
+        if viewer is not None:
+            viewer.close()
+    if args.viewer and backend == "mjx":
+        from bugjax._src.episode import viewer as V
+
+        V.replay(arena, outcome.records)
+    config = dict(
+        arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
+        episode_seed=args.episode_seed, time_limit=args.time_limit, side=args.side, robot=robot_name,
+        arena_size=args.size, boxes=args.boxes, pillars=args.pillars, obstacle_yaw=args.obstacle_yaw,
+        noise=dict(odometry_sigma=args.odometry_noise, odometry_model=args.odometry_model,
+                   p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise, fp_model=args.fp_model,
+                   wheel_radius_mismatch=args.wheel_mismatch, wheel_base_error=args.base_error,
+                   encoder_ticks=args.encoder_ticks, floor_friction=args.floor_friction,
+                   range_sigma=args.range_noise, range_dropout=args.range_dropout,
+                   range_spurious=args.range_spurious, nlos_bias=args.nlos_bias, nlos_sigma=args.nlos_sigma,
+                   alias_scale=args.alias_scale),
+    )
+    E.write_outputs(out, arena, outcome, config, video=args.video, force=args.force)
+    s = outcome.summary
+    result = (f"reached the target in {s['time_to_goal']:.1f} s" if s["success"]
+              else f"stopped after {s['ticks'] * robot.CONTROL_DT:.1f} s, target not reached" if s.get("stopped")
+              else "did not reach the target")
+    print(f"{outcome.algorithm} on {backend}: {result}; path {s['path_length']:.2f} m "
+          f"(optimal {s['optimal_length']:.2f} m), {s['hit_count']} hits -> {out}")
+    return 0

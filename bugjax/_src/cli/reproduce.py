@@ -1,0 +1,121 @@
+"""`bugjax reproduce --out DIR`: the study's three sweeps (Fig. 11, 13, 14) and the report, in one go.
+
+Studies whose programs differ only in their arenas run as one compiled MJX program over the union
+of their unfinished episodes (bugjax._src.sweep.union), in batches sized to device memory unless
+--batch; each is written into DIR/<name> as `bugjax sweep` writes it (resumable: re-running
+continues where it stopped). Others (another robot, time limit, backend mujoco) run one by one.
+Then the report is written to DIR/report (regenerated from the sweeps each time).
+"""
+
+from __future__ import annotations
+
+from bugjax._src import compile_cache
+
+STUDIES = ("fig11_odometry", "fig13_recognition", "fig14_distance")
+
+
+def register(sub):
+    p = sub.add_parser("reproduce", help="run fig11, fig13 and fig14 and write the report",
+                       description=__doc__.splitlines()[0].split(": ", 1)[1])
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (one sub-folder per study)")
+    p.add_argument("--studies", nargs="+", default=list(STUDIES), metavar="NAME",
+                   help=f"built-in configs or TOML files to run (default: {' '.join(STUDIES)})")
+    p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the configs' backend")
+    p.add_argument("--devices", type=int, metavar="N", help="devices (mjx) or processes (mujoco), as `sweep`")
+    p.add_argument("--chunk-size", metavar="K|auto", help="episodes per chunk (Parquet file) for every study, "
+                                                         "as `sweep`")
+    p.add_argument("--batch", metavar="K|auto",
+                   help="episodes per compiled batch of the studies run as one program (default: auto, the most "
+                        "the device's memory holds; on a CPU the studies' largest chunk size, as a bigger batch "
+                        "runs no faster there and writes nothing for longer)")
+    p.add_argument("--force", action="store_true", help="replace results of different configs")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    compile_cache.add_flag(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from bugjax._src.sweep.toml_config import parse_chunk_size
+
+    batch = None if args.batch is None else parse_chunk_size(args.batch, "--batch")
+    compile_cache.apply(args)
+    reproduce(args.studies, Path(args.out), backend=args.backend, devices=args.devices, force=args.force,
+              progress=not args.quiet, chunk_size=args.chunk_size, batch=batch)
+    return 0
+
+
+def reproduce(studies, out, backend=None, devices=None, force=False, progress=True, resamples=10_000,
+              chunk_size=None, batch=None, programs=None):
+    """Validate every config first, run them into ``out/<name>`` (as one program where they can
+    share one, ``bugjax._src.sweep.union``), then write ``out/report``. ``batch``: the union's batch
+    (None: :func:`default_batch`); ``programs``: an ``mjx_program.Programs`` to take compiled programs
+    from and keep them in."""
+    import sys
+
+    from bugjax._src.cli.sweep import check_devices, run_sweep
+    from bugjax._src.errors import BugjaxError
+    from bugjax._src.report.build import build_report
+    from bugjax._src.sweep import toml_config, union
+    from bugjax._src.sweep.mjx_program import Programs
+
+    # All checked before any compute.
+    configs = [toml_config.load(s, backend=backend, chunk_size=chunk_size) for s in studies]
+    for c in configs:
+        check_devices(devices, c.backend)
+    names = [c.name for c in configs]
+    if len(set(names)) != len(names):
+        raise BugjaxError(f"two studies share the name {next(n for n in names if names.count(n) > 1)!r}; "
+                          "give each config its own name")
+    programs = Programs() if programs is None else programs  # a program the studies share compiles once
+    groups, notes = union.groups(configs, programs)
+    for note in notes:
+        print(note, file=sys.stderr)
+    for group in groups:
+        if len(group) == 1:
+            c = configs[group[0]]
+            run_sweep(c, out / c.name, devices=devices, force=force, progress=progress, programs=programs)
+        else:
+            run_union([configs[i] for i in group], out, devices, force, progress, batch, programs)
+    report = build_report([out / c.name for c in configs], out / "report", force=True, n_resamples=resamples)
+    print(f"wrote {report / 'report.md'}", file=sys.stderr)
+    return report
+
+
+def run_union(configs, out, devices, force, progress, batch, programs):
+    """Run ``configs`` as one program (``bugjax._src.sweep.union.run``) and print what each did."""
+    import sys
+    import time
+
+    from bugjax._src.cli.sweep import header, phases_line
+    from bugjax._src.sweep import engine, union
+
+    print(f"device: {engine.device_line(configs[0], devices)}", file=sys.stderr)
+    for c in configs:
+        print(header(c, out / c.name), file=sys.stderr)
+    names = ", ".join(c.name for c in configs)
+    batch = default_batch(configs, devices) if batch is None else batch
+    t0 = time.perf_counter()
+    u = union.run(configs, [out / c.name for c in configs], devices=devices, force=force, progress=progress,
+                  batch=batch, programs=programs)
+    rate = u.episodes / u.wall_s if u.wall_s > 0 else float("nan")
+    print(f"union of {names}: {u.episodes} episodes as one program in {u.batches} batches of {u.batch}, "
+          f"{u.wall_s:.1f} s (+ compile {u.compile_s:.1f} s), {rate:.2f} episodes/s on {u.device}; "
+          f"{time.perf_counter() - t0:.1f} s end to end", file=sys.stderr)
+    if u.phases:
+        print(phases_line(f"union of {names}", time.perf_counter() - t0, u.phases), file=sys.stderr)
+    for c, r in zip(configs, u.runs):
+        left = r.n_chunks - len(r.skipped_chunks) - len(r.ran_chunks)
+        print(f"{c.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in the union; "
+              f"{len(r.skipped_chunks)} chunks resumed, {left} left", file=sys.stderr)
+    return u
+
+
+def default_batch(configs, devices=None):
+    """The union's batch when none is given: ``"auto"`` on an accelerator; on a CPU the studies'
+    largest chunk size (throughput stops growing with the batch long before memory runs out)."""
+    from bugjax._src.sweep import shard
+
+    sizes = [c.chunk_size for c in configs if not c.auto_chunk]
+    return max(sizes) if sizes and shard.local_devices(devices)[0].platform == "cpu" else "auto"

@@ -1,0 +1,222 @@
+"""``report.md``: our tables beside the paper's values, figures and the findings' verdicts."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bugjax._src.report import paper, stats
+from bugjax._src.report.analysis import StudyResult
+from bugjax._src.report.findings import Verdict
+
+
+def table(header: list[str], rows: list[list]) -> str:
+    """A GitHub-flavoured Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _f(x: float, digits: int = 3) -> str:
+    return "n/a" if x is None or not np.isfinite(x) else f"{x:.{digits}g}"
+
+
+def _pct(x: float) -> str:
+    return "n/a" if not np.isfinite(x) else f"{100 * x:.1f}"
+
+
+def _name(a: str) -> str:
+    return paper.NAMES.get(a, a)
+
+
+def success_table(r: StudyResult) -> str:
+    rows = []
+    for a in r.algorithms:
+        cells = [_name(a)]
+        for lv in r.levels:
+            cell = f"{_pct(r.rate(a, lv))} (n={r.counts.loc[a, lv]})"
+            stated = paper.STATED_SUCCESS.get((r.study.key, lv, a))
+            if stated:
+                cell += f" · paper ~{100 * stated[0]:.0f}"
+            cells.append(cell)
+        rows.append(cells)
+    return table(["success %"] + [f"{lv:g}" for lv in r.levels], rows)
+
+
+def length_table(r: StudyResult) -> str:
+    rows = []
+    for a in r.algorithms:
+        cells = [_name(a)]
+        for lv in r.levels:
+            try:
+                s = r.length.loc[(a, lv)]
+                cells.append(f"{s['median']:.2f} [{s['q1']:.2f}, {s['q3']:.2f}] · mean {s['mean']:.2f}")
+            except KeyError:
+                cells.append("n/a")
+        rows.append(cells)
+    return table(["normalised length: median [q1, q3]"] + [f"{lv:g}" for lv in r.levels], rows)
+
+
+def linear_table(r: StudyResult) -> str:
+    ref = paper.REGRESSIONS[r.study.length_table]
+    rows = []
+    for a in r.algorithms:
+        fit, p = r.linear[a], ref.get(a)
+        rows.append([
+            _name(a), _f(fit.slope, 4), _f(p.slope, 4) if p else "", _f(fit.intercept, 4), _f(p.intercept, 4) if p else "",
+            _f(fit.r2, 3), _f(p.r2, 3) if p else "", _f(fit.p_value, 2), f"[{_f(fit.ci_low)}, {_f(fit.ci_high)}]",
+            fit.n, fit.note,
+        ])
+    return table(["", "slope", "paper", "intercept", "paper", "R2", "paper", "p (slope)", "95 % CI", "n", "note"], rows)
+
+
+def logistic_table(r: StudyResult) -> str:
+    ref = paper.REGRESSIONS[r.study.success_table]
+    rows = []
+    for a in r.algorithms:
+        fit, p = r.logistic[a], ref.get(a)
+        rows.append([
+            _name(a), _f(fit.slope, 4), _f(fit.intercept, 4), _f(fit.ame, 4), _f(p.slope, 4) if p else "",
+            _f(fit.p0, 4), _f(p.intercept, 4) if p else "", _f(fit.r2, 3), _f(p.r2, 3) if p else "",
+            _f(fit.p_value, 2), fit.n, fit.note,
+        ])
+    return table(["", "logit slope", "logit intercept", "dP/dx (AME)", "paper slope", "P(success) at 0",
+                  "paper intercept", "pseudo-R2", "paper", "p (slope)", "n", "note"], rows)
+
+
+def bootstrap_table(r: StudyResult, name: str) -> str:
+    similar, pvals = r.bootstrap[name]
+    ref = dict(zip(paper.BOOTSTRAP_ORDER, paper.BOOTSTRAP[name]))
+    names = list(similar.index)
+    rows = []
+    for a in names:
+        cells = [_name(a)]
+        for b in names:
+            ours = int(similar.loc[a, b])
+            theirs = ref[a][paper.BOOTSTRAP_ORDER.index(b)]
+            cell = f"{ours} ({theirs}), p={pvals.loc[a, b]:.3f}" if a != b else f"{ours} ({theirs})"
+            cells.append(cell if ours == theirs else f"**{cell}**")
+        rows.append(cells)
+    return table(["ours (paper)"] + [_name(b) for b in names], rows)
+
+
+def study_section(r: StudyResult, figures: list[str]) -> str:
+    if r.zoo:
+        return zoo_section(r, figures)
+    s = r.study
+    parts = [
+        f"## {s.figure}: {s.title}{f', {r.variant}' if r.variant else ''} (sweep `{r.sweep}`, {r.n_arenas} arenas, "
+        f"{len(r.rows)} episodes)",
+        "",
+        *[f"![{s.figure}]({f})" for f in figures if f.endswith(".png")],
+        "",
+        f"Noise axis `{s.axis}`; every other noise source at zero. Success within 1 m of the target; "
+        "lengths include failed runs, as the paper's.",
+        "",
+        f"### Success rate ({s.figure} (a))",
+        "",
+        success_table(r),
+        "",
+        f"### Normalised trajectory length ({s.figure} (b))",
+        "",
+        length_table(r),
+        "",
+        f"### Table {s.length_table}: linear regression of the normalised length on {r.label}",
+        "",
+        linear_table(r),
+        "",
+        f"### Table {s.success_table}: logistic regression of success on {r.label}",
+        "",
+        "The paper's intercepts match success probabilities at zero noise, so compare them with "
+        "*P(success) at 0*, and its slopes with the average marginal effect *dP/dx*.",
+        "",
+        logistic_table(r),
+        "",
+    ]
+    for name in r.bootstrap:
+        what = "trajectory length" if paper.BOOTSTRAP_METRIC[name] == "normalised_length" else "success"
+        parts += [
+            f"### Table {name}: bootstrap similarity of the {what} at sigma 0",
+            "",
+            f"1 = same distribution kept at alpha {stats.ALPHA} ({stats.N_RESAMPLES} resamples of the pooled "
+            "sample, difference of means); the paper's value in parentheses, disagreements in bold.",
+            "",
+            bootstrap_table(r, name),
+            "",
+        ]
+    return "\n".join(parts)
+
+
+def findings_section(verdicts: list[Verdict]) -> str:
+    counts = {s: sum(v.status == s for v in verdicts) for s in ("reproduced", "not reproduced", "not tested")}
+    summary = ", ".join(f"{n} {s}" for s, n in counts.items())
+    rows = [[v.section, v.claim, v.criterion, f"**{v.status}**", v.evidence] for v in verdicts]
+    return "\n".join([
+        "## The paper's findings", "", f"{summary}.", "",
+        table(["section", "finding", "criterion", "verdict", "our numbers"], rows), "",
+    ])
+
+
+def sweeps_section(sweeps: list[dict]) -> str:
+    rows = [[s["name"], f"`{s['config_hash']}`", f"`{s.get('code_version', 'n/a')}`", s["backend"], s["episodes"],
+             s["arenas"], ", ".join(_name(a) for a in s["algorithms"]), s.get("wall_time", "n/a"), s.get("device", "n/a")]
+            for s in sweeps]
+    return "\n".join(["## Sweeps", "", table(
+        ["sweep", "config hash", "code version", "backend", "episodes", "arenas", "algorithms", "wall time",
+         "device"], rows), ""])
+
+
+def document(version: str, sweeps: list[dict], verdicts: list[Verdict], sections: list[str]) -> str:
+    head = [
+        "# bugjax: reproduction of McGuire et al. 2019, section 5 and Appendix D",
+        "",
+        f"Generated by `bugjax report` (bugjax {version}) from the episode tables of the sweeps below. "
+        "Paper values come from the paper's text and Appendix D tables (its figures are images; only the "
+        "success rates the text states are quoted).",
+        "",
+    ]
+    notes = [
+        "## Methods and reading notes",
+        "",
+        "- Bootstrap (Tables D.2/D.3): two-sided test of equal means, resampling both samples with "
+        f"replacement from their pooled values, {stats.N_RESAMPLES} resamples, seeded; 1 where p >= {stats.ALPHA}.",
+        "- Regressions: statsmodels OLS of the normalised length and Logit of per-episode success on the "
+        "noise level, one fit per algorithm over all episodes of the study; pseudo-R2 is McFadden's.",
+        "- The paper's tables are numbered by their captions (D.2 length, D.3 success; even D.4-D.10 linear, "
+        "odd D.5-D.11 logistic); the Appendix D text swaps them.",
+        "- p(FP) regressions use p(FP) in percent, the unit under which the paper's D.6/D.7 slopes are "
+        "plausible; all other axes use their own units.",
+        "- \"About X %\" is read as within 10 points; \"similar\" as within 5 points.",
+        "",
+    ]
+    return "\n".join(head + [sweeps_section(sweeps), findings_section(verdicts)] + sections + notes)
+
+
+def zoo_section(r: StudyResult, figures: list[str]) -> str:
+    """Every algorithm of an odometry sweep beyond the study's six: success, length, regressions."""
+    names = ", ".join(paper.NAMES.get(a, a) for a in r.algorithms)
+    return "\n".join([
+        f"## Zoo: every algorithm under odometry drift (sweep `{r.sweep}`, {r.n_arenas} arenas, {len(r.rows)} episodes)",
+        "",
+        *[f"![zoo]({f})" for f in figures if f.endswith(".png")],
+        "",
+        f"Algorithms: {names}. Noise axis `{r.study.axis}` ({r.label}); every other noise source at zero. "
+        "The study's six are the paper's; the others are ours (`bugjax/_src/control/algorithms/`), so the paper "
+        "columns stay empty for them. Success within 1 m of the target; lengths include failed runs.",
+        "",
+        "### Success rate",
+        "",
+        success_table(r),
+        "",
+        "### Normalised trajectory length",
+        "",
+        length_table(r),
+        "",
+        f"### Linear regression of the normalised length on {r.label}",
+        "",
+        linear_table(r),
+        "",
+        f"### Logistic regression of success on {r.label}",
+        "",
+        logistic_table(r),
+        "",
+    ])
