@@ -26,10 +26,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from envgen import boxes, paths
+from envgen import boxes, obstacles, paths
 from envgen.arena import Arena, from_grid
 from envgen.errors import ArenaError
-from envgen import obstacles
 from envgen.layout import corridor_space, layout
 from envgen.spec import ArenaSpec
 from envgen.walk import connected, start_cells, walk_corridors

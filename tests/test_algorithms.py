@@ -14,9 +14,16 @@ import numpy as np
 import pytest
 
 from bugjax._src import robot
-from bugjax._src.control import BUILTIN, AlgorithmSpec, ControlParams, init_state, make_obs, step
+from bugjax._src.control import (
+    BUILTIN,
+    AlgorithmSpec,
+    ControlParams,
+    init_state,
+    make_obs,
+    step,
+    user,
+)
 from bugjax._src.control import state as S
-from bugjax._src.control import user
 from bugjax._src.control.registry import COLORS, NAMES
 from bugjax._src.errors import BugjaxError
 

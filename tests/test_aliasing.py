@@ -13,7 +13,14 @@ import pytest
 
 from bugjax._src import noise as N
 from bugjax._src import robot
-from bugjax._src.control import ALGORITHMS, ControlParams, hitpoints, init_state, make_obs, step
+from bugjax._src.control import (
+    ALGORITHMS,
+    ControlParams,
+    hitpoints,
+    init_state,
+    make_obs,
+    step,
+)
 from bugjax._src.control import state as S
 
 TARGET = jnp.array([10.0, 0.0])

@@ -14,7 +14,15 @@ import pytest
 
 from bugjax._src import noise as N
 from bugjax._src import robot
-from bugjax._src.control import ALGORITHMS, ControlParams, algorithm_id, hitpoints, init_state, make_obs, step
+from bugjax._src.control import (
+    ALGORITHMS,
+    ControlParams,
+    algorithm_id,
+    hitpoints,
+    init_state,
+    make_obs,
+    step,
+)
 from bugjax._src.control import state as S
 from bugjax._src.control.obs import features
 from bugjax._src.errors import BugjaxError
@@ -422,10 +430,9 @@ def test_wall_following_stays_on_the_wall_with_the_study_corner():
     controller before the study-code pass (ours: the tracked corner, wall on the right, forward
     start), WF reached the target by driving 1.6 m toward a wall end it lost while turning in place;
     the study's corner (straight 0.805 m, then the arc) keeps it on the wall."""
+    from bugjax._src.rollout import run_episode
     from envgen.generate import generate
     from envgen.spec import BUGJAX_V1, ArenaSpec
-
-    from bugjax._src.rollout import run_episode
 
     arena = generate(ArenaSpec(**BUGJAX_V1), 10)
     ours = dataclasses.replace(P, corner_model=1, wall_side=1, wf_start=1, beta=np.pi / 2 - 0.52,

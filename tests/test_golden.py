@@ -22,9 +22,9 @@ KEYS = ["arena_seed", "algorithm", "odometry_sigma", "p_fp", "p_fn", "distance_s
 
 
 def test_mujoco_episodes_match_the_recorded_ones():
-    from envgen.generate import generate
     from bugjax._src.noise import make_noise
     from bugjax._src.rollout.mujoco import run_episode
+    from envgen.generate import generate
 
     for want in json.loads((GOLDEN / "mujoco.json").read_text()):
         arena = generate(seed=want["seed"])

@@ -12,14 +12,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from envgen.generate import generate
-from envgen.spec import BUGJAX_V1, ArenaSpec
 from bugjax._src import robot
+from bugjax._src.bench.physics import command_script
 from bugjax._src.errors import BugjaxError
 from bugjax._src.physics import mjx_backend as mb
-from bugjax._src.bench.physics import command_script
 from bugjax._src.physics import timing
 from bugjax._src.physics.mujoco_backend import Episode
+from envgen.generate import generate
+from envgen.spec import BUGJAX_V1, ArenaSpec
 
 N_ARENAS = 8
 

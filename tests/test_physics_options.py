@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from mujoco import mjx
 
-from envgen.arena import from_boxes
-from envgen.mjcf import arena_to_mjcf
 from bugjax._src.errors import BugjaxError
 from bugjax._src.physics import mjx_backend as mb
 from bugjax._src.physics import model as robot_model
 from bugjax._src.physics import timing
 from bugjax._src.physics.mujoco_backend import Episode
+from envgen.arena import from_boxes
+from envgen.mjcf import arena_to_mjcf
 
 SCRIPT = timing.SCRIPT[:90]  # drive into the wall at x = 2 (contact from tick ~66), turn, slide
 

@@ -14,11 +14,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from envgen.arena import from_boxes
 from bugjax._src import robot
 from bugjax._src.physics import mjx_backend as mb
 from bugjax._src.physics import timing
 from bugjax._src.physics.mujoco_backend import Episode
+from envgen.arena import from_boxes
 
 WALL_X = 2.0 - 0.05  # inner face of the wall the script drives into
 

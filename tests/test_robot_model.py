@@ -3,19 +3,18 @@
 from __future__ import annotations
 
 import jax
-import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
 
-from envgen.arena import from_boxes
-from envgen.mjcf import arena_to_mjcf
 from bugjax._src import robot
 from bugjax._src.errors import BugjaxError
-from bugjax._src.physics import model as robot_model
 from bugjax._src.physics import mjx_backend as mb
+from bugjax._src.physics import model as robot_model
 from bugjax._src.physics import timing
 from bugjax._src.physics.mujoco_backend import Episode
+from envgen.arena import from_boxes
+from envgen.mjcf import arena_to_mjcf
 
 
 @pytest.fixture(scope="module")

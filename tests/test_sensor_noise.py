@@ -179,8 +179,8 @@ def test_wall_count_matches_brute_force_on_generated_arenas(seed):
 
 
 def test_wall_count_on_a_hand_made_arena_and_the_mjx_slots():
-    from envgen.arena import from_boxes
     from bugjax._src.physics import mjx_backend as P
+    from envgen.arena import from_boxes
 
     walls = [[0, 6.95, 7, 0.05], [0, -6.95, 7, 0.05], [6.95, 0, 0.05, 7], [-6.95, 0, 0.05, 7],
              [-2, 0, 0.1, 3], [2, 0, 0.1, 3], [5.5, 0, 0.1, 3]]
@@ -276,11 +276,11 @@ def test_wall_count_is_zero_at_the_target():
 def test_both_backends_count_the_same_walls_turned_boxes_and_pillars():
     import dataclasses
 
-    from envgen.generate import generate
-    from envgen.spec import ArenaSpec
     from bugjax._src.physics import mjx_backend as P
     from bugjax._src.rollout import mjx as rollout_mjx
     from bugjax._src.rollout import mujoco as rollout_mujoco
+    from envgen.generate import generate
+    from envgen.spec import ArenaSpec
 
     arena = generate(dataclasses.replace(ArenaSpec(), boxes=5, pillars=4, obstacle_yaw="any"), seed=3)
     assert len(arena.obstacles) and len(arena.pillars)
@@ -300,8 +300,8 @@ def test_both_backends_count_the_same_walls_turned_boxes_and_pillars():
 
 @pytest.mark.slow
 def test_mujoco_episode_distance_carries_the_bias_of_each_wall_crossed():
-    from envgen.generate import generate
     from bugjax._src.rollout.mujoco import run_episode
+    from envgen.generate import generate
 
     arena = generate(seed=1)
     bias = 0.7

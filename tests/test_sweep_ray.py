@@ -6,12 +6,12 @@ workers read it, so the module pays for one compile.
 """
 
 import os
+import re
 import shutil
 import signal
 import socket
 import subprocess
 import sys
-import re
 import textwrap
 
 import pandas as pd

@@ -13,12 +13,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from envgen.arena import from_boxes
 from bugjax._src import noise as N
 from bugjax._src import robot
 from bugjax._src.physics import mjx_backend as mb
 from bugjax._src.physics import timing
 from bugjax._src.physics.mujoco_backend import Episode
+from envgen.arena import from_boxes
 
 LEG_TICKS, TURN_TICKS, STILL_TICKS = 30, 20, 5
 SPEED, TURN = 0.35, (np.pi / 2) / (TURN_TICKS * robot.CONTROL_DT)

@@ -16,6 +16,10 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
+from jax.experimental.compilation_cache import compilation_cache as jax_cache
+
+from bugjax._src.errors import BugjaxError
+
 ENV = "BUGJAX_CACHE_DIR"
 JAX_ENV = "JAX_COMPILATION_CACHE_DIR"
 HITS_EVENT = "/jax/compilation_cache/cache_hits"  # jax.monitoring event of a program loaded from the cache
@@ -33,7 +37,6 @@ def enable(path: Path | None = None) -> Path:
     """Turn the persistent cache on in ``path`` (default :func:`folder`) for this process and
     the processes it starts; must run before the first compile to take effect. Does not import
     jax (which reads ``JAX_COMPILATION_CACHE_DIR`` when it starts), so XLA flags can still be set."""
-    from bugjax._src.errors import BugjaxError
 
     path = Path(path) if path is not None else folder()
     try:
@@ -69,7 +72,6 @@ def _set(value: str | None) -> None:
     """Point a running jax at ``value`` (a jax not yet imported reads the environment); JAX opens
     its cache once, so an open one is reset to be opened again in the new folder."""
     if "jax" in sys.modules:
-        from jax.experimental.compilation_cache import compilation_cache as jax_cache
 
         sys.modules["jax"].config.update("jax_compilation_cache_dir", value)
         jax_cache.reset_cache()

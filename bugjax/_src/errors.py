@@ -1,4 +1,5 @@
 """The one error type the CLI turns into a one-line message and exit status 2."""
+import difflib
 
 
 class BugjaxError(ValueError):
@@ -10,7 +11,6 @@ class BugjaxError(ValueError):
 
 def closest(name: str, choices) -> str:
     """' (did you mean X?)' for the closest of ``choices`` to ``name``, or ''."""
-    import difflib
 
     match = difflib.get_close_matches(str(name), [str(c) for c in choices], n=1, cutoff=0.5)
     return f" (did you mean {match[0]!r}?)" if match else ""

@@ -16,8 +16,11 @@ import json
 import sys
 from pathlib import Path
 
-from bugjax._src.control.registry import ALGORITHM_NAMES as PANELS  # every registered algorithm
+from bugjax._src.control.registry import (
+    ALGORITHM_NAMES as PANELS,  # every registered algorithm
+)
 from bugjax._src.control.registry import NAMES as LABELS
+
 DEFAULT_OUT = Path("experiments/results/fig10")
 
 

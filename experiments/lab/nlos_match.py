@@ -19,9 +19,9 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from envgen.generate import generate
 
 from bugjax._src.report.nlos_level import matched_sigma, wall_counts
+from envgen.generate import generate
 
 
 def main(argv=None) -> int:

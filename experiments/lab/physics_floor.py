@@ -90,9 +90,8 @@ def _arena(walls):
 
 
 def _c_run(variant: Variant, walls, commands):
-    from envgen.mjcf import arena_to_mjcf
-
     from bugjax._src.physics.mujoco_backend import Episode
+    from envgen.mjcf import arena_to_mjcf
 
     return Episode(arena_to_mjcf(_arena(walls), robot=variant.xml())).run(commands)
 

@@ -12,8 +12,15 @@ from __future__ import annotations
 
 import os
 import resource
+import sys
 import time
 from dataclasses import dataclass
+
+import jax
+import jaxlib
+import mujoco
+
+from bugjax._src import __version__
 
 HOST_DEVICES_FLAG = "--xla_force_host_platform_device_count"
 BATCHES = (1, 8, 64, 512, 4096, 16384, 65536)  # the batch sizes every target sweeps by default
@@ -23,7 +30,6 @@ CPU_MAX_BATCH = 512  # default cap on a CPU device: bigger batches take minutes 
 def host_devices(n: int) -> bool:
     """Ask XLA for ``n`` host (CPU) devices, so MJX on the CPU can use ``n`` cores through
     sharding. Only possible before jax starts; returns whether the request was made."""
-    import sys
 
     if "jax" in sys.modules or n < 2:
         return False
@@ -34,7 +40,6 @@ def host_devices(n: int) -> bool:
 
 def device_name(devices=None) -> str:
     """E.g. ``'gpu:NVIDIA H100 80GB HBM3 x1'`` or ``'cpu:cpu x2'``."""
-    import jax
 
     devices = jax.local_devices() if devices is None else list(devices)
     kinds = sorted({getattr(d, "device_kind", "?") for d in devices})
@@ -48,11 +53,6 @@ def load() -> float:
 
 def describe() -> dict:
     """Device, versions, x64 flag, CPU count and load of this process's JAX."""
-    import jax
-    import jaxlib
-    import mujoco
-
-    from bugjax._src import __version__
 
     return {
         "device": device_name(),
@@ -69,7 +69,6 @@ def describe() -> dict:
 
 def peak_memory(devices=None) -> dict:
     """``{"bytes": peak, "source": "device" | "process rss"}`` (largest over ``devices``)."""
-    import jax
 
     devices = jax.local_devices() if devices is None else list(devices)
     peaks = []
@@ -101,7 +100,6 @@ def timed(jitted, args: tuple, min_seconds: float = 1.0, min_repeats: int = 1) -
     A first run shorter than ``min_seconds`` counts as warm-up and is not timed; a longer one
     is the first measurement (big batches are not run an extra time for nothing).
     """
-    import jax
 
     executable, compile_s = compiled(jitted, args)
     t0 = time.perf_counter()
@@ -133,7 +131,6 @@ def saturation(rows: list[dict], rate: str = "episodes_per_s", fraction: float =
 def cpu_capped(batches, cap: int | None, explicit: bool) -> tuple[list[int], int | None]:
     """``batches`` up to ``cap`` (at least the smallest); on a CPU device, without an explicit
     list or cap, capped at ``CPU_MAX_BATCH``. Returns (batches, the cap applied)."""
-    import jax
 
     if cap is None and not explicit and jax.devices()[0].platform == "cpu":
         cap = CPU_MAX_BATCH
@@ -149,7 +146,6 @@ def race(entries: dict, rounds: int = 5, min_run: float = 0.05) -> dict:
     until it lasts ``min_run``), so a neighbour's burst of load hits all of them alike;
     returns name -> ``Timing`` (compile_s 0; per-run mean and best over the rounds).
     """
-    import jax
 
     inner, results = {}, {}
     for name, (exe, args) in entries.items():

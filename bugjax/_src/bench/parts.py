@@ -28,10 +28,21 @@ from __future__ import annotations
 
 import dataclasses
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
+from bugjax._src import metrics as M
 from bugjax._src.bench import host
 from bugjax._src.bench import workload as W
+from bugjax._src.control import make_obs, step
+from bugjax._src.errors import BugjaxError
+from bugjax._src.physics import mjx_backend as P
+from bugjax._src.physics import model as robot_model
+from bugjax._src.physics.mjx_backend import mjx
+from bugjax._src.rollout import core
+from bugjax._src.rollout import mjx as R
+from bugjax._src.sweep import arenas as arena_io
 
 ROUNDS = 5  # parts are raced in this many rounds; the fastest run is reported
 WALL_FIELDS = ("geom_pos", "geom_size", "geom_rbound", "geom_aabb")  # what local_physics writes per episode
@@ -42,8 +53,6 @@ PARTS = ("tick", "sense", "clearance", "advance", "controller", "metrics", "phys
 def scanned(step, k: int, record=None):
     """``jit(vmap(f))`` with ``f(ep, carry)`` = ``k`` iterations of ``step(ep, carry, i)``;
     with ``record``, ``f`` returns ``(carry, stacked record(carry) of every iteration)``."""
-    import jax
-    import jax.numpy as jnp
 
     def episode(ep, carry):
         def body(c, i):
@@ -75,11 +84,6 @@ def snapshot(config, batch: int, warm: int, k: int, **build_kwargs) -> Snapshot:
     """``batch`` workload episodes after ``warm`` real ticks (rounded up to whole ``k`` blocks) of
     the episode program (``bugjax._src.rollout.mjx.begin`` / ``simulate``); ``build_kwargs`` go to
     ``mjx_backend.build`` (e.g. ``robot_xml`` for other physics options)."""
-    import jax
-
-    from bugjax._src.errors import BugjaxError
-    from bugjax._src.rollout import mjx as R
-    from bugjax._src.sweep import arenas as arena_io
 
     if config.user_algorithms:  # the part programs are built for the built-in registry
         raise BugjaxError(f"bench parts profiles built-in algorithms only; {config.source} names "
@@ -97,24 +101,12 @@ def snapshot(config, batch: int, warm: int, k: int, **build_kwargs) -> Snapshot:
 
 
 def _jitter(i, n: int = 3):
-    import jax.numpy as jnp
-
     f = i.astype(jnp.float32)
     return (1e-3 * jnp.stack([jnp.sin(f), jnp.cos(f), 0.5 * jnp.sin(0.5 * f)]))[:n]
 
 
 def programs(arenas, k: int) -> dict:
     """Per part: (initial carry from a snapshot carry, jitted k-iteration program)."""
-    import jax
-    import jax.numpy as jnp
-    from mujoco import mjx
-
-    from bugjax._src import metrics as M
-    from bugjax._src.control import make_obs, step
-    from bugjax._src.physics import mjx_backend as P
-    from bugjax._src.physics import model as robot_model
-    from bugjax._src.rollout import core
-    from bugjax._src.rollout import mjx as R
 
     def model_of(ep):
         return P.select_arena(arenas.model, ep[0])

@@ -14,10 +14,16 @@ from __future__ import annotations
 
 import time
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 from bugjax._src import robot
 from bugjax._src.bench import host
+from bugjax._src.physics import mjx_backend as mb
+from bugjax._src.physics.mujoco_backend import Episode
+from envgen.generate import generate
+
 
 def command_script(ticks: int, seed: int = 0) -> np.ndarray:
     """(ticks, 2) seeded commands: straight runs of 2-6 s with slight curvature, in-place turns."""
@@ -31,17 +37,11 @@ def command_script(ticks: int, seed: int = 0) -> np.ndarray:
 
 def arenas(count: int, first_seed: int = 0) -> list:
     """``count`` generated arenas with the default spec (14 x 14 m)."""
-    from envgen.generate import generate
 
     return [generate(seed=first_seed + i) for i in range(count)]
 
 
 def _program(batch, commands):
-    import jax
-    import jax.numpy as jnp
-
-    from bugjax._src.physics import mjx_backend as mb
-
     commands = jnp.asarray(commands)
     n_arenas = batch.num_arenas
 
@@ -61,8 +61,6 @@ def _program(batch, commands):
 
 def mjx_rate(batch, episodes: int, commands, min_seconds: float = 1.0) -> dict:
     """Time ``episodes`` MJX episodes of ``commands`` on ``batch``; compile time reported apart."""
-    import jax
-    import jax.numpy as jnp
 
     t = host.timed(_program(batch, commands), (jnp.arange(episodes, dtype=jnp.int32),), min_seconds)
     poses, _ = t.result
@@ -78,7 +76,6 @@ def mjx_rate(batch, episodes: int, commands, min_seconds: float = 1.0) -> dict:
 
 def mujoco_rate(arena_list, commands, min_seconds: float = 1.0) -> dict:
     """Time MuJoCo C episodes of ``commands``, one arena after another, until ``min_seconds``."""
-    from bugjax._src.physics.mujoco_backend import Episode
 
     episodes = [Episode.from_arena(a) for a in arena_list]
     ticks, elapsed, k = 0, 0.0, 0
@@ -101,10 +98,6 @@ def mujoco_rate(arena_list, commands, min_seconds: float = 1.0) -> dict:
 
 def sense_rate(batch, episodes: int, reads: int = 100, min_seconds: float = 1.0) -> dict:
     """Time the rangefinder read alone: ``reads`` reads per episode at drifting poses."""
-    import jax
-    import jax.numpy as jnp
-
-    from bugjax._src.physics import mjx_backend as mb
 
     n_arenas = batch.num_arenas
 

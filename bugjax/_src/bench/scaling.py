@@ -24,15 +24,16 @@ import numpy as np
 from bugjax._src.bench import host
 from bugjax._src.bench import workload as W
 from bugjax._src.errors import BugjaxError
+from bugjax._src.physics.model import WALL_SLOTS
+from bugjax._src.rollout import mjx as R
+from bugjax._src.sweep import arenas as arena_io
+from bugjax._src.sweep import mjx_program
 
 SLOTS = (32, 64, 128, 256)
 REPEATS = 3  # each row runs at least this often; the fastest run is reported (shared machines)
 
 
 def _row(prepared, config, plan, ticks: int, min_seconds: float, arena_index=None, **labels) -> dict:
-    from bugjax._src.rollout import mjx as R
-    from bugjax._src.sweep import mjx_program
-
     program = R.program(prepared, ticks, registry=mjx_program.program_registry(config), nlos=config.nlos)
     args = W.arguments(config, plan, arena_index)
     t = host.timed(program, args, min_seconds, REPEATS)
@@ -52,9 +53,6 @@ def _row(prepared, config, plan, ticks: int, min_seconds: float, arena_index=Non
 
 def batch_rows(config, batches, ticks: int, min_seconds: float = 1.0, report=None) -> list[dict]:
     """Throughput of the sweep program per batch size (config's arenas, default wall slots)."""
-    from bugjax._src.physics.model import WALL_SLOTS
-    from bugjax._src.rollout import mjx as R
-    from bugjax._src.sweep import arenas as arena_io
 
     arenas = R.prepare(arena_io.arenas(config))
     rows = []
@@ -68,8 +66,6 @@ def batch_rows(config, batches, ticks: int, min_seconds: float = 1.0, report=Non
 
 def slot_rows(config, slots, batch: int, ticks: int, min_seconds: float = 1.0, report=None) -> list[dict]:
     """Throughput of the sweep program per wall-slot count, on the arenas that fit them all."""
-    from bugjax._src.rollout import mjx as R
-    from bugjax._src.sweep import arenas as arena_io
 
     every = arena_io.arenas(config)
     fit = [i for i, a in enumerate(every) if len(a.walls) <= min(slots)]

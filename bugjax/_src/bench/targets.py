@@ -8,9 +8,16 @@ mujoco are imported inside the ``run_*`` functions, so ``bugjax --help`` stays f
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
 
-from bugjax._src import limits
-from bugjax._src.errors import BugjaxError
+from bugjax._src import compile_cache, limits
+from bugjax._src.bench import host, parts, scaling, workload
+from bugjax._src.bench.host import BATCHES, CPU_MAX_BATCH
+from bugjax._src.bench.parts import PARTS
+from bugjax._src.bench.scaling import SLOTS
+from bugjax._src.errors import BugjaxError, lookup
+from bugjax._src.limits import format_bytes
 
 # The upper bound of each numeric option (bugjax._src.limits); processes are bounded by the cores.
 BOUNDS = {"batch": limits.MAX_BATCH, "max_batch": limits.MAX_BATCH, "slot_batch": limits.MAX_BATCH,
@@ -47,8 +54,6 @@ def _header(result: dict) -> None:
 
 
 def _finish(result: dict) -> dict:
-    from bugjax._src.bench import host
-
     result["load_end"] = host.load()
     return result
 
@@ -78,8 +83,6 @@ def sweep_arguments(p):
 
 
 def _sweep_row(row: dict) -> None:
-    from bugjax._src.limits import format_bytes
-
     mem = row["peak_memory"]
     memory = "-" if mem is None else f"{format_bytes(mem['bytes'])} ({mem['source']})"
     print(f"{row['backend']:<9} {row['where']:<28} {row['episodes']:>8} {row['batch']:>6} {row['setup_s']:>7.1f} "
@@ -90,10 +93,6 @@ def _sweep_row(row: dict) -> None:
 def run_sweep(args) -> dict:
     """The sweep benchmark; with the compilation cache on (the default) the MJX compile is timed
     cold, into an empty temporary cache, and then warm, in a fresh process loading that cache."""
-    import shutil
-    import tempfile
-
-    from bugjax._src import compile_cache
 
     for option in ("sample", "cpu_sample", "processes", "ticks", "chunk_size", "devices"):
         bounded(getattr(args, option), "--" + option.replace("_", "-"))
@@ -109,12 +108,8 @@ def run_sweep(args) -> dict:
 
 
 def _run_sweep(args, cache) -> dict:
-    from bugjax._src import compile_cache
-    from bugjax._src.bench import host
-
     if args.mjx_cpu:
         host.host_devices(args.processes)  # before jax starts: MJX on the CPU may use every core
-    from bugjax._src.bench import workload
 
     config = workload.load(args.config, ticks=args.ticks, chunk_size=args.chunk_size)
     result = host.describe()
@@ -158,9 +153,6 @@ def _run_sweep(args, cache) -> dict:
 
 # --------------------------------------------------------------------------------- scaling
 def scaling_arguments(p):
-    from bugjax._src.bench.host import BATCHES, CPU_MAX_BATCH
-    from bugjax._src.bench.scaling import SLOTS
-
     p.add_argument("--config", default="fig11_odometry", metavar="NAME",
                    help="workload config (default fig11_odometry)")
     p.add_argument("--batch", metavar="LIST", help="batch sizes (default %s; on a CPU capped at %d unless "
@@ -173,8 +165,6 @@ def scaling_arguments(p):
 
 
 def _scaling_row(row: dict) -> None:
-    from bugjax._src.limits import format_bytes
-
     mem = row["peak_memory"]
     print(f"{row['axis']:<10} {row['batch']:>6} {row['wall_slots']:>5} {row['compile_s']:>9.1f} {row['seconds']:>8.2f} "
           f"{row['episodes_per_s']:>11,.1f} {row['ticks_per_s']:>11,.0f} {row['steps_per_s']:>13,.0f} "
@@ -186,7 +176,6 @@ def run_scaling(args) -> dict:
         bounded(getattr(args, option), "--" + option.replace("_", "-"))
     batches = int_list(args.batch, "--batch", hi=limits.MAX_BATCH) if args.batch else None
     slots = int_list(args.slots, "--slots", hi=limits.MAX_WALL_SLOTS) if args.slots else None
-    from bugjax._src.bench import host, scaling, workload
 
     config = workload.load(args.config)
     batches, cap = host.cpu_capped(batches or list(host.BATCHES), args.max_batch, batches is not None)
@@ -210,8 +199,6 @@ def run_scaling(args) -> dict:
 
 # ----------------------------------------------------------------------------------- parts
 def parts_arguments(p):
-    from bugjax._src.bench.parts import PARTS
-
     p.add_argument("--config", default="fig11_odometry", metavar="NAME",
                    help="workload config (default fig11_odometry)")
     p.add_argument("--batch", type=int, default=64, metavar="N", help="episodes per batch (default 64)")
@@ -223,11 +210,8 @@ def parts_arguments(p):
 
 
 def run_parts(args) -> dict:
-    from bugjax._src.errors import lookup
-
     for option in ("batch", "ticks", "warm"):
         bounded(getattr(args, option), "--" + option)
-    from bugjax._src.bench import host, parts, workload
 
     names = [lookup({p: p for p in parts.PARTS}, n.strip(), "part") for n in args.parts.split(",") if n.strip()] \
         if args.parts else list(parts.PARTS)

@@ -31,13 +31,22 @@ a near-tie of the controller, so this is reported, not asserted).
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
+import subprocess
+import sys
 import time
 
+import jax
 import numpy as np
 
+from bugjax._src import compile_cache, robot
 from bugjax._src.bench import host
-from bugjax._src.errors import BugjaxError
+from bugjax._src.errors import BugjaxError, lookup
+from bugjax._src.sweep import mjx_program, mujoco_pool, shard, toml_config
+from bugjax._src.sweep import plan as P
+from bugjax._src.sweep.config import DEFAULT_CHUNK
+from bugjax._src.sweep.mujoco_pool import MUJOCO_BATCH
 
 WORKLOAD = "fig11_odometry"
 EXACT = ("success", "ticks", "hit_count", "collision_count")  # compared exactly by ``agreement``
@@ -49,10 +58,6 @@ def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None 
     time limit, ``robot_name`` its robot (``bugjax._src.robot.ROBOTS``). A ``chunk_size = "auto"``
     config is benched at the default chunk (``--chunk-size`` chooses another), as a bench times
     the batches it is given rather than sizing them."""
-    from bugjax._src import robot
-    from bugjax._src.errors import lookup
-    from bugjax._src.sweep import toml_config
-    from bugjax._src.sweep.config import DEFAULT_CHUNK
 
     config = toml_config.load(name, backend="mjx", chunk_size=chunk_size)
     if config.auto_chunk:
@@ -73,7 +78,6 @@ def spread(config, b: int, keep=None):
     """``b`` episodes of ``config`` (a ``bugjax._src.sweep.plan.Plan``), evenly spaced over its canonical
     order (so a small batch still mixes arenas, algorithms and noise levels), over the ones whose
     arena index is in ``keep`` (all arenas when None), cycling when ``b`` is larger."""
-    from bugjax._src.sweep import plan as P
 
     plan = P.flatten(config)
     rows = np.arange(len(plan)) if keep is None else np.flatnonzero(np.isin(plan.arena, list(keep)))
@@ -84,14 +88,12 @@ def spread(config, b: int, keep=None):
 
 def arguments(config, plan, arena_index=None) -> tuple:
     """The episode program's arguments for ``plan`` (``bugjax._src.sweep.mjx_program.program_args``)."""
-    from bugjax._src.sweep import mjx_program
 
     return mjx_program.program_args(config, plan, arena_index)
 
 
 def sample_plan(config, sample: int | None):
     """The first ``sample`` episodes of ``config`` (all when None), as a ``bugjax._src.sweep.plan.Plan``."""
-    from bugjax._src.sweep import plan as P
 
     plan = P.flatten(config)
     if sample is None:
@@ -115,11 +117,6 @@ def _rates(row: dict, columns: dict, computed_ticks: int, substeps: int) -> dict
 
 def run_mjx(config, plan, devices, chunk_size: int | None = None, backend_name: str = "mjx") -> tuple[dict, dict]:
     """Run ``plan`` through the sweep engine's MJX program on ``devices``: (row, metric columns)."""
-    import jax
-
-    from bugjax._src.sweep import mjx_program
-    from bugjax._src.sweep import plan as P
-    from bugjax._src.sweep import shard
 
     chunk = min(chunk_size or config.chunk_size, len(plan))
     with jax.default_device(devices[0]):
@@ -148,7 +145,6 @@ def run_mujoco(config, plan, processes: int, substeps: int, batch: int | None = 
                isolate: bool = True) -> tuple[dict, dict]:
     """Run ``plan`` through the sweep engine's MuJoCo C workers: (row, metric columns).
     ``isolate=False``: workers keep this process's JAX environment (the CPU path before the fix)."""
-    from bugjax._src.sweep import mujoco_pool
 
     t0 = time.perf_counter()
     backend = mujoco_pool.MujocoBackend(config, processes, batch or mujoco_pool.MUJOCO_BATCH, isolate)
@@ -182,10 +178,6 @@ def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, de
     (tracing, lowering and the load from the cache): ``{"compile_s", "cache_hits"}``, the hits
     counted from JAX's monitoring events, so a miss shows as 0.
     """
-    import jax
-
-    from bugjax._src import compile_cache
-    from bugjax._src.sweep import mjx_program, shard
 
     hits = []
     jax.monitoring.register_event_listener(
@@ -203,9 +195,6 @@ def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, de
 def warm_compile_in_subprocess(**options) -> dict:
     """:func:`warm_compile` in a fresh Python process that inherits this one's environment (the
     compilation cache folder and the XLA flags)."""
-    import json
-    import subprocess
-    import sys
 
     code = ("import json, sys; from bugjax._src.bench import workload; "
             "print(json.dumps(workload.warm_compile(**json.loads(sys.argv[1]))))")
@@ -261,14 +250,10 @@ def bench(config, sample: int | None, cpu_sample: int | None, processes: int, de
     ran before its workers were made single-threaded). ``report(row)`` is called as each row is
     done (the CLI prints it).
     """
-    import jax
-
-    from bugjax._src.sweep import shard
 
     if processes < 1:
         raise BugjaxError(f"--processes must be >= 1, got {processes}")
     plan = sample_plan(config, sample)
-    from bugjax._src.sweep.mujoco_pool import MUJOCO_BATCH
 
     cpu_n = min(len(plan), cpu_sample if cpu_sample is not None else MUJOCO_BATCH * processes)
     if cpu_n < 1:

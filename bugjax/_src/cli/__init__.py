@@ -1,23 +1,31 @@
-"""The ``bugjax`` console script.
+"""The ``bugjax`` console script: a thin layer over the Python API.
 
-Each subcommand lives in its own module of this package and exposes
-``register(subparsers)``, which adds its parser and sets ``func`` to a callable
-``func(args) -> int``. Modules import heavy dependencies (jax, mujoco) inside
-``func``, so ``bugjax --help`` stays fast.
+Each subcommand is a module of this package with ``register(parser)``, which adds its arguments
+and sets ``func`` to ``func(args) -> int``. Only the command being run is imported (its module
+imports jax and mujoco at the top), so ``bugjax --help`` lists :data:`COMMANDS` without them.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from bugjax._src import __version__
 from bugjax._src.errors import BugjaxError
 from envgen.errors import ArenaError
 
-# Subcommand modules, in the order `bugjax --help` lists them.
-COMMANDS = ("demo", "arena", "episode", "sweep", "report", "reproduce", "bench")
+# Subcommands in the order `bugjax --help` lists them, with their one-line help.
+COMMANDS = {
+    "demo": "run the embedded quick sweep and its report; print where results went",
+    "arena": "generate arenas (or import a ROS map) and write MJCF, PNG, JSON, mesh",
+    "episode": "run one episode (MuJoCo C or MJX): trajectory, plot, transition log, video",
+    "sweep": "run a sweep config (TOML or built-in name) into DIR/episodes.parquet",
+    "report": "figures and report.md (paper vs ours) from sweep folders",
+    "reproduce": "run fig11, fig13 and fig14 and write the report",
+    "bench": "measure throughput (physics, ...)",
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -27,29 +35,38 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="bugjax",
-        description="Bug algorithms for robot navigation on MuJoCo/MJX physics, vmapped in JAX.",
-    )
+def _command(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (the first word that is not an option), if known."""
+    for word in argv:
+        if not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; the arguments of the command named in ``argv`` only (all of them if None)."""
+    parser = _Parser(prog="bugjax",
+                     description="Bug algorithms for robot navigation on MuJoCo/MJX physics, vmapped in JAX.")
     parser.add_argument("--version", action="version", version=f"bugjax {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show full tracebacks of errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name in COMMANDS:
-        importlib.import_module(f"bugjax._src.cli.{name}").register(sub)
+    chosen = None if argv is None else _command(argv)
+    for name, text in COMMANDS.items():
+        p = sub.add_parser(name, help=text)
+        if argv is None or name == chosen:
+            importlib.import_module(f"{__name__}.{name}").register(p)
     return parser
 
 
 def _check_gl_backend() -> None:
     """Import MuJoCo now if ``MUJOCO_GL`` is set: MuJoCo loads that OpenGL backend on import, and
     an unavailable one (e.g. osmesa without libosmesa) would otherwise crash deep in a command."""
-    import os
-
     gl = os.environ.get("MUJOCO_GL")
     if not gl:
         return
     try:
-        import mujoco  # noqa: F401
+        import mujoco  # noqa: F401  (the import itself is the check)
     except Exception as exc:  # noqa: BLE001 - any backend load failure is the same user problem
         raise BugjaxError(
             f"MuJoCo cannot load the OpenGL backend MUJOCO_GL={gl} ({type(exc).__name__}); use "
@@ -59,13 +76,18 @@ def _check_gl_backend() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
     try:
         _check_gl_backend()
+        parser = build_parser(argv)
+        args = parser.parse_args(argv)
         return int(args.func(args) or 0)
     except (BugjaxError, ArenaError) as exc:
-        print(f"bugjax {args.command}: error: {exc}", file=sys.stderr)
+        if debug:
+            raise
+        command = _command(argv)
+        print(f"bugjax{' ' + command if command else ''}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("bugjax: interrupted", file=sys.stderr)

@@ -9,10 +9,20 @@ output exists, nothing is written.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
+import mujoco
+from tqdm import tqdm
+
+from bugjax._src import limits
+from bugjax._src.errors import BugjaxError
 from bugjax._src.limits import SEED_MAX  # as the sweep configs' seeds
+from envgen import io_json, mesh, mjcf, png
+from envgen.generate import generate
+from envgen.rosmap import load_map
+from envgen.spec import MAX_COUNTS, MAX_LENGTH, ArenaSpec
 
 PROGRESS_MIN = 20  # show a progress bar from this many arenas on
 # Most arenas per call: each takes 0.2-0.6 s (the MJCF load check included) and 20 kB of files
@@ -21,11 +31,9 @@ PROGRESS_MIN = 20  # show a progress bar from this many arenas on
 MAX_COUNT = 10_000
 
 
-def register(sub):
-    p = sub.add_parser(
-        "arena", help="generate arenas (or import a ROS map) and write MJCF, PNG, JSON, mesh",
-        description="Generate indoor arenas (McGuire et al. 2019, Appendix B) or import a ROS "
-                    "map_server map, and write arena-<name>.xml/.png/.json (and a wall mesh).")
+def register(p):
+    p.description = ("Generate indoor arenas (McGuire et al. 2019, Appendix B) or import a ROS "
+                     "map_server map, and write arena-<name>.xml/.png/.json (and a wall mesh).")
     p.add_argument("--seed", type=int, help="first generator seed (non-negative)")
     p.add_argument("--count", type=int, default=1, help="number of arenas, seeds S..S+N-1 (default 1)")
     p.add_argument("--size", type=float, default=None,
@@ -53,9 +61,6 @@ def add_obstacle_options(p) -> None:
 
 def obstacle_spec(spec, args):
     """``spec`` with the obstacle options of ``args`` (validated by ArenaSpec: one-line errors)."""
-    import dataclasses
-
-    from bugjax._src import limits
 
     limits.bound(args.boxes, "--boxes", limits.MAX_OBSTACLES, lo=0)
     limits.bound(args.pillars, "--pillars", limits.MAX_OBSTACLES, lo=0)
@@ -64,12 +69,6 @@ def obstacle_spec(spec, args):
 
 def _jobs(args):
     """(name, make_arena) pairs for the requested arenas, after checking the arguments."""
-    import dataclasses
-
-    from bugjax._src.errors import BugjaxError
-    from envgen.generate import generate
-    from envgen.rosmap import load_map
-    from envgen.spec import MAX_COUNTS, MAX_LENGTH, ArenaSpec
 
     if (args.seed is None) == (args.from_map is None):
         raise BugjaxError("give either --seed S (generate) or --from-map MAP.yaml (import), not both or neither")
@@ -101,8 +100,6 @@ def _jobs(args):
 
 
 def run(args) -> int:
-    from bugjax._src.errors import BugjaxError
-
     jobs = _jobs(args)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -114,11 +111,6 @@ def run(args) -> int:
             more = f" and {len(existing) - 1} more" if len(existing) > 1 else ""
             raise BugjaxError(f"{existing[0]}{more} already exist; pass --force to overwrite "
                               "or choose another --out (nothing was written)")
-
-    import mujoco
-    from tqdm import tqdm
-
-    from envgen import io_json, mesh, mjcf, png
 
     out.mkdir(parents=True, exist_ok=True)
     walls = []

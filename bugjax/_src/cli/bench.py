@@ -17,8 +17,19 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
-from bugjax._src import compile_cache
+import jax
+import mujoco
+
+from bugjax._src import compile_cache, limits
+from bugjax._src.bench import host
+from bugjax._src.bench import physics as B
 from bugjax._src.bench import targets as bench_targets
+from bugjax._src.bench.host import BATCHES, CPU_MAX_BATCH
+from bugjax._src.errors import BugjaxError, lookup
+from bugjax._src.physics import mjx_backend as mb
+from bugjax._src.physics import timing
+from bugjax._src.sweep import shard
+
 
 @dataclasses.dataclass(frozen=True)
 class Target:
@@ -28,8 +39,6 @@ class Target:
 
 
 def _physics_arguments(p):
-    from bugjax._src.bench.host import BATCHES, CPU_MAX_BATCH
-
     p.add_argument("--batch", metavar="LIST", help="comma-separated batch sizes (default %s; on a CPU capped "
                    "at %d unless --max-batch)" % (",".join(map(str, BATCHES)), CPU_MAX_BATCH))
     p.add_argument("--max-batch", type=int, metavar="N", help="skip batch sizes above N")
@@ -43,15 +52,6 @@ def _physics_arguments(p):
 
 
 def _physics(args) -> dict:
-    import jax
-    import mujoco
-
-    from bugjax._src import limits
-    from bugjax._src.errors import BugjaxError, lookup
-    from bugjax._src.bench import host
-    from bugjax._src.bench import physics as B
-    from bugjax._src.physics import mjx_backend as mb
-
     for option in ("--ticks", "--arenas", "--max-batch"):
         bench_targets.bounded(getattr(args, option[2:].replace("-", "_")), option)
     methods = [lookup(mb.RAY_METHODS, m.strip(), "ray method") for m in args.rays.split(",") if m.strip()]
@@ -103,9 +103,6 @@ def _timestep_arguments(p):
 
 
 def _timestep(args) -> dict:
-    from bugjax._src.errors import BugjaxError
-    from bugjax._src.physics import timing
-
     try:
         steps = [float(v) for v in args.timesteps.split(",")] if args.timesteps else list(timing.CANDIDATES)
     except ValueError:
@@ -138,16 +135,12 @@ def _device_line(target: str) -> str:
     """The ``device:`` line: the JAX device(s) the target ran on (``timestep`` runs MuJoCo C only)."""
     if target == "timestep":
         return f"cpu ({os.cpu_count()} cores), MuJoCo C"
-    import jax
-
-    from bugjax._src.sweep import shard
 
     return shard.device_line(jax.local_devices())
 
 
-def register(sub):
-    p = sub.add_parser("bench", help="measure throughput (physics, ...)",
-                       description="Throughput benchmarks; rates are printed, never asserted.")
+def register(p):
+    p.description = "Throughput benchmarks; rates are printed, never asserted."
     targets = p.add_subparsers(dest="target", metavar="TARGET", parser_class=type(p))
     targets.required = True
     for name, target in TARGETS.items():
@@ -160,8 +153,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    from bugjax._src.errors import BugjaxError
-
     out = Path(args.json) if args.json else None
     if out is not None:
         if out.exists() and not args.force:

@@ -8,12 +8,14 @@ resumes the sweep instead of recomputing it.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from bugjax._src import compile_cache
+from bugjax._src.cli.reproduce import reproduce
 
 
-def register(sub):
-    p = sub.add_parser("demo", help="run the embedded quick sweep and its report; print where results went",
-                       description=__doc__.splitlines()[0].split(": ", 1)[1])
+def register(p):
+    p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     p.add_argument("--out", default="bugjax-demo", metavar="DIR", help="output folder (default: ./bugjax-demo)")
     p.add_argument("--config", default="quick", metavar="NAME|TOML",
                    help="built-in config or TOML file to run instead of `quick`")
@@ -24,11 +26,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    import sys
-    from pathlib import Path
-
-    from bugjax._src.cli.reproduce import reproduce
-
     out = Path(args.out)
     compile_cache.apply(args)
     report = reproduce([args.config], out, force=args.force, progress=not args.quiet)

@@ -9,20 +9,31 @@ interactive viewer (needs a display). An existing non-empty DIR is refused unles
 
 from __future__ import annotations
 
-from bugjax._src import compile_cache
+import math
+import os
+from pathlib import Path
+
+from bugjax._src import compile_cache, limits, robot
+from bugjax._src import noise as N
+from bugjax._src.cli.arena import add_obstacle_options, obstacle_spec
+from bugjax._src.control.user import registry_for
+from bugjax._src.episode import run as E
+from bugjax._src.episode import viewer as V
+from bugjax._src.errors import BugjaxError, lookup
+from bugjax._src.robot import ROBOTS
+from envgen.generate import generate
+from envgen.io_json import load
+from envgen.spec import MAX_LENGTH, ArenaSpec
 
 
-def register(sub):
-    p = sub.add_parser(
-        "episode", help="run one episode (MuJoCo C or MJX): trajectory, plot, transition log, video",
-        description="Run one bug-algorithm episode and write trajectory.csv, summary.json, "
-                    "trajectory.png and transitions.log into --out (optionally an MP4 video).")
+def register(p):
+    p.description = ("Run one bug-algorithm episode and write trajectory.csv, summary.json, "
+                     "trajectory.png and transitions.log into --out (optionally an MP4 video).")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--arena", metavar="FILE.json", help="arena file (bugjax arena ... writes one)")
     src.add_argument("--seed", type=int, metavar="S", help="generate the arena of this seed")
     p.add_argument("--size", type=float, default=None, metavar="M",
                    help="with --seed: arena side in metres (default 14; start, target, clear squares scale)")
-    from bugjax._src.cli.arena import add_obstacle_options
 
     add_obstacle_options(p)
     p.add_argument("--algorithm", required=True, metavar="NAME",
@@ -76,21 +87,13 @@ def register(sub):
 
 
 def _arena(args):
-    from pathlib import Path
-
-    from bugjax._src.errors import BugjaxError
-
     if args.arena is not None:
-        from envgen.io_json import load
 
         if not Path(args.arena).is_file():
             raise BugjaxError(f"arena file {args.arena} does not exist; write one with `bugjax arena`")
         if args.size is not None or args.boxes or args.pillars:
             raise BugjaxError("--size, --boxes and --pillars apply to --seed (a generated arena), not to --arena")
         return load(args.arena), str(args.arena)
-    from bugjax._src.cli.arena import obstacle_spec
-    from envgen.generate import generate
-    from envgen.spec import MAX_LENGTH, ArenaSpec
 
     spec = ArenaSpec()
     if args.size is not None:
@@ -101,19 +104,8 @@ def _arena(args):
 
 
 def run(args) -> int:
-    import math
-    import os
-
     if args.video is not None:
         os.environ.setdefault("MUJOCO_GL", "egl")  # MuJoCo picks its GL backend at import
-    from pathlib import Path
-
-    from bugjax._src import limits
-    from bugjax._src import noise as N
-    from bugjax._src import robot
-    from bugjax._src.control.user import registry_for
-    from bugjax._src.episode import run as E
-    from bugjax._src.errors import BugjaxError, lookup
 
     registry, (name,) = registry_for([args.algorithm])
     alg = registry.id(name)
@@ -124,7 +116,6 @@ def run(args) -> int:
     limits.bound(args.time_limit, "--time-limit", limits.MAX_TIME_LIMIT, lo=0, what="seconds per episode")
     limits.bound(args.episode_seed, "--episode-seed", limits.SEED_MAX, lo=0)
     limits.bound(args.seed, "--seed", limits.SEED_MAX, lo=0)
-    from bugjax._src.robot import ROBOTS
 
     lookup(ROBOTS, args.robot, "robot")
     robot_name = args.robot
@@ -140,7 +131,6 @@ def run(args) -> int:
         raise BugjaxError(f"video file {args.video} already exists; choose another path or pass --force")
     viewer = None
     if args.viewer:
-        from bugjax._src.episode import viewer as V
 
         V.require_display()
         viewer = V.LiveViewer() if backend == "mujoco" else None
@@ -154,7 +144,6 @@ def run(args) -> int:
         if viewer is not None:
             viewer.close()
     if args.viewer and backend == "mjx":
-        from bugjax._src.episode import viewer as V
 
         V.replay(arena, outcome.records)
     config = dict(

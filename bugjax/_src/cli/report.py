@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
 
-def register(sub):
-    p = sub.add_parser("report", help="figures and report.md (paper vs ours) from sweep folders",
-                       description="Write the study's figures, the Appendix D statistics and report.md "
-                                   "from one or more sweep folders (or a folder of sweeps).")
+from bugjax._src import limits
+from bugjax._src.report.build import build_report
+
+
+def register(p):
+    p.description = ("Write the study's figures, the Appendix D statistics and report.md "
+                     "from one or more sweep folders (or a folder of sweeps).")
     p.add_argument("dirs", nargs="+", metavar="DIR", help="sweep folder(s), or a folder holding sweep folders")
     p.add_argument("--out", metavar="OUT", help="report folder (default: DIR/report of the first DIR)")
     p.add_argument("--force", action="store_true", help="replace an existing report folder")
@@ -18,13 +23,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    import sys
-    from pathlib import Path
-
-    from bugjax._src.report.build import build_report
-
-    from bugjax._src import limits
-
     limits.bound(args.resamples, "--resamples", limits.MAX_RESAMPLES, lo=100)
     limits.bound(args.seed, "--seed", 2**32 - 1, lo=0)
     out = Path(args.out) if args.out else Path(args.dirs[0]) / "report"

@@ -9,14 +9,23 @@ Then the report is written to DIR/report (regenerated from the sweeps each time)
 
 from __future__ import annotations
 
+import sys
+import time
+from pathlib import Path
+
 from bugjax._src import compile_cache
+from bugjax._src.cli.sweep import check_devices, header, phases_line, run_sweep
+from bugjax._src.errors import BugjaxError
+from bugjax._src.report.build import build_report
+from bugjax._src.sweep import engine, shard, toml_config, union
+from bugjax._src.sweep.mjx_program import Programs
+from bugjax._src.sweep.toml_config import parse_chunk_size
 
 STUDIES = ("fig11_odometry", "fig13_recognition", "fig14_distance")
 
 
-def register(sub):
-    p = sub.add_parser("reproduce", help="run fig11, fig13 and fig14 and write the report",
-                       description=__doc__.splitlines()[0].split(": ", 1)[1])
+def register(p):
+    p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (one sub-folder per study)")
     p.add_argument("--studies", nargs="+", default=list(STUDIES), metavar="NAME",
                    help=f"built-in configs or TOML files to run (default: {' '.join(STUDIES)})")
@@ -35,10 +44,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from bugjax._src.sweep.toml_config import parse_chunk_size
-
     batch = None if args.batch is None else parse_chunk_size(args.batch, "--batch")
     compile_cache.apply(args)
     reproduce(args.studies, Path(args.out), backend=args.backend, devices=args.devices, force=args.force,
@@ -52,13 +57,6 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
     share one, ``bugjax._src.sweep.union``), then write ``out/report``. ``batch``: the union's batch
     (None: :func:`default_batch`); ``programs``: an ``mjx_program.Programs`` to take compiled programs
     from and keep them in."""
-    import sys
-
-    from bugjax._src.cli.sweep import check_devices, run_sweep
-    from bugjax._src.errors import BugjaxError
-    from bugjax._src.report.build import build_report
-    from bugjax._src.sweep import toml_config, union
-    from bugjax._src.sweep.mjx_program import Programs
 
     # All checked before any compute.
     configs = [toml_config.load(s, backend=backend, chunk_size=chunk_size) for s in studies]
@@ -85,11 +83,6 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
 
 def run_union(configs, out, devices, force, progress, batch, programs):
     """Run ``configs`` as one program (``bugjax._src.sweep.union.run``) and print what each did."""
-    import sys
-    import time
-
-    from bugjax._src.cli.sweep import header, phases_line
-    from bugjax._src.sweep import engine, union
 
     print(f"device: {engine.device_line(configs[0], devices)}", file=sys.stderr)
     for c in configs:
@@ -115,7 +108,6 @@ def run_union(configs, out, devices, force, progress, batch, programs):
 def default_batch(configs, devices=None):
     """The union's batch when none is given: ``"auto"`` on an accelerator; on a CPU the studies'
     largest chunk size (throughput stops growing with the batch long before memory runs out)."""
-    from bugjax._src.sweep import shard
 
     sizes = [c.chunk_size for c in configs if not c.auto_chunk]
     return max(sizes) if sizes and shard.local_devices(devices)[0].platform == "cpu" else "auto"

@@ -9,12 +9,18 @@ chunks run on a Ray cluster (`ray start --head`, then --ray auto), written into 
 
 from __future__ import annotations
 
+import sys
+import time
+from pathlib import Path
+
 from bugjax._src import compile_cache, limits
+from bugjax._src.bench.host import peak_memory
+from bugjax._src.limits import format_bytes
+from bugjax._src.sweep import engine, toml_config
 
 
-def register(sub):
-    p = sub.add_parser("sweep", help="run a sweep config (TOML or built-in name) into DIR/episodes.parquet",
-                       description=__doc__.splitlines()[0].split(": ", 1)[1])
+def register(p):
+    p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     p.add_argument("config", metavar="CONFIG", help="TOML file or built-in name (quick, fig11_odometry, ...)")
     p.add_argument("--out", metavar="DIR", help="output folder (default: out/<config name>)")
     p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the config's backend")
@@ -37,10 +43,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from bugjax._src.sweep import toml_config
-
     limits.bound(args.max_chunks, "--max-chunks", limits.MAX_EPISODES)
     config = toml_config.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
     check_devices(args.devices, config.backend)
@@ -60,10 +62,6 @@ def check_devices(devices, backend: str) -> None:
 def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None, ray=None, programs=None):
     """Run one sweep and print a one-line summary; returns the engine's ``SweepRun``. ``programs``:
     an ``mjx_program.Programs`` shared with other sweeps of this process (one compile per program)."""
-    import sys
-    import time
-
-    from bugjax._src.sweep import engine
 
     print(f"device: {engine.device_line(config, devices)}", file=sys.stderr)
     print(header(config, out), file=sys.stderr)
@@ -98,8 +96,6 @@ def _peak(config) -> str:
     (a CPU reports no allocator statistics; the process's resident size says nothing of one sweep)."""
     if config.backend != "mjx":
         return ""
-    from bugjax._src.bench.host import peak_memory
-    from bugjax._src.limits import format_bytes
 
     peak = peak_memory()
     return f"; peak device memory {format_bytes(peak['bytes'])}" if peak["source"] == "device" else ""

@@ -8,10 +8,17 @@ mode/event codes in ``bugjax._src.control.state``. Each algorithm is one module 
 package never imports a physics backend.
 """
 
-from bugjax._src.control.registry import ALGORITHM_NAMES, ALGORITHMS, BUILTIN, Registry, algorithm_id, init_state
 from bugjax._src.control.machine import step
 from bugjax._src.control.obs import Obs, make_obs
 from bugjax._src.control.params import ControlParams, default_params
+from bugjax._src.control.registry import (
+    ALGORITHM_NAMES,
+    ALGORITHMS,
+    BUILTIN,
+    Registry,
+    algorithm_id,
+    init_state,
+)
 from bugjax._src.control.spec import AlgorithmSpec
 from bugjax._src.control.state import ControlState
 

@@ -47,9 +47,9 @@ import jax.numpy as jnp
 
 from bugjax._src.control import hitpoints, wall_following
 from bugjax._src.control import state as S
-from bugjax._src.control.registry import BUILTIN, Registry
 from bugjax._src.control.obs import Obs, features, wrap
 from bugjax._src.control.params import ControlParams
+from bugjax._src.control.registry import BUILTIN, Registry
 from bugjax._src.control.spec import LeaveContext
 from bugjax._src.noise import FP_MODELS, FP_PERIOD, recognition_draws
 

@@ -21,8 +21,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from bugjax._src import robot
-from bugjax._src.noise import beacon_intensity
 from bugjax._src.control.params import ControlParams
+from bugjax._src.noise import beacon_intensity
 
 # Readings at or above this count as "nothing within range" (no-hit reads exactly RANGE_MAX).
 LOST = robot.RANGE_MAX - 1e-3

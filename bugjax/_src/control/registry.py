@@ -21,7 +21,21 @@ import numpy as np
 
 from bugjax._src import robot
 from bugjax._src.control import state as S
-from bugjax._src.control.algorithms import alg1, alg2, bug1, bug2, com, com1, distbug, fused, ibug, rev1, rev2, tangentbug, wf
+from bugjax._src.control.algorithms import (
+    alg1,
+    alg2,
+    bug1,
+    bug2,
+    com,
+    com1,
+    distbug,
+    fused,
+    ibug,
+    rev1,
+    rev2,
+    tangentbug,
+    wf,
+)
 from bugjax._src.control.spec import AlgorithmSpec
 from bugjax._src.errors import BugjaxError, lookup
 

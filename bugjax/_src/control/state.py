@@ -14,8 +14,6 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from bugjax._src import robot
-
 # Bug-level modes (paper Appendix A; ROTATE_180 is Alg1/Alg2's reversal, study code; STOPPED:
 # an algorithm gave up, e.g. Bug1 on an unreachable target, and the episode ends).
 FORWARD, WALL_FOLLOWING, ROTATE_TO_TARGET, ROTATE_180, STOPPED = 0, 1, 2, 3, 4

@@ -3,7 +3,10 @@ estimated paths, hit, leave and reversal points, start S and target T with its 1
 
 from __future__ import annotations
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Circle, Rectangle
 
 from bugjax._src import metrics, robot
 from bugjax._src.control import state as S
@@ -15,7 +18,6 @@ REVERSALS = (S.EV_HIT_KNOWN, S.EV_REVERSE_KNOWN, S.EV_REVERSE_FP)
 
 def draw(ax, arena, records, title: str = "", legend: bool = True) -> None:
     """Draw one episode on matplotlib axes ``ax`` (records: numpy ``TickRecord``, (T, ...))."""
-    from matplotlib.patches import Circle, Rectangle
 
     for cx, cy, hx, hy in np.asarray(arena.walls):
         ax.add_patch(Rectangle((cx - hx, cy - hy), 2 * hx, 2 * hy, color="0.2", lw=0))
@@ -66,10 +68,7 @@ def episode_title(name: str, summary: dict) -> str:
 
 
 def save_png(path, arena, records, title: str) -> None:
-    import matplotlib
-
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 6))
     draw(ax, arena, records, title)

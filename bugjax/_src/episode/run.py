@@ -20,11 +20,13 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from bugjax._src import __version__
+from bugjax._src import __version__, metrics
 from bugjax._src import noise as N
 from bugjax._src.control import BUILTIN, ControlParams, Registry
-from bugjax._src.errors import BugjaxError
 from bugjax._src.episode import plot, table, transitions
+from bugjax._src.errors import BugjaxError
+from bugjax._src.rollout import mjx as R
+from bugjax._src.rollout.mujoco import run_episode
 
 BACKENDS = {"mujoco": "mujoco", "mjx": "mjx"}
 FILES = ("trajectory.csv", "summary.json", "trajectory.png", "transitions.log")
@@ -49,20 +51,17 @@ def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | N
              registry: Registry = BUILTIN) -> Outcome:
     """Run one episode of ``algorithm`` (name or id of ``registry``) for at most ``ticks`` ticks
     with the ``bugjax._src.robot.ROBOTS`` model ``robot``."""
-    from bugjax._src import metrics
 
     alg = registry.id(algorithm) if isinstance(algorithm, str) else int(algorithm)
     registry = registry.only([alg])  # compiles this algorithm only
     noise = N.make_noise() if noise is None else noise
     if backend == "mujoco":
-        from bugjax._src.rollout.mujoco import run_episode
 
         result = run_episode(arena, alg, noise, episode_seed, ticks, cparams, side, on_tick=on_tick, robot=robot,
                              registry=registry)
         return Outcome(result.summary, result.records, registry.names[alg], backend, registry.events)
     if backend != "mjx":
         raise BugjaxError(f"unknown backend {backend!r}; known: mjx, mujoco")
-    from bugjax._src.rollout import mjx as R
 
     arenas = R.prepare([arena], wall_slots=max(8, len(arena.walls) + len(arena.obstacles)), robot=robot)
     run = R.make_rollout(arenas, ticks, trajectories=True, registry=registry)

@@ -12,17 +12,17 @@ from __future__ import annotations
 import os
 import warnings
 
+import mujoco
 import numpy as np
 
 from bugjax._src import metrics
 from bugjax._src.errors import BugjaxError
+from bugjax._src.physics.mujoco_backend import Episode
 
 TRAIL_POINTS = 100  # most path markers drawn per frame (software GL renders each one)
 
 
 def _renderer(model, height: int, width: int):
-    import mujoco
-
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
     model.vis.global_.offheight = max(model.vis.global_.offheight, height)
     try:
@@ -38,8 +38,6 @@ def _renderer(model, height: int, width: int):
 
 
 def _marker(scene, kind, size, pos, rgba) -> None:
-    import mujoco
-
     if scene.ngeom >= scene.maxgeom:
         return
     mujoco.mjv_initGeom(scene.geoms[scene.ngeom], kind, np.asarray(size, np.float64),
@@ -51,9 +49,6 @@ def write_video(arena, records, path, speed: int = 4, fps: int = 10, size: int =
     """Render the recorded poses into ``path`` (MP4) at ``speed`` x real time (every ``speed``-th
     tick, ``fps`` frames per second of video); returns the number of frames written."""
     import imageio
-    import mujoco
-
-    from bugjax._src.physics.mujoco_backend import Episode
 
     episode = Episode.from_arena(arena)
     renderer = _renderer(episode.model, size, size)

@@ -14,6 +14,7 @@ import numpy as np
 
 from bugjax._src import robot
 from bugjax._src.errors import BugjaxError
+from bugjax._src.physics.mujoco_backend import Episode
 
 
 def require_display() -> None:
@@ -32,10 +33,8 @@ class LiveViewer:
         self._last = None
 
     def __call__(self, record, episode) -> None:
-        import mujoco.viewer
-
         if self.handle is None:
-            self.handle = mujoco.viewer.launch_passive(episode.model, episode.data)
+            self.handle = _viewer().launch_passive(episode.model, episode.data)
         if not self.handle.is_running():
             raise KeyboardInterrupt
         self.handle.sync()
@@ -50,15 +49,19 @@ class LiveViewer:
             self.handle.close()
 
 
-def replay(arena, records) -> None:
-    """Replay recorded poses in the viewer at real time."""
+def _viewer():
+    """MuJoCo's interactive viewer (GLFW), imported only when a viewer opens."""
     import mujoco.viewer
 
-    from bugjax._src.physics.mujoco_backend import Episode
+    return mujoco.viewer
+
+
+def replay(arena, records) -> None:
+    """Replay recorded poses in the viewer at real time."""
 
     episode = Episode.from_arena(arena)
     poses = np.asarray(records.pose)[~np.asarray(records.done)]
-    with mujoco.viewer.launch_passive(episode.model, episode.data) as handle:
+    with _viewer().launch_passive(episode.model, episode.data) as handle:
         for pose in poses:
             if not handle.is_running():
                 break

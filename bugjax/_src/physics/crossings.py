@@ -27,6 +27,7 @@ the stretch the segment leaves it through.
 from __future__ import annotations
 
 import jax.numpy as jnp
+
 from bugjax._src.physics import rays
 
 # Intervals whose gap along the segment is at most this (m) are one wall. Boxes that touch share a

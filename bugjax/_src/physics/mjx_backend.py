@@ -68,21 +68,25 @@ to 1e-7 m.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 from typing import Sequence
 
 import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
-from mujoco import mjx
+
+with contextlib.redirect_stdout(io.StringIO()):  # MJX prints a line when its optional Warp backend is absent
+    from mujoco import mjx
 
 from bugjax._src import metrics
 from bugjax._src.errors import BugjaxError, lookup
 from bugjax._src.physics import model as robot_model
 from bugjax._src.physics import rays as raycast
 from bugjax._src.physics import walls as wallslots
-from bugjax._src.robot import BODY_RADIUS
+from bugjax._src.robot import BODY_RADIUS, ROBOTS
 
 RAY_METHODS = {"cast": "cast", "mjx": "mjx"}
 
@@ -181,7 +185,6 @@ def build(
         active_walls = min(wallslots.active_for(arenas, wall_slots), wall_slots)
     if not 1 <= active_walls <= wall_slots:
         raise BugjaxError(f"active_walls must be in 1..wall_slots ({wall_slots}), got {active_walls}")
-    from bugjax._src.robot import ROBOTS
 
     robot = lookup(ROBOTS, robot, "robot")
     xml = robot_model.robot_xml(robot) if robot_xml is None else robot_xml

@@ -25,8 +25,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from bugjax._src.errors import BugjaxError
+from bugjax._src.errors import BugjaxError, lookup
 from bugjax._src.physics import model as robot_model
+from bugjax._src.robot import ROBOTS
+from envgen.mjcf import arena_to_mjcf
 
 
 def _load(mjcf) -> mujoco.MjModel:
@@ -60,10 +62,6 @@ class Episode:
     def from_arena(cls, arena, robot: str = "planar") -> "Episode":
         """Episode on ``envgen.mjcf.arena_to_mjcf(arena)``: the arena's own complete MJCF, with the
         ``bugjax._src.robot.ROBOTS`` model ``robot``."""
-        from envgen.mjcf import arena_to_mjcf
-
-        from bugjax._src.errors import lookup
-        from bugjax._src.robot import ROBOTS
 
         lookup(ROBOTS, robot, "robot")
         return cls(arena_to_mjcf(arena, robot=robot_model.robot_xml(robot)))

@@ -30,9 +30,15 @@ Chosen: 0.01 s x 10 (footbot.xml ``<option timestep>``), see ``bugjax._src.physi
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from bugjax._src import metrics, robot
+from bugjax._src.physics import model
+from bugjax._src.physics.model import control
+from bugjax._src.physics.mujoco_backend import Episode
+from envgen.arena import from_boxes
+from envgen.mjcf import arena_to_mjcf
 
 CANDIDATES = (0.02, 0.01, 0.005, 0.0025)
 REFERENCE = 0.001
@@ -62,12 +68,6 @@ def penetration(walls, xy) -> float:
 
 
 def _episode(walls, timestep: float, options: dict | None = None):
-    from envgen.arena import from_boxes
-    from envgen.mjcf import arena_to_mjcf
-
-    from bugjax._src.physics import model
-    from bugjax._src.physics.mujoco_backend import Episode
-
     arena = from_boxes(walls, start=(0.0, 0.0), target=(-1.0, -1.0), heading=0.0, size=6.0)
     xml = model.with_options(model.robot_xml(), {**(options or {}), "timestep": repr(timestep)})
     return Episode(arena_to_mjcf(arena, robot=xml))
@@ -77,9 +77,6 @@ def measure(timestep: float, options: dict | None = None) -> dict:
     """Penetration, tunnelling and trajectory drift of the robot at ``timestep`` (see module doc),
     with the other ``<option>`` attributes ``options`` (integrator, solver, ...) of the probe run;
     the 1 ms reference keeps the shipped ones."""
-    import mujoco
-
-    from bugjax._src.physics.model import control
 
     hit = _episode(THIN_WALL, timestep, options)
     hit.data.ctrl[hit.layout.actuators] = control(FULL_SPEED, 0.0)

@@ -23,7 +23,17 @@ import pandas as pd
 
 from bugjax._src import __version__
 from bugjax._src.errors import BugjaxError
-from bugjax._src.report import analysis, figures, findings, markdown, precision, sensor, stats, wheel, world
+from bugjax._src.report import (
+    analysis,
+    figures,
+    findings,
+    markdown,
+    precision,
+    sensor,
+    stats,
+    wheel,
+    world,
+)
 from bugjax._src.sweep import storage
 
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 
 from bugjax._src.control.registry import COLORS  # from the algorithm registry
@@ -23,10 +25,8 @@ def _offsets(n: int, width: float) -> np.ndarray:
 
 def study_figure(result: StudyResult):
     """A matplotlib Figure with the (a) success and (b) length panels of one study."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     study, levels, algos = result.study, result.levels, result.algorithms
     fig, (ax_s, ax_l) = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
@@ -68,7 +68,6 @@ def study_figure(result: StudyResult):
 def save(fig, folder, stem: str, dpi: int = 150) -> list[Path]:
     """Write ``fig`` as ``<stem>.png`` and ``.pdf`` into ``folder`` (made if missing), close it,
     and return the two paths: every report figure is saved here."""
-    import matplotlib.pyplot as plt
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

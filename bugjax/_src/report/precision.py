@@ -27,11 +27,18 @@ from dataclasses import dataclass
 from itertools import combinations
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from bugjax._src.report import paper, stats
-from bugjax._src.report.design import STUDY_ARENAS, STUDY_SEEDS, cells, exceeds, seeds_per_cell, study_subset
+from bugjax._src.report.design import (
+    STUDY_ARENAS,
+    exceeds,
+    seeds_per_cell,
+    study_subset,
+)
 from bugjax._src.report.figures import COLORS, save
 from bugjax._src.report.markdown import table
 
@@ -184,10 +191,8 @@ def _median(x) -> float:
 
 def precision_figure(full: Bootstrap, sub: Bootstrap, folder: Path, stem: str) -> list[Path]:
     """Success vs sigma, one panel per algorithm: all rows as a line and band, the subset as error bars."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     algorithms = list(dict.fromkeys(full.cells.get_level_values(0)))
     levels = np.array(sorted(set(full.cells.get_level_values(1))), dtype=np.float64)

@@ -22,12 +22,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from bugjax._src.control.registry import COLORS
 from bugjax._src.report import figures, paper
 from bugjax._src.report.markdown import table
+from bugjax._src.report.nlos_level import matched_sigma, wall_counts
+from envgen.generate import generate
 
 RANGE_AXES = {"range_sigma": "range noise sigma (m)", "range_dropout": "dropout rate",
               "range_spurious": "spurious-return rate"}
@@ -106,10 +110,7 @@ def _save(fig, folder: Path, stem: str) -> list[Path]:
 
 
 def _plt():
-    import matplotlib
-
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     return plt
 
@@ -186,7 +187,6 @@ def nlos_counts(df, arenas: int = 20, points: int = 200) -> np.ndarray | None:
     seeds = sorted(int(s) for s in nlos_rows(df)["arena_seed"].dropna().unique())[:arenas]
     if not seeds:
         return None
-    from envgen.generate import generate
 
     return wall_counts([generate(seed=s) for s in seeds], points)
 

@@ -22,6 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+import statsmodels.api as sm
+from scipy.special import expit
+from statsmodels.tools.sm_exceptions import (
+    PerfectSeparationError,
+    PerfectSeparationWarning,
+)
 
 N_RESAMPLES = 10_000
 ALPHA = 0.05
@@ -139,7 +145,6 @@ def _xy(x, y):
 
 def linear_regression(x, y) -> Regression:
     """OLS fit ``y = intercept + slope * x`` (non-finite pairs dropped)."""
-    import statsmodels.api as sm
 
     x, y = _xy(x, y)
     if len(x) < 3 or np.ptp(x) == 0:
@@ -158,9 +163,6 @@ def logistic_regression(x, success) -> Regression:
     Constant outcomes (an algorithm that always or never succeeds) and perfectly separated
     data have no finite maximum-likelihood fit; those return NaNs with a note.
     """
-    import statsmodels.api as sm
-    from scipy.special import expit
-    from statsmodels.tools.sm_exceptions import PerfectSeparationError, PerfectSeparationWarning
 
     x, y = _xy(x, success)
     if len(x) < 3 or np.ptp(x) == 0:

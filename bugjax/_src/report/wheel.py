@@ -24,8 +24,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from scipy.stats import kendalltau
 
 from bugjax._src.report import paper
 from bugjax._src.report.figures import COLORS, save
@@ -105,7 +108,6 @@ def equivalent_sigma(df: pd.DataFrame) -> pd.DataFrame:
 
 def rankings(df: pd.DataFrame) -> dict:
     """Orders of the algorithms under both drifts, Kendall's tau, and the most robust of each."""
-    from scipy.stats import kendalltau
 
     phys, gauss = physical_success(df)["success"], gaussian_success(df)
     algos = [a for a in paper.NAMES if a in set(phys.index.get_level_values(0)) & set(gauss.index)]
@@ -134,10 +136,8 @@ def rankings(df: pd.DataFrame) -> dict:
 
 def figure(df: pd.DataFrame, folder: Path) -> list[Path]:
     """Success vs wheel-radius mismatch, one panel per floor friction, one line per algorithm."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     phys = physical_success(df)["success"]
     frictions = sorted(set(phys.index.get_level_values(1)), reverse=True)

@@ -21,8 +21,11 @@ import json
 import warnings
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+import statsmodels.formula.api as smf
 
 from bugjax._src.report import paper
 from bugjax._src.report.figures import COLORS, save
@@ -79,7 +82,6 @@ def interaction(rows: pd.DataFrame, factor: str, name: str) -> pd.DataFrame:
     """Per algorithm: logistic ``success ~ sigma * factor`` coefficients of sigma, the factor and
     their interaction (columns ``sigma``, ``name``, ``sigma:name``) and the interaction's p-value
     ``p`` (NaN where the fit fails: one outcome only, or a singular design)."""
-    import statsmodels.formula.api as smf
 
     rows = rows.assign(success=rows["success"].astype(float), factor=rows[factor].astype(float))
     out = []
@@ -106,10 +108,8 @@ def size_interaction(df: pd.DataFrame) -> pd.DataFrame:
 
 def size_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
     """One panel per algorithm: success vs sigma, a line per arena size."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     table_ = size_success(df)
     algorithms = list(dict.fromkeys(table_.index.get_level_values(0)))
@@ -178,10 +178,8 @@ def obstacle_success(rows: pd.DataFrame) -> pd.DataFrame:
 def obstacle_figure(df: pd.DataFrame, folder: Path) -> list[Path]:
     """One panel per algorithm run with obstacles: success vs sigma, walls only (solid) and with
     obstacles (dashed), over the paired rows (:func:`paired_obstacle_rows`)."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     rows = paired_obstacle_rows(df)
     success = obstacle_success(rows)

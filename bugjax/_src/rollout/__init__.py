@@ -6,7 +6,13 @@ backend. See ``bugjax._src.rollout.mjx`` for the batched API the sweep builds on
 """
 
 from bugjax._src.rollout.core import EpisodeState, TickRecord, advance, begin
-from bugjax._src.rollout.mjx import Arenas, RolloutResult, broadcast_noise, make_rollout, prepare
+from bugjax._src.rollout.mjx import (
+    Arenas,
+    RolloutResult,
+    broadcast_noise,
+    make_rollout,
+    prepare,
+)
 from bugjax._src.rollout.mujoco import EpisodeResult, run_episode
 
 __all__ = [

@@ -21,7 +21,15 @@ import jax.numpy as jnp
 
 from bugjax._src import metrics as M
 from bugjax._src import noise as N
-from bugjax._src.control import BUILTIN, ControlParams, ControlState, Registry, init_state, make_obs, step
+from bugjax._src.control import (
+    BUILTIN,
+    ControlParams,
+    ControlState,
+    Registry,
+    init_state,
+    make_obs,
+    step,
+)
 from bugjax._src.control import state as S
 
 

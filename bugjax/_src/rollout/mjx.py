@@ -29,12 +29,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from bugjax._src import metrics as M
-from bugjax._src import robot
 from bugjax._src import noise as N
 from bugjax._src.control import BUILTIN, ControlParams, Registry
-from bugjax._src.control.registry import check_side
 from bugjax._src.control import params as CP
 from bugjax._src.control import state as S
+from bugjax._src.control.registry import check_side
 from bugjax._src.physics import crossings
 from bugjax._src.physics import mjx_backend as P
 from bugjax._src.rollout import core

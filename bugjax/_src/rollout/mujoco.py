@@ -36,6 +36,7 @@ from bugjax._src.physics import crossings
 from bugjax._src.physics import mujoco_backend as P
 from bugjax._src.physics import walls as W
 from bugjax._src.rollout import core
+from envgen.obstacles import clearance
 
 _crossed = jax.jit(jax.vmap(crossings.walls_crossed, in_axes=(0, 0, 0, 0, None, 0, 0, 0)))
 
@@ -68,7 +69,6 @@ def _obstacle_gap(arena, xy) -> float:
     """Collider clearance from the arena's turned boxes and pillars (inf without any)."""
     if not (len(arena.obstacles) or len(arena.pillars)):
         return float("inf")
-    from envgen.obstacles import clearance
 
     return clearance(arena.obstacles, arena.pillars, np.asarray(xy, np.float64)) - robot.BODY_RADIUS
 

@@ -9,20 +9,22 @@ per process and kept (``envgen`` arenas are immutable).
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
+from concurrent.futures import ProcessPoolExecutor
+
+from tqdm import tqdm
 
 from bugjax._src.errors import BugjaxError
 from bugjax._src.sweep.config import ArenaRef, SweepConfig
+from envgen import ArenaError, ArenaSpec, io_json
+from envgen import generate as gen
 
 PARALLEL_FROM = 64  # arenas to build before a process pool pays for its start-up
 _built: dict = {}  # (ArenaRef, spec) -> envgen.arena.Arena, this process's arenas
 
 
 def _build(ref: ArenaRef, spec: tuple):
-    from envgen import ArenaError, ArenaSpec
-    from envgen import generate as gen
-    from envgen import io_json
-
     try:
         if ref.file:
             return io_json.load(ref.file)
@@ -59,10 +61,6 @@ def arenas(config: SweepConfig, workers: int | None = None, progress: bool = Fal
     todo = list(dict.fromkeys(r for r in config.arenas if (r, config.spec) not in _built))
     workers = workers or os.cpu_count() or 1
     if len(todo) >= parallel_from and workers > 1:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        from tqdm import tqdm
 
         size = max(1, min(16, len(todo) // (4 * workers)))
         tasks = [(tuple(todo[i:i + size]), config.spec) for i in range(0, len(todo), size)]

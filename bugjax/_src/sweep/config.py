@@ -28,6 +28,12 @@ import math
 from dataclasses import dataclass, field
 
 from bugjax._src import limits
+from bugjax._src.control import ControlParams
+from bugjax._src.control.user import registry_of
+from bugjax._src.noise import make_noise
+from bugjax._src.physics.model import robot_xml
+from bugjax._src.robot import CONTROL_DT, ROBOTS
+from envgen import ArenaSpec
 
 BACKENDS = ("mjx", "mujoco")
 NOISE_AXES = ("odometry_sigma", "p_fp", "p_fn", "distance_sigma")
@@ -84,7 +90,6 @@ class NoisePoint:
     def params(self):
         """This point's ``bugjax._src.noise.NoiseParams`` (scalar leaves): the one translation of a
         sweep's noise point into the episode's noise, for every backend."""
-        from bugjax._src.noise import make_noise
 
         return make_noise(self.odometry_sigma, self.odometry_model, self.p_fp, self.p_fn, self.distance_sigma,
                           self.fp_model, self.wheel_radius_mismatch, self.wheel_base_error, self.encoder_ticks,
@@ -125,7 +130,6 @@ class TimeLimit:
 
     def ticks(self, optimal_length: float) -> int:
         """Control ticks (0.1 s) of the limit for an arena of that optimal length."""
-        from bugjax._src.robot import CONTROL_DT
 
         return int(math.ceil(self.seconds(optimal_length) / CONTROL_DT - 1e-9))
 
@@ -171,7 +175,6 @@ class SweepConfig:
 
     def arena_spec(self, ref: ArenaRef):
         """The ``envgen.ArenaSpec`` that generates ``ref`` (the overrides, at the ref's size)."""
-        from envgen import ArenaSpec
 
         spec = ArenaSpec.from_dict(dict(self.spec))
         return spec.with_size(ref.size) if ref.size else spec
@@ -179,20 +182,17 @@ class SweepConfig:
     @property
     def robot_model(self) -> str:
         """The robot MJCF (a file of ``bugjax.models``) the episodes run."""
-        from bugjax._src.robot import ROBOTS
 
         return ROBOTS[self.robot]
 
     def control_params(self):
         """The ``bugjax._src.control.ControlParams`` of the episodes: the defaults with ``[control]`` applied."""
-        from bugjax._src.control import ControlParams
 
         return ControlParams(**dict(self.control))
 
     def control_values(self) -> dict:
         """Every controller tunable the config fixes, by name (defaults included; JSON-able,
         ``inf`` as a string); the recognition rates and FP model come from the noise points."""
-        import dataclasses
 
         params = self.control_params()
         return {f.name: _json_number(getattr(params, f.name)) for f in dataclasses.fields(params)
@@ -202,7 +202,6 @@ class SweepConfig:
     def registry(self):
         """The run's algorithm registry: the built-ins, then the user algorithms (loaded; a file
         changed since the config was read is refused, so what runs is what the hash names)."""
-        from bugjax._src.control.user import registry_of
 
         return registry_of(self.user_algorithms)
 
@@ -210,7 +209,6 @@ class SweepConfig:
     def ticks(self) -> int:
         """Control ticks per episode (0.1 s each); with a scaling limit, the most any episode gets
         (each episode stops at its own arena's limit, ``limit.ticks(optimal_length)``)."""
-        from bugjax._src.robot import CONTROL_DT
 
         return int(math.ceil(self.time_limit / CONTROL_DT - 1e-9))
 
@@ -286,7 +284,6 @@ class SweepConfig:
 
 def robot_model_sha256(name: str = "footbot.xml") -> str:
     """Content hash of the robot MJCF ``name`` of ``bugjax.models`` (its physics options included)."""
-    from bugjax._src.physics.model import robot_xml
 
     return hashlib.sha256(robot_xml(name).encode()).hexdigest()[:16]
 

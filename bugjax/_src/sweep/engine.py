@@ -32,15 +32,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from bugjax._src import __version__
 from bugjax._src.sweep import arenas as arena_io
 from bugjax._src.sweep import plan as P
-from bugjax._src.sweep import resolve, sizing, storage, version
-from bugjax._src.sweep.manifest import manifest
+from bugjax._src.sweep import ray_backend, resolve, shard, storage
 from bugjax._src.sweep.backend import Backend, joined
 from bugjax._src.sweep.config import SweepConfig
+from bugjax._src.sweep.manifest import manifest
 from bugjax._src.sweep.mjx_program import Programs, records_per_chunk
+from bugjax._src.sweep.mujoco_pool import MujocoBackend
 
 
 @dataclass
@@ -105,7 +107,6 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     ``devices`` is the number of Ray workers). ``programs``: a ``Programs`` cache to take the MJX
     program from and keep it in (default: one for this call).
     """
-    from tqdm import tqdm
 
     out = Path(out)
     head = manifest(config)
@@ -212,7 +213,6 @@ def device_line(config: SweepConfig, devices: int | None = None) -> str:
     """The device ``run`` would use, in words (``bugjax._src.sweep.shard.device_line``)."""
     if config.backend == "mujoco":
         return f"cpu ({os.cpu_count()} cores), {devices or os.cpu_count()} MuJoCo C processes"
-    from bugjax._src.sweep import shard
 
     return shard.device_line(shard.local_devices(devices))
 
@@ -221,13 +221,10 @@ def _backend(config: SweepConfig, devices: int | None, ray: str | None, programs
              record: int = 0) -> Backend:
     """The backend ``run`` uses; an MJX program records ``record`` episodes of a chunk."""
     if ray is not None:
-        from bugjax._src.sweep import ray_backend
 
         return ray_backend.RayBackend(config, ray, devices, record)
     if config.backend == "mujoco":
-        from bugjax._src.sweep.mujoco_pool import MujocoBackend
 
         return MujocoBackend(config, devices)
-    from bugjax._src.sweep import shard
 
     return programs.get(config, shard.local_devices(devices), record)

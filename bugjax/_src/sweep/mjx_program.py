@@ -21,18 +21,28 @@ from __future__ import annotations
 import json
 import time
 
+import jax
 import numpy as np
 
 from bugjax._src import limits
+from bugjax._src.control.params import batched
+from bugjax._src.control.state import HIT_CAPACITY
+from bugjax._src.metrics import summarise
+from bugjax._src.rollout import mjx as R
 from bugjax._src.sweep import arenas as arena_io
 from bugjax._src.sweep import plan as P
-from bugjax._src.sweep.backend import LocalBackend, metric_columns, trajectory_table, joined
+from bugjax._src.sweep import shard, sizing
+from bugjax._src.sweep.backend import (
+    LocalBackend,
+    joined,
+    metric_columns,
+    trajectory_table,
+)
 from bugjax._src.sweep.config import SweepConfig
 
 
 def noise_params(config: SweepConfig, noise_idx: np.ndarray):
     """``bugjax._src.noise.NoiseParams`` with (B,) host leaves for the episodes' noise points."""
-    import jax
 
     points = [jax.tree.map(np.asarray, p.params()) for p in config.noise]
     return jax.tree.map(lambda *leaves: np.stack(leaves)[np.asarray(noise_idx)], *points)
@@ -46,9 +56,6 @@ class MjxBackend(LocalBackend):
 
     def __init__(self, config: SweepConfig, devices, record: int = 0, size: int | None = None,
                  arenas=None, check_memory: bool = True, algorithms=None, nlos: bool | None = None):
-        from bugjax._src.control.state import HIT_CAPACITY
-        from bugjax._src.rollout import mjx as R
-        from bugjax._src.sweep import shard
 
         self.config = config
         self.devices = devices
@@ -94,13 +101,11 @@ class MjxBackend(LocalBackend):
     def host_inputs(self, plan: P.Plan, rec=()):
         """The program's arguments for ``plan`` (host numpy), padded to ``size``, recording the
         episodes at positions ``rec`` of ``plan``."""
-        from bugjax._src.sweep import shard
 
         return self.indexed(program_args(self.config, plan.take(shard.pad(np.arange(len(plan)), self.size))), rec)
 
     def place(self, host_args):
         """``host_args`` on the mesh: the per-episode ones split over it, the record positions on every device."""
-        from bugjax._src.sweep import shard
 
         return (*shard.put(host_args[:6], self.sharding), *shard.put(host_args[6:], shard.replicated(self.sharding)))
 
@@ -118,7 +123,6 @@ class MjxBackend(LocalBackend):
 
     def prepare(self, plan: P.Plan) -> None:
         """Compile for ``plan``'s first episodes and check the program fits the device (``sizing.check``)."""
-        from bugjax._src.sweep import sizing
 
         compiled = self.compile(self.inputs(plan.take(np.arange(min(self.size, len(plan))))))
         sizing.check(compiled, self.size, self.devices)
@@ -128,9 +132,6 @@ class MjxBackend(LocalBackend):
         """Final episode states of the first ``n`` episodes of ``host_args`` (:meth:`indexed`'s,
         ``size`` rows) and the records of the first ``recorded`` positions it names (None when 0),
         as host numpy trees."""
-        import jax
-
-        from bugjax._src.sweep import sizing
 
         args = self.place(host_args)
         compiled = self.compile(args)
@@ -166,7 +167,6 @@ class MjxBackend(LocalBackend):
 
     def columns(self, final, arena_rows) -> dict[str, np.ndarray]:
         """Metric columns of final states whose arenas are rows ``arena_rows`` of ``arenas``."""
-        from bugjax._src.metrics import summarise
 
         return metric_columns(summarise(final.metrics, self.arenas.optimal[np.asarray(arena_rows)]))
 
@@ -184,7 +184,6 @@ def records_per_chunk(config: SweepConfig, traced: np.ndarray) -> int:
 def prepare(config: SweepConfig, arenas=None, **build_kwargs):
     """``bugjax._src.rollout.mjx.Arenas`` of the config's arenas (or of ``arenas``), with the per-arena
     tick limits when the time limit scales with the optimal path."""
-    from bugjax._src.rollout import mjx as R
 
     arenas = arena_io.arenas(config) if arenas is None else list(arenas)
     limit = None
@@ -255,7 +254,6 @@ class Programs:
         batch (default the chunk size), ``algorithms`` the names it dispatches to (default the
         config's; a union's are all its sweeps'), ``nlos`` whether it counts NLOS walls (default
         the config's; a union's: any of its sweeps')."""
-        from bugjax._src.sweep import shard
 
         batch = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
         key = (program_key(config, arenas, algorithms, nlos), tuple(d.id for d in devices), int(record), batch)
@@ -275,7 +273,6 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     """``bugjax._src.rollout.mjx.episode_fn``'s arguments for ``plan``'s episodes, host numpy with (B,)
     leaves: ``(arena_idx, algorithm, noise, episode_seed, side, cparams)``. ``arena_index`` maps
     the config's arena positions to rows of the prepared ``Arenas`` (identity when None)."""
-    from bugjax._src.control.params import batched
 
     b = len(plan)
     arenas = plan.arena if arena_index is None else np.asarray(arena_index)[plan.arena]

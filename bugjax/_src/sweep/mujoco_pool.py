@@ -10,15 +10,21 @@ the cores (``experiments/results/cpu_baseline.md`` measured it).
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
+from concurrent.futures import ProcessPoolExecutor
 
+import jax
 import numpy as np
 
+from bugjax._src.control import ControlParams
+from bugjax._src.control.user import registry_of
+from bugjax._src.rollout.mujoco import run_episodes
 from bugjax._src.sweep import arenas as arena_io
 from bugjax._src.sweep import plan as P
-from bugjax._src.sweep.config import SweepConfig
 from bugjax._src.sweep.backend import LocalBackend, metric_columns, trajectory_table
-
+from bugjax._src.sweep.config import SweepConfig
+from envgen.arena import from_boxes
 
 MUJOCO_BATCH = 32  # episodes a MuJoCo C worker runs in lockstep (one batched controller call per tick)
 SINGLE_THREAD_FLAGS = ("--xla_cpu_multi_thread_eigen=false", "intra_op_parallelism_threads=1")
@@ -28,11 +34,6 @@ def _episodes_task(task):
     """Worker side of the MuJoCo C backend: a batch of episodes in lockstep
     (``bugjax._src.rollout.mujoco.run_episodes``) -> [(summary dict, records or None)]."""
     refs, spec, algorithms, points, seeds, limit, keep_records, control, robot, users, dispatched = task
-    import jax
-
-    from bugjax._src.control import ControlParams
-    from bugjax._src.control.user import registry_of
-    from bugjax._src.rollout.mujoco import run_episodes
 
     noise = jax.tree.map(lambda *x: np.stack([np.asarray(v) for v in x]), *[p.params() for p in points])
     arenas = [arena_io._arena(r, spec) for r in refs]
@@ -67,10 +68,6 @@ def _inherit_init():
 def warm_worker(size: int) -> dict:
     """Compile a worker's controller tick for batches of ``size`` (one tick of a small hand-made
     arena) and say what it runs on: pid, JAX platform and device count, XLA flags."""
-    import jax
-
-    from bugjax._src.rollout.mujoco import run_episodes
-    from envgen.arena import from_boxes
 
     box = [[0.0, 1.9, 2.0, 0.1], [0.0, -1.9, 2.0, 0.1], [1.9, 0.0, 0.1, 2.0], [-1.9, 0.0, 0.1, 2.0]]
     run_episodes([from_boxes(box, (-1.0, -1.0), (1.0, 1.0), size=4.0)] * size, ["com"] * size, ticks=1)
@@ -87,8 +84,6 @@ class MujocoBackend(LocalBackend):
 
     def __init__(self, config: SweepConfig, workers: int | None = None, batch: int = MUJOCO_BATCH,
                  isolate: bool = True):
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
 
         self.config = config
         self.workers = workers or os.cpu_count() or 1
@@ -132,8 +127,6 @@ class MujocoBackend(LocalBackend):
         return metric_columns([summary for summary, _ in self._map(plan, False)])
 
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
-        import jax
-
         parts = []
         for e, (_, rec) in zip(episodes, self._map(plan, True)):
             parts.append(trajectory_table(self.config, np.array([e]), jax.tree.map(lambda x: x[None], rec)))

@@ -39,10 +39,18 @@ from __future__ import annotations
 import dataclasses
 import itertools
 
-from bugjax._src.errors import BugjaxError
+from bugjax._src.errors import BugjaxError, lookup
+from bugjax._src.noise import FP_MODELS, ODOMETRY_MODELS
 from bugjax._src.sweep import checks
-from bugjax._src.sweep.config import (DEFAULT_FP_MODEL, DEFAULT_ODOMETRY_MODEL, NOISE_AXES, PROBABILITY_AXES,
-                                 SENSOR_AXES, WHEEL_AXES, NoisePoint)
+from bugjax._src.sweep.config import (
+    DEFAULT_FP_MODEL,
+    DEFAULT_ODOMETRY_MODEL,
+    NOISE_AXES,
+    PROBABILITY_AXES,
+    SENSOR_AXES,
+    WHEEL_AXES,
+    NoisePoint,
+)
 
 _MODELS = ("odometry_model", "fp_model")
 _NOISE = (*NOISE_AXES, *_MODELS, *WHEEL_AXES, *SENSOR_AXES, "grid", "points")
@@ -51,8 +59,6 @@ _GRID = (*NOISE_AXES, *_MODELS, *WHEEL_AXES, *SENSOR_AXES)
 
 def _models(value, where: str, key: str) -> list[str]:
     """The model names of ``key`` (``odometry_model`` or ``fp_model``), validated against their registry."""
-    from bugjax._src.errors import lookup
-    from bugjax._src.noise import FP_MODELS, ODOMETRY_MODELS
 
     registry, what, article = {"odometry_model": (ODOMETRY_MODELS, "odometry model", "an"),
                                "fp_model": (FP_MODELS, "false-positive model", "a")}[key]

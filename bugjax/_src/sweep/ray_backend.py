@@ -22,7 +22,14 @@ from __future__ import annotations
 import os
 import socket
 
+import numpy as np
+import ray
+from ray.exceptions import RayActorError
+
+from bugjax._src import compile_cache
 from bugjax._src.errors import BugjaxError
+from bugjax._src.sweep import arenas as arena_io
+from bugjax._src.sweep import mjx_program, shard
 from bugjax._src.sweep import plan as P
 from bugjax._src.sweep.backend import Backend
 from bugjax._src.sweep.config import SweepConfig
@@ -43,9 +50,6 @@ class ChunkWorker:
     """
 
     def __init__(self, config: SweepConfig, arenas: list, cache: bool = True, record: int = 0):
-        from bugjax._src import compile_cache
-        from bugjax._src.sweep import mjx_program, shard
-
         if not cache:
             compile_cache.disable()
         elif not os.environ.get(compile_cache.JAX_ENV):
@@ -59,8 +63,6 @@ class ChunkWorker:
         self.device = f"{socket.gethostname()}: {shard.describe(devices)}"
 
     def info(self) -> dict:
-        from bugjax._src import compile_cache
-
         return {"pid": os.getpid(), "device": self.device, "versions": versions(self.config),
                 "compile_cache": os.environ.get(compile_cache.JAX_ENV)}
 
@@ -91,10 +93,6 @@ def _check_reachable(address: str) -> None:
 def connect(address: str) -> bool:
     """Join the Ray cluster at ``address`` (``auto``: the one started on this node by ``ray start``;
     ``local``: a new one for this run). Keeps an existing connection; True when it made one."""
-    try:
-        import ray
-    except ImportError:
-        raise BugjaxError("--ray needs Ray: pip install 'bugjax[ray]'") from None
     if ray.is_initialized():
         return False
     _check_reachable(address)
@@ -120,14 +118,11 @@ class RayBackend(Backend):
                               "pass --backend mjx or drop --ray")
         if workers is not None and workers < 1:
             raise BugjaxError(f"--devices must be >= 1 Ray workers, got {workers}")
-        from bugjax._src.sweep import arenas as arena_io
 
         self.config = config
         self.compile_s = 0.0
         self.traced = ()
         self.owns_connection = connect(address)
-        import ray
-
         resources = ray.cluster_resources()
         gpus, cpus = int(resources.get("GPU", 0)), int(resources.get("CPU", 1))
         n = min(workers or gpus or cpus, config.n_chunks)
@@ -135,7 +130,6 @@ class RayBackend(Backend):
                            max_task_retries=RETRIES)(ChunkWorker)
         try:
             self._arenas = ray.put(arena_io.arenas(config))  # kept alive for restarted workers
-            from bugjax._src import compile_cache
 
             cache = bool(os.environ.get(compile_cache.JAX_ENV))  # the driver's choice (--no-compile-cache)
             self.workers = [actor.remote(config, self._arenas, cache, record) for _ in range(n)]
@@ -158,10 +152,6 @@ class RayBackend(Backend):
     def run_chunks(self, plan: P.Plan, ranges: list[range], todo: list[int], traced=()):
         """The engine's ``run_chunks`` on the workers: ``(chunk, metric columns, wall_s, table)`` in
         the order chunks finish; ``wall_s`` is the worker's time on the chunk, compile excluded."""
-        import numpy as np
-        import ray
-        from ray.exceptions import RayActorError
-
         if len(ranges) != self.config.n_chunks:
             raise ValueError(f"{len(ranges)} chunk ranges for a sweep of {self.config.n_chunks} chunks")
         queue, flight = list(todo), {}
@@ -187,14 +177,10 @@ class RayBackend(Backend):
             yield i, metrics, wall, table
 
     def trajectories(self, plan: P.Plan, episodes):
-        import ray
-
         return ray.get(self.workers[0].trajectories.remote(episodes))
 
     def close(self):
         """Stop the workers (and leave the cluster when this backend joined it)."""
-        import ray
-
         for w in self.workers if hasattr(self, "workers") else []:
             ray.kill(w, no_restart=True)
         if self.owns_connection:

@@ -9,7 +9,11 @@ come from recorded seeds, so which device runs an episode cannot change its resu
 
 from __future__ import annotations
 
+import os
+
+import jax
 import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from bugjax._src.errors import BugjaxError
 
@@ -18,7 +22,6 @@ AXIS = "batch"
 
 def local_devices(n: int | None = None) -> list:
     """The first ``n`` local JAX devices (all of them when ``n`` is None)."""
-    import jax
 
     devices = jax.local_devices()
     if n is None:
@@ -34,14 +37,12 @@ def local_devices(n: int | None = None) -> list:
 
 def sharding(devices):
     """NamedSharding of a leading batch axis over a 1-D mesh of ``devices``."""
-    from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
     return NamedSharding(Mesh(np.asarray(devices), (AXIS,)), PartitionSpec(AXIS))
 
 
 def replicated(sharding_):
     """The NamedSharding of an array held whole on every device of ``sharding_``'s mesh."""
-    from jax.sharding import NamedSharding, PartitionSpec
 
     return NamedSharding(sharding_.mesh, PartitionSpec())
 
@@ -62,7 +63,6 @@ def pad(array: np.ndarray, size: int) -> np.ndarray:
 
 def put(tree, sharding_):
     """Every leaf of ``tree`` (host arrays, leading batch axis) placed with ``sharding_``."""
-    import jax
 
     return jax.tree.map(lambda x: jax.device_put(x, sharding_), tree)
 
@@ -70,7 +70,6 @@ def put(tree, sharding_):
 def device_line(devices) -> str:
     """What a command ran on, for its ``device:`` line: ``'NVIDIA H100 80GB HBM3'``,
     ``'4 x NVIDIA H100 80GB HBM3'``, ``'cpu (2 cores)'`` or ``'cpu (4 host devices, 16 cores)'``."""
-    import os
 
     if devices[0].platform == "cpu":
         return f"cpu ({f'{len(devices)} host devices, ' if len(devices) > 1 else ''}{os.cpu_count()} cores)"

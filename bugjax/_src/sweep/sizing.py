@@ -24,8 +24,8 @@ import os
 from dataclasses import dataclass
 
 from bugjax._src import limits
-from bugjax._src.limits import format_bytes
 from bugjax._src.errors import BugjaxError
+from bugjax._src.limits import format_bytes
 
 SAFETY = 0.75  # share of the device's limit a chunk's program may take (room for the next chunk's inputs)
 ENV = "BUGJAX_MEMORY_LIMIT"  # bytes one device may use, instead of what the device reports

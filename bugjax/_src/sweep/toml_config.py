@@ -54,11 +54,24 @@ import tomllib
 from pathlib import Path
 
 from bugjax._src import limits
-from bugjax._src.errors import BugjaxError, closest
-from bugjax._src.sweep import checks
-from bugjax._src.sweep.config import (AUTO, BACKENDS, DEFAULT_CHUNK, MAX_EPISODES, NOT_CONTROL, ArenaRef, SweepConfig,
-                                 TimeLimit, Trajectories)
+from bugjax._src.control import ALGORITHMS, ControlParams, user
+from bugjax._src.control.params import INT_VALUES
+from bugjax._src.errors import BugjaxError, closest, lookup
+from bugjax._src.robot import ROBOTS
+from bugjax._src.sweep import builtin, checks
+from bugjax._src.sweep.config import (
+    AUTO,
+    BACKENDS,
+    DEFAULT_CHUNK,
+    MAX_EPISODES,
+    NOT_CONTROL,
+    ArenaRef,
+    SweepConfig,
+    TimeLimit,
+    Trajectories,
+)
 from bugjax._src.sweep.noise_grid import noise_points
+from envgen import ArenaError, ArenaSpec
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
         "episodes", "trajectories", "control", "robot")
@@ -71,8 +84,6 @@ _TRAJECTORIES = ("arenas", "algorithms", "every")
 def _algorithms(value, where: str, base: Path | None = None):
     """(names, user algorithms): built-in names, and ``file.py:NAME`` references (relative to
     ``base``) loaded and named by their spec, each with its file's SHA-256."""
-    from bugjax._src.control import ALGORITHMS, user
-    from bugjax._src.errors import lookup
 
     names, users = [], []
     for i, a in enumerate(checks.one_or_more(value, where)):
@@ -98,8 +109,6 @@ def _algorithms(value, where: str, base: Path | None = None):
 
 
 def _arenas(table, base: Path, where: str = "arenas") -> tuple[tuple[ArenaRef, ...], tuple]:
-    from envgen import ArenaError, ArenaSpec
-
     table = checks.keys(table, _ARENAS, where)
     if "seeds" not in table and "files" not in table:
         checks.fail(where, "needs seeds (e.g. seeds = { start = 0, count = 20 }) or files = [...]")
@@ -130,7 +139,6 @@ def _arenas(table, base: Path, where: str = "arenas") -> tuple[tuple[ArenaRef, .
 
 def _sizes(value, base, where: str) -> tuple[float, ...]:
     """Arena sides (m) for ``[arenas] sizes``: each one the generator can lay out from ``base``."""
-    from envgen import ArenaError
 
     items = checks.one_or_more(value, where)
     sizes = tuple(checks.number(v, f"{where}[{i}]", positive=True, hi=None) for i, v in enumerate(items))
@@ -246,8 +254,6 @@ def parse_chunk_size(value, where: str) -> int | str:
 
 def _robot(value, noise, where: str) -> str:
     """``robot``: a ``bugjax._src.robot.ROBOTS`` name; the ``encoders`` odometry needs the wheeled one."""
-    from bugjax._src.errors import lookup
-    from bugjax._src.robot import ROBOTS
 
     if not isinstance(value, str):
         checks.fail(where, f"must be a robot name, got {value!r}")
@@ -263,8 +269,6 @@ def _robot(value, noise, where: str) -> str:
 def _control(table, where: str) -> tuple[tuple[str, float], ...]:
     """``[control]``: ControlParams fields (bugjax._src.control.params) -> numbers: the int fields one of
     their listed values (``INT_VALUES``), the others finite and >= 0 (0 switches a margin off)."""
-    from bugjax._src.control import ControlParams
-    from bugjax._src.control.params import INT_VALUES
 
     known = tuple(f.name for f in dataclasses.fields(ControlParams) if f.name not in NOT_CONTROL)
     checks.keys(table, known, where)
@@ -282,7 +286,6 @@ def _control(table, where: str) -> tuple[tuple[str, float], ...]:
 
 def load(path, backend: str | None = None, chunk_size: int | str | None = None) -> SweepConfig:
     """Read and validate the TOML config at ``path``, or a built-in one by name (``quick``)."""
-    from bugjax._src.sweep import builtin
 
     text, source, base = builtin.resolve(path)
     if text is None:

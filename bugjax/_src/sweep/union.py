@@ -29,12 +29,15 @@ import time
 import uuid
 from pathlib import Path
 
+import jax
 import numpy as np
+from tqdm import tqdm
 
 from bugjax._src import __version__
+from bugjax._src.sweep import arenas as arena_io
 from bugjax._src.sweep import engine, mjx_program, shard, sizing, storage
 from bugjax._src.sweep import plan as P
-from bugjax._src.sweep.backend import trajectory_table, joined
+from bugjax._src.sweep.backend import joined, trajectory_table
 from bugjax._src.sweep.config import SweepConfig
 
 FIELDS = ("backend", "robot", "robot model", "user algorithms", "time limit", "ticks", "arena model sizes")
@@ -145,7 +148,6 @@ def records_per_batch(traced: np.ndarray, batch: int) -> int:
 
 def _args(members: list[Member], who: np.ndarray, episodes: np.ndarray, size: int):
     """The program's host arguments for union rows (member ``who``, episode), padded to ``size``."""
-    import jax
 
     parts = []
     for k in dict.fromkeys(who.tolist()):
@@ -159,9 +161,6 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         progress: bool = True, batch="auto", programs: mjx_program.Programs | None = None) -> UnionRun:
     """Run (or resume) ``configs`` (one group of :func:`groups`) into ``outs`` as one program; see
     the module docstring. ``batch``: episodes per compiled batch, or ``"auto"``."""
-    from tqdm import tqdm
-
-    from bugjax._src.sweep import arenas as arena_io
 
     programs = mjx_program.Programs() if programs is None else programs
     total = UnionRun([])
@@ -288,7 +287,6 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
 
 def _take(records, mask: np.ndarray):
     """The records (host numpy leaves, leading axis the recorded episodes) where ``mask`` is set."""
-    import jax
 
     return jax.tree.map(lambda x: x[mask], records)
 
