@@ -1,5 +1,44 @@
-"""bugjax: bug algorithms for robot navigation on MuJoCo physics, vmapped in JAX."""
+"""bugjax: bug algorithms for robot navigation on MuJoCo physics, vmapped in JAX.
+
+The public API (everything else lives in ``bugjax._src`` and is private):
+
+- arenas: :func:`generate_arena`, :func:`load_arena`;
+- one episode: :func:`run_episode` with :class:`Noise`, giving an :class:`Episode`;
+- sweeps: :func:`sweep`, :func:`load_sweep`, :func:`load_config`, giving a :class:`SweepResult`,
+  and :func:`report`;
+- plug-ins: :class:`AlgorithmSpec` and the controller's :class:`ControlParams`;
+- :data:`ALGORITHMS`: the built-in algorithm names.
+"""
 
 from bugjax._src import __version__
+from bugjax._src.api import (
+    Episode,
+    Noise,
+    SweepResult,
+    generate_arena,
+    load_arena,
+    load_config,
+    load_sweep,
+    report,
+    run_episode,
+    sweep,
+)
+from bugjax._src.control import ALGORITHM_NAMES as ALGORITHMS
+from bugjax._src.control import AlgorithmSpec, ControlParams
 
-__all__ = ["__version__"]
+__all__ = [
+    "ALGORITHMS",
+    "AlgorithmSpec",
+    "ControlParams",
+    "Episode",
+    "Noise",
+    "SweepResult",
+    "__version__",
+    "generate_arena",
+    "load_arena",
+    "load_config",
+    "load_sweep",
+    "report",
+    "run_episode",
+    "sweep",
+]

@@ -72,7 +72,6 @@ def _set(value: str | None) -> None:
     """Point a running jax at ``value`` (a jax not yet imported reads the environment); JAX opens
     its cache once, so an open one is reset to be opened again in the new folder."""
     if "jax" in sys.modules:
-
         sys.modules["jax"].config.update("jax_compilation_cache_dir", value)
         jax_cache.reset_cache()
 

@@ -88,7 +88,6 @@ def register(p):
 
 def _arena(args):
     if args.arena is not None:
-
         if not Path(args.arena).is_file():
             raise BugjaxError(f"arena file {args.arena} does not exist; write one with `bugjax arena`")
         if args.size is not None or args.boxes or args.pillars:
@@ -131,7 +130,6 @@ def run(args) -> int:
         raise BugjaxError(f"video file {args.video} already exists; choose another path or pass --force")
     viewer = None
     if args.viewer:
-
         V.require_display()
         viewer = V.LiveViewer() if backend == "mujoco" else None
     arena, arena_file = _arena(args)
@@ -144,7 +142,6 @@ def run(args) -> int:
         if viewer is not None:
             viewer.close()
     if args.viewer and backend == "mjx":
-
         V.replay(arena, outcome.records)
     config = dict(
         arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,

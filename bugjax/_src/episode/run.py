@@ -56,7 +56,6 @@ def simulate(arena, algorithm, backend: str = "mujoco", noise: N.NoiseParams | N
     registry = registry.only([alg])  # compiles this algorithm only
     noise = N.make_noise() if noise is None else noise
     if backend == "mujoco":
-
         result = run_episode(arena, alg, noise, episode_seed, ticks, cparams, side, on_tick=on_tick, robot=robot,
                              registry=registry)
         return Outcome(result.summary, result.records, registry.names[alg], backend, registry.events)

@@ -61,7 +61,6 @@ def arenas(config: SweepConfig, workers: int | None = None, progress: bool = Fal
     todo = list(dict.fromkeys(r for r in config.arenas if (r, config.spec) not in _built))
     workers = workers or os.cpu_count() or 1
     if len(todo) >= parallel_from and workers > 1:
-
         size = max(1, min(16, len(todo) // (4 * workers)))
         tasks = [(tuple(todo[i:i + size]), config.spec) for i in range(0, len(todo), size)]
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool, \

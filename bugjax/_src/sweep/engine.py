@@ -221,10 +221,8 @@ def _backend(config: SweepConfig, devices: int | None, ray: str | None, programs
              record: int = 0) -> Backend:
     """The backend ``run`` uses; an MJX program records ``record`` episodes of a chunk."""
     if ray is not None:
-
         return ray_backend.RayBackend(config, ray, devices, record)
     if config.backend == "mujoco":
-
         return MujocoBackend(config, devices)
 
     return programs.get(config, shard.local_devices(devices), record)

@@ -1,0 +1,197 @@
+"""The public Python API: arenas, one episode, a sweep and its report, in a few calls.
+
+    import bugjax
+    arena = bugjax.generate_arena(seed=3)                 # or bugjax.load_arena("map.yaml", ...)
+    ep = bugjax.run_episode(arena, "com1", noise=bugjax.Noise(odometry_sigma=0.1), seed=0)
+    res = bugjax.sweep("fig11_odometry", out="out/fig11") # resumable, same engine as the CLI
+    res.episodes                                          # pandas DataFrame, one row per episode
+    bugjax.report(res, out="out/fig11/report")
+
+The CLI is a thin layer over these functions. Everything outside the ``bugjax`` namespace is
+private (``bugjax._src``) and may change without notice.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import cached_property
+from pathlib import Path
+
+import pandas as pd
+
+from bugjax._src import limits
+from bugjax._src import robot as R
+from bugjax._src.control import ControlParams
+from bugjax._src.control.user import registry_for
+from bugjax._src.episode import run as E
+from bugjax._src.episode import table
+from bugjax._src.errors import BugjaxError
+from bugjax._src.report.build import build_report
+from bugjax._src.sweep import engine, storage, toml_config
+from bugjax._src.sweep.config import NoisePoint, SweepConfig
+from envgen import io_json, rosmap
+from envgen.arena import Arena
+from envgen.generate import generate
+from envgen.spec import ArenaSpec
+
+Noise = NoisePoint
+"""The noise of an episode, by the names used everywhere (TOML keys, CLI flags, table columns)."""
+
+
+def generate_arena(seed: int = 0, spec: ArenaSpec | None = None, **options) -> Arena:
+    """The study's generated arena of ``seed`` (Appendix B); ``options`` are ``ArenaSpec`` fields
+    (``boxes``, ``pillars``, ``obstacle_yaw``...) and ``size`` scales the arena's side."""
+    limits.bound(seed, "seed", limits.SEED_MAX, lo=0)
+    spec = ArenaSpec() if spec is None else spec
+    size = options.pop("size", None)
+    if size is not None:
+        spec = spec.with_size(float(size))
+    if options:
+        known = {f.name for f in dataclasses.fields(ArenaSpec)}
+        bad = sorted(set(options) - known)
+        if bad:
+            raise BugjaxError(f"unknown arena option {bad[0]!r}; known: size, {', '.join(sorted(known))}")
+        spec = dataclasses.replace(spec, **options)
+    return generate(spec, seed=int(seed))
+
+
+def load_arena(path, start=None, target=None, heading: float | None = None) -> Arena:
+    """An arena from a file: bugjax's arena JSON, or a ROS ``map_server`` YAML map (then
+    ``start`` and ``target`` are world positions, unless the YAML names them)."""
+    path = Path(path)
+    if not path.is_file():
+        raise BugjaxError(f"arena file {path} does not exist; write one with `bugjax arena` or give a map .yaml")
+    if path.suffix.lower() in (".yaml", ".yml"):
+        return rosmap.load_map(path, start, target, heading)
+    if start is not None or target is not None or heading is not None:
+        raise BugjaxError(f"{path}: an arena JSON holds its own start, target and heading; give them for maps only")
+    return io_json.load(path)
+
+
+@dataclasses.dataclass
+class Episode:
+    """One finished episode: its metrics (``summary``), its per-tick ``trajectory`` (a DataFrame:
+    true and estimated pose, ranges, mode, events), the arena and the settings that made it."""
+
+    arena: Arena
+    outcome: E.Outcome
+    settings: dict
+
+    @property
+    def summary(self) -> dict:
+        return self.outcome.summary
+
+    @property
+    def success(self) -> bool:
+        return bool(self.summary["success"])
+
+    @property
+    def ticks(self) -> int:
+        return int(self.summary["ticks"])
+
+    @property
+    def path_length(self) -> float:
+        return float(self.summary["path_length"])
+
+    @cached_property
+    def trajectory(self) -> pd.DataFrame:
+        return table.frame(self.outcome.records, self.outcome.events)
+
+    def save(self, out, video=None, force: bool = False) -> Path:
+        """Write ``trajectory.csv``, ``summary.json``, ``trajectory.png`` and ``transitions.log``
+        (and an MP4 if ``video`` names one) into the new folder ``out``."""
+        return E.write_outputs(out, self.arena, self.outcome, self.settings, video=video, force=force)
+
+
+def run_episode(arena: Arena, algorithm: str, noise: NoisePoint | None = None, seed: int = 0, *,
+                backend: str = "mujoco", time_limit: float = 300.0, side: str = "left",
+                control: ControlParams | None = None, robot: str = "planar", base: Path | None = None,
+                on_tick=None) -> Episode:
+    """Run one episode of ``algorithm`` (a built-in name, or ``path.py:NAME`` of a plug-in,
+    relative to ``base``) in ``arena`` with ``noise`` and episode ``seed``, on MuJoCo C
+    (``backend="mujoco"``, the default) or MJX. ``side``: the wall-following side, ``left`` (the
+    study's) or ``right``; ``control``: the controller's parameters (default the study's)."""
+    registry, (name,) = registry_for([algorithm], base)
+    backend = E.BACKENDS.get(backend) or _unknown("backend", backend, E.BACKENDS)
+    sides = {"left": -1, "right": 1}
+    s = sides.get(side) if isinstance(side, str) else None
+    if s is None:
+        _unknown("wall-following side", side, sides)
+    R.ROBOTS.get(robot) or _unknown("robot", robot, R.ROBOTS)
+    limits.bound(time_limit, "time_limit", limits.MAX_TIME_LIMIT, lo=0, what="seconds per episode")
+    limits.bound(seed, "seed", limits.SEED_MAX, lo=0)
+    noise = NoisePoint() if noise is None else noise
+    if noise.odometry_model == "encoders" and robot != "wheeled":
+        raise BugjaxError("odometry model encoders reads wheel joints; use robot='wheeled'")
+    ticks = max(1, round(time_limit / R.CONTROL_DT))
+    outcome = E.simulate(arena, registry.id(name), backend, noise.params(), int(seed), ticks, cparams=control,
+                         side=s, on_tick=on_tick, robot=robot, registry=registry)
+    settings = dict(arena_seed=arena.seed, episode_seed=int(seed), time_limit=float(time_limit), side=side,
+                    robot=robot, algorithm=algorithm, backend=backend, noise=dataclasses.asdict(noise))
+    return Episode(arena, outcome, settings)
+
+
+def _unknown(what: str, value, known):
+    raise BugjaxError(f"unknown {what} {value!r}; known: {', '.join(map(str, known))}")
+
+
+@dataclasses.dataclass
+class SweepResult:
+    """A sweep folder: its config, manifest and episode table (``episodes``, one row per
+    episode, read from the Parquet chunks on first use). ``run`` is what the call that made it
+    did (None for a folder loaded with :func:`load_sweep`)."""
+
+    folder: Path
+    manifest: dict
+    run: engine.SweepRun | None = None
+
+    @cached_property
+    def episodes(self) -> pd.DataFrame:
+        return storage.read_episodes(self.folder)
+
+    @property
+    def config(self) -> dict:
+        return self.manifest["config"]
+
+
+def load_config(config) -> SweepConfig:
+    """A sweep config: a TOML file, a built-in name (``quick``, ``fig11_odometry``...) or a
+    ``SweepConfig`` (returned as it is)."""
+    return config if isinstance(config, SweepConfig) else toml_config.load(config)
+
+
+def sweep(config, out, *, backend: str | None = None, chunk_size=None, devices: int | None = None,
+          force: bool = False, progress: bool = True, max_chunks: int | None = None,
+          ray: str | None = None) -> SweepResult:
+    """Run (or resume) the sweep ``config`` into the folder ``out``: the engine ``bugjax sweep``
+    runs. A folder holding another config's or another code version's results is refused
+    unless ``force``."""
+    if isinstance(config, SweepConfig):
+        if backend is not None or chunk_size is not None:
+            raise BugjaxError("backend and chunk_size override a config read from TOML; set them on the SweepConfig")
+        cfg = config
+    else:
+        cfg = toml_config.load(config, backend=backend, chunk_size=chunk_size)
+    if max_chunks is not None:
+        limits.bound(max_chunks, "max_chunks", limits.MAX_EPISODES)
+    done = engine.run(cfg, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks, ray=ray)
+    return SweepResult(Path(out), storage.read_manifest(Path(out)), done)
+
+
+def load_sweep(folder) -> SweepResult:
+    """A sweep folder written earlier (by :func:`sweep` or ``bugjax sweep``)."""
+    folder = Path(folder)
+    if not (folder / "manifest.json").is_file():
+        raise BugjaxError(f"{folder} is not a sweep folder (no manifest.json); run `bugjax sweep CONFIG --out {folder}`")
+    return SweepResult(folder, storage.read_manifest(folder))
+
+
+def report(results, out, *, force: bool = False, allow_mixed_versions: bool = False, n_resamples: int | None = None,
+           seed: int = 0) -> Path:
+    """Write the report (``report.md``, ``findings.json``, figures) of one or more sweeps
+    (``SweepResult`` or folders) into ``out``; returns ``out``."""
+    items = results if isinstance(results, (list, tuple)) else [results]
+    folders = [r.folder if isinstance(r, SweepResult) else Path(r) for r in items]
+    extra = {} if n_resamples is None else {"n_resamples": n_resamples}
+    return build_report(folders, Path(out), force=force, seed=seed, allow_mixed_versions=allow_mixed_versions,
+                        **extra)
