@@ -1,13 +1,27 @@
 """Test-session setup: the persistent compilation cache of the commands the tests run goes to a
 temporary folder, never to the user's cache (``bugjax._src.compile_cache``)."""
 
+import importlib.util
 import os
 import shutil
+import sys
 import tempfile
+from pathlib import Path
 
 from bugjax._src import compile_cache
 
 _FOLDER = tempfile.mkdtemp(prefix="bugjax-test-cache-")
+LAB = Path(__file__).resolve().parent.parent / "experiments" / "lab"
+
+
+def lab(name: str):
+    """The lab script ``experiments/lab/<name>.py`` as a module (the scripts are not in the wheel)."""
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, LAB / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
 
 
 def pytest_configure(config):

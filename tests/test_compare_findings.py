@@ -2,7 +2,9 @@
 
 import json
 
-from bugjax.experiments import compare_findings as cf
+from conftest import lab
+
+cf = lab("compare_findings")
 
 
 def test_changed_verdicts_lead_and_counts(tmp_path):

@@ -9,6 +9,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import lab
 from scipy import ndimage
 
 from envgen import boxes, io_json, paths, stats
@@ -372,7 +373,7 @@ def test_bad_seeds_raise(seed):
 def test_arena_stats_reads_the_sweeps_arenas(tmp_path):
     # The statistics tool takes seeds and spec overrides from a sweep config as `bugjax sweep`
     # does: fig11's 200 seeds, and a config's [arenas] spec applies to both generators.
-    from bugjax.experiments import arena_stats
+    arena_stats = lab("arena_stats")
 
     seeds, overrides = arena_stats.arenas_of(arena_stats.CONFIG)
     assert seeds == list(range(200)) and overrides == {}

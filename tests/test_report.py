@@ -7,6 +7,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from conftest import lab
 from scipy.stats import norm
 
 from bugjax._src.cli import main
@@ -285,7 +286,7 @@ def test_bad_report_inputs(tmp_path, capsys):
 
 
 def test_compare_sweeps_counts_the_episodes_that_differ(tmp_path, capsys):
-    from bugjax.experiments import compare_sweeps as cmp
+    cmp = lab("compare_sweeps")
 
     n = 10
     a = pd.DataFrame({"arena_seed": np.arange(n), "arena_file": [""] * n, "algorithm": ["alg1"] * n,

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from bugjax.experiments.nlos_match import folded_mean, matched_sigma
 
 from bugjax._src.report import sensor
+from bugjax._src.report.nlos_level import folded_mean, matched_sigma
 from bugjax._src.sweep.storage import SENSOR_DEFAULTS
 
 N = 20  # arenas per setting

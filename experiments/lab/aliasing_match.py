@@ -1,6 +1,6 @@
 """The flat false-positive rate of the same mean as the aliasing model, measured on episodes.
 
-    python -m experiments.aliasing_match --arenas 4 --p-fp 0.02 0.05 0.1 --alias-scale 0.1
+    python experiments/lab/aliasing_match.py --arenas 4 --p-fp 0.02 0.05 0.1 --alias-scale 0.1
 
 The ``aliasing`` FP model (``bugjax._src.noise.FP_MODELS``) draws on every wall-following tick with
 probability ``p_fp * s``, ``s`` the similarity of the current ranges to the signatures stored with

@@ -1,6 +1,6 @@
 """Layout statistics of a sweep's generated arenas beside the study's maps (``envgen.stats``).
 
-    python -m bugjax.experiments.arena_stats [--config TOML] [--out DIR] [--ablate] [--force]
+    python experiments/lab/arena_stats.py [--config TOML] [--out DIR] [--ablate] [--force]
 
 Generates the arenas of the config's ``[arenas] seeds`` (default: fig11_odometry's 200, with the
 config's ``[arenas] spec`` overrides) with the shipped generator ("study", the ArenaSpec

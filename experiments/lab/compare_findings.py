@@ -1,6 +1,6 @@
 """The paper's findings in two reports side by side: which verdicts changed, with both numbers.
 
-    python -m bugjax.experiments.compare_findings BEFORE/findings.json AFTER/findings.json [--md FILE]
+    python experiments/lab/compare_findings.py BEFORE/findings.json AFTER/findings.json [--md FILE]
 
 Each report's ``findings.json`` (``bugjax report``) maps a finding id to its verdict and the
 evidence; the table lists every id of either report, the changed verdicts first.

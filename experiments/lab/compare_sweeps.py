@@ -1,6 +1,6 @@
 """Episode-by-episode agreement of two runs of the same episodes (other device, backend or physics).
 
-    python -m bugjax.experiments.compare_sweeps DIR_A DIR_B [--json FILE]
+    python experiments/lab/compare_sweeps.py DIR_A DIR_B [--json FILE]
 
 Episodes are matched on (arena seed or file, algorithm, noise models and values, episode seed);
 only episodes present in both are compared (a sweep cut off part-way compares its finished

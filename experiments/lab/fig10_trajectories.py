@@ -1,6 +1,6 @@
 """Paper Fig. 10: one generated arena, every algorithm, top-down trajectories side by side.
 
-    python -m bugjax.experiments.fig10_trajectories [--seed 0] [--backend mjx] [--out DIR]
+    python experiments/lab/fig10_trajectories.py [--seed 0] [--backend mjx] [--out DIR]
 
 Runs WF, Com, Com1, Bug2, Alg1 and Alg2 in the same arena at zero noise for 300 s (on MJX all
 six are one batch of one compiled program; ``--backend mujoco`` runs them one by one on MuJoCo

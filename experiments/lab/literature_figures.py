@@ -1,6 +1,6 @@
 """The survey's own figures (paper Figs. 2, 3 and 4): every algorithm's path in each environment.
 
-    python -m bugjax.experiments.literature_figures [--backend mjx] [--out DIR] [--time-limit S]
+    python experiments/lab/literature_figures.py [--backend mjx] [--out DIR] [--time-limit S]
 
 The paper's Fig. 2 (a simple block), Fig. 3 (a more challenging environment: Com fails there,
 Bug1 handles it) and Fig. 4 (where the local-direction rules of DistBug, Rev1 and Rev2 take long
@@ -19,7 +19,7 @@ import json
 import sys
 from pathlib import Path
 
-from bugjax.experiments.fig10_trajectories import LABELS, PANELS, figure, simulate_all
+from fig10_trajectories import LABELS, PANELS, figure, simulate_all
 
 ARENAS = Path(__file__).parent / "literature"
 DEFAULT_OUT = Path("experiments/results/literature")

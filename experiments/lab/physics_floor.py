@@ -1,7 +1,7 @@
 """The physics floor: which cheaper MJX settings keep the parity and penetration bounds.
 
-    python -m experiments.physics_floor --episodes 48 --json floor.json
-    python -m experiments.physics_floor --time-only --batch 1024 --json $OUT/floor_gpu.json
+    python experiments/lab/physics_floor.py --episodes 48 --json floor.json
+    python experiments/lab/physics_floor.py --time-only --batch 1024 --json $OUT/floor_gpu.json
 
 A control tick is mostly its ``substeps`` dependent ``mjx.step`` calls. Each variant of
 ``VARIANTS`` is a set of robot-MJCF ``<option>`` attributes (``bugjax._src.physics.model.with_options``:

@@ -36,7 +36,7 @@ step bench_scale 110 python3 -m bugjax bench sweep --config experiments/scale.to
   --chunk-size 65536 --no-mujoco --no-compile-cache --json $OUT/bench_scale_gpu.json
 step reproduce_cold 110 env BUGJAX_CACHE_DIR=/tmp/t/cache_rep python3 -m bugjax reproduce --out /tmp/t/rep_cold --quiet &&
   step reproduce_warm 45 env BUGJAX_CACHE_DIR=/tmp/t/cache_rep python3 -m bugjax reproduce --out /tmp/t/rep_warm --quiet
-step physics_floor 170 python3 -m experiments.physics_floor --time-only --variants unroll5 unroll10 newton2/2 \
+step physics_floor 170 python experiments/lab/physics_floor.py --time-only --variants unroll5 unroll10 newton2/2 \
   dt0.02 --parts physics --batch 1000 --warm 300 --k 20 --json $OUT/physics_floor_gpu.json
 tar czf $OUT/sweeps.tgz -C /tmp/t --exclude 'cache_*' . 2>/dev/null
 cp $OUT/final.txt $BACK/; tar czf $BACK/final.tgz -C /tmp final; ls -la $BACK

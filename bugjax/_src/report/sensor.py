@@ -14,7 +14,7 @@ per-episode difference):
   arenas (``bugjax._src.report.nlos_level``); the Gaussian level nearest to the matched sigma
   is the comparison;
 - aliasing (``experiments/aliasing.toml``): each aliasing level against the flat ``tick`` model
-  at the mean rate measured for it (``bugjax.experiments.aliasing_match``): the k-th non-zero
+  at the mean rate measured for it (``experiments/lab/aliasing_match.py``): the k-th non-zero
   flat level is the match of the k-th non-zero aliasing level, in increasing order.
 """
 
@@ -316,7 +316,7 @@ def aliasing_section(df, figures: list[str]) -> str:
     parts = ["## Aliasing recognition failures", "",
              "False positives whose probability is p_fp times the similarity of the ranges to a stored hit "
              f"point's signature (scale {', '.join(f'{s:g}' for s in scales)} m) against the flat per-tick model at "
-             "the mean rate measured for each level (bugjax.experiments.aliasing_match). Differences are paired "
+             "the mean rate measured for each level (experiments/lab/aliasing_match.py). Differences are paired "
              "by arena (95 % interval).", "", table(header, table_rows), ""]
     parts += [f"![aliasing]({f})" for f in figures if f.endswith(".png")] + [""]
     parts += ["**Answer** (success under aliasing vs the flat model of the same mean rate): " + "; ".join(answers)
