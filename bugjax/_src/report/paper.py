@@ -19,6 +19,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from bugjax._src.control.registry import NAMES  # noqa: F401  (report names, read as paper.NAMES)
+from bugjax._src.sweep.config import NOISE_AXES  # noqa: F401  (the axes a study varies, one at a time)
+
 BUG_ALGORITHMS = ("com", "com1", "bug2", "alg1", "alg2")  # the five compared in Appendix D
 STUDY_ALGORITHMS = ("wf", *BUG_ALGORITHMS)  # the six the study ran; an odometry study of others is a zoo
 ANGLE_BUGS = ("com", "com1", "alg2")  # leave toward the target whenever free (section 5.2)
