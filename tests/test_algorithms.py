@@ -24,7 +24,6 @@ from bugjax._src.control import (
     user,
 )
 from bugjax._src.control import state as S
-from bugjax._src.control.registry import COLORS, NAMES
 from bugjax._src.errors import BugjaxError
 
 DATA = Path(__file__).parent / "data" / "user_algorithm"
@@ -40,9 +39,36 @@ def test_readme_example_is_the_tested_file():
     assert block is not None and block.group(1) == EXAMPLE.read_text()
 
 
-def test_report_names_and_colours_come_from_the_registry():
-    assert tuple(NAMES) == BUILTIN.names and BUILTIN.names[:6] == ("wf", "com", "com1", "bug2", "alg1", "alg2")
-    assert NAMES["bug2"] == "Bug2" and len(set(COLORS.values())) == len(BUILTIN.names)
+LABELS = ("WF", "Com", "Com1", "Bug2", "Alg1", "Alg2", "Bug1", "DistBug", "Rev1", "Rev2", "Fused", "TangentBug",
+          "I-Bug")
+
+
+def test_a_study_figure_shows_every_algorithm_in_id_order_with_its_label_and_one_colour(tmp_path):
+    """The figure of a study run on the algorithms in any order: the legend lists them in id order
+    by their report labels (an unknown one last, by its name), every algorithm has a colour of its
+    own, and its success bars and length boxes share it."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from bugjax._src.report import analysis, figures, paper
+
+    algos = [*BUILTIN.names[::-1], "mine"]
+    rng = np.random.default_rng(0)
+    df = pd.DataFrame([dict({axis: 0.0 for axis in paper.NOISE_AXES}, p_fn=level, algorithm=a, success=bool(i % 2),
+                            normalised_length=1.0 + rng.random(), sweep="s", config_hash="h", arena_index=i)
+                       for a in algos for level in (0.0, 0.5) for i in range(4)])
+    result = analysis.analyse_study(df, paper.STUDIES["false_negative"], n_resamples=10)
+    fig = figures.study_figure(result)
+    ax_s, ax_l = fig.axes[:2]
+    handles, labels = ax_s.get_legend_handles_labels()
+    assert labels == [*LABELS, "mine"]
+    bar = [tuple(h.patches[0].get_facecolor()) for h in handles]
+    assert len(set(bar[:-1])) == len(LABELS)  # the built-ins: one colour each
+    boxes = [tuple(p.get_facecolor()[:3]) for p in ax_l.patches]
+    assert len(boxes) == 2 * len(algos)  # one box per algorithm and level, in legend order
+    assert [boxes[2 * i] for i in range(len(algos) - 1)] == [c[:3] for c in bar[:-1]]
+    assert boxes[-1] == (1.0, 1.0, 1.0)  # an algorithm of no registry: white boxes
+    plt.close(fig)
 
 
 @pytest.mark.parametrize("bad", [len(BUILTIN.specs), -1])
