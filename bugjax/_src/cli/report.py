@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from bugjax._src import limits
-from bugjax._src.report.build import build_report
+from bugjax._src.api import report
 
 
 def register(p):
@@ -26,7 +26,7 @@ def run(args) -> int:
     limits.bound(args.resamples, "--resamples", limits.MAX_RESAMPLES, lo=100)
     limits.bound(args.seed, "--seed", 2**32 - 1, lo=0)
     out = Path(args.out) if args.out else Path(args.dirs[0]) / "report"
-    build_report([Path(d) for d in args.dirs], out, force=args.force, n_resamples=args.resamples, seed=args.seed,
-                 allow_mixed_versions=args.allow_mixed_versions)
+    report([Path(d) for d in args.dirs], out, force=args.force, n_resamples=args.resamples, seed=args.seed,
+           allow_mixed_versions=args.allow_mixed_versions)
     print(f"wrote {out / 'report.md'} and {out / 'figures'}", file=sys.stderr)
     return 0
