@@ -51,7 +51,26 @@ def test_matched_sigma_of_a_pure_gaussian_is_itself_and_the_folded_mean_is_right
     e = np.where(rng.random(200_000) < 0.5, rng.normal(0, 0.1, 200_000),
                  rng.normal(1.0, np.sqrt(0.01 + 2 * 0.0625), 200_000))
     assert mae == pytest.approx(np.abs(e).mean(), abs=3e-3) and rms == pytest.approx(np.sqrt((e**2).mean()), rel=0.01)
-    assert sigma_g == pytest.approx(mae * np.sqrt(np.pi / 2))
+
+
+def test_the_matched_gaussian_has_the_mean_absolute_error_of_sampled_nlos_errors():
+    """NLOS errors sampled with numpy (a wall count from ``counts``, then ``N(k bias, sigma0^2 + k
+    sigma^2)``) and errors of the matched ``N(0, sigma_g^2)``: over 40 seeds their mean absolute
+    errors agree within sampling error, and a Gaussian 10 % wider or narrower is told apart."""
+    counts = np.array([0] * 50 + [1] * 30 + [3] * 20)
+    sigma0, bias, sigma = 0.1, 0.5, 0.25
+    sigma_g = matched_sigma(counts, sigma0, bias, sigma)[2]
+    n, seeds = 20_000, 40
+    nlos, gauss = np.empty(seeds), np.empty((3, seeds))
+    for seed in range(seeds):
+        rng = np.random.default_rng(seed)
+        k = rng.choice(counts, n)
+        nlos[seed] = np.abs(rng.normal(k * bias, np.sqrt(sigma0**2 + k * sigma**2))).mean()
+        gauss[:, seed] = [np.abs(rng.normal(0.0, f * sigma_g, n)).mean() for f in (1.0, 0.9, 1.1)]
+    diff = gauss - nlos
+    z = diff.mean(axis=1) / (diff.std(axis=1, ddof=1) / np.sqrt(seeds))
+    assert abs(z[0]) < 4  # the matched one: no difference beyond sampling error
+    assert z[1] < -8 and z[2] > 8  # the sampling resolves 10 % either way
 
 
 def test_nlos_is_compared_with_the_nearest_matched_gaussian(tmp_path):
