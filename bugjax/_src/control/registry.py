@@ -36,7 +36,7 @@ from bugjax._src.control.algorithms import (
     tangentbug,
     wf,
 )
-from bugjax._src.control.spec import AlgorithmSpec
+from bugjax._src.control.spec import AlgorithmSpec, check_params
 from bugjax._src.errors import BugjaxError, lookup
 
 _SPECS = (
@@ -90,6 +90,7 @@ def _check(spec, where: str) -> AlgorithmSpec:
         ok = isinstance(k, str) and isinstance(v, tuple) and len(v) == 2 and isinstance(v[0], tuple)
         if not ok:
             raise BugjaxError(f"{where}: extra[{k!r}] must be (shape tuple, dtype), got {v!r}")
+    check_params(spec, where)
     return spec
 
 
