@@ -11,6 +11,7 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 
 from bugjax._src import __version__
 from bugjax._src.errors import BugjaxError
@@ -26,6 +27,17 @@ COMMANDS = {
     "reproduce": "run fig11, fig13 and fig14 and write the report",
     "bench": "measure throughput (physics, ...)",
 }
+
+
+# Libraries whose own warnings (deprecations, internal casts) never concern the user's run.
+QUIET_MODULES = r"(jax|jaxlib|mujoco|ray|pyarrow|pandas|matplotlib|statsmodels|scipy|trimesh|imageio|absl)(\..*)?$"
+
+
+def _quiet() -> None:
+    """Each warning once per run, and none from the libraries' internals (bugjax's own warnings,
+    which concern the run, still show)."""
+    warnings.simplefilter("once")
+    warnings.filterwarnings("ignore", module=QUIET_MODULES)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -78,6 +90,8 @@ def _check_gl_backend() -> None:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
+    if not debug:
+        _quiet()
     try:
         _check_gl_backend()
         parser = build_parser(argv)
