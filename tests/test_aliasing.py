@@ -43,8 +43,8 @@ def wall_ahead(distance=0.35):
     return jnp.asarray(r)
 
 
-def obs(ranges, xy=(0.0, 0.0), distance=10.0):
-    return make_obs(ranges, jnp.asarray(xy, jnp.float32), 0.0, TARGET, distance)
+def obs(ranges, xy=(0.0, 0.0), distance=10.0, noise=None):
+    return make_obs(ranges, jnp.asarray(xy, jnp.float32), 0.0, TARGET, distance, noise=noise)
 
 
 def following(signature, algorithm="alg2"):
@@ -61,8 +61,8 @@ def stepped():
     return jax.jit(jax.vmap(step, in_axes=(None, None, None, 0)))
 
 
-def fp_reversals(stepped, params, st, ranges):
-    new, _ = stepped(params, st, obs(ranges), KEYS)
+def fp_reversals(stepped, noise, st, ranges):
+    new, _ = stepped(ControlParams(), st, obs(ranges, noise=noise), KEYS)
     return np.asarray(new.event) == S.EV_REVERSE_FP, new
 
 
@@ -70,7 +70,7 @@ def fp_reversals(stepped, params, st, ranges):
 def test_fp_rate_scales_with_the_similarity_to_a_stored_signature(stepped, algorithm):
     p, scale = 0.5, 0.1
     here = aligned()
-    params = ControlParams(p_fp=p, fp_model=N.FP_MODELS["aliasing"], alias_scale=scale)
+    params = N.make_noise(p_fp=p, fp_model="aliasing", alias_scale=scale)
     n = len(KEYS)
     for offset, sim in ((0.0, 1.0), (scale, np.exp(-1.0))):  # rms difference 0 and one scale
         rev, new = fp_reversals(stepped, params, following(here + offset, algorithm), here)
@@ -79,7 +79,7 @@ def test_fp_rate_scales_with_the_similarity_to_a_stored_signature(stepped, algor
         assert np.all(np.asarray(new.wf_ticks) == 1)
     rev, _ = fp_reversals(stepped, params, following(here + 1.0, algorithm), here)
     assert rev.sum() <= 2  # nothing alike (similarity e^-10): almost never
-    flat = ControlParams(p_fp=p, fp_model=N.FP_MODELS["tick"])
+    flat = N.make_noise(p_fp=p, fp_model="tick")
     rev, new = fp_reversals(stepped, flat, following(here + 1.0, algorithm), here)
     assert abs(rev.sum() - n * p) < 4.5 * np.sqrt(n * p * (1 - p))  # the flat model ignores signatures
     np.testing.assert_allclose(np.asarray(new.fp_mass), p)

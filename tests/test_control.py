@@ -59,10 +59,10 @@ def run(items, params=P):
     return [jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))], np.asarray(cmd)
 
 
-def obs_at(ranges, xy=(0.0, 0.0), yaw=0.0, target=TARGET):
+def obs_at(ranges, xy=(0.0, 0.0), yaw=0.0, target=TARGET, noise=None):
     xy = jnp.asarray(xy, jnp.float32)
     d = float(np.linalg.norm(np.asarray(target) - np.asarray(xy)))
-    return make_obs(jnp.asarray(ranges, jnp.float32), xy, yaw, jnp.asarray(target, jnp.float32), d)
+    return make_obs(jnp.asarray(ranges, jnp.float32), xy, yaw, jnp.asarray(target, jnp.float32), d, noise=noise)
 
 
 def state(alg, **changes):
@@ -210,21 +210,23 @@ def test_recognition_errors_follow_their_rates():
     n = 4000
     keys = jax.random.split(jax.random.PRNGKey(7), n)
     wall = wall_ranges([(0.0, 0.45)])
-    params = dataclasses.replace(P, p_fn=0.3, p_fp=0.02)
+    params = P
+    noise = N.make_noise(p_fn=0.3, p_fp=0.02)
     st = state("alg2", mode=S.FORWARD)
-    many_st, many_obs, _ = batch([(st, obs_at(wall), KEY)])
+    many_st, many_obs, _ = batch([(st, obs_at(wall, noise=noise), KEY)])
     rep = lambda x: jnp.repeat(x, n, axis=0)  # noqa: E731
     new, _ = STEP(params, jax.tree.map(rep, many_st), jax.tree.map(rep, many_obs), keys)
     assert abs(float(np.mean(new.fn)) - 0.3) < 0.03  # one FN draw per encounter
     follow = state("alg2", mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hit_xy=[-5.0, 0.0])
-    f_st, f_obs, _ = batch([(follow, obs_at(wall_ranges([(-np.pi / 2, 0.4)]), (1.0, 0.0)), KEY)])
+    f_st, f_obs, _ = batch([(follow, obs_at(wall_ranges([(-np.pi / 2, 0.4)]), (1.0, 0.0), noise=noise), KEY)])
     new, _ = STEP(params, jax.tree.map(rep, f_st), jax.tree.map(rep, f_obs), keys)
     rate = float(np.mean(np.asarray(new.event) == S.EV_REVERSE_FP))
     assert abs(rate - 0.02) < 0.008  # a fresh FP draw every wall-following tick
-    paper = dataclasses.replace(params, fp_model=N.FP_MODELS["paper"])
+    paper = N.make_noise(p_fn=0.3, p_fp=0.02, fp_model="paper")
+    _, p_obs, _ = batch([(follow, obs_at(wall_ranges([(-np.pi / 2, 0.4)]), (1.0, 0.0), noise=paper), KEY)])
     for tick, expected in ((40, 0.02), (41, 0.0)):  # paper model: a draw on every 10th tick only
         t_st = jax.tree.map(rep, dataclasses.replace(f_st, tick=jnp.full((1,), tick, jnp.int32)))
-        new, _ = STEP(paper, t_st, jax.tree.map(rep, f_obs), keys)
+        new, _ = STEP(params, t_st, jax.tree.map(rep, p_obs), keys)
         rate = float(np.mean(np.asarray(new.event) == S.EV_REVERSE_FP))
         assert abs(rate - expected) < 0.008, (tick, rate)
 
@@ -247,9 +249,10 @@ def test_paper_fp_model_reverses_on_every_drawn_fp_and_keeps_the_known_limit():
         (state("alg1", reversed=True, tick=21, hits=mem, n_hits=1, **follow), here, False, False),  # known, used
         (state("alg1", tick=21, hits=mem, n_hits=1, **follow), here, True, True),  # known: reverses
     ]
-    items = [(st, ob, KEY) for st, ob, *_ in cases]
     for model, column in (("tick", 2), ("paper", 3)):
-        new, _ = run(items, dataclasses.replace(P, p_fp=1.0, fp_model=N.FP_MODELS[model]))
+        noise = N.make_noise(p_fp=1.0, fp_model=model)
+        items = [(st, dataclasses.replace(ob, noise=noise), KEY) for st, ob, *_ in cases]
+        new, _ = run(items)
         assert [bool(n.mode == S.ROTATE_180) for n in new] == [c[column] for c in cases], model
         assert all(n.tick == c[0].tick + 1 for n, c in zip(new, cases))  # step counts its ticks
         assert new[9].event == S.EV_REVERSE_KNOWN and new[9].reversed  # the known limit holds in both

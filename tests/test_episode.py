@@ -108,8 +108,8 @@ def test_force_replaces_the_folder(arena_file, tmp_path):
     "extra, message",
     [
         (["--algorithm", "bug_2"], "did you mean 'bug2'"),
-        (["--algorithm", "com", "--odometry-noise", "-1"], "odometry noise must be"),
-        (["--algorithm", "com", "--fp", "1.5"], "false-positive rate"),
+        (["--algorithm", "com", "--odometry-sigma", "-1"], "odometry noise must be"),
+        (["--algorithm", "com", "--p-fp", "1.5"], "false-positive rate"),
         (["--algorithm", "com", "--backend", "gpu"], "unknown backend"),
         (["--algorithm", "com", "--time-limit", "0"], "--time-limit"),
         (["--algorithm", "com", "--side", "up"], "wall-following side"),

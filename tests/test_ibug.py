@@ -31,7 +31,7 @@ START, TARGET = np.array([0.0, 0.0]), np.array([10.0, 0.0])
 def test_intensity_falls_with_the_true_distance_with_the_distance_noise():
     """The distance implied by many noisy readings at 5 m has mean 5 and the noise's sigma."""
     keys = jax.random.split(jax.random.PRNGKey(1), 4000)
-    noise = N.make_noise(dist_sigma=0.5)
+    noise = N.make_noise(distance_sigma=0.5)
     read = jax.vmap(lambda k: N.measured_intensity(noise, k, jnp.zeros(2), jnp.array([3.0, 4.0])))(keys)
     implied = np.sqrt(1.0 / np.asarray(read, np.float64) - 1.0)
     assert implied.mean() == pytest.approx(5.0, abs=0.03) and implied.std() == pytest.approx(0.5, rel=0.05)
@@ -57,7 +57,7 @@ def test_the_rollout_reads_the_beacon_at_the_true_position_not_the_estimate():
     d0, i0 = tick((0.0, 0.0), exact)
     d1, i1 = tick((2.0, 0.0), exact)
     assert d1 == pytest.approx(2.0) and d0 == pytest.approx(4.0) and i1 == i0 == pytest.approx(1 / 17)
-    noisy = N.make_noise(dist_sigma=0.5)
+    noisy = N.make_noise(distance_sigma=0.5)
     assert len({tick((0.0, 0.0), noisy, seed)[1] for seed in range(3)}) == 3
 
 

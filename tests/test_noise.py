@@ -27,7 +27,7 @@ def test_zero_noise_is_exact():
 
 def test_heading_model_draws_along_the_true_heading():
     sigma, yaw = 0.1, 0.7
-    e = drifts(N.make_noise(odo_sigma=sigma), yaw)
+    e = drifts(N.make_noise(odometry_sigma=sigma), yaw)
     heading = np.array([np.cos(yaw), np.sin(yaw)])
     along = e @ heading
     lateral = e @ np.array([-heading[1], heading[0]])
@@ -38,14 +38,14 @@ def test_heading_model_draws_along_the_true_heading():
 
 def test_isotropic_model_draws_in_both_axes():
     sigma = 0.2
-    e = drifts(N.make_noise(odo_sigma=sigma, odo_model="isotropic"), 0.7)
+    e = drifts(N.make_noise(odometry_sigma=sigma, odometry_model="isotropic"), 0.7)
     np.testing.assert_allclose(e.std(axis=0) / sigma, [1, 1], atol=0.03)
     assert abs(np.corrcoef(e.T)[0, 1]) < 0.03
 
 
 def test_distance_noise_is_gaussian_around_the_estimate_distance():
     sigma = 2.0
-    noise = N.make_noise(dist_sigma=sigma)
+    noise = N.make_noise(distance_sigma=sigma)
     d = np.asarray(jax.vmap(lambda k: N.measured_distance(noise, k, jnp.zeros(2), jnp.array([3.0, 4.0])))(KEYS))
     assert abs(d.mean() - 5.0) < 4 * sigma / np.sqrt(len(d))
     assert abs(d.std() / sigma - 1) < 0.03
@@ -114,11 +114,11 @@ def test_make_noise_fp_model_ids():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(odo_sigma=-0.1), "odometry noise"),
-        (dict(dist_sigma=float("nan")), "distance noise"),
+        (dict(odometry_sigma=-0.1), "odometry noise"),
+        (dict(distance_sigma=float("nan")), "distance noise"),
         (dict(p_fp=1.5), "false-positive"),
         (dict(p_fn=-0.2), "false-negative"),
-        (dict(odo_model="gauss"), "unknown odometry model"),
+        (dict(odometry_model="gauss"), "unknown odometry model"),
         (dict(fp_model="papr"), r"unknown false-positive model 'papr' \(did you mean 'paper'\?\); known: aliasing, paper"),
     ],
 )

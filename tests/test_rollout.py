@@ -105,8 +105,8 @@ def behaviour(rollout):
     arenas, run = rollout
     idx = [NAMES.index(a) for a, _, _ in EPISODES]
     alg = [ALGORITHMS[g] for _, g, _ in EPISODES]
-    noise = N.NoiseParams(odo_sigma=0.0, odo_model=0, p_fp=0.0, p_fn=np.array([f for *_, f in EPISODES]),
-                          dist_sigma=0.0)
+    noise = N.NoiseParams(odometry_sigma=0.0, odometry_model=0, p_fp=0.0, p_fn=np.array([f for *_, f in EPISODES]),
+                          distance_sigma=0.0)
     res = run(idx, alg, noise, np.zeros(len(EPISODES), np.int32))
     rows = M.summarise(res.metrics, arenas.optimal[idx])
     records = jax.tree.map(np.asarray, res.records)
@@ -126,7 +126,7 @@ def test_the_batched_program_is_the_single_episode_program_vmapped(rollout):
     arenas, run = rollout
     idx = np.arange(BATCH, dtype=np.int32) % len(NAMES)
     alg = np.array([ALGORITHMS[g] for _, g, _ in EPISODES], np.int32)
-    noise = R.broadcast_noise(N.NoiseParams(odo_sigma=0.05, odo_model=0, p_fp=0.02, p_fn=0.1, dist_sigma=0.2),
+    noise = R.broadcast_noise(N.NoiseParams(odometry_sigma=0.05, odometry_model=0, p_fp=0.02, p_fn=0.1, distance_sigma=0.2),
                               BATCH)
     seeds = np.arange(BATCH, dtype=np.int32)
     side = np.full(BATCH, ControlParams().wall_side, np.int32)
@@ -160,8 +160,8 @@ def variants(rollout):
     alg = [ALGORITHMS[g] for _, g, _, _ in VARIANTS]
     params = [PARAMS[n] for *_, n in VARIANTS]
     cparams = jax.tree.map(lambda *xs: np.stack(xs), *params)
-    noise = N.NoiseParams(odo_sigma=0.0, odo_model=0, p_fp=0.0, p_fn=np.array([f for _, _, f, _ in VARIANTS]),
-                          dist_sigma=0.0)
+    noise = N.NoiseParams(odometry_sigma=0.0, odometry_model=0, p_fp=0.0, p_fn=np.array([f for _, _, f, _ in VARIANTS]),
+                          distance_sigma=0.0)
     res = run(idx, alg, noise, np.zeros(BATCH, np.int32), side=[p.wall_side for p in params], cparams=cparams)
     rows = M.summarise(res.metrics, arenas.optimal[idx])
     records = jax.tree.map(np.asarray, res.records)
@@ -283,7 +283,7 @@ def test_odometry_error_grows_like_sigma_sqrt_ticks(rollout, behaviour):
     sq, models = [], []
     for half in range(2):  # 2 x BATCH episodes, half along the heading (study), half isotropic
         model = np.arange(BATCH) % 2
-        noise = N.NoiseParams(odo_sigma=sigma, odo_model=model, p_fp=0.0, p_fn=0.0, dist_sigma=0.0)
+        noise = N.NoiseParams(odometry_sigma=sigma, odometry_model=model, p_fp=0.0, p_fn=0.0, distance_sigma=0.0)
         idx = np.full(BATCH, NAMES.index("wall"))
         res = run(idx, np.full(BATCH, ALGORITHMS["wf"]), noise, np.arange(BATCH) + half * BATCH)
         err = np.asarray(res.records.est_xy - res.records.pose[..., :2])
@@ -392,7 +392,7 @@ def test_mujoco_c_lockstep_batch_runs_each_episode_as_alone():
     names = ["empty", "box", "cup"]
     algs, seeds = ["com", "bug2", "alg2"], [0, 5, 2]
     noise = N.NoiseParams(**{f.name: np.stack([np.asarray(getattr(p, f.name)) for p in (
-        N.make_noise(), N.make_noise(odo_sigma=0.05), N.make_noise(p_fp=0.02, dist_sigma=0.3))])
+        N.make_noise(), N.make_noise(odometry_sigma=0.05), N.make_noise(p_fp=0.02, distance_sigma=0.3))])
         for f in dataclasses.fields(N.NoiseParams)})
     together = run_episodes([ARENAS[n] for n in names], algs, noise, seeds, ticks=400, records=True)
     ticks = [r.summary["ticks"] for r in together]

@@ -45,7 +45,7 @@ def test_sensor_axes_form_a_grid_and_reach_the_rollout_and_the_rows():
     p = plan.flatten(c)
     noise = mjx_program.noise_params(c, p.noise)
     rows = plan.labels(c, p, np.arange(len(p)))
-    for field, column in (("range_sigma", "range_sigma"), ("p_dropout", "range_dropout"),
+    for field, column in (("range_sigma", "range_sigma"), ("range_dropout", "range_dropout"),
                           ("nlos_bias", "nlos_bias"), ("nlos_sigma", "nlos_sigma"), ("alias_scale", "alias_scale")):
         np.testing.assert_allclose(getattr(noise, field), rows[column], err_msg=field)
     assert set(np.asarray(noise.fp_model)[rows["fp_model"] == "aliasing"]) == {2}
@@ -114,7 +114,7 @@ def test_study_configs_hold_their_grids():
 
 @pytest.mark.parametrize("extra, message", [
     (["--range-dropout", "2"], "range dropout rate must be a probability"),
-    (["--range-noise", "-0.1"], "range noise must be in [0, 1] m"),
+    (["--range-sigma", "-0.1"], "range noise must be in [0, 1] m"),
     (["--nlos-bias", "20"], "NLOS bias per wall must be in [0, 10] m"),
     (["--alias-scale", "0"], "aliasing scale must be in"),
     (["--fp-model", "alias"], "did you mean 'aliasing'"),

@@ -50,7 +50,7 @@ def test_gaussian_range_noise_mean_and_std_on_returns_only():
 
 def test_dropout_rate_is_binomial_and_reads_max_range():
     p = 0.1
-    r = readings(N.make_noise(p_dropout=p), jnp.full(RAYS, 0.8))
+    r = readings(N.make_noise(range_dropout=p), jnp.full(RAYS, 0.8))
     dropped = r == robot.RANGE_MAX
     assert np.all(r[~dropped] == np.float32(0.8))
     assert binomial_ok(int(dropped.sum()), dropped.size, p)
@@ -60,7 +60,7 @@ def test_dropout_rate_is_binomial_and_reads_max_range():
 
 def test_spurious_returns_are_short_and_uniform():
     p, true = 0.2, 1.5
-    r = readings(N.make_noise(p_spurious=p), jnp.full(RAYS, true))
+    r = readings(N.make_noise(range_spurious=p), jnp.full(RAYS, true))
     short = r < np.float32(true)
     assert binomial_ok(int(short.sum()), short.size, p)
     s = r[short]
@@ -70,7 +70,7 @@ def test_spurious_returns_are_short_and_uniform():
 
 
 def test_dropout_wins_over_a_spurious_return():
-    r = readings(N.make_noise(p_dropout=1.0, p_spurious=1.0, range_sigma=0.1), jnp.full(RAYS, 1.0))
+    r = readings(N.make_noise(range_dropout=1.0, range_spurious=1.0, range_sigma=0.1), jnp.full(RAYS, 1.0))
     assert np.all(r == robot.RANGE_MAX)
 
 
@@ -95,8 +95,8 @@ def test_sensor_keys_are_fresh_and_leave_the_tick_keys_alone():
 @pytest.mark.parametrize("kwargs, match", [
     (dict(range_sigma=-0.1), "range noise must be in"),
     (dict(range_sigma=5.0), "range noise must be in"),
-    (dict(p_dropout=1.2), "range dropout rate"),
-    (dict(p_spurious=-0.1), "spurious return rate"),
+    (dict(range_dropout=1.2), "range dropout rate"),
+    (dict(range_spurious=-0.1), "spurious return rate"),
     (dict(nlos_bias=float("nan")), "NLOS bias per wall"),
     (dict(nlos_sigma=20.0), "NLOS noise per wall"),
     (dict(alias_scale=0.0), "aliasing scale"),

@@ -162,6 +162,6 @@ def test_union_arena_rows_point_at_each_sweeps_own_arenas(alone):
     assert arena.tolist() == [1, 1, 1, 1]  # a's episode 15 is in its arena 1; b's only arena is that one
     ids = b.registry.ids
     assert algorithm.tolist() == [ids["alg2"], ids["alg2"], ids["bug2"], ids["bug2"]]
-    assert np.allclose(noise.p_fp, [0.0, 0.0, 0.05, 0.05]) and np.allclose(noise.odo_sigma, [0.1, 0, 0, 0])
+    assert np.allclose(noise.p_fp, [0.0, 0.0, 0.05, 0.05]) and np.allclose(noise.odometry_sigma, [0.1, 0, 0, 0])
     assert seed.tolist() == [1, 0, 0, 0]
     assert np.allclose(control.corner_reach, [a.control_params().corner_reach, 0.8, 0.8, 0.8])

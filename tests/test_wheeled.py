@@ -98,7 +98,7 @@ def test_square_drive_closes_on_a_high_friction_floor(square):
 def test_encoder_estimate_matches_closed_form_dead_reckoning(square, mismatch):
     poses, angles = square
     start = jnp.asarray(poses[0], jnp.float32)
-    est = np.asarray(_reckon(N.make_noise(odo_model="encoders", radius_mismatch=mismatch), angles, start))
+    est = np.asarray(_reckon(N.make_noise(odometry_model="encoders", wheel_radius_mismatch=mismatch), angles, start))
     legs = np.hypot(*np.diff(poses[[0, 55, 110, 165, 220], :2], axis=0).T)  # true leg lengths
     predicted = closed_form_end_error(legs.mean(), mismatch)
     got = est[-1, :2] - poses[-1, :2]
@@ -109,7 +109,7 @@ def test_encoder_estimate_matches_closed_form_dead_reckoning(square, mismatch):
     # on friction 1 is below that (test_slippery_floor_...). That heading bias also rotates the
     # mismatch error by ~1 deg (5 % covers it). Measured residuals: 1.6 cm (1 %), 1.8 cm (4 %),
     # against closed-form errors of 0.21 m (1 %) and 0.73 m (4 %).
-    zero = np.asarray(_reckon(N.make_noise(odo_model="encoders"), angles, start))
+    zero = np.asarray(_reckon(N.make_noise(odometry_model="encoders"), angles, start))
     assert np.hypot(*(zero[-1, :2] - poses[-1, :2])) < 0.025
     assert np.hypot(*(got - predicted)) < 0.025 + 0.05 * np.hypot(*predicted)
     assert np.hypot(*predicted) > 0.1
@@ -118,8 +118,8 @@ def test_encoder_estimate_matches_closed_form_dead_reckoning(square, mismatch):
 def test_encoder_resolution_bounds_the_error(square):
     poses, angles = square
     start = jnp.asarray(poses[0], jnp.float32)
-    exact = np.asarray(_reckon(N.make_noise(odo_model="encoders"), angles, start))
-    coarse = np.asarray(_reckon(N.make_noise(odo_model="encoders", encoder_ticks=64), angles, start))
+    exact = np.asarray(_reckon(N.make_noise(odometry_model="encoders"), angles, start))
+    coarse = np.asarray(_reckon(N.make_noise(odometry_model="encoders", encoder_ticks=64), angles, start))
     # 64 ticks per revolution: each reading is floored by < 2 pi / 64 rad, so the estimate's
     # distance per leg is off by < r 2 pi / 64 = 2.8 mm per wheel, not cumulative (counted angles).
     step = robot.WHEEL_RADIUS * 2 * np.pi / 64
@@ -226,7 +226,7 @@ def test_wheeled_episodes_agree_on_mjx_and_mujoco_c():
         ticks = 900
         arenas = R.prepare([BOX], wall_slots=8, robot="wheeled")
         run = R.make_rollout(arenas, ticks, trajectories=True)
-        noise = N.NoiseParams(odo_model=N.ODOMETRY_MODELS["encoders"], radius_mismatch=np.array([m for _, m, _ in ROLLOUT]),
+        noise = N.NoiseParams(odometry_model=N.ODOMETRY_MODELS["encoders"], wheel_radius_mismatch=np.array([m for _, m, _ in ROLLOUT]),
                               floor_friction=np.array([f for *_, f in ROLLOUT]))
         res = run(np.zeros(len(ROLLOUT), np.int32), [ALGORITHMS[a] for a, _, _ in ROLLOUT], noise,
                   np.zeros(len(ROLLOUT), np.int32))
@@ -235,7 +235,7 @@ def test_wheeled_episodes_agree_on_mjx_and_mujoco_c():
         for i, (alg, m, mu) in enumerate(ROLLOUT):
             n = rows[i]["ticks"]
             rec = jax.tree.map(lambda x: x[i, :n], records)
-            c = run_episode(BOX, alg, N.make_noise(odo_model="encoders", radius_mismatch=m, floor_friction=mu),
+            c = run_episode(BOX, alg, N.make_noise(odometry_model="encoders", wheel_radius_mismatch=m, floor_friction=mu),
                             ticks=ticks, robot="wheeled")
             assert c.summary["success"] == rows[i]["success"] and c.summary["hit_count"] == rows[i]["hit_count"]
             # The same modes tick for tick, the same episode length, the same path to 10 um.

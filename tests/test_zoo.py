@@ -150,10 +150,11 @@ def _state(alg, **changes):
     return dataclasses.replace(st, **out)
 
 
-def _obs(ranges, xy=(0.0, 0.0), yaw=0.0, distance=None):
+def _obs(ranges, xy=(0.0, 0.0), yaw=0.0, distance=None, noise=None):
     xy = np.asarray(xy, np.float32)
     d = float(np.linalg.norm(TARGET - xy)) if distance is None else distance
-    return make_obs(jnp.asarray(ranges, jnp.float32), jnp.asarray(xy), yaw, jnp.asarray(TARGET, jnp.float32), d)
+    return make_obs(jnp.asarray(ranges, jnp.float32), jnp.asarray(xy), yaw, jnp.asarray(TARGET, jnp.float32), d,
+                    noise=noise)
 
 
 def _step(items, params=P):
@@ -228,15 +229,16 @@ def test_fused_confirms_recognitions_by_the_distance_memory():
     stored = dict(mode=S.FORWARD, hits=np.array([[1.0, 0.0]] + [[0.0, 0.0]] * 31), n_hits=1)
     fused = dict(stored, d_mem=np.r_[9.0, np.zeros(31)], n_mem=1)
     cases = [
-        ("fused", fused, (1.1, 0.0), 9.0, P, S.EV_HIT_KNOWN),  # both memories agree
-        ("fused", fused, (1.1, 0.0), 5.0, P, S.EV_HIT),  # the distance contradicts: vetoed
-        ("alg2", stored, (1.1, 0.0), 5.0, P, S.EV_HIT_KNOWN),
-        ("fused", dict(fused, var=1.0), (1.1, 0.0), 5.0, P, S.EV_HIT_KNOWN),  # noisy distance: not trusted
-        ("fused", fused, (1.7, 0.0), 9.0, dataclasses.replace(P, p_fn=1.0), S.EV_HIT_KNOWN),  # FN caught
-        ("alg2", stored, (1.7, 0.0), 9.0, dataclasses.replace(P, p_fn=1.0), S.EV_HIT),
+        ("fused", fused, (1.1, 0.0), 9.0, 0.0, S.EV_HIT_KNOWN),  # both memories agree
+        ("fused", fused, (1.1, 0.0), 5.0, 0.0, S.EV_HIT),  # the distance contradicts: vetoed
+        ("alg2", stored, (1.1, 0.0), 5.0, 0.0, S.EV_HIT_KNOWN),
+        ("fused", dict(fused, var=1.0), (1.1, 0.0), 5.0, 0.0, S.EV_HIT_KNOWN),  # noisy distance: not trusted
+        ("fused", fused, (1.7, 0.0), 9.0, 1.0, S.EV_HIT_KNOWN),  # FN caught
+        ("alg2", stored, (1.7, 0.0), 9.0, 1.0, S.EV_HIT),
     ]
-    for alg, changes, xy, d, params, want in cases:
-        (new, *_) = _step([(_state(alg, **changes), _obs(ahead, xy=xy, distance=d))], params)
+    for alg, changes, xy, d, p_fn, want in cases:
+        noise = N.make_noise(p_fn=p_fn)
+        (new, *_) = _step([(_state(alg, **changes), _obs(ahead, xy=xy, distance=d, noise=noise))])
         assert int(new.event) == want, (alg, xy, d)
 
 
@@ -262,9 +264,9 @@ def mixed():
 def _noisy(b):
     """Per-episode noise of every model: odometry heading/isotropic, FP tick/paper, FN, distance."""
     i = np.arange(b)
-    return N.NoiseParams(odo_sigma=np.where(i % 4 == 0, 0.0, 0.05), odo_model=i % 2,
+    return N.NoiseParams(odometry_sigma=np.where(i % 4 == 0, 0.0, 0.05), odometry_model=i % 2,
                          p_fp=np.where(i % 3 == 0, 0.02, 0.0), p_fn=np.where(i % 3 == 1, 0.5, 0.0),
-                         dist_sigma=np.where(i % 3 == 2, 1.0, 0.0), fp_model=(i // 2) % 2)
+                         distance_sigma=np.where(i % 3 == 2, 1.0, 0.0), fp_model=(i // 2) % 2)
 
 
 @pytest.mark.slow  # an MJX compile of every algorithm (minutes on CPU); the default suite counts
@@ -293,7 +295,7 @@ def test_every_algorithm_runs_in_one_compiled_batch_under_noise_reproducibly(mix
 
 @pytest.mark.parametrize("alg", NEW)
 def test_new_algorithms_run_on_the_wheeled_robot_with_encoder_odometry(alg):
-    noise = N.make_noise(odo_model="encoders", radius_mismatch=0.02, encoder_ticks=512, calibration_sigma=0.01)
+    noise = N.make_noise(odometry_model="encoders", wheel_radius_mismatch=0.02, encoder_ticks=512, calibration_sigma=0.01)
     r = run_episode(ARENAS["box"], alg, noise=noise, ticks=300, robot="wheeled")
     est = r.records.est_xy
     assert np.all(np.isfinite(est)) and not r.summary["unstable"]

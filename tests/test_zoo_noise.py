@@ -24,14 +24,14 @@ def border(size, t=0.1):
 
 BOX = from_boxes(border(10.0) + [[0.0, 0.0, 1.0, 1.0]], [-4.0, 0.3], [4.0, 0.3], size=10.0)
 EXACT = N.make_noise()
-ALL = N.make_noise(0.05, "heading", p_fp=0.02, p_fn=0.3, dist_sigma=0.5)
+ALL = N.make_noise(0.05, "heading", p_fp=0.02, p_fn=0.3, distance_sigma=0.5)
 KINDS = {
-    "distance": N.make_noise(dist_sigma=0.5),
+    "distance": N.make_noise(distance_sigma=0.5),
     "heading": N.make_noise(0.05, "heading"),
     "isotropic": N.make_noise(0.05, "isotropic"),
-    "paper_fp": N.make_noise(0.05, "isotropic", p_fp=0.05, p_fn=0.5, dist_sigma=0.3, fp_model="paper"),
+    "paper_fp": N.make_noise(0.05, "isotropic", p_fp=0.05, p_fn=0.5, distance_sigma=0.3, fp_model="paper"),
 }
-ENCODERS = N.make_noise(odo_model="encoders", radius_mismatch=0.03, encoder_ticks=100)
+ENCODERS = N.make_noise(odometry_model="encoders", wheel_radius_mismatch=0.03, encoder_ticks=100)
 NEW = ("tangentbug", "ibug")
 
 
@@ -61,7 +61,7 @@ def test_new_algorithms_are_reproducible_and_moved_by_each_noise(alg):
         rec = episode(alg, noise)
         assert finite(rec), kind
         m = min(n, len(rec.tick))
-        path = "pose" if alg == "tangentbug" or float(noise.dist_sigma) > 0 else "est_xy"
+        path = "pose" if alg == "tangentbug" or float(noise.distance_sigma) > 0 else "est_xy"
         # I-Bug reads odometry only through the bearing after a leave (its beacon is read at the true
         # position): its path needs no change from drift in these ticks, its estimate does
         assert not np.allclose(getattr(rec, path)[:m], getattr(base, path)[:m], atol=1e-4), kind
@@ -69,7 +69,7 @@ def test_new_algorithms_are_reproducible_and_moved_by_each_noise(alg):
 
 @pytest.mark.parametrize("alg", NEW)
 def test_new_algorithms_on_the_wheeled_robot_with_encoder_odometry(alg):
-    exact = episode(alg, N.make_noise(odo_model="encoders"), robot="wheeled")
+    exact = episode(alg, N.make_noise(odometry_model="encoders"), robot="wheeled")
     rec = episode(alg, ENCODERS, robot="wheeled")
     assert finite(rec) and finite(exact)
     m = min(len(rec.tick), len(exact.tick))
@@ -84,8 +84,8 @@ def test_one_mjx_program_runs_a_noisy_batch_of_every_algorithm():
     run = R.make_rollout(arenas, 300)
     ids = np.array([BUILTIN.id(a) for a in BUILTIN.names] * 2, np.int32)
     b = len(ids)
-    noise = N.NoiseParams(odo_sigma=np.full(b, 0.05), odo_model=np.tile([0, 1], b // 2), p_fp=np.full(b, 0.02),
-                          p_fn=np.full(b, 0.3), dist_sigma=np.full(b, 0.5), fp_model=np.repeat([0, 1], b // 2))
+    noise = N.NoiseParams(odometry_sigma=np.full(b, 0.05), odometry_model=np.tile([0, 1], b // 2), p_fp=np.full(b, 0.02),
+                          p_fn=np.full(b, 0.3), distance_sigma=np.full(b, 0.5), fp_model=np.repeat([0, 1], b // 2))
     seeds = np.arange(b, dtype=np.int32)
     first = run(np.zeros(b, np.int32), ids, noise, seeds)
     flipped = N.NoiseParams(**{k: np.asarray(v)[::-1].copy() for k, v in vars(R.broadcast_noise(noise, b)).items()})

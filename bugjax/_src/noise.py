@@ -12,8 +12,8 @@ episode is reproducible from its two seeds alone and does not depend on the batc
 - Odometry (``encoders``, the wheeled robot): dead reckoning from the wheel joints' angles, read
   through encoders of ``encoder_ticks`` per revolution (0: exact angles), with the robot's
   *believed* geometry (``believed_geometry``), the UMBmark split of systematic errors: the right
-  wheel believed ``1 + radius_mismatch / 2`` and the left ``1 - radius_mismatch / 2`` times the
-  true radius (mean radius right), the half base ``1 + base_error`` times the true one; plus
+  wheel believed ``1 + wheel_radius_mismatch / 2`` and the left ``1 - wheel_radius_mismatch / 2`` times the
+  true radius (mean radius right), the half base ``1 + wheel_base_error`` times the true one; plus
   per-episode calibration errors ``N(0, calibration_sigma)`` (fractions) on each of the three,
   drawn from ``fold_in(episode key, CALIBRATION_TAG)``. Slip is not modelled here: it is the
   physics' (the floor friction ``floor_friction`` and the accelerations), so the estimate drifts
@@ -26,8 +26,8 @@ episode is reproducible from its two seeds alone and does not depend on the batc
   is the physics backend's, ``bugjax._src.physics.crossings``).
 - Range sensor (``noisy_ranges``): each ray that returns (reads below ``RANGE_MAX``) gets
   ``N(0, range_sigma)``, clipped to [0, RANGE_MAX]; independently per ray and tick a spurious short
-  return (probability ``p_spurious``) reads uniform in [0, true reading), and a dropout
-  (``p_dropout``, it wins over both) reads ``RANGE_MAX``, the sensor's "no return".
+  return (probability ``range_spurious``) reads uniform in [0, true reading), and a dropout
+  (``range_dropout``, it wins over both) reads ``RANGE_MAX``, the sensor's "no return".
 - Beacon intensity at the target (I-Bug's sensor, ``measured_intensity``): ``beacon_intensity``
   of ``N(d, sigma)`` with ``d`` the *true* distance (a beacon's signal does not depend on the
   odometry) and the distance noise's sigma, drawn from its own stream
@@ -77,53 +77,60 @@ SENSOR_TAG = 0x53454E53  # fold_in tag, on a tick's key, of the range-noise and 
 class NoiseParams:
     """Noise levels of one episode (each leaf a scalar, or shape (B,) for a batch).
 
-    odo_sigma   odometry drift, metres per tick (study: 0, 0.05, 0.10, 0.15, 0.20)
-    odo_model   ``ODOMETRY_MODELS`` id: 0 along the true heading (study), 1 isotropic
-    p_fp        false-positive hit-point recognition, per draw (study: 0..0.025)
-    p_fn        false-negative recognition, per obstacle encounter (study: 0..1)
-    dist_sigma  distance-to-target noise, metres (study: 0..5)
-    fp_model    ``FP_MODELS`` id: 0 a draw every wall-following tick, reversal once per
-                obstacle (DESIGN.md); 1 a draw every second, every FP reverses (paper 5.3)
-    radius_mismatch    believed right minus left wheel radius over the true radius (encoders)
-    base_error         believed over true half base, minus 1 (encoders)
-    encoder_ticks      encoder ticks per wheel revolution, 0 = exact angles (encoders)
-    calibration_sigma  per-episode N(0, sigma) on each believed radius and the base (encoders)
-    floor_friction     the floor's sliding friction coefficient (wheeled robot's physics)
-    range_sigma        per-ray Gaussian range noise on returns, metres
-    p_dropout          per ray and tick: no return (reads RANGE_MAX)
-    p_spurious         per ray and tick: a spurious short return, uniform in [0, true reading)
-    nlos_bias          distance bias per wall crossed by the robot-target segment, metres
-    nlos_sigma         extra distance noise per wall crossed: variance nlos_sigma ** 2 each, metres
-    alias_scale        ``aliasing`` FP model: rms range difference (m) at which the similarity is 1/e
+    The field names are the noise's one set of names: ``NoisePoint``'s, the TOML ``[noise]`` keys,
+    the Parquet columns and the ``bugjax episode`` flags (``--odometry-sigma``) all use them;
+    ``FIELD_DOCS`` says what each is. The models are ids here (``ODOMETRY_MODELS``, ``FP_MODELS``),
+    names in ``NoisePoint``.
     """
 
-    odo_sigma: jax.Array | float = 0.0
-    odo_model: jax.Array | int = 0
+    odometry_sigma: jax.Array | float = 0.0
+    odometry_model: jax.Array | int = 0
     p_fp: jax.Array | float = 0.0
     p_fn: jax.Array | float = 0.0
-    dist_sigma: jax.Array | float = 0.0
+    distance_sigma: jax.Array | float = 0.0
     fp_model: jax.Array | int = 0
-    radius_mismatch: jax.Array | float = 0.0
-    base_error: jax.Array | float = 0.0
+    wheel_radius_mismatch: jax.Array | float = 0.0
+    wheel_base_error: jax.Array | float = 0.0
     encoder_ticks: jax.Array | int = 0
     calibration_sigma: jax.Array | float = 0.0
     floor_friction: jax.Array | float = 1.0
     range_sigma: jax.Array | float = 0.0
-    p_dropout: jax.Array | float = 0.0
-    p_spurious: jax.Array | float = 0.0
+    range_dropout: jax.Array | float = 0.0
+    range_spurious: jax.Array | float = 0.0
     nlos_bias: jax.Array | float = 0.0
     nlos_sigma: jax.Array | float = 0.0
     alias_scale: jax.Array | float = 0.1
 
 
+# One line per NoiseParams field: its meaning (the CLI's help and the docs read these).
+FIELD_DOCS: dict[str, str] = {
+    "odometry_sigma": "odometry drift, metres per tick (study: 0, 0.05, 0.10, 0.15, 0.20)",
+    "odometry_model": "odometry model: heading (drift along the true heading, study), isotropic, encoders",
+    "p_fp": "false-positive hit-point recognition, per draw (study: 0..0.025)",
+    "p_fn": "false-negative recognition, per obstacle encounter (study: 0..1)",
+    "distance_sigma": "distance-to-target noise, metres (study: 0..5)",
+    "fp_model": "false-positive model: tick (DESIGN.md), paper (one draw per second), aliasing",
+    "wheel_radius_mismatch": "believed right minus left wheel radius over the true radius (encoders)",
+    "wheel_base_error": "believed over true half base, minus 1 (encoders)",
+    "encoder_ticks": "encoder ticks per wheel revolution, 0 = exact angles (encoders)",
+    "calibration_sigma": "per-episode N(0, sigma) on each believed radius and the base (encoders)",
+    "floor_friction": "the floor's sliding friction coefficient (wheeled robot's physics)",
+    "range_sigma": "per-ray Gaussian range noise on returns, metres",
+    "range_dropout": "per ray and tick: no return (reads RANGE_MAX)",
+    "range_spurious": "per ray and tick: a spurious short return, uniform in [0, true reading)",
+    "nlos_bias": "distance bias per wall crossed by the robot-target segment, metres",
+    "nlos_sigma": "extra distance noise per wall crossed: variance nlos_sigma ** 2 each, metres",
+    "alias_scale": "aliasing FP model: rms range difference (m) at which the similarity is 1/e",
+}
+
 # dtype of each NoiseParams leaf (model ids and tick counts are integers)
-DTYPES = {"odo_model": jnp.int32, "fp_model": jnp.int32, "encoder_ticks": jnp.int32}
+DTYPES = {"odometry_model": jnp.int32, "fp_model": jnp.int32, "encoder_ticks": jnp.int32}
 
 
 def make_noise(
-    odo_sigma=0.0, odo_model="heading", p_fp=0.0, p_fn=0.0, dist_sigma=0.0, fp_model="tick",
-    radius_mismatch=0.0, base_error=0.0, encoder_ticks=0, calibration_sigma=0.0, floor_friction=1.0,
-    range_sigma=0.0, p_dropout=0.0, p_spurious=0.0, nlos_bias=0.0, nlos_sigma=0.0, alias_scale=0.1,
+    odometry_sigma=0.0, odometry_model="heading", p_fp=0.0, p_fn=0.0, distance_sigma=0.0, fp_model="tick",
+    wheel_radius_mismatch=0.0, wheel_base_error=0.0, encoder_ticks=0, calibration_sigma=0.0, floor_friction=1.0,
+    range_sigma=0.0, range_dropout=0.0, range_spurious=0.0, nlos_bias=0.0, nlos_sigma=0.0, alias_scale=0.1,
 ) -> NoiseParams:
     """Validated NoiseParams from Python numbers; bad values raise a one-line BugjaxError."""
     for name, value, hi in (("range noise", range_sigma, limits.MAX_RANGE_SIGMA),
@@ -134,7 +141,7 @@ def make_noise(
     if not (math.isfinite(alias_scale) and 1e-3 <= alias_scale <= limits.MAX_ALIAS_SCALE):
         raise BugjaxError(f"aliasing scale must be in [0.001, {limits.MAX_ALIAS_SCALE:g}] m of rms range difference "
                           f"(got {alias_scale}); pass e.g. 0.1")
-    for name, value, lo in (("wheel radius mismatch", radius_mismatch, -0.5), ("base error", base_error, -0.5)):
+    for name, value, lo in (("wheel radius mismatch", wheel_radius_mismatch, -0.5), ("base error", wheel_base_error, -0.5)):
         if not (math.isfinite(value) and lo < value < 0.5):
             raise BugjaxError(f"{name} must be a fraction in (-0.5, 0.5) (got {value}); pass e.g. 0.01 for 1 %")
     if not (math.isfinite(calibration_sigma) and 0 <= calibration_sigma < 0.2):
@@ -143,31 +150,31 @@ def make_noise(
         raise BugjaxError(f"encoder ticks per revolution must be an integer >= 0 (got {encoder_ticks}); 0 = exact")
     if not (math.isfinite(floor_friction) and 0.01 <= floor_friction <= 10):
         raise BugjaxError(f"floor friction must be in [0.01, 10] (got {floor_friction}); pass e.g. 0.5")
-    for name, value in (("odometry noise", odo_sigma), ("distance noise", dist_sigma)):
+    for name, value in (("odometry noise", odometry_sigma), ("distance noise", distance_sigma)):
         if not (math.isfinite(value) and value >= 0):
             raise BugjaxError(f"{name} must be a finite number >= 0 (got {value}); pass e.g. 0.05")
     for name, value in (("false-positive rate", p_fp), ("false-negative rate", p_fn),
-                        ("range dropout rate", p_dropout), ("spurious return rate", p_spurious)):
+                        ("range dropout rate", range_dropout), ("spurious return rate", range_spurious)):
         if not (0.0 <= value <= 1.0):
             raise BugjaxError(f"{name} must be a probability in [0, 1] (got {value})")
-    model = lookup(ODOMETRY_MODELS, odo_model, "odometry model")
+    model = lookup(ODOMETRY_MODELS, odometry_model, "odometry model")
     fp = lookup(FP_MODELS, fp_model, "false-positive model")
     f32 = jnp.float32
     return NoiseParams(
-        odo_sigma=jnp.asarray(odo_sigma, f32),
-        odo_model=jnp.asarray(model, jnp.int32),
+        odometry_sigma=jnp.asarray(odometry_sigma, f32),
+        odometry_model=jnp.asarray(model, jnp.int32),
         p_fp=jnp.asarray(p_fp, f32),
         p_fn=jnp.asarray(p_fn, f32),
-        dist_sigma=jnp.asarray(dist_sigma, f32),
+        distance_sigma=jnp.asarray(distance_sigma, f32),
         fp_model=jnp.asarray(fp, jnp.int32),
-        radius_mismatch=jnp.asarray(radius_mismatch, f32),
-        base_error=jnp.asarray(base_error, f32),
+        wheel_radius_mismatch=jnp.asarray(wheel_radius_mismatch, f32),
+        wheel_base_error=jnp.asarray(wheel_base_error, f32),
         encoder_ticks=jnp.asarray(int(encoder_ticks), jnp.int32),
         calibration_sigma=jnp.asarray(calibration_sigma, f32),
         floor_friction=jnp.asarray(floor_friction, f32),
         range_sigma=jnp.asarray(range_sigma, f32),
-        p_dropout=jnp.asarray(p_dropout, f32),
-        p_spurious=jnp.asarray(p_spurious, f32),
+        range_dropout=jnp.asarray(range_dropout, f32),
+        range_spurious=jnp.asarray(range_spurious, f32),
         nlos_bias=jnp.asarray(nlos_bias, f32),
         nlos_sigma=jnp.asarray(nlos_sigma, f32),
         alias_scale=jnp.asarray(alias_scale, f32),
@@ -200,9 +207,9 @@ def noisy_ranges(noise: NoiseParams, key, ranges):
     returned = ranges < robot.RANGE_MAX
     gauss = jnp.clip(ranges + noise.range_sigma * jax.random.normal(k_gauss, shape, jnp.float32), 0.0, robot.RANGE_MAX)
     out = jnp.where(returned, gauss, ranges)
-    spurious = jax.random.uniform(k_spur, shape) < noise.p_spurious
+    spurious = jax.random.uniform(k_spur, shape) < noise.range_spurious
     out = jnp.where(spurious, jax.random.uniform(k_len, shape) * ranges, out)
-    dropped = jax.random.uniform(k_drop, shape) < noise.p_dropout
+    dropped = jax.random.uniform(k_drop, shape) < noise.range_dropout
     return jnp.where(dropped, jnp.float32(robot.RANGE_MAX), out)
 
 
@@ -221,17 +228,17 @@ def odometry_drift(noise: NoiseParams, key, yaw):
     as integrating each tick's true displacement plus the drift, and exact at sigma = 0.
     """
     k_along, k_iso = jax.random.split(key)
-    along = noise.odo_sigma * jax.random.normal(k_along, dtype=jnp.float32)
+    along = noise.odometry_sigma * jax.random.normal(k_along, dtype=jnp.float32)
     heading = jnp.stack([jnp.cos(yaw), jnp.sin(yaw)]).astype(jnp.float32)
-    iso = noise.odo_sigma * jax.random.normal(k_iso, (2,), dtype=jnp.float32)
-    return jnp.where(noise.odo_model == ODOMETRY_MODELS["isotropic"], iso, along * heading)
+    iso = noise.odometry_sigma * jax.random.normal(k_iso, (2,), dtype=jnp.float32)
+    return jnp.where(noise.odometry_model == ODOMETRY_MODELS["isotropic"], iso, along * heading)
 
 
 def measured_distance(noise: NoiseParams, key, est_xy, target_xy):
-    """``N(d, dist_sigma)`` with ``d`` the distance from the position estimate to the target."""
+    """``N(d, distance_sigma)`` with ``d`` the distance from the position estimate to the target."""
     delta = target_xy - est_xy
     d = jnp.sqrt(delta @ delta)
-    return d + noise.dist_sigma * jax.random.normal(key, dtype=d.dtype)
+    return d + noise.distance_sigma * jax.random.normal(key, dtype=d.dtype)
 
 
 def beacon_intensity(d):
@@ -249,10 +256,10 @@ def intensity_key(key, tick):
 
 def measured_intensity(noise: NoiseParams, key, true_xy, target_xy):
     """The beacon intensity read at the true position: ``beacon_intensity`` of
-    ``N(d, dist_sigma)``, ``d`` the true distance (noise as the distance model's, clamped at 0)."""
+    ``N(d, distance_sigma)``, ``d`` the true distance (noise as the distance model's, clamped at 0)."""
     delta = target_xy - true_xy
     d = jnp.sqrt(delta @ delta)
-    return beacon_intensity(d + noise.dist_sigma * jax.random.normal(key, dtype=d.dtype))
+    return beacon_intensity(d + noise.distance_sigma * jax.random.normal(key, dtype=d.dtype))
 
 
 def recognition_draws(key, tick, p_fn, p_fp, fp_model):
@@ -275,9 +282,9 @@ def believed_geometry(noise: NoiseParams, key):
     systematic errors plus this episode's calibration draw (same every tick: ``key`` is the
     episode key, folded with ``CALIBRATION_TAG``)."""
     e = noise.calibration_sigma * jax.random.normal(jax.random.fold_in(key, CALIBRATION_TAG), (3,), jnp.float32)
-    r_left = robot.WHEEL_RADIUS * (1.0 - noise.radius_mismatch / 2 + e[0])
-    r_right = robot.WHEEL_RADIUS * (1.0 + noise.radius_mismatch / 2 + e[1])
-    base = robot.HALF_WHEEL_BASE * (1.0 + noise.base_error + e[2])
+    r_left = robot.WHEEL_RADIUS * (1.0 - noise.wheel_radius_mismatch / 2 + e[0])
+    r_right = robot.WHEEL_RADIUS * (1.0 + noise.wheel_radius_mismatch / 2 + e[1])
+    base = robot.HALF_WHEEL_BASE * (1.0 + noise.wheel_base_error + e[2])
     return r_left, r_right, base
 
 

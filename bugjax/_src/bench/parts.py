@@ -150,7 +150,7 @@ def programs(arenas, k: int) -> dict:
 
     def controller(ep, c, i):
         st, obs, key = c
-        st, _ = step(core.with_recognition(ep[2], ep[1]), st, obs, jax.random.fold_in(key, i))
+        st, _ = step(ep[2], st, obs, jax.random.fold_in(key, i))
         return st, obs, key
 
     def metrics(ep, c, i):
@@ -181,7 +181,7 @@ def programs(arenas, k: int) -> dict:
             if name == "controller":
                 est = pose[:2] + es.odo_err
                 d = jnp.sqrt(jnp.sum((es.ctrl.target_xy - est) ** 2))
-                return es.ctrl, make_obs(ranges, est, pose[2], es.ctrl.target_xy, d), es.key
+                return es.ctrl, make_obs(ranges, est, pose[2], es.ctrl.target_xy, d, noise=ep[1]), es.key
             if name == "metrics":
                 return es.metrics, pose[:2], es.ctrl.target_xy, g
             return data, data  # freeze

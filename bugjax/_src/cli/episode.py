@@ -9,6 +9,8 @@ interactive viewer (needs a display). An existing non-empty DIR is refused unles
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import math
 import os
 from pathlib import Path
@@ -16,11 +18,15 @@ from pathlib import Path
 from bugjax._src import compile_cache, limits, robot
 from bugjax._src import noise as N
 from bugjax._src.cli.arena import add_obstacle_options, obstacle_spec
+from bugjax._src.cli.options import add_set_option, parse_sets
+from bugjax._src.control import ControlParams
+from bugjax._src.control.spec import algo_params
 from bugjax._src.control.user import registry_for
 from bugjax._src.episode import run as E
 from bugjax._src.episode import viewer as V
 from bugjax._src.errors import BugjaxError, lookup
 from bugjax._src.robot import ROBOTS
+from bugjax._src.sweep.config import NoisePoint
 from envgen.generate import generate
 from envgen.io_json import load
 from envgen.spec import MAX_LENGTH, ArenaSpec
@@ -40,40 +46,10 @@ def register(p):
                    help="a registered algorithm (wf, com, com1, bug2, alg1, alg2, ...; an unknown name lists "
                         "them), or FILE.py:SPEC for an AlgorithmSpec in your own file")
     p.add_argument("--backend", default="mujoco", help="mujoco (C, CPU; default) or mjx")
-    p.add_argument("--odometry-noise", type=float, default=0.0, metavar="SIGMA",
-                   help="odometry drift, m per tick (study: 0..0.2)")
-    p.add_argument("--odometry-model", default="heading", metavar="MODEL",
-                   help="heading (study: along the true heading; default), isotropic or encoders (wheeled robot)")
-    p.add_argument("--fp", type=float, default=0.0, metavar="P", help="false-positive rate per draw (see --fp-model)")
-    p.add_argument("--fp-model", default="tick", metavar="MODEL",
-                   help="tick (a draw every wall-following tick, one reversal per obstacle; default), paper "
-                        "(a draw every second, every FP reverses) or aliasing (as tick, the rate scaled by "
-                        "the similarity of the ranges to a stored hit point's)")
-    p.add_argument("--alias-scale", type=float, default=0.1, metavar="M",
-                   help="aliasing FP model: rms range difference (m) at which the similarity is 1/e (default 0.1)")
-    p.add_argument("--fn", type=float, default=0.0, metavar="P", help="false-negative rate per obstacle encounter")
-    p.add_argument("--distance-noise", type=float, default=0.0, metavar="SIGMA",
-                   help="distance-to-target noise, m")
-    p.add_argument("--nlos-bias", type=float, default=0.0, metavar="M",
-                   help="NLOS distance bias per wall between the robot and the target, m")
-    p.add_argument("--nlos-sigma", type=float, default=0.0, metavar="M",
-                   help="NLOS extra distance noise per wall crossed, m")
-    p.add_argument("--range-noise", type=float, default=0.0, metavar="SIGMA",
-                   help="per-ray Gaussian rangefinder noise on returns, m")
-    p.add_argument("--range-dropout", type=float, default=0.0, metavar="P",
-                   help="per ray and tick: probability of no return (reads the 2 m maximum)")
-    p.add_argument("--range-spurious", type=float, default=0.0, metavar="P",
-                   help="per ray and tick: probability of a spurious short return")
+    add_noise_options(p)
+    add_set_option(p)
     p.add_argument("--robot", default="planar", metavar="NAME",
                    help="planar (default: the study's kinematic base) or wheeled (two wheels on a floor)")
-    p.add_argument("--wheel-mismatch", type=float, default=0.0, metavar="FRAC",
-                   help="encoders odometry: believed right - left wheel radius over the true (0.01 = 1 %%)")
-    p.add_argument("--base-error", type=float, default=0.0, metavar="FRAC",
-                   help="encoders odometry: believed over true half base, minus 1")
-    p.add_argument("--encoder-ticks", type=int, default=0, metavar="N",
-                   help="encoders odometry: ticks per wheel revolution (0 = exact angles)")
-    p.add_argument("--floor-friction", type=float, default=1.0, metavar="MU",
-                   help="wheeled robot: the floor's sliding friction (default 1.0)")
     p.add_argument("--episode-seed", type=int, default=0, metavar="K", help="episode seed (noise draws)")
     p.add_argument("--side", default="left", metavar="SIDE",
                    help="wall-following direction: left (s_WF=-1, the study's, default) or right")
@@ -84,6 +60,30 @@ def register(p):
     p.add_argument("--force", action="store_true", help="replace an existing output folder / video")
     compile_cache.add_flag(p)
     p.set_defaults(func=run)  # envgen ArenaErrors are reported by bugjax._src.cli.main like BugjaxError
+
+
+# The flags of the releases before the noise had one set of names: hidden, still accepted.
+_OLD_FLAGS = {"odometry_sigma": "--odometry-noise", "p_fp": "--fp", "p_fn": "--fn", "distance_sigma": "--distance-noise",
+              "range_sigma": "--range-noise", "wheel_radius_mismatch": "--wheel-mismatch",
+              "wheel_base_error": "--base-error"}
+
+
+def add_noise_options(p):
+    """One flag per ``NoisePoint`` field, ``--<field-name-with-dashes>``, its help the field's
+    ``bugjax._src.noise.FIELD_DOCS`` line (the names are the TOML keys and Parquet columns)."""
+    for f in dataclasses.fields(NoisePoint):
+        kind = type(f.default)
+        metavar = {float: "X", int: "N", str: "NAME"}[kind]
+        flag = "--" + f.name.replace("_", "-")
+        p.add_argument(flag, dest=f.name, type=kind, default=f.default, metavar=metavar,
+                       help=f"{N.FIELD_DOCS[f.name]} (default {f.default})")
+        if f.name in _OLD_FLAGS:
+            p.add_argument(_OLD_FLAGS[f.name], dest=f.name, type=kind, default=f.default, help=argparse.SUPPRESS)
+
+
+def noise_point(args) -> NoisePoint:
+    """The episode's ``NoisePoint`` from the noise flags (validated by ``NoisePoint.params``)."""
+    return NoisePoint(**{f.name: getattr(args, f.name) for f in dataclasses.fields(NoisePoint)})
 
 
 def _arena(args):
@@ -120,10 +120,9 @@ def run(args) -> int:
     robot_name = args.robot
     if args.odometry_model == "encoders" and robot_name != "wheeled":
         raise BugjaxError("--odometry-model encoders reads wheel joints; pass --robot wheeled")
-    noise = N.make_noise(args.odometry_noise, args.odometry_model, args.fp, args.fn, args.distance_noise,
-                         args.fp_model, args.wheel_mismatch, args.base_error, args.encoder_ticks, 0.0,
-                         args.floor_friction, args.range_noise, args.range_dropout, args.range_spurious,
-                         args.nlos_bias, args.nlos_sigma, args.alias_scale)
+    point = noise_point(args)
+    cparams = ControlParams(algo=algo_params([registry.spec(name)], parse_sets(args.set)))
+    noise = point.params()
     out = Path(args.out)
     E.check_target(out, args.force)
     if args.video is not None and Path(args.video).exists() and not args.force:
@@ -136,8 +135,8 @@ def run(args) -> int:
     compile_cache.apply(args)
     ticks = max(1, round(args.time_limit / robot.CONTROL_DT))
     try:
-        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, side=side, on_tick=viewer,
-                             robot=robot_name, registry=registry)
+        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, cparams=cparams, side=side,
+                             on_tick=viewer, robot=robot_name, registry=registry)
     finally:
         if viewer is not None:
             viewer.close()
@@ -147,13 +146,8 @@ def run(args) -> int:
         arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
         episode_seed=args.episode_seed, time_limit=args.time_limit, side=args.side, robot=robot_name,
         arena_size=args.size, boxes=args.boxes, pillars=args.pillars, obstacle_yaw=args.obstacle_yaw,
-        noise=dict(odometry_sigma=args.odometry_noise, odometry_model=args.odometry_model,
-                   p_fp=args.fp, p_fn=args.fn, distance_sigma=args.distance_noise, fp_model=args.fp_model,
-                   wheel_radius_mismatch=args.wheel_mismatch, wheel_base_error=args.base_error,
-                   encoder_ticks=args.encoder_ticks, floor_friction=args.floor_friction,
-                   range_sigma=args.range_noise, range_dropout=args.range_dropout,
-                   range_spurious=args.range_spurious, nlos_bias=args.nlos_bias, nlos_sigma=args.nlos_sigma,
-                   alias_scale=args.alias_scale),
+        noise=dataclasses.asdict(point),
+        params=registry.spec(name).defaults() | {k: float(v) for (_, k), v in parse_sets(args.set).items()},
     )
     E.write_outputs(out, arena, outcome, config, video=args.video, force=args.force)
     s = outcome.summary

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from bugjax._src import compile_cache, limits
 from bugjax._src.bench.host import peak_memory
+from bugjax._src.cli.options import add_set_option, parse_sets
 from bugjax._src.limits import format_bytes
 from bugjax._src.sweep import engine, toml_config
 
@@ -24,6 +25,7 @@ def register(p):
     p.add_argument("config", metavar="CONFIG", help="TOML file or built-in name (quick, fig11_odometry, ...)")
     p.add_argument("--out", metavar="DIR", help="output folder (default: out/<config name>)")
     p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the config's backend")
+    add_set_option(p)
     p.add_argument("--devices", type=int, metavar="N",
                    help="mjx: local JAX devices to shard over (default all); mujoco: worker processes "
                         "(default one per core)")
@@ -45,6 +47,8 @@ def register(p):
 def run(args) -> int:
     limits.bound(args.max_chunks, "--max-chunks", limits.MAX_EPISODES)
     config = toml_config.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
+    if args.set:
+        config = toml_config.with_params(config, parse_sets(args.set))
     check_devices(args.devices, config.backend)
     compile_cache.apply(args)
     out = Path(args.out) if args.out else Path("out") / config.name

@@ -77,11 +77,12 @@ def transition(params: ControlParams, st: S.ControlState, obs: Obs, key,
                registry: Registry = BUILTIN) -> S.ControlState:
     """Bug-level mode change for this tick (wall-following sub-modes are not touched here)."""
     reg = registry
-    aliasing = params.fp_model == FP_MODELS["aliasing"]
-    sim = hitpoints.similarity(st.sigs, st.n_hits, obs.ranges, params.alias_scale)
-    p_fp = jnp.where(aliasing, params.p_fp * sim, params.p_fp)
-    fn_draw, fp_draw = recognition_draws(key, st.tick, params.p_fn, p_fp, params.fp_model)
-    paper_fp = params.fp_model == FP_MODELS["paper"]
+    noise = obs.noise  # the recognition error rates and FP model: the episode's, as passed
+    aliasing = noise.fp_model == FP_MODELS["aliasing"]
+    sim = hitpoints.similarity(st.sigs, st.n_hits, obs.ranges, noise.alias_scale)
+    p_fp = jnp.where(aliasing, noise.p_fp * sim, noise.p_fp)
+    fn_draw, fp_draw = recognition_draws(key, st.tick, noise.p_fn, p_fp, noise.fp_model)
+    paper_fp = noise.fp_model == FP_MODELS["paper"]
     scheduled = ~paper_fp | (st.tick % FP_PERIOD == 0)
     alg = st.algorithm
     memory = reg.table("memory", alg)

@@ -22,7 +22,7 @@ import numpy as np
 
 from bugjax._src import robot
 from bugjax._src.control.params import ControlParams
-from bugjax._src.noise import beacon_intensity
+from bugjax._src.noise import NoiseParams, beacon_intensity, make_noise
 
 # Readings at or above this count as "nothing within range" (no-hit reads exactly RANGE_MAX).
 LOST = robot.RANGE_MAX - 1e-3
@@ -43,6 +43,9 @@ class Obs:
     distance ()    float  measured distance to the target (noisy estimate)
     bearing  ()    float  direction of the target from the estimate, robot frame, CCW positive
     intensity ()   float  beacon intensity read at the true position, in (0, 1] (noisy)
+    noise    NoiseParams  the episode's noise levels: the controller draws the hit-point
+                          recognition errors itself (``p_fp``, ``p_fn``, ``fp_model``,
+                          ``alias_scale``), so it reads them here, as passed, never copied
     """
 
     ranges: jax.Array
@@ -51,6 +54,7 @@ class Obs:
     distance: jax.Array
     bearing: jax.Array
     intensity: jax.Array
+    noise: NoiseParams
 
 
 def wrap(angle):
@@ -58,10 +62,10 @@ def wrap(angle):
     return (angle + jnp.pi) % (2 * jnp.pi) - jnp.pi
 
 
-def make_obs(ranges, est_xy, yaw, target_xy, distance, intensity=None) -> Obs:
+def make_obs(ranges, est_xy, yaw, target_xy, distance, intensity=None, noise: NoiseParams | None = None) -> Obs:
     """Obs from raw readings; the bearing is computed from the position estimate. The rollout
-    passes the beacon's ``intensity``; without one (synthetic readings) it is the intensity at
-    ``distance``."""
+    passes the beacon's ``intensity`` and the episode's ``noise``; without them (synthetic
+    readings) the intensity is the one at ``distance`` and the noise none (``make_noise()``)."""
     delta = jnp.asarray(target_xy) - est_xy
     bearing = wrap(jnp.arctan2(delta[1], delta[0]) - yaw)
     return Obs(
@@ -72,6 +76,7 @@ def make_obs(ranges, est_xy, yaw, target_xy, distance, intensity=None) -> Obs:
         bearing=jnp.asarray(bearing, jnp.float32),
         intensity=jnp.asarray(beacon_intensity(jnp.asarray(distance, jnp.float32)) if intensity is None
                               else intensity, jnp.float32),
+        noise=make_noise() if noise is None else noise,
     )
 
 

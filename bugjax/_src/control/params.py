@@ -91,15 +91,11 @@ class ControlParams:
                      it; a held node is reached within this (0.2 m, the robot's diameter)
       tangent_margin the heuristic distance must rise this much above its minimum to start
                      boundary following, and d_reach fall this much below d_followed to leave (0.1 m)
-    Recognition noise (paper section 5.3, set per episode by the rollout from ``NoiseParams``):
-      p_fp           false-positive recognition of a stored hit point, per draw
-      p_fn           false-negative recognition, one draw per obstacle encounter
-      fp_model       ``bugjax._src.noise.FP_MODELS`` id (int): 0 ``tick``, a draw every wall-following
-                     tick and at most one reversal per obstacle (DESIGN.md); 1 ``paper``, a draw
-                     every 10th tick (once per second) and every FP reverses (paper section 5.3);
-                     2 ``aliasing``, as ``tick`` with the draw's probability ``p_fp`` times the
-                     similarity of the ranges to a stored hit point's signature
-      alias_scale    ``aliasing``: rms range difference (m) at which the similarity falls to 1/e
+    Each algorithm's own parameters (``AlgorithmSpec.params``, ``bugjax._src.control.spec``):
+      algo           algorithm name -> param name -> float32 leaf (a scalar, or (B,) in a batch);
+                     empty: every hook reads its declared defaults (``AlgorithmSpec.param``)
+    The recognition noise (``p_fp``, ``p_fn``, ``fp_model``, ``alias_scale``) is not here: it is
+    the episode's ``NoiseParams``, which the controller reads from ``Obs.noise``.
     Algorithms beyond the study's six (ours; each module says where its rule comes from):
       distbug_step   DistBug's Step: leave when d(x, T) - F <= d_min - Step (0.7 m: the hit
                      distance ``d_ref + hit_margin`` the robot cannot drive of F, plus 0.2 m of
@@ -160,15 +156,12 @@ class ControlParams:
     tangent_jump: float = 0.5
     tangent_clear: float = 0.2
     tangent_margin: float = 0.1
-    p_fp: float = 0.0
-    p_fn: float = 0.0
-    fp_model: int = 0
     distbug_step: float = 0.7
     bug1_q_tol: float = 0.2
     fused_k: float = 3.0
     fused_sigma_max: float = 0.5
     fused_box: float = 1.0
-    alias_scale: float = 0.1
+    algo: dict = dataclasses.field(default_factory=dict)
 
 
 # Int fields and the values each may take (a sweep's ``[control]`` table checks them).
@@ -182,7 +175,6 @@ INT_VALUES: dict[str, tuple[int, ...]] = {
     "leave_guard": (0, 1),
     "mline_model": (0, 1),
     "turn_comp": tuple(range(0, 11)),
-    "fp_model": (0, 1, 2),
 }
 INT_FIELDS = tuple(INT_VALUES)
 
@@ -194,7 +186,10 @@ def batched(params: ControlParams, b: int, xp=np) -> ControlParams:
         dtype = xp.int32 if name in INT_FIELDS else xp.float32
         return xp.broadcast_to(xp.asarray(getattr(params, name), dtype), (b,))
 
-    return ControlParams(**{f.name: leaf(f.name) for f in dataclasses.fields(ControlParams)})
+    algo = {a: {k: xp.broadcast_to(xp.asarray(v, xp.float32), (b,)) for k, v in values.items()}
+            for a, values in params.algo.items()}
+    return ControlParams(**{f.name: leaf(f.name) for f in dataclasses.fields(ControlParams) if f.name != "algo"},
+                         algo=algo)
 
 
 def default_params() -> ControlParams:

@@ -43,11 +43,19 @@ Optional hooks for rules the six do not have (their defaults leave the six uncha
                                        event ``stop_event`` (e.g. the target is unreachable);
                                        tested every tick on the state after this tick's mode
                                        change (``st.extra`` still the previous tick's)
+
+Parameters of the algorithm's own: ``params`` is a tuple of ``Param(name, default, lo, hi, doc)``
+(``integer=True`` for whole numbers). Their values ride in ``ControlParams.algo`` (algorithm name ->
+param name -> float32 scalar, or (B,) in a batch), the declared defaults unless a sweep sets them
+(TOML ``[control.<algorithm>]``, a list sweeps it; CLI ``--set <algorithm>.<param>=V``), so they
+can vary per episode like the noise. A hook reads its own with ``SPEC.param(p, "radius")``
+(the declared default where ``p`` carries none, e.g. a hook called outside a run).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Callable
 
 import jax
@@ -55,6 +63,7 @@ import jax.numpy as jnp
 
 from bugjax._src.control import state as S
 from bugjax._src.control.obs import Features
+from bugjax._src.errors import BugjaxError, lookup
 
 
 @jax.tree_util.register_dataclass
@@ -118,6 +127,60 @@ def _same_extra(p, st, obs, f):
     return None  # replaced by the algorithm's current extra state
 
 
+@dataclasses.dataclass(frozen=True)
+class Param:
+    """A tunable of one algorithm: its default and its bounds (inclusive), and what it means."""
+
+    name: str
+    default: float
+    lo: float
+    hi: float
+    doc: str = ""
+    integer: bool = False
+
+    def check(self, value, where: str) -> float:
+        """``value`` as a float if it is a number within the bounds (a whole one if ``integer``),
+        else a one-line BugjaxError naming ``where`` (``algorithm.param``) and the bounds."""
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        ok = ok and self.lo <= value <= self.hi and (not self.integer or float(value).is_integer())
+        if not ok:
+            kind = "an integer" if self.integer else "a number"
+            raise BugjaxError(f"{where} must be {kind} in [{self.lo:g}, {self.hi:g}] ({self.doc or 'no doc'}), "
+                              f"got {value!r}")
+        return float(value)
+
+
+def spec_param(p, algorithm: str, name: str):
+    """The value of ``algorithm``'s parameter ``name`` in ``p`` (a ``ControlParams``)."""
+    return p.algo[algorithm][name]
+
+
+def check_params(spec, where: str) -> None:
+    """BugjaxError unless ``spec.params`` is a tuple of ``Param`` with distinct identifier names and
+    each default within its bounds."""
+    if not isinstance(spec.params, tuple) or not all(isinstance(q, Param) for q in spec.params):
+        raise BugjaxError(f"{where}: params must be a tuple of bugjax._src.control.spec.Param, got {spec.params!r}")
+    names = [q.name for q in spec.params]
+    for q in spec.params:
+        if not isinstance(q.name, str) or not q.name.isidentifier() or names.count(q.name) > 1:
+            raise BugjaxError(f"{where}: param names must be distinct identifiers, got {q.name!r}")
+        if not (isinstance(q.lo, (int, float)) and isinstance(q.hi, (int, float)) and q.lo <= q.hi):
+            raise BugjaxError(f"{where}: param {q.name} needs bounds lo <= hi, got [{q.lo!r}, {q.hi!r}]")
+        q.check(q.default, f"{where}: param {q.name}'s default")
+
+
+def algo_params(specs, values: dict | None = None) -> dict:
+    """``ControlParams.algo`` for ``specs``: each declared parameter at its default, or at
+    ``values[(algorithm, param)]`` (validated against its bounds), as float32 scalars."""
+    values = dict(values or {})
+    by_name = {s.name: s for s in specs}
+    for (alg, name), v in values.items():
+        declared = {q.name: q for q in lookup(by_name, alg, "algorithm").params}
+        lookup(declared, name, f"parameter of algorithm {alg}").check(v, f"{alg}.{name}")
+    return {s.name: {q.name: jnp.float32(values.get((s.name, q.name), q.default)) for q in s.params}
+            for s in specs if s.params}
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class AlgorithmSpec:
     """One bug algorithm: its names and its rules (see the module docstring for each hook).
@@ -149,6 +212,22 @@ class AlgorithmSpec:
     turn_back_event: int | str = S.EV_REVERSE_KNOWN
     stop: Callable = never
     stop_event: int | str = S.EV_NONE
+    params: tuple = ()  # Param, ...: the algorithm's own tunables (module docstring)
+
+    def param(self, p, name: str):
+        """This algorithm's parameter ``name`` as ``p`` (ControlParams) carries it, or its
+        declared default (float32) when ``p`` has none for it."""
+        values = p.algo.get(self.name, {})
+        if name in values:
+            return values[name]
+        declared = {q.name: q for q in self.params}
+        if name not in declared:
+            lookup(declared, name, f"parameter of algorithm {self.name}")
+        return jnp.float32(declared[name].default)
+
+    def defaults(self) -> dict:
+        """``{param name: default}`` of the declared parameters."""
+        return {q.name: float(q.default) for q in self.params}
 
     @property
     def display(self) -> str:

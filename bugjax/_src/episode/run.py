@@ -1,6 +1,6 @@
 """Run one episode on either backend and write its debugging outputs into a fresh folder.
 
-    outcome = simulate(arena, "alg2", backend="mjx", noise=make_noise(odo_sigma=0.05))
+    outcome = simulate(arena, "alg2", backend="mjx", noise=make_noise(odometry_sigma=0.05))
     write_outputs("out/alg2", arena, outcome, config)   # trajectory.csv, summary.json, ...
 
 Outputs are written into a temporary sibling folder and renamed into place at the end, so an

@@ -105,12 +105,6 @@ def begin(algorithm, start_xy, target_xy, key, side=1, capacity: int = S.HIT_CAP
     )
 
 
-def with_recognition(cparams: ControlParams, noise: N.NoiseParams) -> ControlParams:
-    """Controller params carrying the episode's hit-point recognition error rates and FP model."""
-    return dataclasses.replace(cparams, p_fp=noise.p_fp, p_fn=noise.p_fn, fp_model=noise.fp_model,
-                               alias_scale=noise.alias_scale)
-
-
 def encoder_estimate(noise: N.NoiseParams, es: EpisodeState, wheels):
     """``(pose estimate (3,), counted angles (2,))`` of the ``encoders`` model at this tick: the
     previous estimate advanced by the counted wheel turns since the previous tick (the start
@@ -146,14 +140,14 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     # No travel before the first tick: the start is known exactly (DESIGN.md section 5).
     err = jnp.where(es.tick == 0, 0.0, es.odo_err + N.odometry_drift(noise, k_odo, yaw))
     enc_pose, counted = encoder_estimate(noise, es, wheels)
-    encoders = noise.odo_model == N.ODOMETRY_MODELS["encoders"]
+    encoders = noise.odometry_model == N.ODOMETRY_MODELS["encoders"]
     est = jnp.where(encoders, enc_pose[:2], xy + err)
     est_yaw = jnp.where(encoders, enc_pose[2], yaw)
     target = es.ctrl.target_xy
     ranges, distance = perceive(noise, es, k_dist, ranges, est, crossed)
     intensity = N.measured_intensity(noise, N.intensity_key(es.key, es.tick), xy, target)
-    obs = make_obs(ranges, est, est_yaw, target, distance, intensity)
-    ctrl, command = step(with_recognition(cparams, noise), es.ctrl, obs, k_ctrl, registry)
+    obs = make_obs(ranges, est, est_yaw, target, distance, intensity, noise)
+    ctrl, command = step(cparams, es.ctrl, obs, k_ctrl, registry)
     hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)
     metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow,
                        ctrl.mode == S.STOPPED)

@@ -1,6 +1,6 @@
 """Episodes on the MuJoCo C backend: B episodes in lockstep, the controller tick batched.
 
-    result = run_episode(arena, "alg2", noise=make_noise(odo_sigma=0.05), episode_seed=3)
+    result = run_episode(arena, "alg2", noise=make_noise(odometry_sigma=0.05), episode_seed=3)
     result.summary          # dict of bugjax._src.metrics.summarise
     result.records          # core.TickRecord of numpy arrays, (T, ...) per tick run
     result.episode          # the live bugjax._src.physics.mujoco_backend.Episode (inspect, render)

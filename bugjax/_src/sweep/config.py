@@ -23,12 +23,17 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import itertools
 import json
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from bugjax._src import limits
 from bugjax._src.control import ControlParams
+from bugjax._src.control.params import batched
+from bugjax._src.control.spec import algo_params
 from bugjax._src.control.user import registry_of
 from bugjax._src.noise import make_noise
 from bugjax._src.physics.model import robot_xml
@@ -52,8 +57,9 @@ WHEEL_AXES = {"wheel_radius_mismatch": (0.0, -0.4, 0.4), "wheel_base_error": (0.
 SENSOR_AXES = {"range_sigma": (0.0, 0.0, limits.MAX_RANGE_SIGMA), "range_dropout": (0.0, 0.0, 1.0),
                "range_spurious": (0.0, 0.0, 1.0), "nlos_bias": (0.0, 0.0, limits.MAX_NLOS),
                "nlos_sigma": (0.0, 0.0, limits.MAX_NLOS), "alias_scale": (0.1, 1e-3, limits.MAX_ALIAS_SCALE)}
-# ControlParams fields that [control] does not set: the recognition rates and FP model come from [noise].
-NOT_CONTROL = ("p_fp", "p_fn", "fp_model", "alias_scale")
+# ControlParams fields that the flat [control] keys do not set: the algorithms' own parameters
+# (``[control.<algorithm>]``, ``SweepConfig.algo``).
+NOT_CONTROL = ("algo",)
 
 
 @dataclass(frozen=True)
@@ -91,10 +97,7 @@ class NoisePoint:
         """This point's ``bugjax._src.noise.NoiseParams`` (scalar leaves): the one translation of a
         sweep's noise point into the episode's noise, for every backend."""
 
-        return make_noise(self.odometry_sigma, self.odometry_model, self.p_fp, self.p_fn, self.distance_sigma,
-                          self.fp_model, self.wheel_radius_mismatch, self.wheel_base_error, self.encoder_ticks,
-                          self.calibration_sigma, self.floor_friction, self.range_sigma, self.range_dropout,
-                          self.range_spurious, self.nlos_bias, self.nlos_sigma, self.alias_scale)
+        return make_noise(**vars(self))  # the same names, field for field
 
 
 @dataclass(frozen=True)
@@ -167,6 +170,9 @@ class SweepConfig:
     robot: str = "planar"  # bugjax._src.robot.ROBOTS key
     user_algorithms: tuple[tuple[str, str, str], ...] = ()  # (name, "file:attr", file sha256)
     scaling: TimeLimit | None = None  # a time limit scaling with the optimal path (None: fixed)
+    # The algorithms' own parameters set by [control.<algorithm>]: (algorithm, param, values),
+    # sorted; more than one value is an axis of that algorithm's episodes (``variants``).
+    algo: tuple[tuple[str, str, tuple[float, ...]], ...] = ()
 
     @property
     def limit(self) -> TimeLimit:
@@ -186,9 +192,36 @@ class SweepConfig:
         return ROBOTS[self.robot]
 
     def control_params(self):
-        """The ``bugjax._src.control.ControlParams`` of the episodes: the defaults with ``[control]`` applied."""
+        """The ``bugjax._src.control.ControlParams`` of the episodes: the defaults with ``[control]``
+        applied, and ``algo`` every declared parameter of the sweep's algorithms at its default
+        (``episode_control`` sets each episode's own)."""
 
-        return ControlParams(**dict(self.control))
+        specs = [self.registry.spec(a) for a in self.algorithms]
+        return ControlParams(**dict(self.control), algo=algo_params(specs))
+
+    @property
+    def variants(self) -> tuple[tuple[int, tuple[tuple[str, float], ...]], ...]:
+        """``(algorithm index, ((param, value), ...))`` in episode order: each algorithm once per
+        combination of its swept parameter values (once, with no values, when it has none set)."""
+        out = []
+        for i, a in enumerate(self.algorithms):
+            axes = [[(name, v) for v in values] for alg, name, values in self.algo if alg == a]
+            out += [(i, tuple(combo)) for combo in itertools.product(*axes)]
+        return tuple(out)
+
+    def episode_control(self, variant: np.ndarray):
+        """``ControlParams`` with (B,) leaves for episodes of these ``variants`` indices: the
+        shared values, and each declared parameter at the episode's own value (its algorithm's
+        variant), the default for episodes of other algorithms."""
+        params = batched(self.control_params(), len(variant))
+        variant = np.asarray(variant)
+        algo = {a: dict(leaves) for a, leaves in params.algo.items()}
+        for a, name, _ in self.algo:
+            default = params.algo[a][name][0]
+            per = [dict(combo).get(name, default) if self.algorithms[i] == a else default
+                   for i, combo in self.variants]
+            algo[a][name] = np.asarray(per, np.float32)[variant]
+        return dataclasses.replace(params, algo=algo)
 
     def control_values(self) -> dict:
         """Every controller tunable the config fixes, by name (defaults included; JSON-able,
@@ -220,7 +253,7 @@ class SweepConfig:
 
     @property
     def n_episodes(self) -> int:
-        return len(self.arenas) * len(self.algorithms) * len(self.noise) * len(self.seeds)
+        return len(self.arenas) * len(self.variants) * len(self.noise) * len(self.seeds)
 
     @property
     def auto_chunk(self) -> bool:
@@ -256,6 +289,7 @@ class SweepConfig:
             "robot_model_sha256": robot_model_sha256(self.robot_model),
             "control": self.control_values(),
             # Left out when empty, so configs of built-ins only keep their hashes.
+            **({"algorithm_params": {f"{a}.{n}": list(v) for a, n, v in self.algo}} if self.algo else {}),
             **({"user_algorithms": [{"name": n, "file_sha256": h} for n, _, h in self.user_algorithms]}
                if self.user_algorithms else {}),
         }

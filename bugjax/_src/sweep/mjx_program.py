@@ -25,7 +25,6 @@ import jax
 import numpy as np
 
 from bugjax._src import limits
-from bugjax._src.control.params import batched
 from bugjax._src.control.state import HIT_CAPACITY
 from bugjax._src.metrics import summarise
 from bugjax._src.rollout import mjx as R
@@ -278,12 +277,12 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     arenas = plan.arena if arena_index is None else np.asarray(arena_index)[plan.arena]
     ids = config.registry.ids
     alg_ids = np.array([ids[a] for a in config.algorithms], np.int32)
-    params = config.control_params()
+    params = config.episode_control(plan.variant)
     return (
         arenas.astype(np.int32),
         alg_ids[plan.algorithm],
         noise_params(config, plan.noise),
         plan.seed.astype(np.int32),
-        np.full(b, params.wall_side, np.int32),  # s_WF: -1 (wall on the left) unless [control] says
-        batched(params, b),
+        np.asarray(params.wall_side, np.int32),  # s_WF: -1 (wall on the left) unless [control] says
+        params,
     )

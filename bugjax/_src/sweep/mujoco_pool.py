@@ -17,7 +17,6 @@ from concurrent.futures import ProcessPoolExecutor
 import jax
 import numpy as np
 
-from bugjax._src.control import ControlParams
 from bugjax._src.control.user import registry_of
 from bugjax._src.rollout.mujoco import run_episodes
 from bugjax._src.sweep import arenas as arena_io
@@ -39,7 +38,7 @@ def _episodes_task(task):
     arenas = [arena_io._arena(r, spec) for r in refs]
     ticks = [limit.ticks(a.optimal_length) for a in arenas]  # each arena's own limit when it scales
     results = run_episodes(arenas, algorithms, noise, seeds, ticks,
-                           ControlParams(**dict(control)), robot=robot,
+                           control, robot=robot,
                            registry=registry_of(users).only(dispatched),
                            records=keep_records)
     return [(r.summary, r.records) for r in results]
@@ -118,7 +117,8 @@ class MujocoBackend(LocalBackend):
             rows = np.minimum(np.arange(start, start + size), n - 1)  # the last batch padded
             tasks.append(([c.arenas[a] for a in plan.arena[rows]], c.spec,
                           [c.algorithms[g] for g in plan.algorithm[rows]], [c.noise[k] for k in plan.noise[rows]],
-                          plan.seed[rows], c.limit, keep_records, c.control, c.robot, c.user_algorithms,
+                          plan.seed[rows], c.limit, keep_records, c.episode_control(plan.variant[rows]), c.robot,
+                          c.user_algorithms,
                           tuple(c.algorithms)))
         done = [r for batch in self.pool.map(_episodes_task, tasks) for r in batch]
         return done[:n]

@@ -1,12 +1,15 @@
 """The flattened sweep: every (arena, algorithm, noise point, seed) as one row of a batch axis.
 
-Episodes are numbered row-major over (arena, algorithm, noise point, episode seed), so
+Episodes are numbered row-major over (arena, algorithm variant, noise point, episode seed)
+(``SweepConfig.variants``: each algorithm once per combination of its swept parameters, so
+without any the variants are the algorithms), so
 episode ``e`` of a config is always the same episode; chunks are consecutive ranges of
 ``chunk_size`` episodes. Everything here is host-side numpy.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,26 +25,42 @@ class Plan:
     algorithm  int32  index into ``config.algorithms``
     noise      int32  index into ``config.noise``
     seed       int64  episode seed (the value, not its index)
+    variant    int32  index into ``config.variants`` (the algorithm's parameter values)
     """
 
     arena: np.ndarray
     algorithm: np.ndarray
     noise: np.ndarray
     seed: np.ndarray
+    variant: np.ndarray
 
     def __len__(self) -> int:
         return len(self.arena)
 
     def take(self, rows) -> "Plan":
-        return Plan(self.arena[rows], self.algorithm[rows], self.noise[rows], self.seed[rows])
+        return Plan(self.arena[rows], self.algorithm[rows], self.noise[rows], self.seed[rows], self.variant[rows])
 
 
 def flatten(config: SweepConfig) -> Plan:
     """All episodes of ``config`` in their canonical order."""
-    shape = (len(config.arenas), len(config.algorithms), len(config.noise), len(config.seeds))
-    a, g, n, s = (i.ravel() for i in np.indices(shape))
-    return Plan(a.astype(np.int32), g.astype(np.int32), n.astype(np.int32),
-                np.asarray(config.seeds, np.int64)[s])
+    variants = config.variants
+    shape = (len(config.arenas), len(variants), len(config.noise), len(config.seeds))
+    a, v, n, s = (i.ravel() for i in np.indices(shape))
+    owner = np.asarray([i for i, _ in variants], np.int32)
+    return Plan(a.astype(np.int32), owner[v], n.astype(np.int32), np.asarray(config.seeds, np.int64)[s],
+                v.astype(np.int32))
+
+
+def params_json(config: SweepConfig, variant: np.ndarray) -> np.ndarray:
+    """The ``params`` column: per episode, the JSON of its algorithm's declared parameters
+    (``{"radius": 2.0}``; the defaults where the config sets none; ``{}`` without any)."""
+    specs = {a: config.registry.spec(a) for a in config.algorithms}
+    text = []
+    for i, combo in config.variants:
+        a = config.algorithms[i]
+        values = {**specs[a].defaults(), **dict(combo)}
+        text.append(json.dumps(values, sort_keys=True, separators=(",", ":")))
+    return np.array(text, dtype=object)[np.asarray(variant)]
 
 
 def chunk_ranges(n_episodes: int, chunk_size: int) -> list[range]:
@@ -82,5 +101,6 @@ def labels(config: SweepConfig, plan: Plan, episodes: np.ndarray) -> dict[str, n
         "robot": np.full(len(p.noise), config.robot, dtype=object),
         **{axis: np.array([getattr(x, axis) for x in noise], np.float64)[p.noise]
            for axis in (*WHEEL_AXES, *SENSOR_AXES)},
+        "params": params_json(config, p.variant),
         "seed": p.seed,
     }

@@ -80,6 +80,7 @@ SCHEMA = pa.schema(
         ("robot", pa.string()),
         *[(c, pa.float64()) for c in list(WHEEL_DEFAULTS)[1:]],
         *[(c, pa.float64()) for c in SENSOR_DEFAULTS],
+        ("params", pa.string()),  # JSON of the algorithm's own parameters ({"radius": 2.0}); older: "{}"
         ("seed", pa.int64()),  # episode seed
         *METRIC_COLUMNS,
     ]
@@ -273,6 +274,7 @@ def read_episodes(root: Path):
     df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
     df["code_version"] = df["code_version"].fillna(UNVERSIONED)
     df["control"] = df["control"].fillna("")
+    df["params"] = df["params"].fillna("{}")
     df["stopped"] = df["stopped"].fillna(False).astype(bool)
     for column, default in DEFAULTED.items():
         df[column] = df[column].fillna(default)

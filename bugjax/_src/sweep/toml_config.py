@@ -42,6 +42,13 @@ Format (every key optional unless marked; units SI)::
     corner_reach = 1.0                      #   by field name: numbers >= 0, model switches and
                                             #   wall_side as listed ints; default: the study's
 
+    [control.near_com]                      # optional: an algorithm's own parameters (its spec's
+    radius = 2.5                            #   ``params``), within their declared bounds; a list
+    # radius = [2.0, 3.0, 4.0]              #   is an axis: that algorithm's episodes run once per
+                                            #   value (per combination, with several), the other
+                                            #   algorithms' once; each episode's values are its
+                                            #   row's ``params`` column (JSON) and in the hash
+
 Every size, count and duration is bounded (``bugjax._src.limits``): 50 million episodes, 100,000
 episode seeds, 4 GiB of recorded trajectory ticks.
 """
@@ -225,10 +232,11 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     chunk = parse_chunk_size(chunk_size if chunk_size is not None else data.get("chunk_size", DEFAULT_CHUNK),
                              f"{source}: chunk_size" if chunk_size is None else "--chunk-size")
     traj = _trajectories(data.get("trajectories", {}), len(arenas), algorithms, f"{source}: trajectories")
-    control = _control(data.get("control", {}), f"{source}: control")
+    control, algo = _control(data.get("control", {}), f"{source}: control",
+                             [user.registry_of(users).spec(a) for a in algorithms])
     robot = _robot(data.get("robot", "planar"), noise, f"{source}: robot")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source, control, robot, users, scaling)
+                         traj, source, control, robot, users, scaling, algo)
     if config.n_episodes > MAX_EPISODES:
         checks.fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
     if len(arenas) > limits.MAX_ARENAS:
@@ -266,12 +274,27 @@ def _robot(value, noise, where: str) -> str:
     return value
 
 
-def _control(table, where: str) -> tuple[tuple[str, float], ...]:
+def _control(table, where: str, specs=()) -> tuple[tuple[tuple[str, float], ...], tuple]:
     """``[control]``: ControlParams fields (bugjax._src.control.params) -> numbers: the int fields one of
-    their listed values (``INT_VALUES``), the others finite and >= 0 (0 switches a margin off)."""
+    their listed values (``INT_VALUES``), the others finite and >= 0 (0 switches a margin off); and
+    ``[control.<algorithm>]`` tables of the sweep's ``specs`` (``_algorithm_params``).
+    Returns (flat overrides, ``SweepConfig.algo``)."""
 
+    if not isinstance(table, dict):
+        checks.fail(where, f"must be a table, got {table!r}")
+    by_name = {s.name: s for s in specs}
+    flat = {k: v for k, v in table.items() if not (isinstance(v, dict) and k in by_name)}
     known = tuple(f.name for f in dataclasses.fields(ControlParams) if f.name not in NOT_CONTROL)
-    checks.keys(table, known, where)
+    try:
+        checks.keys(flat, known, where)
+    except BugjaxError as exc:
+        if any(isinstance(v, dict) for v in flat.values()):  # a table of an algorithm not in the sweep
+            bad = next(k for k, v in flat.items() if isinstance(v, dict))
+            checks.fail(f"{where}.{bad}", f"is not one of the sweep's algorithms {list(by_name)}"
+                        f"{closest(bad, list(by_name))}")
+        raise exc
+    algo = tuple(row for k, v in table.items() if k in by_name and isinstance(v, dict)
+                 for row in _algorithm_params(by_name[k], v, f"{where}.{k}"))
 
     def value(k, v):
         if k not in INT_VALUES:
@@ -281,7 +304,28 @@ def _control(table, where: str) -> tuple[tuple[str, float], ...]:
             checks.fail(f"{where}.{k}", f"must be one of {', '.join(map(str, allowed))}, got {v!r}")
         return float(v)
 
-    return tuple(sorted((k, value(k, v)) for k, v in table.items()))
+    return tuple(sorted((k, value(k, v)) for k, v in flat.items())), tuple(sorted(algo))
+
+
+def _algorithm_params(spec, table: dict, where: str) -> list:
+    """``[control.<algorithm>]``: declared parameter -> a value or a list of values (an axis), each
+    within the parameter's bounds; rows ``(algorithm, param, values)``."""
+    declared = {q.name: q for q in spec.params}
+    rows = []
+    for k, v in table.items():
+        try:
+            q = lookup(declared, k, f"parameter of algorithm {spec.name}")
+        except BugjaxError as exc:
+            checks.fail(f"{where}.{k}", str(exc) if declared else f"algorithm {spec.name} declares no parameters")
+        values = checks.one_or_more(v, f"{where}.{k}")
+        try:
+            values = tuple(q.check(x, f"{spec.name}.{k}") for x in values)
+        except BugjaxError as exc:
+            checks.fail(f"{where}.{k}", str(exc))
+        if len(set(values)) != len(values):
+            checks.fail(f"{where}.{k}", "lists a value twice")
+        rows.append((spec.name, k, values))
+    return rows
 
 
 def load(path, backend: str | None = None, chunk_size: int | str | None = None) -> SweepConfig:
@@ -299,3 +343,17 @@ def load(path, backend: str | None = None, chunk_size: int | str | None = None) 
     except tomllib.TOMLDecodeError as exc:
         raise BugjaxError(f"{source}: not valid TOML ({exc})") from None
     return parse(data, source=source, base=base, backend=backend, chunk_size=chunk_size)
+
+
+def with_params(config: SweepConfig, values: dict) -> SweepConfig:
+    """``config`` with ``values`` (``{(algorithm, param): value}``, the CLI's ``--set``) replacing
+    the parameters' ``[control.<algorithm>]`` values, each checked like those."""
+    specs = {a: config.registry.spec(a) for a in config.algorithms}
+    rows = {(a, n): v for a, n, v in config.algo}
+    for (alg, name), value in values.items():
+        if alg not in specs:
+            raise BugjaxError(f"--set {alg}.{name}: {alg!r} is not one of the sweep's algorithms "
+                              f"{list(specs)}{closest(alg, list(specs))}")
+        (row,) = _algorithm_params(specs[alg], {name: value}, f"--set {alg}")
+        rows[(alg, name)] = row[2]
+    return dataclasses.replace(config, algo=tuple(sorted((a, n, v) for (a, n), v in rows.items())))

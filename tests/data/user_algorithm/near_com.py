@@ -1,11 +1,12 @@
-"""NearCom: Com, but it leaves the wall only once the target is within 3 m."""
+"""NearCom: Com, but it leaves the wall only once the target is within ``radius`` (3 m)."""
 
 from bugjax._src.control import AlgorithmSpec
+from bugjax._src.control.spec import Param
 
 
 def leave(params, state, obs, ctx):
     # ctx.free: the way toward the target is free (Com's rule); obs.distance: measured, noisy.
-    return ctx.free & (obs.distance < 3.0)
+    return ctx.free & (obs.distance < NearCom.param(params, "radius"))
 
 
 def leave_arc(params):
@@ -13,4 +14,6 @@ def leave_arc(params):
     return params.leave_straight_com, params.leave_radius_com
 
 
-NearCom = AlgorithmSpec(name="near_com", label="NearCom", color="#17becf", leave=leave, leave_arc=leave_arc)
+RADIUS = Param("radius", default=3.0, lo=0.0, hi=100.0, doc="leave only within this distance of the target, m")
+NearCom = AlgorithmSpec(name="near_com", label="NearCom", color="#17becf", leave=leave, leave_arc=leave_arc,
+                        params=(RADIUS,))

@@ -1,0 +1,28 @@
+"""Options several commands share: ``--set ALGORITHM.PARAM=VALUE`` (an algorithm's own parameter)."""
+
+from __future__ import annotations
+
+from bugjax._src.errors import BugjaxError
+
+
+def add_set_option(p) -> None:
+    """``--set NAME.PARAM=V``, repeatable: an algorithm's declared parameter (``AlgorithmSpec.params``)."""
+    p.add_argument("--set", action="append", default=[], metavar="NAME.PARAM=V",
+                   help="set an algorithm's own parameter, e.g. --set near_com.radius=2.5 (repeatable; "
+                        "checked against the bounds the algorithm declares)")
+
+
+def parse_sets(items) -> dict[tuple[str, str], float]:
+    """``{(algorithm, param): value}`` of the ``--set`` items; a malformed one is a one-line BugjaxError."""
+    out = {}
+    for item in items or ():
+        key, eq, text = item.partition("=")
+        alg, dot, name = key.strip().partition(".")
+        if not (eq and dot and alg and name):
+            raise BugjaxError(f"--set {item!r}: expected ALGORITHM.PARAM=VALUE, e.g. near_com.radius=2.5")
+        try:
+            value = float(text)
+        except ValueError:
+            raise BugjaxError(f"--set {item!r}: {text.strip()!r} is not a number") from None
+        out[(alg, name.strip())] = value
+    return out
