@@ -58,10 +58,14 @@ _SPECS = (
 _HOOKS = ("leave", "hit", "follow_boundary", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal",
           "recognise", "turn_back", "stop")
 _FLAGS = ("memory", "reversal_wins", "facing_wins")
-_HOOK_DTYPES = {"leave": jnp.bool_, "hit": jnp.bool_, "watch_turn": jnp.bool_, "skip_first_turn": jnp.bool_,
-                "follow_boundary": jnp.bool_,
-                "hit_side": jnp.int32, "leave_arc": jnp.float32, "motion_to_goal": jnp.float32,
-                "recognise": jnp.bool_, "turn_back": jnp.bool_, "stop": jnp.bool_}
+# The declared output of every hook: a (shape, dtype) leaf, or a tuple of them for the hooks that
+# return several values (``bugjax._src.control.contract`` checks user specs against it before a
+# compile; ``Registry.call`` casts each result leaf to its dtype).
+_B, _I, _F = ((), jnp.bool_), ((), jnp.int32), ((), jnp.float32)
+HOOK_OUTPUTS = {"leave": _B, "hit": _B, "watch_turn": _B, "skip_first_turn": _B, "follow_boundary": _B,
+                "hit_side": _I, "leave_arc": (_F, _F), "motion_to_goal": (_F, _F),
+                "recognise": (_B, _B), "turn_back": _B, "stop": _B}
+_HOOK_DTYPES = {h: (out[0][1] if isinstance(out[1], tuple) else out[1]) for h, out in HOOK_OUTPUTS.items()}
 _EVENT_FIELDS = ("leave_event", "turn_back_event", "stop_event")
 
 

@@ -5,8 +5,11 @@ algorithm in the order named (ids assigned here, at run time), so built-ins and 
 run vmapped in the same compiled program. A reference is told from a built-in name by its
 ``:``; a relative path is taken from ``base`` (a sweep config's folder, or the working folder
 for ``bugjax episode``). Every problem with the file (missing, a syntax error, an exception while
-importing, no such attribute, not a spec, a bad field) is a one-line BugjaxError naming the
-file.
+importing, no such attribute, not a spec, a bad field, a path that is not a ``.py`` file) is a
+one-line BugjaxError naming the file. A loaded spec is then held to the plug-in contract
+(``bugjax._src.control.contract``): each hook runs once under ``jax.eval_shape`` and must return
+its declared shape and dtype, before anything compiles; a hook that raises is reported as
+``algorithm NAME (FILE): hook HOOK raised TYPE: message``.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
+from bugjax._src.control import contract
 from bugjax._src.control.registry import BUILTIN, Registry, _check
 from bugjax._src.errors import BugjaxError
 
@@ -52,17 +56,28 @@ def load(ref: str, base=None):
     """The ``AlgorithmSpec`` that ``ref`` names, validated (the same object for the same file
     content, so repeated loads key the same compiled program)."""
     path, attr = split(ref, base)
+    if path.is_dir():
+        raise BugjaxError(f"algorithm file {path}: is a folder; give path/to/file.py:NAME")
     if not path.is_file():
-        raise BugjaxError(f"algorithm file {path}: no such file")
+        raise BugjaxError(f"algorithm file {path}: no such file; give path/to/file.py:NAME")
+    if path.suffix != ".py":
+        raise BugjaxError(f"algorithm file {path}: not a .py file; give path/to/file.py:NAME")
     cache = (str(path), file_sha256(str(path) + ":" + attr), attr)
     if cache not in _LOADED:
-        _LOADED[cache] = _load(path, attr)
+        spec = _load(path, attr)
+        if spec.name in BUILTIN.names:
+            raise BugjaxError(f"algorithm file {path}: name {spec.name!r} is a built-in algorithm's; "
+                              "give the spec another name")
+        given = ref.rpartition(":")[0]
+        _LOADED[cache] = contract.check(spec, f"algorithm {spec.name} ({given})")
     return _LOADED[cache]
 
 
 def _load(path: Path, attr: str):
     module_name = "bugjax_user_" + hashlib.sha256(str(path).encode()).hexdigest()[:12]
     spec = importlib.util.spec_from_file_location(module_name, path)
+    if spec is None or spec.loader is None:
+        raise BugjaxError(f"algorithm file {path}: Python cannot import it; give path/to/file.py:NAME")
     module = importlib.util.module_from_spec(spec)
     try:
         spec.loader.exec_module(module)
