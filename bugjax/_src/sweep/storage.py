@@ -15,6 +15,12 @@ and has the expected number of rows; resuming skips done chunks. A folder holdin
 config's results, or results of another code version (``bugjax._src.sweep.version``), is refused
 with both hashes or versions named, unless ``force``, which clears them first (only once the new
 sweep's arenas are built, so a bad config never costs old results).
+
+Readers (``read_manifest``, ``read_episodes``, ``chunk_info``; ``bugjax report``) turn a bad file
+into one line naming it and the fix, and never touch the other files: a missing manifest, one that
+is not JSON or not a bugjax manifest, a sweep or chunk of another table format (``FORMAT``, also in
+each chunk's metadata), a chunk that is corrupt (``bugjax sweep`` on the folder recomputes just
+it) or that is not a bugjax episode table.
 """
 
 from __future__ import annotations
@@ -106,17 +112,70 @@ def write_json(path: Path, obj) -> None:
     _atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n"))
 
 
+def config_name(root: Path) -> str:
+    """The config name in ``root``'s manifest if it is readable, else ``CONFIG`` (for messages)."""
+    try:
+        name = json.loads((Path(root) / MANIFEST).read_text()).get("name")
+    except (OSError, ValueError, AttributeError):
+        return "CONFIG"
+    return name if isinstance(name, str) and name else "CONFIG"
+
+
+def _rerun(root: Path) -> str:
+    return f"run 'bugjax sweep {config_name(root)} --out {root}'"
+
+
 def read_manifest(root: Path) -> dict:
+    """``root``'s manifest; a missing one, one that is not JSON or not a bugjax manifest, and one of
+    another format version are each a one-line BugjaxError naming the file."""
     path = Path(root) / MANIFEST
     try:
         manifest = json.loads(path.read_text())
     except FileNotFoundError:
         raise BugjaxError(f"{root}: no {MANIFEST}; run `bugjax sweep CONFIG --out {root}` first") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise BugjaxError(f"{path}: unreadable manifest ({exc}); remove it or use --force") from None
-    if manifest.get("format") != FORMAT or "config_hash" not in manifest:
-        raise BugjaxError(f"{path}: not a bugjax sweep manifest; choose another --out or use --force")
+    except (OSError, UnicodeDecodeError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
+        raise BugjaxError(f"{path}: unreadable manifest ({why}); rerun `bugjax sweep CONFIG --out {root} --force` "
+                          "or choose another folder") from None
+    except json.JSONDecodeError as exc:
+        raise BugjaxError(f"{path}: not JSON ({exc.msg} at line {exc.lineno}), so not a bugjax sweep manifest; "
+                          f"rerun `bugjax sweep CONFIG --out {root} --force` or choose another folder") from None
+    if not isinstance(manifest, dict) or "config_hash" not in manifest or "format" not in manifest:
+        raise BugjaxError(f"{path}: not a bugjax sweep manifest; choose another folder, or rerun "
+                          f"`bugjax sweep CONFIG --out {root} --force`")
+    if manifest["format"] != FORMAT:
+        raise BugjaxError(f"{path}: a sweep of table format {manifest['format']!r}, this bugjax reads format "
+                          f"{FORMAT}; rerun `bugjax sweep {config_name(root)} --out {root} --force` with this "
+                          "version")
+    missing = [k for k in ("name", "n_episodes") if k not in manifest]
+    if missing:
+        raise BugjaxError(f"{path}: manifest lacks {', '.join(missing)}; rerun `bugjax sweep CONFIG --out {root} "
+                          "--force`")
     return manifest
+
+
+def _chunk_metadata(root: Path, path: Path) -> dict:
+    """The key-value metadata of chunk ``path``; a corrupt chunk, a table that is not a bugjax
+    episode table and one of another format version are each a one-line BugjaxError naming it."""
+    try:
+        kv = pq.read_metadata(path).metadata or {}
+    except (OSError, pa.ArrowException) as exc:
+        raise BugjaxError(f"{path} is corrupt ({_reason(exc)}): {_rerun(root)} to recompute it "
+                          "(the other chunks are kept)") from None
+    if b"config_hash" not in kv:
+        raise BugjaxError(f"{path} is not a bugjax episode table (no config hash in its metadata); move it out "
+                          f"of {path.parent}")
+    fmt = kv.get(b"format", str(FORMAT).encode()).decode()
+    if fmt != str(FORMAT):
+        raise BugjaxError(f"{path} is a table of format {fmt}, this bugjax reads format {FORMAT}; {_rerun(root)} "
+                          "--force with this version")
+    return kv
+
+
+def _reason(exc: BaseException) -> str:
+    """The first sentence of ``exc``'s message (pyarrow's run on to a second)."""
+    text = str(exc).strip().splitlines()
+    return text[0].split(". ")[0].rstrip(".") if text else type(exc).__name__
 
 
 def chunk_path(root: Path, index: int) -> Path:
@@ -214,7 +273,7 @@ def write_chunk(root: Path, index: int, columns: dict[str, np.ndarray], info: di
     if missing:
         raise ValueError(f"chunk {index} lacks columns {missing}")
     arrays = [pa.array(columns[f.name], type=f.type, from_pandas=True) for f in SCHEMA]
-    meta = {k: (v if isinstance(v, str) else json.dumps(v)) for k, v in info.items()}
+    meta = {"format": str(FORMAT), **{k: (v if isinstance(v, str) else json.dumps(v)) for k, v in info.items()}}
     table = pa.Table.from_arrays(arrays, schema=SCHEMA.with_metadata(meta))
     path = chunk_path(root, index)
     _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
@@ -225,7 +284,7 @@ def chunk_info(root: Path) -> list[dict]:
     """The ``info`` metadata of every chunk on disk, in chunk order."""
     out = []
     for path in sorted((Path(root) / EPISODES).glob("part-*.parquet")):
-        kv = pq.read_metadata(path).metadata or {}
+        kv = _chunk_metadata(root, path)
         out.append({k.decode(): v.decode() for k, v in kv.items() if not k.startswith(b"ARROW")})
     return out
 
@@ -270,7 +329,15 @@ def read_episodes(root: Path):
     folder = Path(root) / EPISODES
     if not folder.is_dir() or not any(folder.glob("part-*.parquet")):
         raise BugjaxError(f"{root}: no episode results yet; run `bugjax sweep CONFIG --out {root}`")
-    df = pq.read_table(folder, schema=SCHEMA).to_pandas()
+    tables = []
+    for path in sorted(folder.glob("part-*.parquet")):  # one by one: a bad chunk is named, the others kept
+        _chunk_metadata(root, path)
+        try:
+            tables.append(pq.read_table(path, schema=SCHEMA))
+        except (OSError, pa.ArrowException) as exc:
+            raise BugjaxError(f"{path} is corrupt or not of this table's schema ({_reason(exc)}): {_rerun(root)} "
+                              "to recompute it (the other chunks are kept)") from None
+    df = pa.concat_tables(tables).to_pandas()
     df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
     df["code_version"] = df["code_version"].fillna(UNVERSIONED)
     df["control"] = df["control"].fillna("")
