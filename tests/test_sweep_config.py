@@ -180,9 +180,11 @@ def test_control_table_sets_controller_tunables_and_enters_the_hash():
     assert _parse(BASE + "\n[control]\n").hash == plain.hash  # an empty table changes nothing
     # the hash covers values, not how they are written: a default set explicitly is the default
     assert _parse(BASE + f"\n[control]\nd_ref = {ControlParams().d_ref!r}\n").hash == plain.hash
-    # every tunable is hashed, defaults included; the recognition noise comes from [noise]
+    # every shared tunable is hashed, defaults included (the algorithms' own parameters are hashed
+    # under algorithm_params); the recognition noise comes from [noise], and is no tunable
     hashed = plain.canonical()["control"]
-    assert set(hashed) == {f.name for f in dataclasses.fields(ControlParams)} - {"p_fp", "p_fn", "fp_model", "alias_scale"}
+    assert set(hashed) == {f.name for f in dataclasses.fields(ControlParams)} - {"algo"}
+    assert not {"p_fp", "p_fn", "fp_model", "alias_scale"} & set(hashed)
     json.dumps(plain.to_dict(), allow_nan=False)  # strict JSON, an infinite default included
     with pytest.raises(BugjaxError, match=r"control: unknown key 'corner_rech'.*'corner_reach'"):
         _parse(BASE + "\n[control]\ncorner_rech = 1.0\n")
@@ -195,8 +197,8 @@ def test_control_table_sets_controller_tunables_and_enters_the_hash():
 def test_a_changed_controller_default_changes_the_hash(monkeypatch):
     import dataclasses
 
-    import bugjax._src.control
     from bugjax._src.control import ControlParams
+    from bugjax._src.sweep import config as sweep_config
 
     before = _parse(BASE)
     hashes = before.hash, before.trajectory_hash
@@ -205,7 +207,7 @@ def test_a_changed_controller_default_changes_the_hash(monkeypatch):
     class Wider(ControlParams):
         t_d: float = ControlParams().t_d + 0.05
 
-    monkeypatch.setattr(bugjax._src.control, "ControlParams", Wider)
+    monkeypatch.setattr(sweep_config, "ControlParams", Wider)
     after = _parse(BASE)
     assert after.control == () and after.control_params().t_d == Wider().t_d
     assert after.hash != hashes[0] and after.trajectory_hash != hashes[1]
@@ -215,11 +217,12 @@ def test_a_changed_controller_default_changes_the_hash(monkeypatch):
 
 def test_the_robot_model_enters_the_hash_by_content(monkeypatch):
     from bugjax._src.physics import model
+    from bugjax._src.sweep import config as sweep_config
 
     before = _parse(BASE).hash
     assert _parse(BASE).canonical()["robot_model"] == "footbot.xml"
     xml = model.robot_xml()
-    monkeypatch.setattr(model, "robot_xml", lambda name="footbot.xml": xml.replace('timestep="0.01"', 'timestep="0.005"'))
+    monkeypatch.setattr(sweep_config, "robot_xml", lambda name="footbot.xml": xml.replace('timestep="0.01"', 'timestep="0.005"'))
     assert 'timestep="0.01"' in xml and _parse(BASE).hash != before
 
 
