@@ -108,6 +108,8 @@ def _read_yaml(path: Path) -> dict:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ArenaError(f"cannot read map file {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ArenaError(f"{path}: not text (a binary file?); expected a map_server map description (YAML)") from None
     try:
         meta = yaml.safe_load(text)
     except yaml.YAMLError as exc:

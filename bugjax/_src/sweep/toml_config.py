@@ -338,6 +338,9 @@ def load(path, backend: str | None = None, chunk_size: int | str | None = None) 
         except OSError as exc:
             raise BugjaxError(f"cannot read config {source!r} ({exc.strerror or exc}); "
                               f"give a TOML file or a built-in name: {', '.join(builtin.names())}") from None
+        except UnicodeDecodeError:
+            raise BugjaxError(f"{source}: not a text file, so not a TOML config; give a TOML file or a built-in "
+                              f"name: {', '.join(builtin.names())}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
