@@ -53,3 +53,14 @@ def test_python_scalars_and_tracks_returning_none_are_accepted():
                                motion_to_goal=lambda p, st, obs: (0.3, 0), extra={"n": ((), "int32")},
                                init_extra=lambda s, t: {"n": jnp.int32(0)}, track=lambda p, st, obs, f: None)
     assert contract.check(spec, "mine") is spec
+
+
+def test_debug_shows_the_rules_own_traceback(tmp_path):
+    from pathlib import Path
+
+    from bugjax._src.cli import main
+
+    plugin = Path(__file__).parent / "data" / "bad_plugins" / "raises.py"
+    with pytest.raises(BugjaxError, match="hook leave raised RuntimeError: boom") as err:
+        main(["--debug", "episode", "--seed", "0", "--algorithm", f"{plugin}:Raises", "--out", str(tmp_path / "ep")])
+    assert isinstance(err.value.__cause__, RuntimeError) and not (tmp_path / "ep").exists()

@@ -121,8 +121,8 @@ def config_name(root: Path) -> str:
     return name if isinstance(name, str) and name else "CONFIG"
 
 
-def _rerun(root: Path) -> str:
-    return f"run 'bugjax sweep {config_name(root)} --out {root}'"
+def _rerun(root: Path, force: bool = False) -> str:
+    return f"run 'bugjax sweep {config_name(root)} --out {root}{' --force' if force else ''}'"
 
 
 def read_manifest(root: Path) -> dict:
@@ -167,8 +167,8 @@ def _chunk_metadata(root: Path, path: Path) -> dict:
                           f"of {path.parent}")
     fmt = kv.get(b"format", str(FORMAT).encode()).decode()
     if fmt != str(FORMAT):
-        raise BugjaxError(f"{path} is a table of format {fmt}, this bugjax reads format {FORMAT}; {_rerun(root)} "
-                          "--force with this version")
+        raise BugjaxError(f"{path} is a table of format {fmt}, this bugjax reads format {FORMAT}; "
+                          f"{_rerun(root, force=True)} with this version")
     return kv
 
 
