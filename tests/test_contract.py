@@ -64,3 +64,11 @@ def test_debug_shows_the_rules_own_traceback(tmp_path):
     with pytest.raises(BugjaxError, match="hook leave raised RuntimeError: boom") as err:
         main(["--debug", "episode", "--seed", "0", "--algorithm", f"{plugin}:Raises", "--out", str(tmp_path / "ep")])
     assert isinstance(err.value.__cause__, RuntimeError) and not (tmp_path / "ep").exists()
+
+
+def test_a_rule_reads_its_declared_parameters_from_the_abstract_params():
+    from bugjax._src.control.spec import Param, spec_param
+
+    spec = dataclasses.replace(BUILTIN.spec("com"), name="mine", params=(Param("radius", 3.0, 0.0, 10.0, "m"),),
+                               leave=lambda p, st, obs, ctx: ctx.free & (obs.distance < spec_param(p, "mine", "radius")))
+    assert contract.check(spec, "mine") is spec

@@ -1,7 +1,7 @@
 """The plug-in contract: what every hook of an ``AlgorithmSpec`` must return, checked before a compile.
 
 ``check(spec, where)`` runs each hook of ``spec`` once under ``jax.eval_shape`` on representative
-abstract inputs (``ControlParams`` scalars, a ``ControlState`` from ``init_state``, an ``Obs``,
+abstract inputs (``ControlParams`` scalars, its ``algo`` holding every declared parameter, a ``ControlState`` from ``init_state``, an ``Obs``,
 the ``Features`` and ``LeaveContext`` of a tick, the ``known``/``fp`` flags) and compares each
 result with the hook's declared output (``registry.HOOK_OUTPUTS``: shape and dtype; ``init_extra``
 and ``track`` the spec's ``extra`` fields, ``track`` also None). Nothing is compiled and no
@@ -16,6 +16,8 @@ checked by a test (``tests/test_contract.py``).
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -24,7 +26,7 @@ from bugjax._src import robot
 from bugjax._src.control.obs import features, make_obs
 from bugjax._src.control.params import batched, default_params
 from bugjax._src.control.registry import BUILTIN, HOOK_OUTPUTS, init_state
-from bugjax._src.control.spec import LeaveContext
+from bugjax._src.control.spec import LeaveContext, algo_params
 from bugjax._src.errors import BugjaxError
 
 _F32, _BOOL = jnp.float32, jnp.bool_
@@ -100,7 +102,8 @@ def inputs(spec=None):
     ``BUILTIN`` extended by ``spec`` (its ``init_extra`` traced) with ``spec``'s id."""
     registry = BUILTIN if spec is None or any(s is spec for s in BUILTIN.specs) else BUILTIN.extended([spec])
     alg = 0 if spec is None else next(i for i, s in enumerate(registry.specs) if s is spec)
-    params = jax.tree.map(lambda x: _sds(np.shape(x)[1:], x.dtype), batched(default_params(), 1))
+    concrete = dataclasses.replace(default_params(), algo=algo_params(registry.specs))  # declared params' defaults
+    params = jax.tree.map(lambda x: _sds(np.shape(x)[1:], x.dtype), batched(concrete, 1))
     xy = _sds((2,), _F32)
     state = jax.eval_shape(lambda a, b: init_state(alg, a, b, registry=registry), xy, xy)
     scalar = _sds((), _F32)
