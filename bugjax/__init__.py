@@ -6,7 +6,8 @@ The public API (everything else lives in ``bugjax._src`` and is private):
 - one episode: :func:`run_episode` with :class:`Noise`, giving an :class:`Episode`;
 - sweeps: :func:`sweep`, :func:`load_sweep`, :func:`load_config`, giving a :class:`SweepResult`,
   and :func:`report`;
-- plug-ins: :class:`AlgorithmSpec` and the controller's :class:`ControlParams`;
+- plug-ins: :class:`AlgorithmSpec`, its declared :class:`Param`, and the controller's
+  :class:`ControlParams`;
 - :data:`ALGORITHMS`: the built-in algorithm names.
 """
 
@@ -25,6 +26,7 @@ from bugjax._src.api import (
 )
 from bugjax._src.control import ALGORITHM_NAMES as ALGORITHMS
 from bugjax._src.control import AlgorithmSpec, ControlParams
+from bugjax._src.control.spec import Param
 
 __all__ = [
     "ALGORITHMS",
@@ -32,6 +34,7 @@ __all__ = [
     "ControlParams",
     "Episode",
     "Noise",
+    "Param",
     "SweepResult",
     "__version__",
     "generate_arena",

@@ -243,12 +243,12 @@ def test_a_sweep_config_names_a_user_algorithm_relative_to_itself_and_hashes_its
     cfg.write_text('algorithms = ["alg2", "./algos/near.py:NearCom"]\n[arenas]\nseeds = [0]\n')
     first = toml_config.load(str(cfg))
     assert first.algorithms == ("alg2", "near_com") and first.registry.id("near_com") == len(BUILTIN.specs)
-    spec = first.registry.spec("near_com")
+    spec, first_hash = first.registry.spec("near_com"), first.hash
     bug.write_text(EXAMPLE.read_text().replace("3.0", "2.0"))
     with pytest.raises(BugjaxError, match="near.py: changed since the config was read"):
         first.registry
     second = toml_config.load(str(cfg))
-    assert second.hash != first.hash and second.registry.spec("near_com") is not spec
+    assert second.hash != first_hash and second.registry.spec("near_com") is not spec
     bug.unlink()
     with pytest.raises(BugjaxError, match=r"algorithms\[1\]: algorithm file .*near.py: no such file"):
         toml_config.load(str(cfg))

@@ -1,6 +1,6 @@
 """A plug-in that takes a built-in algorithm's name."""
 
-from bugjax._src.control import AlgorithmSpec
+from bugjax import AlgorithmSpec
 
 
 def leave(params, state, obs, ctx):

@@ -1,6 +1,6 @@
 """A plug-in whose leave rule raises."""
 
-from bugjax._src.control import AlgorithmSpec
+from bugjax import AlgorithmSpec
 
 
 def leave(params, state, obs, ctx):

@@ -2,7 +2,7 @@
 
 import jax.numpy as jnp
 
-from bugjax._src.control import AlgorithmSpec
+from bugjax import AlgorithmSpec
 
 
 def leave(params, state, obs, ctx):

@@ -1,7 +1,6 @@
 """NearCom: Com, but it leaves the wall only once the target is within ``radius`` (3 m)."""
 
-from bugjax._src.control import AlgorithmSpec
-from bugjax._src.control.spec import Param
+from bugjax import AlgorithmSpec, Param
 
 
 def leave(params, state, obs, ctx):
