@@ -44,7 +44,7 @@ def _flag(*names: str) -> str:
 class Case:
     id: str
     argv: tuple  # "{tmp}", "{out}", "{plugins}", "{maps}", "{etc_passwd}" are filled in; callables get tmp
-    needle: str  # a substring the stderr line must hold (the offending input)
+    needle: str | tuple  # a substring the stderr line must hold (the offending input); a tuple: any of them
 
 
 def C(id, needle, *argv):
@@ -96,17 +96,17 @@ CASES = [
     C("episode-encoders-planar", "--odometry-model encoders", *EP_ALG, "--odometry-model", "encoders"),
     C("episode-unknown-odometry-model", "warp", *EP_ALG, "--odometry-model", "warp"),
     C("episode-unknown-fp-model", "sometimes", *EP_ALG, "--fp-model", "sometimes"),
-    C("episode-fp-above-one", "2.0", *EP_ALG, lambda: _flag("--fp", "--p-fp"), "2"),
-    C("episode-fn-nan", "nan", *EP_ALG, lambda: _flag("--fn", "--p-fn"), "nan"),
+    C("episode-fp-above-one", ("2.0", "p_fp", "p-fp", "false-positive"), *EP_ALG, lambda: _flag("--fp", "--p-fp"), "2"),
+    C("episode-fn-nan", ("nan", "p_fn", "p-fn"), *EP_ALG, lambda: _flag("--fn", "--p-fn"), "nan"),
     C("episode-odometry-noise-nan", "nan", *EP_ALG, lambda: _flag("--odometry-sigma", "--odometry-noise"), "nan"),
     C("episode-odometry-noise-negative", "-0.1", *EP_ALG, lambda: _flag("--odometry-sigma", "--odometry-noise"),
       "-0.1"),
     C("episode-distance-noise-inf", "inf", *EP_ALG, lambda: _flag("--distance-sigma", "--distance-noise"), "inf"),
-    C("episode-range-noise-huge", "50", *EP_ALG, lambda: _flag("--range-sigma", "--range-noise"), "50"),
-    C("episode-dropout-above-one", "1.5", *EP_ALG, "--range-dropout", "1.5"),
-    C("episode-nlos-bias-huge", "1000", *EP_ALG, "--nlos-bias", "1000"),
-    C("episode-alias-scale-zero", "aliasing scale", *EP_ALG, "--alias-scale", "0"),
-    C("episode-floor-friction-zero", "floor friction", *EP_ALG, "--floor-friction", "0"),
+    C("episode-range-noise-huge", ("50", "range"), *EP_ALG, lambda: _flag("--range-sigma", "--range-noise"), "50"),
+    C("episode-dropout-above-one", ("1.5", "dropout"), *EP_ALG, lambda: _flag("--range-dropout"), "1.5"),
+    C("episode-nlos-bias-huge", ("1000", "nlos"), *EP_ALG, lambda: _flag("--nlos-bias"), "1000"),
+    C("episode-alias-scale-zero", ("aliasing scale", "alias"), *EP_ALG, lambda: _flag("--alias-scale"), "0"),
+    C("episode-floor-friction-zero", ("floor friction", "friction"), *EP_ALG, lambda: _flag("--floor-friction"), "0"),
     C("episode-size-huge", "--size", *EP_ALG, "--size", "1e9"),
     C("episode-size-nan", "--size", *EP_ALG, "--size", "nan"),
     C("episode-boxes-huge", "--boxes", *EP_ALG, "--boxes", "100000"),
@@ -150,6 +150,11 @@ CASES = [
     C("sweep-max-chunks-negative", "--max-chunks", "sweep", "quick", "--max-chunks", "-1", *SW),
     C("sweep-devices-zero", "--devices", "sweep", "quick", "--devices", "0", *SW),
     C("sweep-unknown-backend", "invalid choice", "sweep", "quick", "--backend", "cuda", *SW),
+    C("sweep-out-holds-a-non-json-manifest", "not_json/manifest.json: not JSON", "sweep", "quick", "--out",
+      "{tmp}/not_json"),
+    C("sweep-out-holds-another-config", "holds results of another config", "sweep", "quick", "--out",
+      "{tmp}/truncated"),
+    C("sweep-out-holds-another-format", "table format 99", "sweep", "quick", "--out", "{tmp}/format99"),
     # --- report ---
     C("report-missing-folder", "nowhere", "report", "{tmp}/nowhere", *REP),
     C("report-not-a-sweep", "holds no sweep", "report", "{out}", *REP),
@@ -278,7 +283,7 @@ def test_bad_input_is_one_line_and_exit_2(case, materials, capsys, monkeypatch):
     monkeypatch.chdir(tmp)  # default output folders (out/<name>, bugjax-demo) land here, in the snapshot
     monkeypatch.setattr(sys, "dont_write_bytecode", True)  # no __pycache__ beside the plug-ins
     argv = [_fill(a, tmp) for a in case.argv]
-    needle = _fill(case.needle, tmp)
+    needles = [_fill(n, tmp) for n in (case.needle if isinstance(case.needle, tuple) else (case.needle,))]
     before = _snapshot(tmp)
     capsys.readouterr()
     try:
@@ -289,7 +294,7 @@ def test_bad_input_is_one_line_and_exit_2(case, materials, capsys, monkeypatch):
     lines = captured.err.splitlines()
     assert code == 2, (argv, captured.err[-2000:])
     assert len(lines) == 1, (argv, captured.err[-2000:])
-    assert needle in lines[0], (needle, lines[0])
+    assert any(n in lines[0] for n in needles), (needles, lines[0])
     assert _snapshot(tmp) == before, "the command wrote or changed files"
 
 

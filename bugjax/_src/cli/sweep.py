@@ -17,7 +17,7 @@ from bugjax._src import compile_cache, limits
 from bugjax._src.bench.host import peak_memory
 from bugjax._src.cli.options import add_set_option, parse_sets
 from bugjax._src.limits import format_bytes
-from bugjax._src.sweep import engine, toml_config
+from bugjax._src.sweep import engine, storage, toml_config
 
 
 def register(p):
@@ -52,6 +52,7 @@ def run(args) -> int:
     check_devices(args.devices, config.backend)
     compile_cache.apply(args)
     out = Path(args.out) if args.out else Path("out") / config.name
+    storage.check(out, engine.manifest(config), force=args.force)  # a folder it may not write: one line, first
     run_sweep(config, out, args.devices, args.force, not args.quiet, args.max_chunks, ray=args.ray)
     return 0
 
