@@ -1,5 +1,7 @@
 """Test-session setup: the persistent compilation cache of the commands the tests run goes to a
-temporary folder, never to the user's cache (``bugjax._src.compile_cache``)."""
+temporary folder, never to the user's cache (``bugjax._src.compile_cache``); the test processes
+themselves (the xdist workers) share one more temporary cache, so a program that several modules
+build (the same code and static sizes) compiles once per session, not once per module and worker."""
 
 import importlib.util
 import os
@@ -10,7 +12,12 @@ from pathlib import Path
 
 from bugjax._src import compile_cache
 
-_FOLDER = tempfile.mkdtemp(prefix="bugjax-test-cache-")
+# Made once by the xdist controller (or the only process) and inherited by the workers it starts.
+_SHARED = "BUGJAX_TEST_SESSION_CACHES"
+if not os.environ.get(_SHARED):
+    os.environ[_SHARED] = os.pathsep.join([tempfile.mkdtemp(prefix="bugjax-test-cache-"),
+                                           tempfile.mkdtemp(prefix="bugjax-test-jax-cache-")])
+_FOLDER, _TESTS_FOLDER = os.environ[_SHARED].split(os.pathsep)
 LAB = Path(__file__).resolve().parent.parent / "experiments" / "lab"
 
 
@@ -26,11 +33,19 @@ def lab(name: str):
 
 def pytest_configure(config):
     os.environ[compile_cache.ENV] = _FOLDER
-    os.environ.pop(compile_cache.JAX_ENV, None)
+    os.environ.pop(compile_cache.JAX_ENV, None)  # the commands the tests start: their own folder
+    if os.environ.get("BUGJAX_TEST_JAX_CACHE", "1") != "0":  # =0: every test process compiles on its own
+        import jax
+
+        jax.config.update("jax_compilation_cache_dir", _TESTS_FOLDER)  # this process only, not its children
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 
 
 def pytest_unconfigure(config):
-    shutil.rmtree(_FOLDER, ignore_errors=True)
+    if not hasattr(config, "workerinput"):  # the controller, after its workers
+        shutil.rmtree(_FOLDER, ignore_errors=True)
+        shutil.rmtree(_TESTS_FOLDER, ignore_errors=True)
+        os.environ.pop(_SHARED, None)
 
 
 import pytest  # noqa: E402
@@ -106,3 +121,35 @@ def compile_log():
             yield events
 
     return log
+
+
+LOCKSTEP = 16  # the batch of every ``lockstep`` call: one MuJoCo C tick program per wall count
+
+
+@pytest.fixture(scope="session")
+def lockstep():
+    """``run(items, ticks, robot="planar")``: MuJoCo C episodes ``(arena, algorithm, noise,
+    episode_seed)`` run together (``rollout.mujoco.run_episodes``, which ends each as run alone),
+    in batches padded to ``LOCKSTEP``; returns their ``EpisodeResult`` (records kept) in order.
+    One batched controller call per tick instead of one per episode and tick."""
+    import dataclasses
+
+    import numpy as np
+
+    from bugjax._src import noise as N
+    from bugjax._src.rollout.mujoco import run_episodes
+
+    def run(items, ticks, robot="planar"):
+        items, out = list(items), []
+        for start in range(0, len(items), LOCKSTEP):
+            part = items[start:start + LOCKSTEP]
+            padded = part + [part[0]] * (LOCKSTEP - len(part))
+            noises = [N.make_noise() if n is None else n for _, _, n, _ in padded]
+            noise = N.NoiseParams(**{f.name: np.stack([np.asarray(getattr(n, f.name)) for n in noises])
+                                     for f in dataclasses.fields(N.NoiseParams)})
+            got = run_episodes([a for a, *_ in padded], [g for _, g, *_ in padded], noise,
+                               [s for *_, s in padded], ticks=ticks, robot=robot, records=True)
+            out += got[:len(part)]
+        return out
+
+    return run
