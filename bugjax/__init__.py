@@ -11,8 +11,12 @@ The public API (everything else lives in ``bugjax._src`` and is private):
 - :data:`ALGORITHMS`: the built-in algorithm names.
 """
 
-from bugjax._src import __version__
-from bugjax._src.api import (
+from bugjax._src.gl import check_backend
+
+check_backend()  # before anything imports MuJoCo
+
+from bugjax._src import __version__  # noqa: E402
+from bugjax._src.api import (  # noqa: E402
     Episode,
     Noise,
     SweepResult,
@@ -24,9 +28,9 @@ from bugjax._src.api import (
     run_episode,
     sweep,
 )
-from bugjax._src.control import ALGORITHM_NAMES as ALGORITHMS
-from bugjax._src.control import AlgorithmSpec, ControlParams
-from bugjax._src.control.spec import Param
+from bugjax._src.control import ALGORITHM_NAMES as ALGORITHMS  # noqa: E402
+from bugjax._src.control import AlgorithmSpec, ControlParams  # noqa: E402
+from bugjax._src.control.spec import Param  # noqa: E402
 
 __all__ = [
     "ALGORITHMS",

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
 import warnings
 
@@ -71,29 +70,12 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-def _check_gl_backend() -> None:
-    """Import MuJoCo now if ``MUJOCO_GL`` is set: MuJoCo loads that OpenGL backend on import, and
-    an unavailable one (e.g. osmesa without libosmesa) would otherwise crash deep in a command."""
-    gl = os.environ.get("MUJOCO_GL")
-    if not gl:
-        return
-    try:
-        import mujoco  # noqa: F401  (the import itself is the check)
-    except Exception as exc:  # noqa: BLE001 - any backend load failure is the same user problem
-        raise BugjaxError(
-            f"MuJoCo cannot load the OpenGL backend MUJOCO_GL={gl} ({type(exc).__name__}); use "
-            "MUJOCO_GL=egl (GPU or Mesa EGL), install OSMesa (apt-get install libosmesa6) for "
-            "MUJOCO_GL=osmesa, or unset MUJOCO_GL"
-        ) from None
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     if not debug:
         _quiet()
     try:
-        _check_gl_backend()
         parser = build_parser(argv)
         args = parser.parse_args(argv)
         return int(args.func(args) or 0)

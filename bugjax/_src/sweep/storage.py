@@ -51,7 +51,7 @@ WHEEL_DEFAULTS = {"robot": "planar", "wheel_radius_mismatch": 0.0, "wheel_base_e
 # Sensor-noise columns (range noise, NLOS, the aliasing scale), likewise defaulted for older tables.
 SENSOR_DEFAULTS = {"range_sigma": 0.0, "range_dropout": 0.0, "range_spurious": 0.0, "nlos_bias": 0.0,
                    "nlos_sigma": 0.0, "alias_scale": 0.1}
-DEFAULTED = {**WHEEL_DEFAULTS, **SENSOR_DEFAULTS}
+DEFAULTED = {**WHEEL_DEFAULTS, **SENSOR_DEFAULTS, "params": "{}"}  # params: no algorithm parameters
 METRIC_COLUMNS = (
     ("success", pa.bool_()),
     ("time_to_goal", pa.float64()),  # s; NaN when the goal was not reached
@@ -341,7 +341,6 @@ def read_episodes(root: Path):
     df["fp_model"] = df["fp_model"].fillna(DEFAULT_FP_MODEL)
     df["code_version"] = df["code_version"].fillna(UNVERSIONED)
     df["control"] = df["control"].fillna("")
-    df["params"] = df["params"].fillna("{}")
     df["stopped"] = df["stopped"].fillna(False).astype(bool)
     for column, default in DEFAULTED.items():
         df[column] = df[column].fillna(default)
