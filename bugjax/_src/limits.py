@@ -51,6 +51,8 @@ MAX_TRAJECTORY_BYTES = 4 << 30
 MAX_ARENA_SIZE = 200.0  # m
 MAX_OBSTACLES = 256
 MAX_RANGE_SIGMA = 1.0  # m
+MAX_ODOMETRY_SIGMA = 1.0  # m per 0.1 s tick: 10 m/s of drift, 28 x the robot's speed (study: at most 0.2)
+MAX_DISTANCE_SIGMA = 100.0  # m, 7 x the 14 m arena (study: at most 6)
 MAX_NLOS = 10.0  # m per wall
 MAX_ALIAS_SCALE = 2.0  # m of rms range difference
 

@@ -150,9 +150,10 @@ def make_noise(
         raise BugjaxError(f"encoder ticks per revolution must be an integer >= 0 (got {encoder_ticks}); 0 = exact")
     if not (math.isfinite(floor_friction) and 0.01 <= floor_friction <= 10):
         raise BugjaxError(f"floor friction must be in [0.01, 10] (got {floor_friction}); pass e.g. 0.5")
-    for name, value in (("odometry noise", odometry_sigma), ("distance noise", distance_sigma)):
-        if not (math.isfinite(value) and value >= 0):
-            raise BugjaxError(f"{name} must be a finite number >= 0 (got {value}); pass e.g. 0.05")
+    for name, value, hi, unit in (("odometry noise", odometry_sigma, limits.MAX_ODOMETRY_SIGMA, "m per tick"),
+                                  ("distance noise", distance_sigma, limits.MAX_DISTANCE_SIGMA, "m")):
+        if not (math.isfinite(value) and 0 <= value <= hi):
+            raise BugjaxError(f"{name} must be in [0, {hi:g}] {unit} (got {value}); pass e.g. 0.05")
     for name, value in (("false-positive rate", p_fp), ("false-negative rate", p_fn),
                         ("range dropout rate", range_dropout), ("spurious return rate", range_spurious)):
         if not (0.0 <= value <= 1.0):
