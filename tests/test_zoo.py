@@ -28,7 +28,6 @@ from bugjax._src import robot
 from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs, step
 from bugjax._src.control import state as S
 from bugjax._src.rollout import mjx as R
-from bugjax._src.rollout.mujoco import run_episode
 from envgen.arena import from_boxes
 
 P = ControlParams()
@@ -64,8 +63,10 @@ EPISODES = [("box", "bug1", "none"), ("ring", "bug1", "none"), ("wall", "distbug
 
 
 @pytest.fixture(scope="module")
-def episodes():
-    return {key: run_episode(ARENAS[key[0]], key[1], noise=NOISE[key[2]], ticks=2500) for key in EPISODES}
+def episodes(lockstep):
+    """The MuJoCo C episodes, run in lockstep (each as run alone)."""
+    runs = lockstep([(ARENAS[a], alg, NOISE[n], 0) for a, alg, n in EPISODES], ticks=2500)
+    return dict(zip(EPISODES, runs))
 
 
 def events(result, name):
@@ -293,10 +294,15 @@ def test_every_algorithm_runs_in_one_compiled_batch_under_noise_reproducibly(mix
         assert any(changed[j] for j in np.nonzero(algs == BUILTIN.id(name))[0]), name
 
 
-@pytest.mark.parametrize("alg", NEW)
-def test_new_algorithms_run_on_the_wheeled_robot_with_encoder_odometry(alg):
+@pytest.fixture(scope="module")
+def wheeled(lockstep):
     noise = N.make_noise(odometry_model="encoders", wheel_radius_mismatch=0.02, encoder_ticks=512, calibration_sigma=0.01)
-    r = run_episode(ARENAS["box"], alg, noise=noise, ticks=300, robot="wheeled")
+    return dict(zip(NEW, lockstep([(ARENAS["box"], alg, noise, 0) for alg in NEW], ticks=300, robot="wheeled")))
+
+
+@pytest.mark.parametrize("alg", NEW)
+def test_new_algorithms_run_on_the_wheeled_robot_with_encoder_odometry(wheeled, alg):
+    r = wheeled[alg]
     est = r.records.est_xy
     assert np.all(np.isfinite(est)) and not r.summary["unstable"]
     assert np.abs(est - r.records.pose[:, :2]).max() > 1e-3  # the estimate drifts off the truth
