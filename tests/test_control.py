@@ -298,12 +298,31 @@ def test_hit_point_memory_flags_overflow():
 
 
 def test_one_program_runs_every_algorithm():
-    ranges = obs_at(wall_ranges([(0.0, 0.45)]))
-    items = [(init_state(i, START, TARGET), ranges, KEY) for i in ALGORITHMS.values()]
+    """Every algorithm in one compiled step, dispatched by its id whatever the batch order: in free
+    space all head for the target alike; a wall 0.45 m ahead blocks the Com family (and I-Bug),
+    which start to follow it turning in place, while the M-line and other bugs drive on."""
+    wall = obs_at(wall_ranges([(0.0, 0.45)]))
+    free = obs_at(np.full(robot.N_RAYS, robot.RANGE_MAX))
+    items = [(init_state(i, START, TARGET), wall, KEY) for i in ALGORITHMS.values()]
     before = STEP._cache_size()
-    run(items)
-    run(items[::-1])
+    new, cmd = run(items)
+    back, back_cmd = run(items[::-1])
+    open_new, open_cmd = run([(s, free, k) for s, _, k in items])
     assert STEP._cache_size() - before <= 1
+    np.testing.assert_array_equal(back_cmd[::-1], cmd)  # the same per algorithm in either order
+    for a, b in zip(new, back[::-1]):
+        for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
+            np.testing.assert_array_equal(x, y)  # NaN where NaN
+    assert all(int(n.mode) == S.FORWARD and int(n.event) == S.EVENTS.index("heading toward target")
+               for n in open_new)
+    np.testing.assert_allclose(open_cmd, np.tile([P.c_v, 0.0], (len(items), 1)))
+    blocked = {name for name, n in zip(ALGORITHMS, new) if int(n.event) == S.EV_BLOCKED}
+    assert blocked == {"com", "com1", "ibug"}
+    for name, n, c in zip(ALGORITHMS, new, cmd):
+        if name in blocked:
+            assert int(n.mode) == S.WALL_FOLLOWING and c[0] == 0.0 and c[1] > 0.5, name
+        else:
+            assert int(n.mode) == S.FORWARD and np.allclose(c, [P.c_v, 0.0]), name
 
 
 def test_corner_reach_arcs_at_once_around_a_far_wall_end():

@@ -356,10 +356,23 @@ def test_fp_models_leave_algorithms_without_memory_alone(behaviour, fp_batch):
             np.testing.assert_array_equal(rec.event, rec0.event)
 
 
+PARITY = [("box", "bug2"), ("box", "com"), ("cup", "alg2"), ("doorway", "alg1")]
+
+
+@pytest.fixture(scope="module")
+def c_runs(lockstep):
+    """The module's MuJoCo C episodes, run together in lockstep (each as run alone): the recorded
+    tick-FP runs, keyed (arena, algorithm, seed), and the noise-free parity runs, (arena, algorithm)."""
+    keys = list(RECORDED) + PARITY
+    items = [(ARENAS[a], g, N.make_noise(p_fp=0.05), seed) for a, g, seed in RECORDED]
+    items += [(ARENAS[a], g, None, 0) for a, g in PARITY]
+    return dict(zip(keys, lockstep(items, ticks=TICKS)))
+
+
 @pytest.mark.parametrize("arena, alg, seed", list(RECORDED))
-def test_tick_fp_model_is_the_recorded_behaviour(arena, alg, seed):
+def test_tick_fp_model_is_the_recorded_behaviour(c_runs, arena, alg, seed):
     success, ticks, final, events = RECORDED[(arena, alg, seed)]
-    c = run_episode(ARENAS[arena], alg, noise=N.make_noise(p_fp=0.05), episode_seed=seed, ticks=TICKS)
+    c = c_runs[(arena, alg, seed)]
     assert (c.summary["success"], c.summary["ticks"]) == (success, ticks)
     nz = np.nonzero(c.records.event)[0]
     assert [(int(t), int(c.records.event[t])) for t in nz] == events
@@ -367,10 +380,10 @@ def test_tick_fp_model_is_the_recorded_behaviour(arena, alg, seed):
     assert S.EV_REVERSE_FP in [e for _, e in events]  # an FP acted
 
 
-@pytest.mark.parametrize("arena, alg", [("box", "bug2"), ("box", "com"), ("cup", "alg2"), ("doorway", "alg1")])
-def test_mujoco_c_and_mjx_run_the_same_episode(behaviour, arena, alg):
+@pytest.mark.parametrize("arena, alg", PARITY)
+def test_mujoco_c_and_mjx_run_the_same_episode(behaviour, c_runs, arena, alg):
     row, rec = get(behaviour, arena, alg)
-    c = run_episode(ARENAS[arena], alg, ticks=TICKS)
+    c = c_runs[(arena, alg)]
     assert c.summary["success"] == row["success"] and c.summary["hit_count"] == row["hit_count"]
     assert len(c.records.mode) == len(rec.mode)
     np.testing.assert_array_equal(c.records.mode, rec.mode)

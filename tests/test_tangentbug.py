@@ -14,7 +14,6 @@ import pytest
 from bugjax._src import robot
 from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs
 from bugjax._src.control import state as S
-from bugjax._src.rollout.mujoco import run_episode
 from envgen.arena import from_boxes
 
 P = ControlParams()
@@ -124,9 +123,9 @@ ARENAS = {
 
 
 @pytest.fixture(scope="module")
-def episodes():
+def episodes(lockstep):
     runs = [("up", "tangentbug"), ("down", "tangentbug"), ("up", "bug2"), ("long", "tangentbug"), ("long", "bug2")]
-    return {k: run_episode(ARENAS[k[0]], k[1], ticks=1200) for k in runs}
+    return dict(zip(runs, lockstep([(ARENAS[a], alg, None, 0) for a, alg in runs], ticks=1200)))
 
 
 def test_goes_round_a_short_wall_the_short_way_and_shorter_than_bug2(episodes):
