@@ -21,15 +21,17 @@ GOLDEN = DATA / "golden"
 KEYS = ["arena_seed", "algorithm", "odometry_sigma", "p_fp", "p_fn", "distance_sigma", "seed"]
 
 
-def test_mujoco_episodes_match_the_recorded_ones():
+def test_mujoco_episodes_match_the_recorded_ones(lockstep):
     from bugjax._src.noise import make_noise
-    from bugjax._src.rollout.mujoco import run_episode
     from envgen.generate import generate
 
-    for want in json.loads((GOLDEN / "mujoco.json").read_text()):
-        arena = generate(seed=want["seed"])
-        noise = make_noise(0.05, "heading", 0.02, 0.3, 0.5) if want["seed"] == 1 else make_noise()
-        r = run_episode(arena, want["algorithm"], noise=noise, episode_seed=3, ticks=400)
+    wants = json.loads((GOLDEN / "mujoco.json").read_text())
+    arenas = {seed: generate(seed=seed) for seed in {w["seed"] for w in wants}}
+    noisy = make_noise(0.05, "heading", 0.02, 0.3, 0.5)
+    # run together in lockstep, each as run alone
+    runs = lockstep([(arenas[w["seed"]], w["algorithm"], noisy if w["seed"] == 1 else None, 3) for w in wants],
+                    ticks=400)
+    for want, r in zip(wants, runs):
         got = dict(ticks=len(r.records.tick), success=bool(r.summary["success"]),
                    path_length=float(r.summary["path_length"]), hits=int(r.summary["hit_count"]),
                    final_pose=[float(v) for v in np.asarray(r.records.pose[-1], np.float32)],

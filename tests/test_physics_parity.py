@@ -101,6 +101,7 @@ def test_ray_methods_match_mujoco_rangefinder_at_every_tick(c_run, mjx_model):
     assert (ranges < robot.RANGE_MAX).mean() > 0.3  # the check is not all no-hits
 
 
+@pytest.mark.slow  # a 64-bit MJX compile of its own; float32 parity every tick is in the default suite
 def test_strict_parity_float64(c_run, room):
     # With 64-bit floats the two backends are the same simulation: pose and every range agree
     # at every tick to far below the requirement (1e-3 m, 1e-4 m).
