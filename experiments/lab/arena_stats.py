@@ -22,7 +22,7 @@ from pathlib import Path
 # wall fraction, and bugjax's padded optimal path on the same maps imported.
 STUDY = {"raw_path": {"median": 15.43, "q1": 14.49, "q3": 16.60, "min": 13.44, "max": 19.52},
          "wall_fraction": {"mean": 0.112}, "optimal_length": {"median": 15.66}}
-CONFIG = Path(__file__).with_name("fig11_odometry.toml")
+CONFIG = Path(__file__).parent.parent / "fig11_odometry.toml"
 # One other rule at a time: bugjax_v1's (the walk with its tick cap, the door shape with its
 # rate), and the study's ARGoS wall width.
 ABLATIONS = {"edge": {"edge": "turn"},

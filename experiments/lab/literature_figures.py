@@ -21,7 +21,7 @@ from pathlib import Path
 
 from fig10_trajectories import LABELS, PANELS, figure, simulate_all
 
-ARENAS = Path(__file__).parent / "literature"
+ARENAS = Path(__file__).parent.parent / "literature"
 DEFAULT_OUT = Path("experiments/results/literature")
 TITLES = {
     "fig2_simple": "cf. paper Fig. 2: a simple environment",
