@@ -56,31 +56,38 @@ def length_table(r: StudyResult) -> str:
     return table(["normalised length: median [q1, q3]"] + [f"{lv:g}" for lv in r.levels], rows)
 
 
+def _fit_table(r: StudyResult, fits: dict, ref: dict, columns) -> str:
+    """One row per algorithm: ``columns`` are ``(header, cell(fit, paper's fit or None))``."""
+    rows = [[_name(a)] + [cell(fits[a], ref.get(a)) for _, cell in columns] for a in r.algorithms]
+    return table([""] + [h for h, _ in columns], rows)
+
+
+def _ours(attr: str, digits: int):
+    return lambda fit, p: _f(getattr(fit, attr), digits)
+
+
+def _paper(attr: str, digits: int):
+    return lambda fit, p: _f(getattr(p, attr), digits) if p else ""
+
+
+def _raw(attr: str):
+    return lambda fit, p: getattr(fit, attr)
+
+
 def linear_table(r: StudyResult) -> str:
-    ref = paper.REGRESSIONS[r.study.length_table]
-    rows = []
-    for a in r.algorithms:
-        fit, p = r.linear[a], ref.get(a)
-        rows.append([
-            _name(a), _f(fit.slope, 4), _f(p.slope, 4) if p else "", _f(fit.intercept, 4), _f(p.intercept, 4) if p else "",
-            _f(fit.r2, 3), _f(p.r2, 3) if p else "", _f(fit.p_value, 2), f"[{_f(fit.ci_low)}, {_f(fit.ci_high)}]",
-            fit.n, fit.note,
-        ])
-    return table(["", "slope", "paper", "intercept", "paper", "R2", "paper", "p (slope)", "95 % CI", "n", "note"], rows)
+    return _fit_table(r, r.linear, paper.REGRESSIONS[r.study.length_table], [
+        ("slope", _ours("slope", 4)), ("paper", _paper("slope", 4)), ("intercept", _ours("intercept", 4)),
+        ("paper", _paper("intercept", 4)), ("R2", _ours("r2", 3)), ("paper", _paper("r2", 3)),
+        ("p (slope)", _ours("p_value", 2)), ("95 % CI", lambda fit, p: f"[{_f(fit.ci_low)}, {_f(fit.ci_high)}]"),
+        ("n", _raw("n")), ("note", _raw("note"))])
 
 
 def logistic_table(r: StudyResult) -> str:
-    ref = paper.REGRESSIONS[r.study.success_table]
-    rows = []
-    for a in r.algorithms:
-        fit, p = r.logistic[a], ref.get(a)
-        rows.append([
-            _name(a), _f(fit.slope, 4), _f(fit.intercept, 4), _f(fit.ame, 4), _f(p.slope, 4) if p else "",
-            _f(fit.p0, 4), _f(p.intercept, 4) if p else "", _f(fit.r2, 3), _f(p.r2, 3) if p else "",
-            _f(fit.p_value, 2), fit.n, fit.note,
-        ])
-    return table(["", "logit slope", "logit intercept", "dP/dx (AME)", "paper slope", "P(success) at 0",
-                  "paper intercept", "pseudo-R2", "paper", "p (slope)", "n", "note"], rows)
+    return _fit_table(r, r.logistic, paper.REGRESSIONS[r.study.success_table], [
+        ("logit slope", _ours("slope", 4)), ("logit intercept", _ours("intercept", 4)), ("dP/dx (AME)", _ours("ame", 4)),
+        ("paper slope", _paper("slope", 4)), ("P(success) at 0", _ours("p0", 4)), ("paper intercept", _paper("intercept", 4)),
+        ("pseudo-R2", _ours("r2", 3)), ("paper", _paper("r2", 3)), ("p (slope)", _ours("p_value", 2)), ("n", _raw("n")),
+        ("note", _raw("note"))])
 
 
 def bootstrap_table(r: StudyResult, name: str) -> str:

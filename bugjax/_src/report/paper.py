@@ -67,22 +67,11 @@ STUDIES = {
 
 # Tables D.2 (trajectory length) and D.3 (success rate) at sigma = 0: 1 = same distribution.
 BOOTSTRAP_ORDER = ("com", "com1", "bug2", "alg1", "alg2")
-BOOTSTRAP = {
-    "D.2": (
-        (1, 1, 0, 0, 1),
-        (1, 1, 0, 0, 1),
-        (0, 0, 1, 1, 0),
-        (0, 0, 1, 1, 0),
-        (1, 1, 0, 0, 1),
-    ),
-    "D.3": (
-        (1, 0, 0, 0, 0),
-        (0, 1, 1, 1, 0),
-        (0, 1, 1, 1, 0),
-        (0, 1, 1, 1, 0),
-        (0, 0, 0, 0, 1),
-    ),
-}
+# Each row of the paper's matrix in BOOTSTRAP_ORDER, written as its digits.
+BOOTSTRAP = {name: tuple(tuple(int(c) for c in row) for row in rows.split()) for name, rows in {
+    "D.2": "11001 11001 00110 00110 11001",
+    "D.3": "10000 01110 01110 01110 00001",
+}.items()}
 BOOTSTRAP_METRIC = {"D.2": "normalised_length", "D.3": "success"}
 
 
