@@ -1,8 +1,23 @@
-"""Options several commands share: ``--set ALGORITHM.PARAM=VALUE`` (an algorithm's own parameter)."""
+"""Options several commands share: how a sweep runs, and ``--set ALGORITHM.PARAM=VALUE`` (an
+algorithm's own parameter)."""
 
 from __future__ import annotations
 
+from bugjax._src import compile_cache
 from bugjax._src.errors import BugjaxError
+
+
+def add_run_options(p, chunk_help: str) -> None:
+    """``--backend``, ``--devices``, ``--chunk-size``, ``--force``, ``--quiet`` and
+    ``--no-compile-cache``, as ``sweep``, ``reproduce`` and ``demo`` share them."""
+    p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the config's backend")
+    p.add_argument("--devices", type=int, metavar="N",
+                   help="mjx: local JAX devices to shard over (default all); mujoco: worker processes "
+                        "(default one per core)")
+    p.add_argument("--chunk-size", metavar="K|auto", help=chunk_help)
+    p.add_argument("--force", action="store_true", help="replace results of a different config in the folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    compile_cache.add_flag(p)
 
 
 def add_set_option(p) -> None:

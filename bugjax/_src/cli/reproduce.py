@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from bugjax._src import compile_cache
+from bugjax._src.cli.options import add_run_options
 from bugjax._src.cli.sweep import check_devices, header, phases_line, run_sweep
 from bugjax._src.errors import BugjaxError
 from bugjax._src.report.build import build_report
@@ -29,17 +30,11 @@ def register(p):
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (one sub-folder per study)")
     p.add_argument("--studies", nargs="+", default=list(STUDIES), metavar="NAME",
                    help=f"built-in configs or TOML files to run (default: {' '.join(STUDIES)})")
-    p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the configs' backend")
-    p.add_argument("--devices", type=int, metavar="N", help="devices (mjx) or processes (mujoco), as `sweep`")
-    p.add_argument("--chunk-size", metavar="K|auto", help="episodes per chunk (Parquet file) for every study, "
-                                                         "as `sweep`")
+    add_run_options(p, "episodes per chunk (Parquet file) for every study, as `sweep`")
     p.add_argument("--batch", metavar="K|auto",
                    help="episodes per compiled batch of the studies run as one program (default: auto, the most "
                         "the device's memory holds; on a CPU the studies' largest chunk size, as a bigger batch "
                         "runs no faster there and writes nothing for longer)")
-    p.add_argument("--force", action="store_true", help="replace results of different configs")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
-    compile_cache.add_flag(p)
     p.set_defaults(func=run)
 
 

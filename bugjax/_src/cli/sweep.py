@@ -15,7 +15,7 @@ from pathlib import Path
 
 from bugjax._src import compile_cache, limits
 from bugjax._src.bench.host import peak_memory
-from bugjax._src.cli.options import add_set_option, parse_sets
+from bugjax._src.cli.options import add_run_options, add_set_option, parse_sets
 from bugjax._src.limits import format_bytes
 from bugjax._src.sweep import engine, storage, toml_config
 
@@ -24,23 +24,14 @@ def register(p):
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     p.add_argument("config", metavar="CONFIG", help="TOML file or built-in name (quick, fig11_odometry, ...)")
     p.add_argument("--out", metavar="DIR", help="output folder (default: out/<config name>)")
-    p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the config's backend")
+    add_run_options(p, "episodes per compiled batch and Parquet file (default: the config's); 'auto': the most "
+                       "the device's memory holds; a resumed sweep keeps its chunk size")
     add_set_option(p)
-    p.add_argument("--devices", type=int, metavar="N",
-                   help="mjx: local JAX devices to shard over (default all); mujoco: worker processes "
-                        "(default one per core)")
-    p.add_argument("--chunk-size", metavar="K|auto",
-                   help="episodes per compiled batch and Parquet file (default: the config's); 'auto': the "
-                        "most the device's memory holds (bugjax._src.sweep.sizing); a resumed sweep keeps its "
-                        "chunk size")
-    p.add_argument("--force", action="store_true", help="replace results of a different config in DIR")
     p.add_argument("--max-chunks", type=int, metavar="K", help="stop after K new chunks (resume later)")
     p.add_argument("--ray", metavar="ADDRESS",
                    help="run the chunks on the Ray cluster at ADDRESS ('auto': the one `ray start` began on "
                         "this node; 'local': a new one); --devices is then the number of Ray workers (default "
                         "one per GPU, else one per CPU); needs bugjax[ray]")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    compile_cache.add_flag(p)
     p.set_defaults(func=run)
 
 
