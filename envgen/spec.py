@@ -244,11 +244,6 @@ class ArenaSpec:
         """Corridor-agent cells per side."""
         return round(self.size / self.cell_size)
 
-    @property
-    def grid_cells(self) -> int:
-        """Occupancy cells per side."""
-        return round(self.size / self.resolution)
-
     def with_size(self, size: float) -> "ArenaSpec":
         """This spec for an arena of side ``size``: start, target and the clear squares scale with
         the side (the clear side rounded to whole grid cells), the wall limit with the area.

@@ -36,7 +36,6 @@ RAY_ANGLES = np.concatenate(
 # slide/hinge joints (the default, the study's kinematics), or two driven wheels on a floor with
 # friction (``footbot_wheeled.xml``: odometry from wheel encoders, slip from the physics).
 ROBOTS: dict[str, str] = {"planar": "footbot.xml", "wheeled": "footbot_wheeled.xml"}
-DEFAULT_ROBOT = "planar"
 
 FRONT_RIGHT = 2  # outermost right front ray (-0.52 rad): r_f for right-sided wall following
 FRONT_LEFT = 2 + N_FRONT - 1  # outermost left front ray (+0.52 rad): r_f for left-sided

@@ -29,7 +29,6 @@ from bugjax._src.rollout import mjx as R
 from bugjax._src.rollout.mujoco import run_episode
 
 BACKENDS = {"mujoco": "mujoco", "mjx": "mjx"}
-FILES = ("trajectory.csv", "summary.json", "trajectory.png", "transitions.log")
 
 
 @dataclasses.dataclass

@@ -54,10 +54,6 @@ def _study(best: dict[str, StudyResult], key: str, algorithms=(), levels=()) -> 
     return r
 
 
-def _names(algorithms) -> str:
-    return ", ".join(paper.NAMES.get(a, a) for a in algorithms)
-
-
 def _rates(r: StudyResult, algorithms, level) -> str:
     return ", ".join(f"{paper.NAMES[a]} {_pct(r.rate(a, level))}" for a in algorithms)
 
