@@ -272,8 +272,6 @@ def program_args(config: SweepConfig, plan: P.Plan, arena_index=None) -> tuple:
     """``bugjax._src.rollout.mjx.episode_fn``'s arguments for ``plan``'s episodes, host numpy with (B,)
     leaves: ``(arena_idx, algorithm, noise, episode_seed, side, cparams)``. ``arena_index`` maps
     the config's arena positions to rows of the prepared ``Arenas`` (identity when None)."""
-
-    b = len(plan)
     arenas = plan.arena if arena_index is None else np.asarray(arena_index)[plan.arena]
     ids = config.registry.ids
     alg_ids = np.array([ids[a] for a in config.algorithms], np.int32)
