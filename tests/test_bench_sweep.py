@@ -133,18 +133,18 @@ def test_agreement_names_the_episodes_that_differ():
 
 
 def test_host_devices_only_before_jax_starts(tmp_path):
-    import jax  # noqa: F401  (started in this process: too late to ask for host devices)
+    import jax
 
     from bugjax._src.bench import host
 
-    before = os.environ.get("XLA_FLAGS")
-    assert not host.host_devices(4) and os.environ.get("XLA_FLAGS") == before
-    code = ("import os, sys; from bugjax._src.bench import host; assert 'jax' not in sys.modules; "
-            "print(host.host_devices(3), os.environ['XLA_FLAGS'])")
-    env = {**os.environ, "XLA_FLAGS": "--xla_cpu_use_thunk_runtime=true --xla_force_host_platform_device_count=9"}
+    jax.devices()  # this process's backends have started: too late to ask for host devices
+    assert not host.host_devices(4) and len(jax.devices("cpu")) != 4
+    code = ("import jax; from bugjax._src.bench import host; "
+            "print(host.host_devices(3), len(jax.devices('cpu')))")
+    env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=9"}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,
                          cwd=tmp_path).stdout  # outside the checkout: the installed package
-    assert out.split() == ["True", "--xla_cpu_use_thunk_runtime=true", "--xla_force_host_platform_device_count=3"]
+    assert out.split() == ["True", "3"]
 
 
 @pytest.mark.parametrize(

@@ -12,29 +12,27 @@ from __future__ import annotations
 
 import os
 import resource
-import sys
 import time
 from dataclasses import dataclass
 
 import jax
+from jax._src import xla_bridge
 import jaxlib
 import mujoco
 
 from bugjax._src import __version__
 
-HOST_DEVICES_FLAG = "--xla_force_host_platform_device_count"
 BATCHES = (1, 8, 64, 512, 4096, 16384, 65536)  # the batch sizes every target sweeps by default
 CPU_MAX_BATCH = 512  # default cap on a CPU device: bigger batches take minutes there
 
 
 def host_devices(n: int) -> bool:
     """Ask XLA for ``n`` host (CPU) devices, so MJX on the CPU can use ``n`` cores through
-    sharding. Only possible before jax starts; returns whether the request was made."""
-
-    if "jax" in sys.modules or n < 2:
+    sharding (``jax_num_cpu_devices``). Only possible before JAX starts its backends; returns
+    whether the request was made."""
+    if n < 2 or xla_bridge.backends_are_initialized():
         return False
-    flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if not f.startswith(HOST_DEVICES_FLAG)]
-    os.environ["XLA_FLAGS"] = " ".join([*flags, f"{HOST_DEVICES_FLAG}={n}"])
+    jax.config.update("jax_num_cpu_devices", n)
     return True
 
 
