@@ -28,9 +28,9 @@ def source_copy(tmp_path):
 
 def _version_in(tree: Path) -> str:
     """The code version a fresh interpreter computes from the source tree ``tree`` on PYTHONPATH
-    (``-S``: no site-packages, so not the installed package)."""
+    (ahead of the installed package, which a check of ``bugjax.__file__`` confirms)."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    out = subprocess.run([sys.executable, "-S", "-c", SCRIPT], env=env, cwd=tree, check=True, capture_output=True,
+    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, cwd=tree, check=True, capture_output=True,
                          text=True, timeout=120).stdout.split()
     assert Path(out[0]).is_relative_to(tree)
     return out[1]
@@ -40,10 +40,11 @@ def test_version_is_the_same_from_the_install_and_a_source_tree(source_copy):
     # this process runs the installed package (editable in a checkout, the wheel in CI)
     assert _version_in(source_copy) == version.code_version()
     # line endings and files outside the versioned set do not count
-    obs = source_copy / "bugjax" / "control" / "obs.py"
+    obs = source_copy / "bugjax" / "_src" / "control" / "obs.py"
     obs.write_bytes(obs.read_bytes().replace(b"\n", b"\r\n"))
-    (source_copy / "bugjax" / "sweep" / "extra.py").write_text("X = 1\n")
-    (source_copy / "bugjax" / "report" / "build.py").write_text("# rewritten\n")
+    (source_copy / "bugjax" / "_src" / "sweep" / "extra.py").write_text("X = 1\n")
+    build = source_copy / "bugjax" / "_src" / "report" / "build.py"
+    build.write_text(build.read_text() + "# rewritten\n")
     assert _version_in(source_copy) == version.code_version()
 
 
@@ -56,7 +57,7 @@ def test_a_changed_source_changes_the_version(source_copy, changed):
 
 
 def test_a_new_module_in_a_versioned_package_changes_the_version(source_copy):
-    (source_copy / "bugjax" / "physics" / "wheels.py").write_text("RADIUS = 0.03\n")
+    (source_copy / "bugjax" / "_src" / "physics" / "wheels.py").write_text("RADIUS = 0.03\n")
     assert _version_in(source_copy) != version.code_version()
 
 
