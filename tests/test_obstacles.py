@@ -204,13 +204,14 @@ def test_limits_mirror_envgens_bounds():
 
 def test_mujoco_c_sweep_episodes_stop_at_their_arenas_limit():
     """Two arenas of different sizes in one lockstep batch: each episode stops at its own limit."""
+    from bugjax._src.control import ControlParams
     from bugjax._src.sweep import mujoco_pool
     from bugjax._src.sweep.config import ArenaRef, NoisePoint, TimeLimit
 
     limit = TimeLimit(per_metre=0.2, lo=1.0, hi=30.0)
     refs = [ArenaRef(seed=0, size=10.0), ArenaRef(seed=0, size=14.0)]
     out = mujoco_pool._episodes_task((refs, (), ["wf", "wf"], [NoisePoint()] * 2, np.zeros(2, np.int64), limit,
-                                      False, (), "planar", (), ("wf",)))
+                                      False, ControlParams(), "planar", (), ("wf",)))
     ticks = [summary["ticks"] for summary, _ in out]
     for summary, _ in out:
         assert not summary["success"]
