@@ -14,6 +14,7 @@ private (``bugjax._src``) and may change without notice.
 from __future__ import annotations
 
 import dataclasses
+import math
 from functools import cached_property
 from pathlib import Path
 
@@ -22,10 +23,11 @@ import pandas as pd
 from bugjax._src import limits
 from bugjax._src import robot as R
 from bugjax._src.control import ControlParams
+from bugjax._src.control.spec import algo_params
 from bugjax._src.control.user import registry_for
 from bugjax._src.episode import run as E
 from bugjax._src.episode import table
-from bugjax._src.errors import BugjaxError
+from bugjax._src.errors import BugjaxError, lookup
 from bugjax._src.report.build import build_report
 from bugjax._src.sweep import engine, storage, toml_config
 from bugjax._src.sweep.config import NoisePoint, SweepConfig
@@ -104,35 +106,34 @@ class Episode:
 
 
 def run_episode(arena: Arena, algorithm: str, noise: NoisePoint | None = None, seed: int = 0, *,
-                backend: str = "mujoco", time_limit: float = 300.0, side: str = "left",
-                control: ControlParams | None = None, robot: str = "planar", base: Path | None = None,
-                on_tick=None) -> Episode:
+                backend: str = "mujoco", time_limit: float = 300.0, side: str = "left", params: dict | None = None,
+                robot: str = "planar", base: Path | None = None, on_tick=None) -> Episode:
     """Run one episode of ``algorithm`` (a built-in name, or ``path.py:NAME`` of a plug-in,
     relative to ``base``) in ``arena`` with ``noise`` and episode ``seed``, on MuJoCo C
     (``backend="mujoco"``, the default) or MJX. ``side``: the wall-following side, ``left`` (the
-    study's) or ``right``; ``control``: the controller's parameters (default the study's)."""
+    study's) or ``right``; ``params``: values of the algorithm's declared parameters by name
+    (``AlgorithmSpec.params``; the others keep their defaults)."""
     registry, (name,) = registry_for([algorithm], base)
-    backend = E.BACKENDS.get(backend) or _unknown("backend", backend, E.BACKENDS)
-    sides = {"left": -1, "right": 1}
-    s = sides.get(side) if isinstance(side, str) else None
-    if s is None:
-        _unknown("wall-following side", side, sides)
-    R.ROBOTS.get(robot) or _unknown("robot", robot, R.ROBOTS)
-    limits.bound(time_limit, "time_limit", limits.MAX_TIME_LIMIT, lo=0, what="seconds per episode")
-    limits.bound(seed, "seed", limits.SEED_MAX, lo=0)
+    backend = lookup(E.BACKENDS, backend, "backend")
+    s = lookup({"left": -1, "right": 1}, side, "wall-following side")
+    lookup(R.ROBOTS, robot, "robot")
+    if not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
+        raise BugjaxError(f"time limit must be a positive number of seconds, got {time_limit}")
+    limits.bound(time_limit, "time limit", limits.MAX_TIME_LIMIT, lo=0, what="seconds per episode")
+    limits.bound(seed, "episode seed", limits.SEED_MAX, lo=0)
     noise = NoisePoint() if noise is None else noise
     if noise.odometry_model == "encoders" and robot != "wheeled":
-        raise BugjaxError("odometry model encoders reads wheel joints; use robot='wheeled'")
+        raise BugjaxError("odometry model encoders reads wheel joints; use the wheeled robot")
+    spec = registry.spec(name)
+    values = {(name, k): v for k, v in (params or {}).items()}
+    control = ControlParams(algo=algo_params([spec], values))
     ticks = max(1, round(time_limit / R.CONTROL_DT))
     outcome = E.simulate(arena, registry.id(name), backend, noise.params(), int(seed), ticks, cparams=control,
                          side=s, on_tick=on_tick, robot=robot, registry=registry)
     settings = dict(arena_seed=arena.seed, episode_seed=int(seed), time_limit=float(time_limit), side=side,
-                    robot=robot, algorithm=algorithm, backend=backend, noise=dataclasses.asdict(noise))
+                    robot=robot, noise=dataclasses.asdict(noise),
+                    params=spec.defaults() | {k: float(v) for (_, k), v in values.items()})
     return Episode(arena, outcome, settings)
-
-
-def _unknown(what: str, value, known):
-    raise BugjaxError(f"unknown {what} {value!r}; known: {', '.join(map(str, known))}")
 
 
 @dataclasses.dataclass

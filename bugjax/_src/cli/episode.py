@@ -17,18 +17,14 @@ from pathlib import Path
 
 from bugjax._src import compile_cache, limits, robot
 from bugjax._src import noise as N
+from bugjax._src.api import generate_arena, load_arena, run_episode
 from bugjax._src.cli.arena import add_obstacle_options, obstacle_spec
 from bugjax._src.cli.options import add_set_option, parse_sets
-from bugjax._src.control import ControlParams
-from bugjax._src.control.spec import algo_params
 from bugjax._src.control.user import registry_for
 from bugjax._src.episode import run as E
 from bugjax._src.episode import viewer as V
 from bugjax._src.errors import BugjaxError, lookup
-from bugjax._src.robot import ROBOTS
 from bugjax._src.sweep.config import NoisePoint
-from envgen.generate import generate
-from envgen.io_json import load
 from envgen.spec import MAX_LENGTH, ArenaSpec
 
 
@@ -87,42 +83,32 @@ def noise_point(args) -> NoisePoint:
 
 
 def _arena(args):
+    """The episode's arena and its file (None for a generated one)."""
     if args.arena is not None:
-        if not Path(args.arena).is_file():
-            raise BugjaxError(f"arena file {args.arena} does not exist; write one with `bugjax arena`")
         if args.size is not None or args.boxes or args.pillars:
             raise BugjaxError("--size, --boxes and --pillars apply to --seed (a generated arena), not to --arena")
-        return load(args.arena), str(args.arena)
-
-    spec = ArenaSpec()
-    if args.size is not None:
-        if not 0 < args.size <= MAX_LENGTH:
-            raise BugjaxError(f"--size must be in (0, {MAX_LENGTH:g}] m, got {args.size:g}")
-        spec = spec.with_size(args.size)
-    return generate(obstacle_spec(spec, args), seed=args.seed), None
+        return load_arena(args.arena), str(args.arena)
+    if args.size is not None and not 0 < args.size <= MAX_LENGTH:
+        raise BugjaxError(f"--size must be in (0, {MAX_LENGTH:g}] m, got {args.size:g}")
+    spec = ArenaSpec() if args.size is None else ArenaSpec().with_size(args.size)
+    limits.bound(args.seed, "--seed", limits.SEED_MAX, lo=0)
+    return generate_arena(args.seed, obstacle_spec(spec, args)), None
 
 
 def run(args) -> int:
     if args.video is not None:
         os.environ.setdefault("MUJOCO_GL", "egl")  # MuJoCo picks its GL backend at import
-
-    registry, (name,) = registry_for([args.algorithm])
-    alg = registry.id(name)
-    backend = lookup(E.BACKENDS, args.backend, "backend")
-    side = lookup({"right": 1, "left": -1}, args.side, "wall-following side")
+    _, (name,) = registry_for([args.algorithm])
+    params = {}
+    for (alg, k), v in parse_sets(args.set).items():
+        lookup({name: None}, alg, "algorithm of --set (this episode runs)")
+        params[k] = v
     if not (math.isfinite(args.time_limit) and args.time_limit > 0):
         raise BugjaxError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
     limits.bound(args.time_limit, "--time-limit", limits.MAX_TIME_LIMIT, lo=0, what="seconds per episode")
     limits.bound(args.episode_seed, "--episode-seed", limits.SEED_MAX, lo=0)
-    limits.bound(args.seed, "--seed", limits.SEED_MAX, lo=0)
-
-    lookup(ROBOTS, args.robot, "robot")
-    robot_name = args.robot
-    if args.odometry_model == "encoders" and robot_name != "wheeled":
+    if args.odometry_model == "encoders" and args.robot != "wheeled":
         raise BugjaxError("--odometry-model encoders reads wheel joints; pass --robot wheeled")
-    point = noise_point(args)
-    cparams = ControlParams(algo=algo_params([registry.spec(name)], parse_sets(args.set)))
-    noise = point.params()
     out = Path(args.out)
     E.check_target(out, args.force)
     if args.video is not None and Path(args.video).exists() and not args.force:
@@ -130,30 +116,25 @@ def run(args) -> int:
     viewer = None
     if args.viewer:
         V.require_display()
-        viewer = V.LiveViewer() if backend == "mujoco" else None
+        viewer = V.LiveViewer() if args.backend == "mujoco" else None
     arena, arena_file = _arena(args)
     compile_cache.apply(args)
-    ticks = max(1, round(args.time_limit / robot.CONTROL_DT))
     try:
-        outcome = E.simulate(arena, alg, backend, noise, args.episode_seed, ticks, cparams=cparams, side=side,
-                             on_tick=viewer, robot=robot_name, registry=registry)
+        ep = run_episode(arena, args.algorithm, noise_point(args), args.episode_seed, backend=args.backend,
+                         time_limit=args.time_limit, side=args.side, params=params, robot=args.robot,
+                         on_tick=viewer)
     finally:
         if viewer is not None:
             viewer.close()
-    if args.viewer and backend == "mjx":
-        V.replay(arena, outcome.records)
-    config = dict(
-        arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
-        episode_seed=args.episode_seed, time_limit=args.time_limit, side=args.side, robot=robot_name,
-        arena_size=args.size, boxes=args.boxes, pillars=args.pillars, obstacle_yaw=args.obstacle_yaw,
-        noise=dataclasses.asdict(point),
-        params=registry.spec(name).defaults() | {k: float(v) for (_, k), v in parse_sets(args.set).items()},
-    )
-    E.write_outputs(out, arena, outcome, config, video=args.video, force=args.force)
-    s = outcome.summary
+    if args.viewer and args.backend == "mjx":
+        V.replay(arena, ep.outcome.records)
+    ep.settings.update(arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
+                       arena_size=args.size, boxes=args.boxes, pillars=args.pillars, obstacle_yaw=args.obstacle_yaw)
+    ep.save(out, video=args.video, force=args.force)
+    s = ep.summary
     result = (f"reached the target in {s['time_to_goal']:.1f} s" if s["success"]
               else f"stopped after {s['ticks'] * robot.CONTROL_DT:.1f} s, target not reached" if s.get("stopped")
               else "did not reach the target")
-    print(f"{outcome.algorithm} on {backend}: {result}; path {s['path_length']:.2f} m "
+    print(f"{ep.outcome.algorithm} on {ep.outcome.backend}: {result}; path {s['path_length']:.2f} m "
           f"(optimal {s['optimal_length']:.2f} m), {s['hit_count']} hits -> {out}")
     return 0
