@@ -58,6 +58,7 @@ def cluster(tmp_path_factory):
     ray.shutdown()
 
 
+@pytest.mark.slow  # a local Ray cluster: about a minute on 2 cores; .ci/run runs it
 def test_ray_table_equals_the_local_engine(cluster):
     root, config = cluster
     assert config.n_chunks == 4
@@ -69,6 +70,7 @@ def test_ray_table_equals_the_local_engine(cluster):
     assert {i["device"] for i in storage.chunk_info(root / "ray")} == {"Ray, 2 workers of 1 x cpu (1 nodes)"}
 
 
+@pytest.mark.slow  # a local Ray cluster: about a minute on 2 cores; .ci/run runs it
 def test_killed_worker_loses_only_its_chunk(cluster, monkeypatch):
     """Resume a folder holding chunk 0; the worker handed chunk 2 is SIGKILLed at once."""
     root, config = cluster
@@ -101,6 +103,7 @@ def test_killed_worker_loses_only_its_chunk(cluster, monkeypatch):
                                   check_exact=True)
 
 
+@pytest.mark.slow  # a local Ray cluster: about a minute on 2 cores; .ci/run runs it
 def test_version_mismatch_and_mujoco_are_refused_before_writing(cluster, monkeypatch, capsys):
     root, config = cluster
     mujoco = root / "mujoco"
