@@ -158,3 +158,15 @@ def test_a_worker_turns_the_compile_cache_on_in_its_own_folder_unless_the_driver
         assert ray_backend.ChunkWorker(config, arenas).info()["compile_cache"] == str(tmp_path / "cluster")
     finally:
         compile_cache.disable()
+
+
+def test_without_ray_bugjax_imports_and_ray_is_one_line(tmp_path):
+    """Ray is an optional extra: an install without it imports and runs everything else, and
+    ``--ray`` says what to install (ray's import is blocked in a fresh interpreter)."""
+    code = ("import sys; sys.modules['ray'] = None; import bugjax; from bugjax._src.cli import main; "
+            "sys.exit(main(['sweep', 'quick', '--out', sys.argv[1], '--ray', 'auto']))")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "out")], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.strip().splitlines() == ["bugjax sweep: error: --ray needs Ray: pip install 'bugjax[ray]'"]
+    assert not (tmp_path / "out").exists()

@@ -41,6 +41,8 @@ def run(args) -> int:
     if args.set:
         config = toml_config.with_params(config, parse_sets(args.set))
     check_devices(args.devices, config.backend)
+    if args.ray is not None:
+        engine.ray_module()  # the extra is installed, before anything is printed or written
     compile_cache.apply(args)
     out = Path(args.out) if args.out else Path("out") / config.name
     storage.check(out, engine.manifest(config), force=args.force)  # a folder it may not write: one line, first

@@ -35,9 +35,10 @@ import numpy as np
 from tqdm import tqdm
 
 from bugjax._src import __version__
+from bugjax._src.errors import BugjaxError
 from bugjax._src.sweep import arenas as arena_io
 from bugjax._src.sweep import plan as P
-from bugjax._src.sweep import ray_backend, resolve, shard, storage
+from bugjax._src.sweep import resolve, shard, storage
 from bugjax._src.sweep.backend import Backend, joined
 from bugjax._src.sweep.config import SweepConfig
 from bugjax._src.sweep.manifest import manifest
@@ -217,11 +218,20 @@ def device_line(config: SweepConfig, devices: int | None = None) -> str:
     return shard.device_line(shard.local_devices(devices))
 
 
+def ray_module():
+    """``bugjax._src.sweep.ray_backend``: Ray is an optional extra, imported here only."""
+    try:
+        from bugjax._src.sweep import ray_backend
+    except ImportError:
+        raise BugjaxError("--ray needs Ray: pip install 'bugjax[ray]'") from None
+    return ray_backend
+
+
 def _backend(config: SweepConfig, devices: int | None, ray: str | None, programs: Programs,
              record: int = 0) -> Backend:
     """The backend ``run`` uses; an MJX program records ``record`` episodes of a chunk."""
     if ray is not None:
-        return ray_backend.RayBackend(config, ray, devices, record)
+        return ray_module().RayBackend(config, ray, devices, record)
     if config.backend == "mujoco":
         return MujocoBackend(config, devices)
 
