@@ -67,8 +67,8 @@ def test_debug_shows_the_rules_own_traceback(tmp_path):
 
 
 def test_a_rule_reads_its_declared_parameters_from_the_abstract_params():
-    from bugjax._src.control.spec import Param, spec_param
+    from bugjax._src.control.spec import Param
 
     spec = dataclasses.replace(BUILTIN.spec("com"), name="mine", params=(Param("radius", 3.0, 0.0, 10.0, "m"),),
-                               leave=lambda p, st, obs, ctx: ctx.free & (obs.distance < spec_param(p, "mine", "radius")))
+                               leave=lambda p, st, obs, ctx: ctx.free & (obs.distance < p.algo["mine"]["radius"]))
     assert contract.check(spec, "mine") is spec

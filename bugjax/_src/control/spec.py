@@ -150,11 +150,6 @@ class Param:
         return float(value)
 
 
-def spec_param(p, algorithm: str, name: str):
-    """The value of ``algorithm``'s parameter ``name`` in ``p`` (a ``ControlParams``)."""
-    return p.algo[algorithm][name]
-
-
 def check_params(spec, where: str) -> None:
     """BugjaxError unless ``spec.params`` is a tuple of ``Param`` with distinct identifier names and
     each default within its bounds."""
