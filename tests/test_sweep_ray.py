@@ -166,7 +166,7 @@ def test_without_ray_bugjax_imports_and_ray_is_one_line(tmp_path):
     code = ("import sys; sys.modules['ray'] = None; import bugjax; from bugjax._src.cli import main; "
             "sys.exit(main(['sweep', 'quick', '--out', sys.argv[1], '--ray', 'auto']))")
     out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "out")], capture_output=True, text=True,
-                         timeout=300)
+                         timeout=300, cwd=tmp_path)  # outside the checkout: the installed package
     assert out.returncode == 2, out.stderr
     assert out.stderr.strip().splitlines() == ["bugjax sweep: error: --ray needs Ray: pip install 'bugjax[ray]'"]
     assert not (tmp_path / "out").exists()

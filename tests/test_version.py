@@ -109,11 +109,11 @@ def test_manifest_records_the_version_and_every_controller_value():
     assert m["config"]["control"] == m["control"] and m["config"]["control_overrides"] == {"d_ref": 0.45}
 
 
-def test_config_hash_and_version_are_the_same_in_another_process():
+def test_config_hash_and_version_are_the_same_in_another_process(tmp_path):
     config = toml_config.load("fig11_odometry")
     script = ("from bugjax._src.sweep import engine, toml_config; "
               "m = engine.manifest(toml_config.load('fig11_odometry')); "
               "print(m['config_hash'], m['code_version'])")
     out = subprocess.run([sys.executable, "-c", script], check=True, capture_output=True, text=True,
-                         timeout=300).stdout.split()
+                         timeout=300, cwd=tmp_path).stdout.split()  # outside the checkout: the installed package
     assert out == [config.hash, version.code_version()]
