@@ -43,7 +43,8 @@ def _episode(arena, out, folder, *extra, script=None):
     env.pop(compile_cache.JAX_ENV, None)
     argv = ["episode", "--arena", str(arena), "--algorithm", "com", "--time-limit", "1", "--out", str(out), *extra]
     cmd = [sys.executable, "-c", script, *argv] if script else [sys.executable, "-m", "bugjax", *argv]
-    return subprocess.run(cmd, env=env, check=True, capture_output=True, text=True, timeout=600).stdout
+    return subprocess.run(cmd, env=env, check=True, capture_output=True, text=True, timeout=600,
+                          cwd=Path(out).parent).stdout  # outside the checkout: the installed package
 
 
 @pytest.fixture(scope="module")

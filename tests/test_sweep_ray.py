@@ -53,9 +53,15 @@ def cluster(tmp_path_factory):
     root = tmp_path_factory.mktemp("ray")
     (root / "tiny.toml").write_text(TINY)
     _run_local(root, "tiny.toml", "local")
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": _cache_env(root)})
-    yield root, toml_config.load(root / "tiny.toml")
-    ray.shutdown()
+    here = os.getcwd()
+    os.chdir(root)  # the workers start outside the checkout: they import the installed package
+    try:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+                 runtime_env={"env_vars": _cache_env(root)})
+        yield root, toml_config.load(root / "tiny.toml")
+    finally:
+        ray.shutdown()
+        os.chdir(here)
 
 
 @pytest.mark.slow  # a local Ray cluster: about a minute on 2 cores; .ci/run runs it
