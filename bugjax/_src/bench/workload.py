@@ -194,11 +194,11 @@ def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, de
 
 def warm_compile_in_subprocess(**options) -> dict:
     """:func:`warm_compile` in a fresh Python process that inherits this one's environment (the
-    compilation cache folder and the XLA flags)."""
-
+    compilation cache folder and the XLA flags); ``-P``: the working folder is not on its path, so
+    it imports the bugjax this one runs even from inside a source checkout."""
     code = ("import json, sys; from bugjax._src.bench import workload; "
             "print(json.dumps(workload.warm_compile(**json.loads(sys.argv[1]))))")
-    done = subprocess.run([sys.executable, "-c", code, json.dumps(options)], capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-P", "-c", code, json.dumps(options)], capture_output=True, text=True)
     if done.returncode != 0:
         tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
         raise BugjaxError(f"the warm-compile process failed ({tail}); rerun with --no-compile-cache to skip it")
