@@ -25,6 +25,7 @@ from bugjax._src import robot as R
 from bugjax._src.control import ControlParams
 from bugjax._src.control.spec import algo_params
 from bugjax._src.control.user import registry_for
+from bugjax._src.episode import rerun_log
 from bugjax._src.episode import run as E
 from bugjax._src.episode import table
 from bugjax._src.errors import BugjaxError, lookup
@@ -103,6 +104,12 @@ class Episode:
         """Write ``trajectory.csv``, ``summary.json``, ``trajectory.png`` and ``transitions.log``
         (and an MP4 if ``video`` names one) into the new folder ``out``."""
         return E.write_outputs(out, self.arena, self.outcome, self.settings, video=video, force=force)
+
+    def save_rerun(self, path, force: bool = False) -> Path:
+        """Write a Rerun recording (``.rrd``) of the episode to ``path``: the arena, true and
+        estimated poses and paths, rays, mode and transitions on the timelines ``tick`` and
+        ``time`` (needs the extra ``bugjax[rerun]``; open it with ``rerun path``)."""
+        return rerun_log.write_recording(path, self.arena, self.outcome, self.settings, force=force)
 
 
 def run_episode(arena: Arena, algorithm: str, noise: NoisePoint | None = None, seed: int = 0, *,

@@ -4,7 +4,8 @@ Writes ``DIR/trajectory.csv`` (one row per tick), ``summary.json`` (success, tim
 optimal and normalised length, hit count, and the configuration), ``trajectory.png`` (top-down,
 paper Fig. 10 style), ``transitions.log`` (tick, from-mode, to-mode, reason); ``--video`` adds a
 MuJoCo-rendered MP4 (offscreen: MUJOCO_GL=egl or osmesa) and ``--viewer`` opens MuJoCo's
-interactive viewer (needs a display). An existing non-empty DIR is refused unless ``--force``.
+interactive viewer (needs a display) and ``--rerun FILE.rrd`` writes a Rerun recording (extra
+``bugjax[rerun]``). An existing non-empty DIR (or video, or recording) is refused unless ``--force``.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from bugjax._src.api import generate_arena, load_arena, run_episode
 from bugjax._src.cli.arena import add_obstacle_options, obstacle_spec
 from bugjax._src.cli.options import add_set_option, parse_sets
 from bugjax._src.control.user import registry_for
+from bugjax._src.episode import rerun_log
 from bugjax._src.episode import run as E
 from bugjax._src.episode import viewer as V
 from bugjax._src.errors import BugjaxError, lookup
@@ -53,7 +55,10 @@ def register(p):
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be new or empty)")
     p.add_argument("--video", metavar="FILE.mp4", help="also render an MP4 video of the episode")
     p.add_argument("--viewer", action="store_true", help="show the episode in MuJoCo's viewer")
-    p.add_argument("--force", action="store_true", help="replace an existing output folder / video")
+    p.add_argument("--rerun", metavar="FILE.rrd",
+                   help="also write a Rerun recording of the episode (pip install 'bugjax[rerun]'; open it with "
+                        "`rerun FILE.rrd`)")
+    p.add_argument("--force", action="store_true", help="replace an existing output folder / video / recording")
     compile_cache.add_flag(p)
     p.set_defaults(func=run)  # envgen ArenaErrors are reported by bugjax._src.cli.main like BugjaxError
 
@@ -113,6 +118,9 @@ def run(args) -> int:
     E.check_target(out, args.force)
     if args.video is not None and Path(args.video).exists() and not args.force:
         raise BugjaxError(f"video file {args.video} already exists; choose another path or pass --force")
+    if args.rerun is not None:
+        rerun_log.check_target(args.rerun, args.force)
+        rerun_log.rerun_module()
     viewer = None
     if args.viewer:
         V.require_display()
@@ -131,10 +139,13 @@ def run(args) -> int:
     ep.settings.update(arena_file=arena_file, arena_seed=args.seed if arena_file is None else arena.seed,
                        arena_size=args.size, boxes=args.boxes, pillars=args.pillars, obstacle_yaw=args.obstacle_yaw)
     ep.save(out, video=args.video, force=args.force)
+    if args.rerun is not None:
+        ep.save_rerun(args.rerun, force=args.force)
     s = ep.summary
     result = (f"reached the target in {s['time_to_goal']:.1f} s" if s["success"]
               else f"stopped after {s['ticks'] * robot.CONTROL_DT:.1f} s, target not reached" if s.get("stopped")
               else "did not reach the target")
     print(f"{ep.outcome.algorithm} on {ep.outcome.backend}: {result}; path {s['path_length']:.2f} m "
-          f"(optimal {s['optimal_length']:.2f} m), {s['hit_count']} hits -> {out}")
+          f"(optimal {s['optimal_length']:.2f} m), {s['hit_count']} hits -> {out}"
+          + ("" if args.rerun is None else f", {args.rerun}"))
     return 0
