@@ -116,6 +116,11 @@ CASES = [
       "--out", "{tmp}/ep"),
     C("episode-out-not-empty", "out", "episode", "--seed", "0", "--algorithm", "com", "--out", "{out}"),
     C("episode-missing-required", "--algorithm", "episode", "--seed", "0", "--out", "{tmp}/ep"),
+    C("episode-rerun-exists", "old.rrd already exists", *EP_ALG, "--rerun", "{tmp}/old.rrd"),
+    C("episode-rerun-unwritable", "sentinel.txt is not a writable folder", *EP_ALG,
+      "--rerun", "{out}/sentinel.txt/ep.rrd"),
+    C("episode-rerun-a-folder", "is a folder", *EP_ALG, "--rerun", "{tmp}/folder.rrd"),
+    C("episode-rerun-not-rrd", "must end in .rrd", *EP_ALG, "--rerun", "{tmp}/ep.mp4"),
     # --- arena ---
     C("arena-neither-seed-nor-map", "--seed", "arena", *SW),
     C("arena-negative-seed", "--seed", "arena", "--seed", "-1", *SW),
@@ -222,6 +227,8 @@ def _materials(tmp: Path) -> None:
     """The bad files the cases name, under ``tmp``."""
     (tmp / "out").mkdir()
     (tmp / "out" / "sentinel.txt").write_text("keep me\n")
+    (tmp / "old.rrd").write_bytes(b"an earlier recording")
+    (tmp / "folder.rrd").mkdir()
     binary = bytes(range(256)) * 4
     for name in ("binary.json", "binary.yaml", "binary.toml"):
         (tmp / name).write_bytes(binary)
@@ -296,6 +303,17 @@ def test_bad_input_is_one_line_and_exit_2(case, materials, capsys, monkeypatch):
     assert len(lines) == 1, (argv, captured.err[-2000:])
     assert any(n in lines[0] for n in needles), (needles, lines[0])
     assert _snapshot(tmp) == before, "the command wrote or changed files"
+
+
+def test_episode_rerun_without_the_sdk_says_how_to_install_it(materials, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "rerun", None)  # `import rerun` raises ImportError, as when not installed
+    before = _snapshot(materials)
+    capsys.readouterr()
+    code = main(["episode", "--seed", "0", "--algorithm", "com", "--out", f"{materials}/ep",
+                 "--rerun", f"{materials}/new.rrd"])
+    lines = capsys.readouterr().err.splitlines()
+    assert code == 2 and len(lines) == 1 and "pip install 'bugjax[rerun]'" in lines[0], lines
+    assert _snapshot(materials) == before
 
 
 def test_the_corpus_is_large_and_covers_every_command():
