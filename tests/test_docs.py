@@ -9,7 +9,9 @@ Each page runs in a fresh temporary working folder, its blocks in document order
 - ```` ```bash ```` blocks whose first line starts with ``bugjax `` run line by line as
   subprocesses (the venv's ``bugjax`` first on PATH); other bash blocks (installs) are shown only;
 - a block right after ``<!-- skip: REASON -->`` is skipped (a full study sweep, a GPU, Ray, a
-  display), and the reason is reported; keep that set small.
+  display), and the reason is reported; keep that set small;
+- a block right after ``<!-- needs: MODULE -->`` runs where ``MODULE`` (an optional extra) is
+  installed and is skipped, with that reason, where it is not.
 
 Every tutorial must run at least one block. Blocks are sized for a 2-core CPU: short episodes,
 sweeps of a few arenas.
@@ -17,6 +19,7 @@ sweeps of a few arenas.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import shlex
@@ -33,6 +36,7 @@ PAGES = sorted(DOCS.rglob("*.md")) + [ROOT / "README.md"]
 TUTORIALS = sorted((DOCS / "tutorials").glob("*.md"))
 FENCE = re.compile(r"^(?P<fence>```+)(?P<info>[^`]*)$")
 SKIP = re.compile(r"^<!--\s*skip:\s*(?P<reason>.+?)\s*-->\s*$")
+NEEDS = re.compile(r"^<!--\s*needs:\s*(?P<module>[\w.]+)\s*-->\s*$")
 TITLE = re.compile(r"""\btitle=(["'])(?P<title>[^"']+)\1""")
 MAX_SKIPPED = 8  # across all pages
 
@@ -44,6 +48,7 @@ class Block:
     code: str
     line: int  # 1-based line of the opening fence
     skip: str  # the skip reason, "" if it runs
+    needs: str = ""  # the optional module it needs, "" if none
 
     @property
     def kind(self) -> str:
@@ -74,9 +79,10 @@ def blocks(page: Path) -> list[Block]:
             body.append(lines[i][indent:])
             i += 1
         title = TITLE.search(info)
-        skip = SKIP.match(last)
+        skip, needs = SKIP.match(last), NEEDS.match(last)
         out.append(Block(lang=info.split()[0] if info else "", title=title.group("title") if title else "",
-                         code="\n".join(body) + "\n", line=start + 1, skip=skip.group("reason") if skip else ""))
+                         code="\n".join(body) + "\n", line=start + 1, skip=skip.group("reason") if skip else "",
+                         needs=needs.group("module") if needs else ""))
         last, i = "", i + 1
     return out
 
@@ -108,6 +114,9 @@ def test_page_code_runs(page, tmp_path, monkeypatch):
         where = f"{_name(page)}:{b.line}"
         if b.skip:
             print(f"skipped {where}: {b.skip}")
+            continue
+        if b.needs and importlib.util.find_spec(b.needs) is None:
+            print(f"skipped {where}: {b.needs} is not installed")
             continue
         if b.kind == "file":
             path = tmp_path / b.title
