@@ -9,6 +9,7 @@ and a collision-free start-target path for a disc of that radius.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,6 +66,12 @@ class Arena:
                 array = array.reshape(-1, 5 if name == "obstacles" else 3)
             array.setflags(write=False)
             object.__setattr__(self, name, array)
+
+    @functools.cached_property
+    def study_optimal_length(self) -> float:
+        """The study's A* normaliser of this arena's grid (``paths.study_astar_length``; m, NaN for
+        a grid that is not the study's 140 x 140 pixels of 0.1 m)."""
+        return paths.study_astar_length(self.grid, self.resolution)
 
     @property
     def extent(self) -> tuple[float, float, float, float]:

@@ -64,3 +64,29 @@ def shortest_path(grid: np.ndarray, origin, resolution: float, start, target,
 def optimal_length(grid: np.ndarray, origin, resolution: float, start, target, radius: float) -> float:
     """Shortest start-target path length (m) for a disc of ``radius``; inf when there is none."""
     return shortest_path(grid, origin, resolution, start, target, radius)[0]
+
+
+# The study's A* normaliser (knmcguire/bug_algorithms, matlab/astar_on_environment.m lines 6-11,
+# called as astar_on_environment(img, [2 2], [11 11]) by every bug_performance_plots*.m): the
+# 140 x 140 environment.png at 10 pixels per metre, 255 pixels blocked, no padding (the imdilate
+# is commented out), 8 neighbours at cost 1 and sqrt 2 (ASTARPATH.m line 113, Connecting_Distance
+# 1), from pixel (110, 110) to pixel (floor(2 * 10), floor(2 * 10)) = (20, 20), 1-based, i.e.
+# cells 109 and 19 counted from 0; the length is the summed steps / 10 m. The two cells are fixed
+# pixels of the map, not the robot's start and the target.
+STUDY_GRID_SHAPE = (140, 140)
+STUDY_RESOLUTION = 0.1  # m per pixel
+STUDY_ASTAR_CELLS = ((109, 109), (19, 19))  # (row, col) from 0: start pixel, goal pixel
+
+
+def study_astar_length(grid: np.ndarray, resolution: float) -> float:
+    """The study's A* length (m) on a raw grid; NaN for a grid that is not the study's 140 x 140
+    pixels of 0.1 m, inf when the goal pixel is a wall or unreachable (the study's A* then fails)."""
+    if tuple(grid.shape) != STUDY_GRID_SHAPE or abs(float(resolution) - STUDY_RESOLUTION) > 1e-9:
+        return float("nan")
+    a, b = STUDY_ASTAR_CELLS
+    if grid[b]:
+        return float("inf")
+    cost = np.where(grid, np.inf, 1.0)
+    cost[a] = 1.0  # ASTARPATH opens its start cell even when the map blocks it
+    cumulative, _ = MCP_Geometric(cost, fully_connected=True).find_costs([a], [b])
+    return float(cumulative[b]) * float(resolution)

@@ -150,6 +150,9 @@ CASES = [
     C("sweep-noise-negative", "odometry_sigma", "sweep", "{tmp}/noise_negative.toml", *SW),
     C("sweep-p-fp-above-one", "p_fp", "sweep", "{tmp}/p_fp.toml", *SW),
     C("sweep-unknown-robot", "tank", "sweep", "{tmp}/robot.toml", *SW),
+    C("sweep-unknown-length-metric", "studdy", "sweep", "{tmp}/length_metric.toml", *SW),
+    C("sweep-study-length-off-grid", "length_metric: 'study'", "sweep", "{tmp}/study_length_size.toml", *SW),
+    C("sweep-control-period-zero", "control_period", "sweep", "{tmp}/control_period.toml", *SW),
     C("sweep-chunk-size-zero", "--chunk-size", "sweep", "quick", "--chunk-size", "0", *SW),
     C("sweep-chunk-size-word", "--chunk-size", "sweep", "quick", "--chunk-size", "lots", *SW),
     C("sweep-max-chunks-negative", "--max-chunks", "sweep", "quick", "--max-chunks", "-1", *SW),
@@ -246,6 +249,10 @@ def _materials(tmp: Path) -> None:
     _toml(tmp, "noise_negative.toml", base + "[noise]\nodometry_sigma = [-1.0]\n")
     _toml(tmp, "p_fp.toml", base + "[noise]\np_fp = [2.0]\n")
     _toml(tmp, "robot.toml", base.replace('algorithms', 'robot = "tank"\nalgorithms'))
+    _toml(tmp, "length_metric.toml", base.replace('algorithms', 'length_metric = "studdy"\nalgorithms'))
+    _toml(tmp, "study_length_size.toml",
+          base.replace('algorithms', 'length_metric = "study"\nalgorithms') + "sizes = [10.0]\n")
+    _toml(tmp, "control_period.toml", base + "[control]\ncontrol_period = 0\n")
     # sweep folders for `report`
     t = _sweep_folder(tmp / "truncated")
     chunk = storage.chunk_path(t, 1)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from bugjax._src.metrics import LENGTH_METRICS
 from bugjax._src.report import paper, stats
 from bugjax._src.report.design import exceeds
 from bugjax._src.sweep.config import DEFAULT_FP_MODEL
@@ -45,6 +46,8 @@ class StudyResult:
     odometry_model: str = "heading"
     fp_model: str = DEFAULT_FP_MODEL
     zoo: bool = False  # an odometry study with algorithms beyond the study's six
+    length_metric: str = "bugjax"  # what normalised_length is (bugjax._src.metrics.LENGTH_METRICS)
+    other_lengths: dict[str, pd.DataFrame] = field(default_factory=dict)  # metric -> algorithm x level medians
 
     @property
     def variant(self) -> str:
@@ -85,6 +88,16 @@ def study_rows(df: pd.DataFrame, axis: str) -> pd.DataFrame:
     return df[keep]
 
 
+def length_metric(rows: pd.DataFrame) -> str:
+    """Which of ``LENGTH_METRICS`` the rows' ``normalised_length`` is (tables written before the
+    study's metrics existed: bugjax's)."""
+    for name, column in LENGTH_METRICS.items():
+        if column in rows and rows[column].notna().any() and np.allclose(
+                rows[column].to_numpy(np.float64), rows["normalised_length"].to_numpy(np.float64), equal_nan=True):
+            return name
+    return "bugjax"
+
+
 def analyse_study(
     df: pd.DataFrame, study: paper.Study, n_resamples: int = stats.N_RESAMPLES, seed: int = 0
 ) -> StudyResult | None:
@@ -100,10 +113,15 @@ def analyse_study(
     length = grouped["normalised_length"].agg(
         mean="mean", median="median", q1=lambda v: v.quantile(0.25), q3=lambda v: v.quantile(0.75), std="std"
     )
+    metric = length_metric(rows)
+    others = {name: grouped[column].median().unstack(study.axis).reindex(index=algorithms, columns=levels)
+              for name, column in LENGTH_METRICS.items()
+              if name != metric and column in rows and rows[column].notna().any()}
     result = StudyResult(
         sweep=str(df["sweep"].iloc[0]), config_hash=str(df["config_hash"].iloc[0]), study=study, rows=rows,
         levels=levels, algorithms=algorithms, success=success, counts=counts, length=length,
         zoo=study.key == "odometry" and not set(algorithms) <= set(paper.STUDY_ALGORITHMS),
+        length_metric=metric, other_lengths=others,
     )
     for a in algorithms:
         sub = rows[rows["algorithm"] == a]

@@ -56,6 +56,23 @@ def length_table(r: StudyResult) -> str:
     return table(["normalised length: median [q1, q3]"] + [f"{lv:g}" for lv in r.levels], rows)
 
 
+# How the report names each length metric (bugjax._src.metrics.LENGTH_METRICS).
+LENGTH_NOTES = {
+    "bugjax": "bugjax's: the path until the tick inside 1 m over the padded optimal start-target path",
+    "study": "the study's (its analysis scripts): the path until the last tick outside 1 m plus the "
+             "closest approach, over its unpadded A* between the map pixels (110, 110) and (20, 20)",
+    "study_path": "the study's recognition and distance-noise form: the path until the last tick "
+                  "outside 1 m, over its unpadded A* between the map pixels (110, 110) and (20, 20)",
+}
+
+
+def other_lengths_table(r: StudyResult) -> str:
+    """Median normalised length of every other recorded metric, algorithm x level."""
+    rows = [[f"{_name(a)} ({name})"] + [f"{frame.loc[a, lv]:.2f}" for lv in r.levels]
+            for name, frame in r.other_lengths.items() for a in r.algorithms]
+    return table(["other metrics: median"] + [f"{lv:g}" for lv in r.levels], rows)
+
+
 def _fit_table(r: StudyResult, fits: dict, ref: dict, columns) -> str:
     """One row per algorithm: ``columns`` are ``(header, cell(fit, paper's fit or None))``."""
     rows = [[_name(a)] + [cell(fits[a], ref.get(a)) for _, cell in columns] for a in r.algorithms]
@@ -125,8 +142,11 @@ def study_section(r: StudyResult, figures: list[str]) -> str:
         "",
         f"### Normalised trajectory length ({s.figure} (b))",
         "",
+        f"Metric: {LENGTH_NOTES[r.length_metric]}.",
+        "",
         length_table(r),
         "",
+        *([other_lengths_table(r), ""] if r.other_lengths else []),
         f"### Table {s.length_table}: linear regression of the normalised length on {r.label}",
         "",
         linear_table(r),

@@ -47,6 +47,8 @@ class Arenas:
     target   (A, 2) float32 target positions
     seed     (A,) int32 recorded arena seeds (0 where an arena has none)
     optimal  (A,) float64 optimal path lengths (host numpy, for ``metrics.summarise``)
+    study_optimal (A,) float64 the study's A* lengths (``Arena.study_optimal_length``; NaN where
+             the grid is not the study's)
     limit    (A,) int32 ticks an episode in the arena may run (its time limit; an episode freezes
              there like a finished one); None: the scan length alone
     """
@@ -56,6 +58,7 @@ class Arenas:
     seed: jax.Array
     optimal: np.ndarray
     limit: jax.Array | None = None
+    study_optimal: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.target.shape[0])
@@ -79,6 +82,7 @@ def prepare(arenas: Sequence, limit=None, **build_kwargs) -> Arenas:
         seed=jnp.asarray([int(a.seed or 0) for a in arenas], jnp.int32),
         optimal=np.array([float(a.optimal_length) for a in arenas]),
         limit=None if limit is None else jnp.asarray(np.asarray(limit, np.int32)),
+        study_optimal=np.array([float(a.study_optimal_length) for a in arenas]),
     )
 
 

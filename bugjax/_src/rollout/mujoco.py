@@ -173,7 +173,7 @@ def run_episodes(arenas, algorithms, noise: N.NoiseParams | None = None, episode
     out = []
     for i, arena in enumerate(arenas):
         m = final[i] if final[i] is not None else jax.tree.map(lambda x: x[i], metrics)
-        out.append(EpisodeResult(summary=M.summarise(m, float(arena.optimal_length))[0], metrics=m,
+        out.append(EpisodeResult(summary=M.summarise(m, float(arena.optimal_length), arena.study_optimal_length)[0], metrics=m,
                                  records=_stacked(kept[i]) if records else None, episode=sims[i]))
     return out
 

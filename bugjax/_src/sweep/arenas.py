@@ -9,6 +9,7 @@ per process and kept (``envgen`` arenas are immutable).
 
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
@@ -69,4 +70,11 @@ def arenas(config: SweepConfig, workers: int | None = None, progress: bool = Fal
                 for r, a in zip(refs, built):
                     _built[(r, spec)] = a
                 bar.update(len(refs))
-    return [arena(config, i) for i in range(len(config.arenas))]
+    built = [arena(config, i) for i in range(len(config.arenas))]
+    if config.length_metric != "bugjax":
+        bad = [i for i, a in enumerate(built) if not math.isfinite(a.study_optimal_length)]
+        if bad:
+            raise BugjaxError(f"{config.source or config.name}: length_metric {config.length_metric!r} needs the "
+                              f"study's 140 x 140 grid of 0.1 m with a free goal pixel; arena {bad[0]} is not "
+                              f"({len(bad)} arenas): use length_metric = \"bugjax\"")
+    return built

@@ -14,15 +14,19 @@ import time
 
 import numpy as np
 
+from bugjax._src.errors import lookup
+from bugjax._src.metrics import LENGTH_METRICS
 from bugjax._src.sweep import plan as P
 from bugjax._src.sweep import storage
 from bugjax._src.sweep.config import SweepConfig
 
 
-def metric_columns(summaries: list[dict]) -> dict[str, np.ndarray]:
-    """The result columns (``storage.METRIC_COLUMNS``) of per-episode summaries, one array each."""
+def metric_columns(summaries: list[dict], length_metric: str = "bugjax") -> dict[str, np.ndarray]:
+    """The result columns (``storage.METRIC_COLUMNS``) of per-episode summaries, one array each;
+    ``normalised_length`` is the ``length_metric`` one (``metrics.LENGTH_METRICS``)."""
     names = [name for name, _ in storage.METRIC_COLUMNS]
-    return {n: np.array([s[n] for s in summaries]) for n in names}
+    chosen = lookup(LENGTH_METRICS, length_metric, "length metric")
+    return {n: np.array([s[chosen if n == "normalised_length" else n] for s in summaries]) for n in names}
 
 
 class Backend(abc.ABC):

@@ -173,6 +173,7 @@ class SweepConfig:
     # The algorithms' own parameters set by [control.<algorithm>]: (algorithm, param, values),
     # sorted; more than one value is an axis of that algorithm's episodes (``variants``).
     algo: tuple[tuple[str, str, tuple[float, ...]], ...] = ()
+    length_metric: str = "bugjax"  # what normalised_length is: bugjax._src.metrics.LENGTH_METRICS
 
     @property
     def limit(self) -> TimeLimit:
@@ -290,6 +291,7 @@ class SweepConfig:
             "control": self.control_values(),
             # Left out when empty, so configs of built-ins only keep their hashes.
             **({"algorithm_params": {f"{a}.{n}": list(v) for a, n, v in self.algo}} if self.algo else {}),
+            **({"length_metric": self.length_metric} if self.length_metric != "bugjax" else {}),
             **({"user_algorithms": [{"name": n, "file_sha256": h} for n, _, h in self.user_algorithms]}
                if self.user_algorithms else {}),
         }

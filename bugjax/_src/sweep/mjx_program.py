@@ -167,7 +167,9 @@ class MjxBackend(LocalBackend):
     def columns(self, final, arena_rows) -> dict[str, np.ndarray]:
         """Metric columns of final states whose arenas are rows ``arena_rows`` of ``arenas``."""
 
-        return metric_columns(summarise(final.metrics, self.arenas.optimal[np.asarray(arena_rows)]))
+        rows = np.asarray(arena_rows)
+        return metric_columns(summarise(final.metrics, self.arenas.optimal[rows], self.arenas.study_optimal[rows]),
+                              self.config.length_metric)
 
     def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
         final, _ = self.run(plan)

@@ -124,7 +124,7 @@ class MujocoBackend(LocalBackend):
         return done[:n]
 
     def metrics(self, plan: P.Plan) -> dict[str, np.ndarray]:
-        return metric_columns([summary for summary, _ in self._map(plan, False)])
+        return metric_columns([summary for summary, _ in self._map(plan, False)], self.config.length_metric)
 
     def trajectories(self, plan: P.Plan, episodes: np.ndarray) -> dict[str, np.ndarray]:
         parts = []

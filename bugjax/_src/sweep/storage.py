@@ -51,13 +51,23 @@ WHEEL_DEFAULTS = {"robot": "planar", "wheel_radius_mismatch": 0.0, "wheel_base_e
 # Sensor-noise columns (range noise, NLOS, the aliasing scale), likewise defaulted for older tables.
 SENSOR_DEFAULTS = {"range_sigma": 0.0, "range_dropout": 0.0, "range_spurious": 0.0, "nlos_bias": 0.0,
                    "nlos_sigma": 0.0, "alias_scale": 0.1}
-DEFAULTED = {**WHEEL_DEFAULTS, **SENSOR_DEFAULTS, "params": "{}"}  # params: no algorithm parameters
+# The second length metric's columns (bugjax._src.metrics.LENGTH_METRICS), NaN in older tables.
+LENGTH_DEFAULTS = {c: float("nan") for c in ("normalised_length_bugjax", "study_path_length", "study_length",
+                                              "study_optimal_length", "normalised_length_study",
+                                              "normalised_length_study_path")}
+DEFAULTED = {**WHEEL_DEFAULTS, **SENSOR_DEFAULTS, **LENGTH_DEFAULTS, "params": "{}"}  # params: no algorithm parameters
 METRIC_COLUMNS = (
     ("success", pa.bool_()),
     ("time_to_goal", pa.float64()),  # s; NaN when the goal was not reached
     ("path_length", pa.float64()),  # m, ground truth, until success or timeout
     ("optimal_length", pa.float64()),  # m, 8-connected grid shortest path
-    ("normalised_length", pa.float64()),
+    ("normalised_length", pa.float64()),  # the config's length metric (bugjax._src.metrics.LENGTH_METRICS)
+    ("normalised_length_bugjax", pa.float64()),  # path / optimal_length; null in older tables
+    ("study_path_length", pa.float64()),  # m, the study's logged path (until the last tick outside 1 m)
+    ("study_length", pa.float64()),  # m, that plus the closest approach to the target
+    ("study_optimal_length", pa.float64()),  # m, the study's unpadded A* between its fixed pixels
+    ("normalised_length_study", pa.float64()),  # study_length / study_optimal_length
+    ("normalised_length_study_path", pa.float64()),  # study_path_length / study_optimal_length
     ("hit_count", pa.int32()),
     ("collision_count", pa.int32()),
     ("final_distance", pa.float64()),  # m to the target at the end of the episode
@@ -265,7 +275,8 @@ def chunk_done(root: Path, index: int, config_hash: str, n_rows: int, code_versi
 
 def write_chunk(root: Path, index: int, columns: dict[str, np.ndarray], info: dict) -> Path:
     """Write one chunk's rows (``columns`` as in :data:`SCHEMA`) atomically; ``info`` goes in its metadata.
-    The wheeled-robot and sensor-noise columns may be left out: they are then the defaults."""
+    The wheeled-robot, sensor-noise and second length-metric columns may be left out: they are then
+    the defaults."""
     n = len(next(iter(columns.values()))) if columns else 0
     columns = {**{k: np.full(n, v, dtype=object if isinstance(v, str) else np.float64)
                   for k, v in DEFAULTED.items() if k not in columns}, **columns}

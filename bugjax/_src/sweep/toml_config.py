@@ -16,6 +16,9 @@ Format (every key optional unless marked; units SI)::
     # time_limit = { per_metre = 16.0, min = 60.0, max = 1200.0 }
     backend = "mjx"                         # "mjx" (batched JAX) or "mujoco" (MuJoCo C, a process pool)
     robot = "planar"                        # or "wheeled" (bugjax._src.robot.ROBOTS; "encoders" odometry)
+    length_metric = "bugjax"                # what normalised_length is: "bugjax" (padded optimum), "study"
+                                            #   or "study_path" (the study's analysis scripts; needs its
+                                            #   140 x 140 grid): bugjax._src.metrics.LENGTH_METRICS
     chunk_size = 1024                       # episodes per compiled batch and per Parquet file (<= 2^20),
                                             #   or "auto": the most the device's memory holds
                                             #   (bugjax._src.sweep.sizing; a resumed sweep keeps its size)
@@ -64,6 +67,7 @@ from bugjax._src import limits
 from bugjax._src.control import ALGORITHMS, ControlParams, user
 from bugjax._src.control.params import INT_VALUES
 from bugjax._src.errors import BugjaxError, closest, lookup
+from bugjax._src.metrics import LENGTH_METRICS
 from bugjax._src.robot import ROBOTS
 from bugjax._src.sweep import builtin, checks
 from bugjax._src.sweep.config import (
@@ -79,9 +83,10 @@ from bugjax._src.sweep.config import (
 )
 from bugjax._src.sweep.noise_grid import noise_points
 from envgen import ArenaError, ArenaSpec
+from envgen.paths import STUDY_GRID_SHAPE, STUDY_RESOLUTION
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
-        "episodes", "trajectories", "control", "robot")
+        "episodes", "trajectories", "control", "robot", "length_metric")
 _ARENAS = ("seeds", "files", "spec", "sizes")
 _TIME_LIMIT = ("per_metre", "min", "max")
 _EPISODES = ("seeds",)
@@ -235,8 +240,13 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     control, algo = _control(data.get("control", {}), f"{source}: control",
                              [user.registry_of(users).spec(a) for a in algorithms])
     robot = _robot(data.get("robot", "planar"), noise, f"{source}: robot")
+    length_metric = data.get("length_metric", "bugjax")
+    if not isinstance(length_metric, str) or length_metric not in LENGTH_METRICS:
+        checks.fail(f"{source}: length_metric", f"unknown length metric {length_metric!r}"
+                    f"{closest(str(length_metric), LENGTH_METRICS)}; known: {', '.join(LENGTH_METRICS)}")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source, control, robot, users, scaling, algo)
+                         traj, source, control, robot, users, scaling, algo, length_metric)
+    _study_grid(config, f"{source}: length_metric")
     if config.n_episodes > MAX_EPISODES:
         checks.fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
     if len(arenas) > limits.MAX_ARENAS:
@@ -246,6 +256,19 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
         checks.fail(f"{source}: trajectories", f"would record {recorded / 2**30:.1f} GiB of ticks (more than "
               f"{limits.MAX_TRAJECTORY_BYTES / 2**30:.0f} GiB); record fewer arenas or algorithms")
     return config
+
+
+def _study_grid(config: SweepConfig, where: str) -> None:
+    """The study's length metrics need its 140 x 140 map of 0.1 m: generated arenas of another
+    size are refused here (arena files once they are read, ``bugjax._src.sweep.arenas``)."""
+    if config.length_metric == "bugjax":
+        return
+    for i, ref in enumerate(config.arenas):
+        spec = config.arena_spec(ref) if ref.file == "" else None
+        if spec is not None and (round(spec.size / spec.resolution) != STUDY_GRID_SHAPE[0]
+                                 or abs(spec.resolution - STUDY_RESOLUTION) > 1e-9):
+            checks.fail(where, f"{config.length_metric!r} needs the study's 140 x 140 grid of 0.1 m; arena {i} "
+                               f"is {spec.size:g} m at {spec.resolution:g} m: use length_metric = \"bugjax\"")
 
 
 def parse_chunk_size(value, where: str) -> int | str:
