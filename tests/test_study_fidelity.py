@@ -1,37 +1,48 @@
-"""The study's length metric on hand-made arenas (MuJoCo C, one lockstep batch).
+"""The study's length metric and controller timing on hand-made arenas (MuJoCo C, one lockstep batch).
 
 The study's normalised length (``bugjax._src.metrics``: its logged path plus the closest approach,
 over its unpadded A* between two fixed map pixels) of a straight run is the straight distance over
 the A* diagonal, 13.435 / 12.728 = 1.056 (the study's own result files start at 1.053); bugjax's
-stops at the 1 m radius and divides by the padded path, 0.92.
+stops at the 1 m radius and divides by the padded path, 0.92. The timing options shift and
+stretch a known hit: a robot driving at a wall stops one tick (c_v * 0.1 s) later under a pose
+delay, and under a longer period its controller only sees the wall at its own ticks.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
+from bugjax._src import robot
+from bugjax._src.control import ControlParams
+from bugjax._src.control import state as S
 from bugjax._src.sweep import toml_config
 from envgen import arena as A
 from envgen import paths
 
 BORDER = [(0, 6.95, 7, 0.05), (0, -6.95, 7, 0.05), (6.95, 0, 0.05, 7), (-6.95, 0, 0.05, 7)]
+# Five walls in both arenas, so the batch shares one MuJoCo C tick program.
 OPEN = A.from_boxes(BORDER + [(5.5, -5.5, 0.3, 0.3)], (-5.5, -5.5), (4.0, 4.0), heading=math.pi / 4)
+WALL = A.from_boxes(BORDER + [(0.0, 0.0, 0.05, 3.0)], (-3.0, 0.0), (4.0, 0.0), heading=0.0)
+PERIOD = 3
 
 
-# (arena, algorithm) of the batch, in order
-RUNS = [(OPEN, "com")]
+# (arena, algorithm, control_period, pose_delay) of the batch, in order
+RUNS = [(OPEN, "com", 1, 0), (WALL, "com", 1, 0), (WALL, "com", 1, 1), (WALL, "com", PERIOD, 0)]
 
 
 @pytest.fixture(scope="module")
 def runs():
-    """com in the open arena."""
+    """com in the open arena, then at the wall with the default timing, a pose delay and a period of 3."""
     from bugjax._src.rollout.mujoco import run_episodes
 
-    arenas, algorithms = zip(*RUNS)
-    return run_episodes(list(arenas), list(algorithms), episode_seeds=[0] * len(RUNS), ticks=480, records=True)
+    arenas, algorithms, period, delay = zip(*RUNS)
+    cparams = dataclasses.replace(ControlParams(), control_period=np.array(period), pose_delay=np.array(delay))
+    return run_episodes(list(arenas), list(algorithms), episode_seeds=[0] * len(RUNS), ticks=480,
+                        cparams=cparams, records=True)
 
 
 def test_straight_run_gives_the_study_metric(runs):
@@ -63,9 +74,40 @@ def test_study_astar_cells_and_refusals():
     assert math.isnan(paths.study_astar_length(np.zeros((100, 100), bool), 0.1))
 
 
-def test_length_metric_enters_the_hash():
+def _hit(result):
+    event = np.asarray(result.records.event)
+    return int(np.flatnonzero((event == S.EV_HIT) | (event == S.EV_HIT_KNOWN))[0])
+
+
+def test_pose_delay_overshoots_the_hit_by_one_tick(runs):
+    now, late = runs[1], runs[2]
+    h_now, h_late = _hit(now), _hit(late)
+    assert h_late == h_now + 1  # the first tick's command is the zero one held before the start
+    x_now, x_late = np.asarray(now.records.pose)[:, 0], np.asarray(late.records.pose)[:, 0]
+    np.testing.assert_allclose(x_late[1:h_late + 1], x_now[:h_now + 1], atol=1e-4)  # one tick behind
+    rest_now, rest_late = x_now[h_now + 4], x_late[h_late + 4]  # stopped, turning in place
+    assert rest_late - rest_now == pytest.approx(robot.FORWARD_SPEED * robot.CONTROL_DT, abs=3e-3)
+
+
+def test_control_period_acts_only_on_its_ticks(runs):
+    slow = runs[3]
+    event = np.asarray(slow.records.event)
+    ticks = np.flatnonzero(event != S.EV_NONE)
+    assert len(ticks) >= 2 and np.all(ticks % PERIOD == 0)
+    command = np.asarray(slow.records.command)[: _hit(slow) + 20]
+    changed = np.flatnonzero(np.any(np.diff(command, axis=0) != 0, axis=1)) + 1
+    assert np.all(changed % PERIOD == 0)  # held between the controller's ticks
+    assert _hit(slow) >= _hit(runs[1])
+
+
+def test_length_metric_and_timing_enter_the_hash():
     base = {"name": "h", "algorithms": ["com"], "arenas": {"seeds": [0]}}
     plain = toml_config.parse(base)
+    late = toml_config.parse({**base, "control": {"pose_delay": 1}})
+    slow = toml_config.parse({**base, "control": {"control_period": 2}})
+    assert len({plain.hash, late.hash, slow.hash}) == 3
+    assert (late.control_params().pose_delay, slow.control_params().control_period) == (1, 2)
     study = toml_config.parse({**base, "length_metric": "study"})
     assert study.hash != plain.hash and study.length_metric == "study"
     assert toml_config.parse({**base, "length_metric": "bugjax"}).hash == plain.hash
+

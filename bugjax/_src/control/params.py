@@ -108,6 +108,11 @@ class ControlParams:
       fused_box      fused: a hit inside this box (half size, m) around a stored hit point whose
                      recorded distance matches counts as that point even when the recognition
                      missed it (a false negative)
+    The controller's timing against the 0.1 s physics tick (``bugjax._src.rollout.core.timed``):
+      control_period the controller runs every this many ticks, its command held between (int;
+                     study 1: one synchronous GetCmds call per ARGoS tick, 10 ticks per second)
+      pose_delay     1: its command is sent a tick late, acting on the pose of the tick before
+                     (int; study 0: the command goes out in the same ControlStep)
     """
 
     wall_side: int = -1
@@ -161,6 +166,8 @@ class ControlParams:
     fused_k: float = 3.0
     fused_sigma_max: float = 0.5
     fused_box: float = 1.0
+    control_period: int = 1
+    pose_delay: int = 0
     algo: dict = dataclasses.field(default_factory=dict)
 
 
@@ -175,6 +182,8 @@ INT_VALUES: dict[str, tuple[int, ...]] = {
     "leave_guard": (0, 1),
     "mline_model": (0, 1),
     "turn_comp": tuple(range(0, 11)),
+    "control_period": tuple(range(1, 11)),
+    "pose_delay": (0, 1),
 }
 INT_FIELDS = tuple(INT_VALUES)
 
