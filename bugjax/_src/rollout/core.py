@@ -1,7 +1,7 @@
 """One control tick of an episode, shared by both backends: truth -> noisy obs -> controller.
 
-``advance(cparams, noise, es, pose, ranges, gap, wheels)`` takes the ground-truth pose and ranges
-the physics backend observed at this tick (and the collider's clearance, for the collision count,
+``advance(cparams, noise, es, pose, ranges, gap, wheels)`` (``sense``, the controller, then
+``conclude``) takes the ground-truth pose and ranges the physics backend observed at this tick (and the collider's clearance, for the collision count,
 and the wheel joints' angles for the ``encoders`` odometry model), updates the odometry estimate and the distance measurement, runs the controller and the metrics,
 and returns the command for the next physics tick. Finished episodes freeze: once the target is
 reached (or the controller stopped, mode ``STOPPED``) the controller, estimate and metrics stop
@@ -127,20 +127,32 @@ def perceive(noise: N.NoiseParams, es: EpisodeState, k_dist, ranges, est_xy, cro
     return N.noisy_ranges(noise, k_range, ranges), distance
 
 
-def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap, wheels=None,
-            registry: Registry = BUILTIN, crossed=None):
-    """One tick: ``(next EpisodeState, command (2,), TickRecord)``. ``wheels``: (2,) left and right
-    wheel angles (needed by the ``encoders`` odometry model; zeros when None); ``registry``
-    (static) holds the episode's algorithm; ``crossed``: the walls between the true position and
-    the target (solid stretches of the segment, ``bugjax._src.physics.crossings``; 0 when None), for
-    the NLOS distance error."""
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Sensed:
+    """What one tick's sensing gives (``sense``), before any controller runs.
+
+    obs      Obs            the controller's view (noisy ranges, estimate, distance, bearing)
+    err      (2,) float32   the odometry error after this tick's drift
+    enc_pose (3,) float32   the encoder estimate of this tick; counted (2,) its wheel angles
+    """
+
+    obs: object
+    err: jax.Array
+    enc_pose: jax.Array
+    counted: jax.Array
+
+
+def sense(noise: N.NoiseParams, es: EpisodeState, pose, ranges, wheels=None, crossed=None) -> Sensed:
+    """This tick's sensing from the ground truth: the odometry and encoder estimates, the range
+    noise, the distance measurement and the beacon, as the controller (or a policy) gets them.
+    ``wheels`` and ``crossed`` as in ``advance``."""
     crossed = jnp.zeros((), jnp.int32) if crossed is None else crossed
     wheels = jnp.zeros(2, jnp.float32) if wheels is None else jnp.asarray(wheels, jnp.float32)
     pose = jnp.asarray(pose, jnp.float32)
     ranges = jnp.asarray(ranges, jnp.float32)
     xy, yaw = pose[:2], pose[2]
-    k_odo, k_dist, k_ctrl = N.tick_keys(es.key, es.tick)
-    dxy = xy - es.prev_xy
+    k_odo, k_dist, _ = N.tick_keys(es.key, es.tick)
     # No travel before the first tick: the start is known exactly (DESIGN.md section 5).
     err = jnp.where(es.tick == 0, 0.0, es.odo_err + N.odometry_drift(noise, k_odo, yaw))
     enc_pose, counted = encoder_estimate(noise, es, wheels)
@@ -151,10 +163,19 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     ranges, distance = perceive(noise, es, k_dist, ranges, est, crossed)
     intensity = N.measured_intensity(noise, N.intensity_key(es.key, es.tick), xy, target)
     obs = make_obs(ranges, est, est_yaw, target, distance, intensity, noise)
-    ctrl, command = step(cparams, es.ctrl, obs, k_ctrl, registry)
-    ctrl, command, held = timed(cparams, es, ctrl, command)
+    return Sensed(obs=obs, err=err, enc_pose=enc_pose, counted=counted)
+
+
+def conclude(es: EpisodeState, sensed: Sensed, ctrl, command, pose, gap, held=None):
+    """The rest of a tick once ``command`` is chosen for ``sensed``: the metrics at the true
+    ``pose``, the freeze of a finished episode, the next state. ``ctrl`` is the controller state
+    after this tick (``es.ctrl`` for an outside policy); ``held`` the controller's latest choice
+    (``timed``; None keeps ``es.held``). ``(next EpisodeState, command (2,), TickRecord)``."""
+    pose = jnp.asarray(pose, jnp.float32)
+    xy = pose[:2]
+    dxy = xy - es.prev_xy
     hit_event = (ctrl.event == S.EV_HIT) | (ctrl.event == S.EV_HIT_KNOWN)
-    metrics = M.update(es.metrics, es.tick, xy, dxy, target, hit_event, gap, ctrl.overflow,
+    metrics = M.update(es.metrics, es.tick, xy, dxy, es.ctrl.target_xy, hit_event, gap, ctrl.overflow,
                        ctrl.mode == S.STOPPED)
     stop = metrics.ended  # reached (or gave up) now or before: freeze
     # The controller freezes at the reaching tick, but keeps the tick it stopped at (mode STOPPED).
@@ -163,21 +184,22 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
     command = jnp.where(stop, 0.0, command)
     nxt = EpisodeState(
         ctrl=ctrl,
-        odo_err=jnp.where(es.done, es.odo_err, err),
+        odo_err=jnp.where(es.done, es.odo_err, sensed.err),
         prev_xy=jnp.where(es.done, es.prev_xy, xy),
-        enc_pose=jnp.where(es.done, es.enc_pose, enc_pose),
-        enc_prev=jnp.where(es.done, es.enc_prev, counted),
-        held=jnp.where(es.done, es.held, held),
+        enc_pose=jnp.where(es.done, es.enc_pose, sensed.enc_pose),
+        enc_prev=jnp.where(es.done, es.enc_prev, sensed.counted),
+        held=es.held if held is None else jnp.where(es.done, es.held, held),
         key=es.key,
         tick=es.tick + 1,
         metrics=metrics,
     )
+    obs = sensed.obs
     record = TickRecord(
         tick=es.tick,
         pose=pose,
-        est_xy=est,
-        ranges=ranges,
-        distance=distance,
+        est_xy=obs.xy,
+        ranges=obs.ranges,
+        distance=obs.distance,
         mode=ctrl.mode,
         wf_mode=ctrl.wf_mode,
         side=ctrl.side,
@@ -188,6 +210,19 @@ def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose
         done=es.done,
     )
     return nxt, command, record
+
+
+def advance(cparams: ControlParams, noise: N.NoiseParams, es: EpisodeState, pose, ranges, gap, wheels=None,
+            registry: Registry = BUILTIN, crossed=None):
+    """One tick: ``(next EpisodeState, command (2,), TickRecord)``: ``sense``, the controller's
+    step, ``conclude``. ``wheels``: (2,) left and right wheel angles (needed by the ``encoders``
+    odometry model; zeros when None); ``registry`` (static) holds the episode's algorithm;
+    ``crossed``: the walls between the true position and the target (solid stretches of the
+    segment, ``bugjax._src.physics.crossings``; 0 when None), for the NLOS distance error."""
+    sensed = sense(noise, es, pose, ranges, wheels, crossed)
+    ctrl, command = step(cparams, es.ctrl, sensed.obs, controller_key(es), registry)
+    ctrl, command, held = timed(cparams, es, ctrl, command)
+    return conclude(es, sensed, ctrl, command, pose, gap, held)
 
 
 def timed(cparams: ControlParams, es: EpisodeState, ctrl, command):
@@ -204,3 +239,8 @@ def timed(cparams: ControlParams, es: EpisodeState, ctrl, command):
     ctrl = jax.tree.map(lambda a, b: jnp.where(runs, a, b), ctrl, idle)
     chosen = jnp.where(runs, command, es.held)
     return ctrl, jnp.where(cparams.pose_delay > 0, es.held, chosen), chosen
+
+
+def controller_key(es: EpisodeState):
+    """The controller's key of this tick (``noise.tick_keys``'s third)."""
+    return N.tick_keys(es.key, es.tick)[2]
