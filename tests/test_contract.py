@@ -11,8 +11,8 @@ from bugjax._src.control.registry import BUILTIN, HOOK_OUTPUTS, _HOOK_DTYPES
 from bugjax._src.errors import BugjaxError
 
 
-def test_the_13_builtins_satisfy_the_contract():
-    assert len(BUILTIN.specs) == 13
+def test_the_14_builtins_satisfy_the_contract():
+    assert len(BUILTIN.specs) == 14
     for spec in BUILTIN.specs:
         assert contract.check(spec, f"algorithm {spec.name}") is spec
 

@@ -76,7 +76,8 @@ KEY = jax.random.PRNGKey(0)
 def test_registry_and_closest_match():
     six = ("wf", "com", "com1", "bug2", "alg1", "alg2")
     assert [ALGORITHMS[a] for a in six] == list(range(6))  # the study's six keep their ids
-    assert set(ALGORITHMS) == set(six) | {"bug1", "distbug", "rev1", "rev2", "fused", "tangentbug", "ibug"}
+    assert set(ALGORITHMS) == set(six) | {"bug1", "distbug", "rev1", "rev2", "fused", "tangentbug", "ibug",
+                                                  "policy"}
     assert sorted(ALGORITHMS.values()) == list(range(len(ALGORITHMS)))
     with pytest.raises(BugjaxError, match="did you mean 'bug2'"):
         algorithm_id("bug_2")

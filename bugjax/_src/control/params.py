@@ -190,12 +190,13 @@ INT_FIELDS = tuple(INT_VALUES)
 
 def batched(params: ControlParams, b: int, xp=np) -> ControlParams:
     """``params`` with every leaf broadcast to shape (b,) (``xp`` numpy or jax.numpy): float32
-    leaves, int32 for ``INT_FIELDS``, so a batch keeps the model ids integer."""
+    leaves, int32 for ``INT_FIELDS``, so a batch keeps the model ids integer; an algorithm's
+    array leaves (weights read from its files) get the batch axis in front."""
     def leaf(name):
         dtype = xp.int32 if name in INT_FIELDS else xp.float32
         return xp.broadcast_to(xp.asarray(getattr(params, name), dtype), (b,))
 
-    algo = {a: {k: xp.broadcast_to(xp.asarray(v, xp.float32), (b,)) for k, v in values.items()}
+    algo = {a: {k: xp.broadcast_to(xp.asarray(v, xp.float32), (b,) + np.shape(v)) for k, v in values.items()}
             for a, values in params.algo.items()}
     return ControlParams(**{f.name: leaf(f.name) for f in dataclasses.fields(ControlParams) if f.name != "algo"},
                          algo=algo)

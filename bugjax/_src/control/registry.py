@@ -4,7 +4,7 @@ fresh controller state of an episode (which holds each dispatched algorithm's ex
 A ``Registry`` is the tuple of ``AlgorithmSpec`` a run knows, and the ids its compiled program
 dispatches to (``Registry.only``); an episode's algorithm is its position (``state.algorithm``).
 ``BUILTIN`` holds the study's six (ids 0-5, pinned), then the survey's Bug1, DistBug, Rev1, Rev2,
-the paper's proposal (fused loop detection), TangentBug and I-Bug; a run with user algorithms
+the paper's proposal (fused loop detection), TangentBug, I-Bug and the learned ``policy``; a run with user algorithms
 (``bugjax._src.control.user``) uses ``BUILTIN.extended(...)``, ids after the built-ins. Report
 names, colours, CLI choices and figure panels all read ``BUILTIN``. The algorithm modules never
 import this one.
@@ -31,6 +31,7 @@ from bugjax._src.control.algorithms import (
     distbug,
     fused,
     ibug,
+    policy,
     rev1,
     rev2,
     tangentbug,
@@ -53,6 +54,7 @@ _SPECS = (
     fused.SPEC,
     tangentbug.SPEC,
     ibug.SPEC,
+    policy.SPEC,
 )
 
 _HOOKS = ("leave", "hit", "follow_boundary", "hit_side", "watch_turn", "leave_arc", "skip_first_turn", "motion_to_goal",
@@ -95,6 +97,12 @@ def _check(spec, where: str) -> AlgorithmSpec:
         if not ok:
             raise BugjaxError(f"{where}: extra[{k!r}] must be (shape tuple, dtype), got {v!r}")
     check_params(spec, where)
+    if not (isinstance(spec.files, tuple) and all(isinstance(f, str) and f.isidentifier() for f in spec.files)):
+        raise BugjaxError(f"{where}: files must be a tuple of identifier strings, got {spec.files!r}")
+    if set(spec.files) & {q.name for q in spec.params}:
+        raise BugjaxError(f"{where}: a file setting has a param's name: {sorted(set(spec.files))}")
+    if not callable(spec.load):
+        raise BugjaxError(f"{where}: load must be a function, got {type(spec.load).__name__}")
     return spec
 
 

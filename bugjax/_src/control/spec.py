@@ -50,6 +50,13 @@ param name -> float32 scalar, or (B,) in a batch), the declared defaults unless 
 (TOML ``[control.<algorithm>]``, a list sweeps it; CLI ``--set <algorithm>.<param>=V``), so they
 can vary per episode like the noise. A hook reads its own with ``SPEC.param(p, "radius")``
 (the declared default where ``p`` carries none, e.g. a hook called outside a run).
+
+File settings: ``files`` names settings whose value is a file (e.g. ``policy``'s
+``checkpoint``), each required in a sweep of the algorithm (TOML ``[control.<algorithm>]
+name = "path"``, CLI ``--set <algorithm>.<name>=path``); ``load({name: path}) -> {key: array}``
+reads them into arrays that ride in ``ControlParams.algo[<algorithm>]`` beside its parameters
+(broadcast to (B, ...) in a batch), so their content reaches the compiled program as arguments.
+The config hash covers each file by its content.
 """
 
 from __future__ import annotations
@@ -117,6 +124,10 @@ def drive_straight(p, st, obs):
 
 def same_recognition(p, st, obs, known, fp):
     return known, fp
+
+
+def _no_files(files):
+    return {}
 
 
 def _no_extra(start, target):
@@ -208,6 +219,8 @@ class AlgorithmSpec:
     stop: Callable = never
     stop_event: int | str = S.EV_NONE
     params: tuple = ()  # Param, ...: the algorithm's own tunables (module docstring)
+    files: tuple = ()  # names of the algorithm's file settings (module docstring)
+    load: Callable = _no_files
 
     def param(self, p, name: str):
         """This algorithm's parameter ``name`` as ``p`` (ControlParams) carries it, or its

@@ -1,0 +1,62 @@
+"""policy: a learned navigator (an MLP or a GRU, ``bugjax._src.control.network``) in place of the bug rules.
+
+It drives off at once and stays in FORWARD: no hit test, no wall following, no leave rule; its
+``motion_to_goal`` is the network's command for this tick's observation (the noisy ranges, the
+bearing and distance from the estimate, its previous command: ``network.observation``, the same
+the environment ``bugjax.env`` gives a policy in training). Its state (``extra``) holds the
+GRU's hidden units and the previous command.
+
+The weights come from a checkpoint (``bugjax._src.control.checkpoint``), named in a config as
+``[control.policy] checkpoint = "file"`` or on the CLI as ``--set policy.checkpoint=file``; they
+ride in ``ControlParams.algo["policy"]`` as arrays (one copy per episode in a batch), so policies
+with different weights and the bugs run side by side in one compiled sweep program. Without
+weights (a hook traced outside a run) it uses all-zero weights: straight ahead at half speed.
+"""
+
+import jax.numpy as jnp
+
+from bugjax._src.control import checkpoint, network
+from bugjax._src.control.spec import AlgorithmSpec, always, never
+
+NAME = "policy"
+
+
+def weights(p) -> dict:
+    """The network weights ``p`` carries for this algorithm (all-zero ones when it has none)."""
+    carried = {k: v for k, v in p.algo.get(NAME, {}).items() if k in network.shapes(*_arch(p))}
+    return carried if carried else network.zeros()
+
+
+def _arch(p):
+    carried = p.algo.get(NAME, {})
+    return network.describe(carried) if "w_out" in carried else ("mlp", 8)
+
+
+def init_extra(start, target):
+    return {"h": jnp.zeros(network.HIDDEN_MAX, jnp.float32), "command": jnp.zeros(2, jnp.float32)}
+
+
+def track(p, st, obs, f):
+    x = st.extra[NAME]
+    ob = network.observation(obs.ranges, obs.bearing, obs.distance, x["command"])
+    h, action = network.apply(weights(p), x["h"], ob)
+    return {"h": h, "command": jnp.stack(network.command(action))}
+
+
+def motion_to_goal(p, st, obs):
+    c = st.extra[NAME]["command"]
+    return c[0], c[1]
+
+
+def load(files: dict) -> dict:
+    """The weights of ``files["checkpoint"]`` (a path): ``ControlParams.algo["policy"]``'s arrays."""
+    return checkpoint.load(files["checkpoint"]).weights
+
+
+SPEC = AlgorithmSpec(
+    name=NAME, label="Policy", color="#17becf", leave=never, hit=never, watch_turn=never,
+    skip_first_turn=always, motion_to_goal=motion_to_goal,
+    extra={"h": ((network.HIDDEN_MAX,), "float32"), "command": ((2,), "float32")},
+    init_extra=init_extra, track=track, files=("checkpoint",), load=load,
+    description="a learned navigator (MLP or GRU from a checkpoint, trained by bugjax train)",
+)
