@@ -27,14 +27,18 @@ def add_set_option(p) -> None:
                         "checked against the bounds the algorithm declares)")
 
 
-def parse_sets(items) -> dict[tuple[str, str], float]:
-    """``{(algorithm, param): value}`` of the ``--set`` items; a malformed one is a one-line BugjaxError."""
+def parse_sets(items, files=()) -> dict[tuple[str, str], float | str]:
+    """``{(algorithm, param): value}`` of the ``--set`` items; a malformed one is a one-line BugjaxError.
+    ``files``: ``(algorithm, name)`` pairs whose value is a path (``AlgorithmSpec.files``), kept as text."""
     out = {}
     for item in items or ():
         key, eq, text = item.partition("=")
         alg, dot, name = key.strip().partition(".")
         if not (eq and dot and alg and name):
             raise BugjaxError(f"--set {item!r}: expected ALGORITHM.PARAM=VALUE, e.g. near_com.radius=2.5")
+        if (alg, name.strip()) in set(files):
+            out[(alg, name.strip())] = text.strip()
+            continue
         try:
             value = float(text)
         except ValueError:

@@ -39,7 +39,8 @@ def run(args) -> int:
     limits.bound(args.max_chunks, "--max-chunks", limits.MAX_EPISODES)
     config = toml_config.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
     if args.set:
-        config = toml_config.with_params(config, parse_sets(args.set))
+        files = [(a, n) for a in config.algorithms for n in config.registry.spec(a).files]
+        config = toml_config.with_params(config, parse_sets(args.set, files))
     check_devices(args.devices, config.backend)
     if args.ray is not None:
         engine.ray_module()  # the extra is installed, before anything is printed or written

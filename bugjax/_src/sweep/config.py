@@ -32,6 +32,7 @@ import numpy as np
 
 from bugjax._src import limits
 from bugjax._src.control import ControlParams
+from bugjax._src.control import files as algo_files
 from bugjax._src.control.params import batched
 from bugjax._src.control.spec import algo_params
 from bugjax._src.control.user import registry_of
@@ -174,6 +175,8 @@ class SweepConfig:
     # sorted; more than one value is an axis of that algorithm's episodes (``variants``).
     algo: tuple[tuple[str, str, tuple[float, ...]], ...] = ()
     length_metric: str = "bugjax"  # what normalised_length is: bugjax._src.metrics.LENGTH_METRICS
+    # The algorithms' file settings (``AlgorithmSpec.files``): (algorithm, name, path, sha256), sorted.
+    files: tuple[tuple[str, str, str, str], ...] = ()
 
     @property
     def limit(self) -> TimeLimit:
@@ -198,7 +201,11 @@ class SweepConfig:
         (``episode_control`` sets each episode's own)."""
 
         specs = [self.registry.spec(a) for a in self.algorithms]
-        return ControlParams(**dict(self.control), algo=algo_params(specs))
+        algo_files.missing(specs, self.files)
+        algo = algo_params(specs)
+        for alg, arrays in algo_files.arrays(specs, self.files).items():
+            algo[alg] = {**algo.get(alg, {}), **arrays}
+        return ControlParams(**dict(self.control), algo=algo)
 
     @property
     def variants(self) -> tuple[tuple[int, tuple[tuple[str, float], ...]], ...]:
@@ -294,6 +301,7 @@ class SweepConfig:
             **({"length_metric": self.length_metric} if self.length_metric != "bugjax" else {}),
             **({"user_algorithms": [{"name": n, "file_sha256": h} for n, _, h in self.user_algorithms]}
                if self.user_algorithms else {}),
+            **({"algorithm_files": {f"{a}.{n}": h for a, n, _, h in self.files}} if self.files else {}),
         }
 
     @property

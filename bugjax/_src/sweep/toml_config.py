@@ -65,6 +65,7 @@ from pathlib import Path
 
 from bugjax._src import limits
 from bugjax._src.control import ALGORITHMS, ControlParams, user
+from bugjax._src.control import files as algo_files
 from bugjax._src.control.params import INT_VALUES
 from bugjax._src.errors import BugjaxError, closest, lookup
 from bugjax._src.metrics import LENGTH_METRICS
@@ -237,15 +238,15 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     chunk = parse_chunk_size(chunk_size if chunk_size is not None else data.get("chunk_size", DEFAULT_CHUNK),
                              f"{source}: chunk_size" if chunk_size is None else "--chunk-size")
     traj = _trajectories(data.get("trajectories", {}), len(arenas), algorithms, f"{source}: trajectories")
-    control, algo = _control(data.get("control", {}), f"{source}: control",
-                             [user.registry_of(users).spec(a) for a in algorithms])
+    control, algo, files = _control(data.get("control", {}), f"{source}: control",
+                                    [user.registry_of(users).spec(a) for a in algorithms], base)
     robot = _robot(data.get("robot", "planar"), noise, f"{source}: robot")
     length_metric = data.get("length_metric", "bugjax")
     if not isinstance(length_metric, str) or length_metric not in LENGTH_METRICS:
         checks.fail(f"{source}: length_metric", f"unknown length metric {length_metric!r}"
                     f"{closest(str(length_metric), LENGTH_METRICS)}; known: {', '.join(LENGTH_METRICS)}")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source, control, robot, users, scaling, algo, length_metric)
+                         traj, source, control, robot, users, scaling, algo, length_metric, files=files)
     _study_grid(config, f"{source}: length_metric")
     if config.n_episodes > MAX_EPISODES:
         checks.fail(source, f"{config.n_episodes} episodes is more than {MAX_EPISODES}; split the sweep")
@@ -297,11 +298,12 @@ def _robot(value, noise, where: str) -> str:
     return value
 
 
-def _control(table, where: str, specs=()) -> tuple[tuple[tuple[str, float], ...], tuple]:
+def _control(table, where: str, specs=(), base=None) -> tuple[tuple[tuple[str, float], ...], tuple, tuple]:
     """``[control]``: ControlParams fields (bugjax._src.control.params) -> numbers: the int fields one of
     their listed values (``INT_VALUES``), the others finite and >= 0 (0 switches a margin off); and
-    ``[control.<algorithm>]`` tables of the sweep's ``specs`` (``_algorithm_params``).
-    Returns (flat overrides, ``SweepConfig.algo``)."""
+    ``[control.<algorithm>]`` tables of the sweep's ``specs`` (``_algorithm_params``; its file
+    settings, paths relative to ``base``, by ``control.files.row``).
+    Returns (flat overrides, ``SweepConfig.algo``, ``SweepConfig.files``)."""
 
     if not isinstance(table, dict):
         checks.fail(where, f"must be a table, got {table!r}")
@@ -316,8 +318,12 @@ def _control(table, where: str, specs=()) -> tuple[tuple[tuple[str, float], ...]
             checks.fail(f"{where}.{bad}", f"is not one of the sweep's algorithms {list(by_name)}"
                         f"{closest(bad, list(by_name))}")
         raise exc
-    algo = tuple(row for k, v in table.items() if k in by_name and isinstance(v, dict)
-                 for row in _algorithm_params(by_name[k], v, f"{where}.{k}"))
+    tables = {k: v for k, v in table.items() if k in by_name and isinstance(v, dict)}
+    algo = tuple(row for k, v in tables.items()
+                 for row in _algorithm_params(by_name[k], {n: x for n, x in v.items() if n not in by_name[k].files},
+                                              f"{where}.{k}"))
+    files = tuple(algo_files.row(by_name[k], n, x, f"{where}.{k}", base)
+                  for k, v in tables.items() for n, x in v.items() if n in by_name[k].files)
 
     def value(k, v):
         if k not in INT_VALUES:
@@ -327,7 +333,7 @@ def _control(table, where: str, specs=()) -> tuple[tuple[tuple[str, float], ...]
             checks.fail(f"{where}.{k}", f"must be one of {', '.join(map(str, allowed))}, got {v!r}")
         return float(v)
 
-    return tuple(sorted((k, value(k, v)) for k, v in flat.items())), tuple(sorted(algo))
+    return tuple(sorted((k, value(k, v)) for k, v in flat.items())), tuple(sorted(algo)), tuple(sorted(files))
 
 
 def _algorithm_params(spec, table: dict, where: str) -> list:
@@ -373,13 +379,19 @@ def load(path, backend: str | None = None, chunk_size: int | str | None = None) 
 
 def with_params(config: SweepConfig, values: dict) -> SweepConfig:
     """``config`` with ``values`` (``{(algorithm, param): value}``, the CLI's ``--set``) replacing
-    the parameters' ``[control.<algorithm>]`` values, each checked like those."""
+    the parameters' ``[control.<algorithm>]`` values, each checked like those (a file setting's
+    value is a path, relative to the working folder)."""
     specs = {a: config.registry.spec(a) for a in config.algorithms}
     rows = {(a, n): v for a, n, v in config.algo}
+    files = {(a, n): (a, n, p, h) for a, n, p, h in config.files}
     for (alg, name), value in values.items():
         if alg not in specs:
             raise BugjaxError(f"--set {alg}.{name}: {alg!r} is not one of the sweep's algorithms "
                               f"{list(specs)}{closest(alg, list(specs))}")
+        if name in specs[alg].files:
+            files[(alg, name)] = algo_files.row(specs[alg], name, value, f"--set {alg}")
+            continue
         (row,) = _algorithm_params(specs[alg], {name: value}, f"--set {alg}")
         rows[(alg, name)] = row[2]
-    return dataclasses.replace(config, algo=tuple(sorted((a, n, v) for (a, n), v in rows.items())))
+    return dataclasses.replace(config, algo=tuple(sorted((a, n, v) for (a, n), v in rows.items())),
+                               files=tuple(sorted(files.values())))

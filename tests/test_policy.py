@@ -1,0 +1,111 @@
+"""The ``policy`` algorithm: checkpoints, configs, and a sweep running a policy beside a bug.
+
+A checkpoint round-trips (weights, architecture, observation spec, training config); a changed
+observation spec or weights that do not fit the architecture are one-line errors; a sweep
+config names the checkpoint in ``[control.policy]`` (or ``--set``), its hash follows the
+file's content, and ``bugjax sweep`` runs the policy and Com in one program into one table.
+"""
+
+import json
+
+import jax
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from bugjax._src.cli import main
+from bugjax._src.control import checkpoint, network
+from bugjax._src.errors import BugjaxError
+from bugjax._src.sweep import toml_config
+
+TRAINING = {"name": "unit", "strategy": "open_es", "population": 8}
+
+
+def _config(tmp_path, ckpt="policy.npz", algorithms='["com", "policy"]'):
+    text = f"""name = "pol"
+algorithms = {algorithms}
+time_limit = 20.0
+chunk_size = 4
+[arenas]
+seeds = {{ start = 0, count = 2 }}
+[noise]
+odometry_sigma = [0.0, 0.1]
+"""
+    if ckpt is not None:
+        text += f'[control.policy]\ncheckpoint = "{ckpt}"\n'
+    path = tmp_path / "pol.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture()
+def ckpt(tmp_path):
+    w = network.init(jax.random.PRNGKey(1), "gru", 6)
+    return checkpoint.save(tmp_path / "policy.npz", w, TRAINING, {"generation": 4}), w
+
+
+def test_checkpoint_round_trip(ckpt):
+    path, w = ckpt
+    c = checkpoint.load(path)
+    assert (c.architecture, c.hidden, c.training, c.progress) == ("gru", 6, TRAINING, {"generation": 4})
+    assert c.observation == network.OBS_SPEC and set(c.weights) == set(w)
+    for k in w:
+        np.testing.assert_array_equal(c.weights[k], np.asarray(w[k]))
+
+
+def _rewrite(path, meta=None, **arrays):
+    with np.load(path) as d:
+        data = {k: d[k] for k in d.files}
+    if meta is not None:
+        data["meta"] = np.asarray(json.dumps(meta(json.loads(str(data["meta"])))))
+    data.update(arrays)
+    np.savez(path, **data)
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(meta=lambda m: {**m, "observation": {**m["observation"], "distance_scale": 5.0}}),
+     "observation spec .* differs from this bugjax's"),
+    (dict(meta=lambda m: {**m, "architecture": "lstm"}), "architecture must be one of"),
+    (dict(w_h=np.zeros((6, 3), np.float32)), "do not fit a gru of 6 units"),
+    (dict(meta=lambda m: {**m, "format": "other/9"}), "format 'other/9'"),
+])
+def test_a_checkpoint_that_does_not_match_is_a_one_line_error(ckpt, change, message):
+    path, _ = ckpt
+    _rewrite(path, **change)
+    with pytest.raises(BugjaxError, match=message) as err:
+        checkpoint.load(path)
+    assert "\n" not in str(err.value)
+
+
+def test_not_a_checkpoint(tmp_path):
+    (tmp_path / "x.npz").write_text("hello")
+    with pytest.raises(BugjaxError, match="not a bugjax policy checkpoint"):
+        checkpoint.load(tmp_path / "x.npz")
+
+
+def test_config_names_the_checkpoint_and_its_content_enters_the_hash(tmp_path, ckpt):
+    hashed = toml_config.load(_config(tmp_path))
+    before = hashed.hash  # reads the weights: this config runs them from here on
+    new = network.init(jax.random.PRNGKey(2), "gru", 6)
+    checkpoint.save(ckpt[0], new, TRAINING)
+    np.testing.assert_array_equal(hashed.control_params().algo["policy"]["w_out"], np.asarray(ckpt[1]["w_out"]))
+    again = toml_config.load(_config(tmp_path))
+    assert again.hash != before
+    np.testing.assert_array_equal(again.control_params().algo["policy"]["w_out"], np.asarray(new["w_out"]))
+
+
+def test_a_sweep_of_policy_needs_its_checkpoint(tmp_path):
+    config = toml_config.load(_config(tmp_path, ckpt=None))
+    with pytest.raises(BugjaxError, match=r"algorithm policy needs its checkpoint: set \[control.policy\]"):
+        _ = config.hash
+
+
+def test_cli_runs_policy_and_com_in_one_sweep_table(tmp_path, ckpt):
+    cfg = _config(tmp_path, ckpt=None)
+    out = tmp_path / "out"
+    assert main(["sweep", str(cfg), "--out", str(out), "--quiet", "--set", f"policy.checkpoint={ckpt[0]}"]) == 0
+    table = pq.read_table(out / "episodes.parquet").to_pandas()
+    assert sorted(table.algorithm.unique()) == ["com", "policy"]
+    assert len(table) == 2 * 2 * 2
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert "policy.checkpoint" in json.dumps(manifest)
