@@ -105,11 +105,17 @@ def test_mode_events_and_hit_points(episode, recording):
     assert logged.num_rows == len(hits) >= 1
     last = np.asarray(logged.column("Points2D:positions").to_pylist()[-1], float)
     np.testing.assert_allclose(last, hits[["x", "y"]].to_numpy(float), atol=1e-6)
-    # the path's stretches are coloured by mode: one label per stretch, in the order the modes came
-    path = recording["/world/path/true"]
-    labels = path.column("LineStrips2D:labels").to_pylist()[0]
+    # the path's stretches carry their mode as class (one per stretch, in the order the modes came),
+    # the robot its mode as class and label at every tick
+    classes = recording["/world/path/true"].column("LineStrips2D:class_ids").to_pylist()[0]
     changes = t["mode"][t["mode"].ne(t["mode"].shift())].to_list()
-    assert labels == changes
+    assert [S.MODE_NAMES[c] for c in classes] == changes
+    robot_entity = recording["/world/robot"]
+    assert [S.MODE_NAMES[c] for (c,) in robot_entity.column("Points2D:class_ids").to_pylist()] == t["mode"].to_list()
+    shown = [x for (x,) in robot_entity.column("Points2D:labels").to_pylist()]
+    assert shown == [T.label(S.MODE_NAMES.index(m), S.WF_NAMES.index(w)) for m, w in zip(t["mode"], t["wf_mode"])]
+    (context,) = [c for c in recording["/world"].column("AnnotationContext:context").to_pylist() if c]
+    assert [c["class_description"]["info"]["label"] for c in context[0]] == list(S.MODE_NAMES)
 
 
 def test_static_arena_goal_and_summary(arena, episode, recording):

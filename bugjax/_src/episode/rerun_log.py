@@ -5,13 +5,14 @@
 Static entities: the arena (``world/arena/walls`` axis-aligned boxes, ``obstacles`` turned
 boxes and ``pillars`` as closed line strips), ``world/start``, ``world/goal`` and its 1 m
 success circle ``world/goal/circle``, the whole true path ``world/path/true`` (one strip per
-stretch of one mode, coloured by the mode) and the estimated path ``world/path/estimate``, and
-the summary with its settings (``episode/summary``, JSON). On the timelines ``tick`` (control
-ticks) and ``time`` (seconds) each tick logs the true pose ``world/robot`` (coloured by the
-mode) and its heading ``world/robot/heading``, the odometry estimate ``world/estimate``, the
-22 rays ``world/robot/rays`` (segments from the body's rim at their measured length), the
-mode as a scalar ``plots/mode`` (its code in ``MODE_NAMES``) and the measured distance to the
-target ``plots/distance``; each transition of the transition log is a ``TextLog`` on
+stretch of one mode, its class id the mode's code, which the annotation context on ``world``
+names and colours) and the estimated path ``world/path/estimate``, and the summary with its
+settings (``episode/summary``, JSON). On the timelines ``tick`` (control ticks) and ``time``
+(seconds) each tick logs the true pose ``world/robot`` (its mode as class and label) and its
+heading ``world/robot/heading``, the odometry estimate ``world/estimate``, the 22 rays
+``world/robot/rays`` (segments from the body's rim at their measured length), the mode as a
+scalar ``plots/mode`` (its code in ``MODE_NAMES``) and the measured distance to the target
+``plots/distance``; each transition of the transition log is a ``TextLog`` on
 ``events``, and the hit, leave and reversal points so far are ``world/events/<kind>`` at the
 ticks they happened. The Rerun SDK (extra ``bugjax[rerun]``) is imported here only.
 """
@@ -35,6 +36,7 @@ INSTALL = "pip install 'bugjax[rerun]'"
 SUFFIX = ".rrd"
 EVENT_POINTS = {"hits": (plot.HITS, (214, 39, 40)), "leaves": (plot.LEAVES, (44, 160, 44)),
                 "reversals": (plot.REVERSALS, (148, 103, 189))}
+ESTIMATE_COLOR = (227, 119, 194)  # pink: unlike every mode's colour
 HEADING_LENGTH = 0.25  # m, the heading arrow drawn on the robot
 CIRCLE_POINTS = 64
 
@@ -65,10 +67,9 @@ def check_target(path, force: bool = False) -> Path:
     return path
 
 
-def mode_colors(modes) -> np.ndarray:
-    """(T, 3) uint8 colour of each mode code (matplotlib's tab10, as the path is drawn)."""
-    table = (np.asarray(colormaps["tab10"].colors)[: len(S.MODE_NAMES), :3] * 255).round().astype(np.uint8)
-    return table[np.asarray(modes)]
+def mode_colors() -> np.ndarray:
+    """(modes, 3) uint8 colour of each mode code (matplotlib's tab10)."""
+    return (np.asarray(colormaps["tab10"].colors)[: len(S.MODE_NAMES), :3] * 255).round().astype(np.uint8)
 
 
 def _circle(center, radius: float) -> np.ndarray:
@@ -106,7 +107,8 @@ def blueprint(rr):
     rrb = rr.blueprint
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Spatial2DView(origin="/", contents="/world/**", name="arena"),
-        rrb.Vertical(rrb.TimeSeriesView(origin="/plots", name="mode and distance"),
+        rrb.Vertical(rrb.TimeSeriesView(origin="/plots/mode", name="mode"),
+                     rrb.TimeSeriesView(origin="/plots/distance", name="distance to target (m)"),
                      rrb.TextLogView(origin="/events", name="transitions"),
                      rrb.TextDocumentView(origin="/episode", name="summary")),
         column_shares=[3, 2]))
@@ -116,6 +118,10 @@ def _log_arena(rec, rr, arena) -> None:
     gray = (80, 80, 80)
     # 2-D views draw y down (image rows); the world's y is up, so the view mirrors the world.
     rec.log("world", rr.Transform3D(mat3x3=np.diag([1.0, -1.0, 1.0])), static=True, strict=True)
+    # the modes as classes: the path and the robot carry a mode's code, the viewer its name and colour
+    rec.log("world", rr.AnnotationContext([rr.ClassDescription(info=(code, name, tuple(map(int, color))))
+                                           for code, (name, color) in enumerate(zip(S.MODE_NAMES, mode_colors()))]),
+            static=True, strict=True)
     walls = np.asarray(arena.walls, np.float64).reshape(-1, 4)
     rec.log("world/arena/walls", rr.Boxes2D(centers=walls[:, :2], half_sizes=walls[:, 2:],
                                             colors=gray), static=True, strict=True)
@@ -141,22 +147,21 @@ def _log_ticks(rec, rr, records, events) -> None:
     pose = np.asarray(records.pose, np.float64)[live]
     est = np.asarray(records.est_xy, np.float64)[live]
     modes = np.asarray(records.mode)[live]
-    colors = mode_colors(modes)
+    labels = [transitions.label(int(m), int(w)) for m, w in zip(modes, np.asarray(records.wf_mode)[live])]
     n = len(ticks)
     index = [rr.TimeColumn("tick", sequence=ticks), rr.TimeColumn("time", duration=ticks * robot.CONTROL_DT)]
 
     strips, stretch_modes = mode_stretches(pose[:, :2], modes)
-    rec.log("world/path/true", rr.LineStrips2D(strips, colors=mode_colors(stretch_modes),
-                                               labels=[S.MODE_NAMES[m] for m in stretch_modes]),
-            static=True, strict=True)
-    rec.log("world/path/estimate", rr.LineStrips2D([est], colors=(255, 127, 14)), static=True, strict=True)
+    rec.log("world/path/true", rr.LineStrips2D(strips, class_ids=stretch_modes), static=True, strict=True)
+    rec.log("world/path/estimate", rr.LineStrips2D([est], colors=ESTIMATE_COLOR), static=True, strict=True)
 
-    rec.send_columns("world/robot", index, rr.Points2D.columns(positions=pose[:, :2], colors=colors,
+    rec.send_columns("world/robot", index, rr.Points2D.columns(positions=pose[:, :2], class_ids=modes, labels=labels,
                                                                radii=np.full(n, robot.BODY_RADIUS)), strict=True)
     heading = HEADING_LENGTH * np.stack([np.cos(pose[:, 2]), np.sin(pose[:, 2])], axis=1)
     rec.send_columns("world/robot/heading", index, rr.Arrows2D.columns(origins=pose[:, :2], vectors=heading),
                      strict=True)
-    rec.send_columns("world/estimate", index, rr.Points2D.columns(positions=est), strict=True)
+    rec.send_columns("world/estimate", index,
+                     rr.Points2D.columns(positions=est, colors=np.tile(ESTIMATE_COLOR, (n, 1))), strict=True)
     rays = ray_segments(pose, np.asarray(records.ranges, np.float64)[live])
     rec.send_columns("world/robot/rays", index,
                      rr.LineStrips2D.columns(strips=rays.reshape(-1, 2, 2)).partition(np.full(n, robot.N_RAYS)),
