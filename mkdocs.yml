@@ -22,6 +22,7 @@ nav:
       - Noise models: tutorials/noise.md
       - Arenas from your own maps: tutorials/maps.md
       - On a GPU and on Ray: tutorials/gpu-ray.md
+      - Train a navigator and compare it with the bugs: tutorials/learned.md
   - Results, versions and limits: results.md
   - API reference: api.md
 

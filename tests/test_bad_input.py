@@ -197,6 +197,21 @@ CASES = [
     C("bench-batch-word", "--batch", "bench", "physics", "--batch", "8,lots"),
     C("bench-batch-huge", "--batch", "bench", "physics", "--batch", str(2**30)),
     C("bench-unknown-rays", "laser", "bench", "physics", "--rays", "laser"),
+    # --- train, and the policy algorithm in a sweep ---
+    C("train-missing-config", "nowhere.toml", "train", "{tmp}/nowhere.toml", "--out", "{tmp}/tr"),
+    C("train-unknown-strategy", "open_ess", "train", "{tmp}/train_strategy.toml", "--out", "{tmp}/tr"),
+    C("train-odd-population", "population", "train", "{tmp}/train_population.toml", "--out", "{tmp}/tr"),
+    C("train-unknown-architecture", "lstm", "train", "{tmp}/train_arch.toml", "--out", "{tmp}/tr"),
+    C("train-on-test-arenas", "are test arenas of test_study.toml", "train", "{tmp}/train_overlap.toml",
+      "--out", "{tmp}/tr"),
+    C("train-resume-nothing", "--resume", "train", "{tmp}/train_ok.toml", "--out", "{tmp}/tr", "--resume"),
+    C("train-generations-zero", "--generations", "train", "{tmp}/train_ok.toml", "--out", "{tmp}/tr",
+      "--generations", "0"),
+    C("sweep-policy-without-checkpoint", "needs its checkpoint", "sweep", "{tmp}/policy.toml", *SW),
+    C("sweep-policy-checkpoint-missing", "none.npz", "sweep", "{tmp}/policy.toml", "--set",
+      "policy.checkpoint={tmp}/none.npz", *SW),
+    C("sweep-policy-not-a-checkpoint", "not a bugjax policy checkpoint", "sweep", "{tmp}/policy.toml", "--set",
+      "policy.checkpoint={tmp}/binary.json", *SW),
     # --- the command line itself ---
     C("unknown-command", "invalid choice", "fly"),
 ]
@@ -253,6 +268,14 @@ def _materials(tmp: Path) -> None:
     _toml(tmp, "study_length_size.toml",
           base.replace('algorithms', 'length_metric = "study"\nalgorithms') + "sizes = [10.0]\n")
     _toml(tmp, "control_period.toml", base + "[control]\ncontrol_period = 0\n")
+    train = ('name = "t"\n[arenas]\nseeds = { start = 100, count = 4 }\n[strategy]\npopulation = 8\n')
+    _toml(tmp, "train_ok.toml", train)
+    _toml(tmp, "train_strategy.toml", train + 'name = "open_ess"\n')
+    _toml(tmp, "train_population.toml", train.replace("population = 8", "population = 7"))
+    _toml(tmp, "train_arch.toml", train + '[policy]\narchitecture = "lstm"\n')
+    _toml(tmp, "test_study.toml", 'name = "s"\nalgorithms = ["com"]\n[arenas]\nseeds = { start = 102, count = 3 }\n')
+    _toml(tmp, "train_overlap.toml", 'test_config = "test_study.toml"\n' + train)
+    _toml(tmp, "policy.toml", base.replace('["com"]', '["com", "policy"]'))
     # sweep folders for `report`
     t = _sweep_folder(tmp / "truncated")
     chunk = storage.chunk_path(t, 1)
@@ -326,4 +349,4 @@ def test_episode_rerun_without_the_sdk_says_how_to_install_it(materials, capsys,
 def test_the_corpus_is_large_and_covers_every_command():
     assert len(CASES) >= 60 and len({c.id for c in CASES}) == len(CASES)
     commands = {c.argv[0] for c in CASES}
-    assert {"demo", "arena", "episode", "sweep", "report", "reproduce", "bench"} <= commands
+    assert {"demo", "arena", "episode", "sweep", "report", "reproduce", "bench", "train"} <= commands
