@@ -31,12 +31,13 @@ PERIOD = 3
 
 
 # (arena, algorithm, control_period, pose_delay) of the batch, in order
-RUNS = [(OPEN, "com", 1, 0), (WALL, "com", 1, 0), (WALL, "com", 1, 1), (WALL, "com", PERIOD, 0)]
+RUNS = [(OPEN, "com", 1, 0), (WALL, "com", 1, 0), (WALL, "com", 1, 1), (WALL, "com", PERIOD, 0), (OPEN, "wf", 1, 0)]
 
 
 @pytest.fixture(scope="module")
 def runs():
-    """com in the open arena, then at the wall with the default timing, a pose delay and a period of 3."""
+    """com in the open arena, then at the wall with the default timing, a pose delay and a period of
+    3; WF in the open arena."""
     from bugjax._src.rollout.mujoco import run_episodes
 
     arenas, algorithms, period, delay = zip(*RUNS)
@@ -111,3 +112,23 @@ def test_length_metric_and_timing_enter_the_hash():
     assert study.hash != plain.hash and study.length_metric == "study"
     assert toml_config.parse({**base, "length_metric": "bugjax"}).hash == plain.hash
 
+
+def test_study_wf_reaches_the_target_on_a_free_line(runs):
+    """The study's WF turns to the target and drives until its first wall: with none on the way it
+    arrives, which is what makes the paper's "WF never reaches the goal" contradicted by its code."""
+    s = runs[4].summary
+    assert s["success"] and s["hit_count"] == 0
+    assert s["path_length"] < float(np.linalg.norm(OPEN.target - OPEN.start))
+
+
+def test_contradicted_only_where_the_study_code_shows_it():
+    from bugjax._src.report import findings
+
+    assert findings.status_of("wf-never", False) == findings.CONTRADICTED
+    assert findings.status_of("wf-never", True) == findings.REPRODUCED
+    assert findings.status_of("com-60", False) == findings.NOT_REPRODUCED
+    keys = {key for key, *_ in findings.FINDINGS}
+    for key, evidence in findings.CONTRADICTED_BY_CODE.items():
+        assert key in keys
+        test = evidence.rsplit("::", 1)[1]
+        assert test in globals(), test  # the evidence names a test of this module

@@ -3,7 +3,10 @@
 Every finding is a claim from the text turned into a test on the study results, with the
 criterion written next to it: "about X %" is within ``paper.ABOUT`` (10 points), "similar"
 is within ``paper.SIMILAR`` (5 points), "significant" is a slope p-value below 0.05. A
-finding whose data are missing (its study was not run) is "not tested", never passed.
+finding whose data are missing (its study was not run) is "not tested", never passed. A finding
+that fails here where the study's own code does what the claim says it never does (shown on a
+hand-made arena by the test ``CONTRADICTED_BY_CODE`` names) is "contradicted by the study's code",
+which is not "reproduced" either.
 Findings read the default models' studies (``analysis.best_by_study``); the one about the
 ``paper`` false-positive model reads ``"false_positive/paper"``.
 """
@@ -19,6 +22,17 @@ from bugjax._src.report import paper, stats
 from bugjax._src.report.analysis import StudyResult
 
 REPRODUCED, NOT_REPRODUCED, NOT_TESTED = "reproduced", "not reproduced", "not tested"
+CONTRADICTED = "contradicted by the study's code"
+STATUSES = (REPRODUCED, NOT_REPRODUCED, CONTRADICTED, NOT_TESTED)
+
+# Findings whose claim the study's own rules break, with the evidence (rules in
+# experiments/results/study_code_diff.md; each shown by the hand-made-arena test named).
+CONTRADICTED_BY_CODE = {
+    "wf-never": "the study's WF rule (wall_following_controller.py: ROTATE_TO_GOAL, then FORWARD until its "
+                "first wall, study_code_diff rows 21, 10-11) reaches the target where the straight line to it "
+                "is free, as the study's maps allow (their shortest paths start at the straight 13.44 m): "
+                "tests/test_study_fidelity.py::test_study_wf_reaches_the_target_on_a_free_line",
+}
 
 
 @dataclass(frozen=True)
@@ -278,13 +292,23 @@ FINDINGS: list[tuple[str, str, str, str, Callable]] = [
 ]
 
 
+def status_of(key: str, holds: bool) -> str:
+    """A checked finding's status: reproduced, else contradicted by the study's code where that is
+    shown (``CONTRADICTED_BY_CODE``), else not reproduced."""
+    if holds:
+        return REPRODUCED
+    return CONTRADICTED if key in CONTRADICTED_BY_CODE else NOT_REPRODUCED
+
+
 def evaluate(best: dict[str, StudyResult]) -> list[Verdict]:
     """Every finding's verdict, in the order of the paper."""
     out = []
     for key, section, claim, criterion, check in FINDINGS:
         try:
             holds, evidence = check(best)
-            status = REPRODUCED if holds else NOT_REPRODUCED
+            status = status_of(key, holds)
+            if status == CONTRADICTED:
+                evidence = f"{evidence}; {CONTRADICTED_BY_CODE[key]}"
         except _Missing as exc:
             status, evidence = NOT_TESTED, str(exc)
         out.append(Verdict(key, section, claim, criterion, status, evidence))

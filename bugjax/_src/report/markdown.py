@@ -6,7 +6,7 @@ import numpy as np
 
 from bugjax._src.report import paper, stats
 from bugjax._src.report.analysis import StudyResult
-from bugjax._src.report.findings import Verdict
+from bugjax._src.report.findings import STATUSES, Verdict
 
 
 def table(header: list[str], rows: list[list]) -> str:
@@ -174,7 +174,7 @@ def study_section(r: StudyResult, figures: list[str]) -> str:
 
 
 def findings_section(verdicts: list[Verdict]) -> str:
-    counts = {s: sum(v.status == s for v in verdicts) for s in ("reproduced", "not reproduced", "not tested")}
+    counts = {s: sum(v.status == s for v in verdicts) for s in STATUSES}
     summary = ", ".join(f"{n} {s}" for s, n in counts.items())
     rows = [[v.section, v.claim, v.criterion, f"**{v.status}**", v.evidence] for v in verdicts]
     return "\n".join([
