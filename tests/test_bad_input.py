@@ -14,6 +14,7 @@ import dataclasses
 import json
 import os
 import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -335,8 +336,13 @@ def test_bad_input_is_one_line_and_exit_2(case, materials, capsys, monkeypatch):
     assert _snapshot(tmp) == before, "the command wrote or changed files"
 
 
-def test_episode_rerun_without_the_sdk_says_how_to_install_it(materials, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "rerun", None)  # `import rerun` raises ImportError, as when not installed
+@pytest.mark.parametrize("installed", ["nothing", "another-rerun"])
+def test_episode_rerun_without_the_sdk_says_how_to_install_it(installed, materials, capsys, monkeypatch):
+    # None: `import rerun` raises ImportError, as when not installed; a bare module: PyPI's other `rerun`
+    fake = None if installed == "nothing" else types.ModuleType("rerun")
+    if fake is not None:
+        fake.__file__ = f"{materials}/rerun/__init__.py"
+    monkeypatch.setitem(sys.modules, "rerun", fake)
     before = _snapshot(materials)
     capsys.readouterr()
     code = main(["episode", "--seed", "0", "--algorithm", "com", "--out", f"{materials}/ep",

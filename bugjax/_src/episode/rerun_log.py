@@ -48,6 +48,9 @@ def rerun_module():
     except ImportError:
         raise BugjaxError(f"a Rerun recording needs the Rerun SDK (rerun-sdk), which is not installed: "
                           f"{INSTALL}") from None
+    if not hasattr(rerun, "RecordingStream"):  # PyPI's `rerun` is another project (a file watcher)
+        raise BugjaxError(f"the installed module 'rerun' ({rerun.__file__}) is not the Rerun SDK: "
+                          f"pip uninstall rerun, then {INSTALL}")
     return rerun
 
 
