@@ -32,7 +32,8 @@ from envgen.spec import MAX_LENGTH, ArenaSpec
 
 def register(p):
     p.description = ("Run one bug-algorithm episode and write trajectory.csv, summary.json, "
-                     "trajectory.png and transitions.log into --out (optionally an MP4 video).")
+                     "trajectory.png and transitions.log into --out (optionally an MP4 video and a Rerun "
+                     "recording).")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--arena", metavar="FILE.json", help="arena file (bugjax arena ... writes one)")
     src.add_argument("--seed", type=int, metavar="S", help="generate the arena of this seed")
