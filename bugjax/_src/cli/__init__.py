@@ -25,6 +25,7 @@ COMMANDS = {
     "report": "figures and report.md (paper vs ours) from sweep folders",
     "reproduce": "run fig11, fig13 and fig14 and write the report",
     "bench": "measure throughput (physics, ...)",
+    "explore": "browse sweeps in a local web page: overview, episode table, paired view, MuJoCo C replays",
     "train": "train a navigator (MLP or GRU) with evolution strategies into DIR/policy.npz",
 }
 
