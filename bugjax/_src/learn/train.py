@@ -104,11 +104,17 @@ def generation(config: TrainConfig, env: Environment, es, params):
         score = jnp.mean(fit, axis=1)
         success = jnp.mean(metrics.success.astype(jnp.float32), axis=1)
         state, _ = es.tell(k_tell, pop, -score[:-1], state, params)
+        state = strong(state)
         stats = {"best": jnp.max(score[:-1]), "mean": jnp.mean(score[:-1]), "policy": score[-1],
                  "policy_success": success[-1], "population_success": jnp.mean(success[:-1])}
         return state, stats
 
     return jax.jit(step)
+
+
+def strong(tree):
+    """``tree`` with no weakly typed leaf (a jit's input types must not change between generations)."""
+    return jax.tree.map(lambda x: jax.lax.convert_element_type(x, jnp.asarray(x).dtype), tree)
 
 
 def train(config: TrainConfig, out, resume: bool = False, force: bool = False, progress: bool = True,
@@ -142,9 +148,8 @@ def train(config: TrainConfig, out, resume: bool = False, force: bool = False, p
             p.unlink(missing_ok=True)
     env = environment(config, progress)
     step = generation(config, env, es, params)
-    # The state as the program returns it (dtypes, no weak types), so generation 1 reuses generation 0's compile.
-    avals = jax.eval_shape(step, state, master)[0]
-    state = jax.tree.map(lambda x, a: jnp.asarray(x, a.dtype), state, avals)
+    # None weakly typed, as the program returns it, so that generation 1 reuses generation 0's compile.
+    state = jax.tree.map(lambda x: jnp.asarray(np.asarray(x)), state)
     first = len(rows)
     last = config.generations if generations is None else min(config.generations, first + generations)
     per_gen = (config.population + 1) * config.per_generation * config.per_arena
