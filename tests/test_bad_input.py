@@ -13,6 +13,7 @@ import argparse
 import dataclasses
 import json
 import os
+import socket
 import sys
 import types
 from pathlib import Path
@@ -174,6 +175,18 @@ CASES = [
     C("report-chunk-other-format", "part-00000.parquet is a table of format 7", "report", "{tmp}/chunk_format7", *REP),
     C("report-foreign-chunk", "part-00000.parquet is not a bugjax episode table", "report", "{tmp}/foreign", *REP),
     C("report-no-chunks", "no episode results", "report", "{tmp}/no_chunks", *REP),
+    C("explore-missing-folder", "nowhere", "explore", "{tmp}/nowhere", "--no-browser"),
+    C("explore-not-a-sweep", "holds no sweep", "explore", "{out}", "--no-browser"),
+    C("explore-manifest-not-json", "manifest.json: not JSON", "explore", "{tmp}/not_json", "--no-browser"),
+    C("explore-other-code-version", ("code version unversioned", "--allow-other-versions"), "explore",
+      "{tmp}/unversioned", "--no-browser"),
+    C("explore-port-range", "--port", "explore", "{tmp}/unversioned", "--port", "70000", "--no-browser"),
+    C("explore-port-in-use", "in use", "explore", "{tmp}/unversioned", "--allow-other-versions", "--no-browser",
+      "--port", lambda: str(_taken_port())),
+    C("explore-html-exists", "sentinel.txt exists", "explore", "{tmp}/unversioned", "--allow-other-versions",
+      "--html", "{out}/sentinel.txt"),
+    C("explore-html-no-folder", "does not exist", "explore", "{tmp}/unversioned", "--allow-other-versions",
+      "--html", "{tmp}/nowhere/overview.html"),
     C("report-resamples-huge", "--resamples", "report", "{tmp}/truncated", *REP, "--resamples", "1000000000"),
     C("report-negative-seed", "--seed", "report", "{tmp}/truncated", *REP, "--seed", "-1"),
     C("report-out-exists", "exists", "report", "{tmp}/truncated", "--out", "{out}"),
@@ -216,6 +229,18 @@ CASES = [
     # --- the command line itself ---
     C("unknown-command", "invalid choice", "fly"),
 ]
+
+
+_SOCKETS = []  # ports held for the explore-port-in-use case
+
+
+def _taken_port() -> int:
+    """A port on 127.0.0.1 that this process listens on (so `bugjax explore` cannot)."""
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    s.listen()
+    _SOCKETS.append(s)
+    return s.getsockname()[1]
 
 
 def _toml(tmp: Path, name: str, text: str) -> None:
@@ -292,6 +317,7 @@ def _materials(tmp: Path) -> None:
     table = pq.read_table(storage.chunk_path(c7, 0))
     pq.write_table(table.replace_schema_metadata({"config_hash": "h", "format": "7"}), storage.chunk_path(c7, 0))
     _sweep_folder(tmp / "no_chunks", chunks=0)
+    _sweep_folder(tmp / "unversioned", chunks=1)  # chunks without a code version (`explore` refuses them)
 
 
 def _snapshot(root: Path) -> dict:
@@ -355,4 +381,4 @@ def test_episode_rerun_without_the_sdk_says_how_to_install_it(installed, materia
 def test_the_corpus_is_large_and_covers_every_command():
     assert len(CASES) >= 60 and len({c.id for c in CASES}) == len(CASES)
     commands = {c.argv[0] for c in CASES}
-    assert {"demo", "arena", "episode", "sweep", "report", "reproduce", "bench", "train"} <= commands
+    assert {"demo", "arena", "episode", "sweep", "report", "reproduce", "bench", "train", "explore"} <= commands

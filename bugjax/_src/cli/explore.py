@@ -44,6 +44,8 @@ def run(args) -> int:
         path = export.write(catalog, Path(args.html), force=args.force)
         print(f"wrote {path}", file=sys.stderr)
         return 0
-    bound = server.bind(Explorer(catalog).app.server, args.host, args.port)
+    explorer = Explorer(catalog)
+    bound = server.bind(explorer.app.server, args.host, args.port)
+    explorer.findings.start()
     server.serve(bound, args.host, open_browser=not args.no_browser)
     return 0

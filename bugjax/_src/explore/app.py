@@ -64,8 +64,7 @@ class Explorer:
         self.catalog = catalog
         self.replays: dict[tuple[int, int], replay.Replay] = {}
         self.lock = threading.Lock()  # one replay at a time (MuJoCo C and a compile each)
-        self.findings = overview.Findings(catalog)
-        self.findings.start()
+        self.findings = overview.Findings(catalog)  # started by the server once the port is bound
         self.app = dash.Dash(__name__, title="bugjax explore", suppress_callback_exceptions=True,
                              update_title=None)
         self.app.layout = self.layout()

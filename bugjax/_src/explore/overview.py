@@ -76,8 +76,8 @@ class Findings:
     def _run(self) -> None:
         try:
             self.verdicts = compute_findings(self.catalog)
-        except BugjaxError as exc:
-            self.error = str(exc)
+        except Exception as exc:  # noqa: BLE001 - shown on the page; the rest of the page still works
+            self.error = str(exc) if isinstance(exc, BugjaxError) else f"{type(exc).__name__}: {exc}"
         finally:
             self.done = True
 

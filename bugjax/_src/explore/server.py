@@ -5,6 +5,7 @@ otherwise; any other host gets a warning that the page can be reached from elsew
 from __future__ import annotations
 
 import errno
+import socket
 import sys
 import webbrowser
 
@@ -18,6 +19,9 @@ LOCAL = "127.0.0.1"
 def bind(app, host: str = LOCAL, port: int = 8050):
     """A Werkzeug server for ``app`` bound to ``host:port`` (not serving yet)."""
     try:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as Werkzeug binds
+            probe.bind((host, port))  # Werkzeug prints its own lines and exits on a taken port
         return make_server(host, port, app, threaded=True)
     except OSError as exc:
         why = "in use" if exc.errno == errno.EADDRINUSE else (exc.strerror or str(exc))
