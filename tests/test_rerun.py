@@ -14,6 +14,7 @@ from bugjax._src import metrics, robot
 from bugjax._src.api import run_episode
 from bugjax._src.cli import main
 from bugjax._src.control import state as S
+from bugjax._src.episode import rerun_log
 from bugjax._src.episode import transitions as T
 from bugjax._src.errors import BugjaxError
 from bugjax._src.sweep.config import NoisePoint
@@ -21,6 +22,7 @@ from envgen.arena import from_boxes
 from envgen.io_json import save
 
 rerun_chunk = pytest.importorskip("rerun.chunk", reason="rerun-sdk is not installed (pip install 'bugjax[rerun]')")
+rr = pytest.importorskip("rerun")
 
 WALLS = [[0, 4.95, 5, 0.05], [0, -4.95, 5, 0.05], [4.95, 0, 0.05, 5], [-4.95, 0, 0.05, 5], [0, 0, 1, 1]]
 ARGS = dict(algorithm="bug2", noise=NoisePoint(odometry_sigma=0.2), seed=3, time_limit=30.0)
@@ -157,3 +159,26 @@ def test_the_cli_flag_writes_the_same_episode(arena, episode, tmp_path):
     np.testing.assert_allclose(xy, t[["x", "y"]].to_numpy(), rtol=1e-5, atol=1e-5)  # the CSV holds 6 digits
     np.testing.assert_allclose(xy, episode.trajectory[["x", "y"]].to_numpy(), atol=1e-6)
     assert logged["/events"].num_rows == len((tmp_path / "ep" / "transitions.log").read_text().splitlines()) - 2
+
+
+def test_turned_boxes_and_pillars_outline_the_rasterised_obstacles(tmp_path):
+    """The outlines logged for turned boxes and pillars enclose the grid cells the arena
+    rasterised for them (a wrong sign of the yaw would put the corners outside the box)."""
+    box, pillar = [2.0, -1.5, 1.2, 0.3, 0.4], [-2.5, 2.0, 0.5]
+    arena = from_boxes(WALLS[:4], [-4.0, -4.0], [4.0, 4.0], size=10.0, obstacles=[box], pillars=[pillar])
+    rec = rr.RecordingStream("bugjax-test")
+    rec.save(tmp_path / "arena.rrd")
+    rerun_log._log_arena(rec, rr, arena)
+    rec.disconnect()
+    logged = read(tmp_path / "arena.rrd")
+
+    def wall(points) -> np.ndarray:
+        cells = np.floor((np.asarray(points) - arena.origin) / arena.resolution).astype(int)
+        return arena.grid[cells[:, 1], cells[:, 0]]
+
+    for entity, centre in (("/world/arena/obstacles", box[:2]), ("/world/arena/pillars", pillar[:2])):
+        (outline,) = logged[entity].column("LineStrips2D:strips").to_pylist()[0]
+        outline = np.asarray(outline, float)
+        towards = (centre - outline) / np.linalg.norm(centre - outline, axis=1)[:, None]
+        inward, outward = outline + 2 * arena.resolution * towards, outline - 2 * arena.resolution * towards
+        assert wall(inward).all() and not wall(outward).any(), entity
