@@ -23,6 +23,7 @@ import pandas as pd
 from bugjax._src import limits
 from bugjax._src import robot as R
 from bugjax._src.control import ControlParams
+from bugjax._src.control import files as algo_files
 from bugjax._src.control.spec import algo_params
 from bugjax._src.control.user import registry_for
 from bugjax._src.episode import rerun_log
@@ -119,7 +120,8 @@ def run_episode(arena: Arena, algorithm: str, noise: NoisePoint | None = None, s
     relative to ``base``) in ``arena`` with ``noise`` and episode ``seed``, on MuJoCo C
     (``backend="mujoco"``, the default) or MJX. ``side``: the wall-following side, ``left`` (the
     study's) or ``right``; ``params``: values of the algorithm's declared parameters by name
-    (``AlgorithmSpec.params``; the others keep their defaults)."""
+    (``AlgorithmSpec.params``; the others keep their defaults) and its file settings
+    (``AlgorithmSpec.files``, paths relative to ``base``: ``policy``'s ``checkpoint``)."""
     registry, (name,) = registry_for([algorithm], base)
     backend = lookup(E.BACKENDS, backend, "backend")
     s = lookup({"left": -1, "right": 1}, side, "wall-following side")
@@ -132,14 +134,21 @@ def run_episode(arena: Arena, algorithm: str, noise: NoisePoint | None = None, s
     if noise.odometry_model == "encoders" and robot != "wheeled":
         raise BugjaxError("odometry model encoders reads wheel joints; use the wheeled robot")
     spec = registry.spec(name)
-    values = {(name, k): v for k, v in (params or {}).items()}
-    control = ControlParams(algo=algo_params([spec], values))
+    params = dict(params or {})
+    rows = [algo_files.row(spec, k, params.pop(k), "params", base) for k in spec.files if k in params]
+    algo_files.missing([spec], rows)
+    values = {(name, k): v for k, v in params.items()}
+    algo = algo_params([spec], values)
+    for alg, arrays in algo_files.arrays([spec], rows).items():
+        algo[alg] = {**algo.get(alg, {}), **arrays}
+    control = ControlParams(algo=algo)
     ticks = max(1, round(time_limit / R.CONTROL_DT))
     outcome = E.simulate(arena, registry.id(name), backend, noise.params(), int(seed), ticks, cparams=control,
                          side=s, on_tick=on_tick, robot=robot, registry=registry)
     settings = dict(arena_seed=arena.seed, episode_seed=int(seed), time_limit=float(time_limit), side=side,
                     robot=robot, noise=dataclasses.asdict(noise),
-                    params=spec.defaults() | {k: float(v) for (_, k), v in values.items()})
+                    params=spec.defaults() | {k: float(v) for (_, k), v in values.items()},
+                    **({"files": {n: {"path": p, "sha256": h} for _, n, p, h in rows}} if rows else {}))
     return Episode(arena, outcome, settings)
 
 

@@ -104,9 +104,9 @@ def _arena(args):
 def run(args) -> int:
     if args.video is not None:
         os.environ.setdefault("MUJOCO_GL", "egl")  # MuJoCo picks its GL backend at import
-    _, (name,) = registry_for([args.algorithm])
+    registry, (name,) = registry_for([args.algorithm])
     params = {}
-    for (alg, k), v in parse_sets(args.set).items():
+    for (alg, k), v in parse_sets(args.set, [(name, f) for f in registry.spec(name).files]).items():
         lookup({name: None}, alg, "algorithm of --set (this episode runs)")
         params[k] = v
     if not (math.isfinite(args.time_limit) and args.time_limit > 0):
