@@ -100,6 +100,7 @@ def test_a_sweep_of_policy_needs_its_checkpoint(tmp_path):
         _ = config.hash
 
 
+@pytest.mark.slow  # a compile (about a minute on 2 cores); tests/test_env.py has the program's parity
 def test_cli_runs_policy_and_com_in_one_sweep_table(tmp_path, ckpt):
     cfg = _config(tmp_path, ckpt=None)
     out = tmp_path / "out"
