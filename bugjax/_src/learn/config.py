@@ -32,12 +32,11 @@ Everything an episode of training depends on is here and is recorded in each che
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from pathlib import Path
 
 from bugjax._src import limits
 from bugjax._src.control import network
-from bugjax._src.errors import BugjaxError, lookup
+from bugjax._src.errors import lookup
 from bugjax._src.sweep import checks, toml_config
 
 STRATEGIES = ("open_es", "snes", "cma_es")
@@ -161,14 +160,4 @@ def parse(data: dict, source: str = "<train config>", base: Path | None = None) 
 
 def load(path) -> TrainConfig:
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise BugjaxError(f"cannot read training config {str(path)!r} ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise BugjaxError(f"{path}: not a text file, so not a TOML training config") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise BugjaxError(f"{path}: not valid TOML ({exc})") from None
-    return parse(data, source=str(path), base=path.parent)
+    return parse(toml_config.read_toml(path, "training config"), source=str(path), base=path.parent)

@@ -361,20 +361,25 @@ def load(path, backend: str | None = None, chunk_size: int | str | None = None) 
     """Read and validate the TOML config at ``path``, or a built-in one by name (``quick``)."""
 
     text, source, base = builtin.resolve(path)
+    data = read_toml(source, "config", f"give a TOML file or a built-in name: {', '.join(builtin.names())}", text)
+    return parse(data, source=source, base=base, backend=backend, chunk_size=chunk_size)
+
+
+def read_toml(source, what: str, hint: str = "", text: str | None = None) -> dict:
+    """The TOML table of the file ``source`` (or of ``text`` when given); an unreadable file, one
+    that is not text or not TOML is a one-line BugjaxError naming it as ``what`` (with ``hint``)."""
+    tail = f"; {hint}" if hint else ""
     if text is None:
         try:
             text = Path(source).read_text()
         except OSError as exc:
-            raise BugjaxError(f"cannot read config {source!r} ({exc.strerror or exc}); "
-                              f"give a TOML file or a built-in name: {', '.join(builtin.names())}") from None
+            raise BugjaxError(f"cannot read {what} {str(source)!r} ({exc.strerror or exc}){tail}") from None
         except UnicodeDecodeError:
-            raise BugjaxError(f"{source}: not a text file, so not a TOML config; give a TOML file or a built-in "
-                              f"name: {', '.join(builtin.names())}") from None
+            raise BugjaxError(f"{source}: not a text file, so not a TOML {what}{tail}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise BugjaxError(f"{source}: not valid TOML ({exc})") from None
-    return parse(data, source=source, base=base, backend=backend, chunk_size=chunk_size)
 
 
 def with_params(config: SweepConfig, values: dict) -> SweepConfig:
