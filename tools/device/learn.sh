@@ -7,7 +7,8 @@
 #                                             call again until train.json says done, or until
 #                                             900 s of training wall time (the 15 min)
 #   bash tools/device/learn.sh study BUDGET   the study learned_vs_bugs with the trained policy,
-#                                             then its report, results to $OUT/study.tgz
+#                                             then its report and experiments/lab/learned_summary.py
+#                                             (table, targets, failures to replay), to $OUT/study.tgz
 source tools/device/setup.sh || exit 1
 [ -d /tmp/site/evosax ] || tar xJf .gpubundle/learn.tar.xz -C /tmp/site || exit 1
 mode=$1; budget=$2
@@ -32,6 +33,7 @@ elif [ "$mode" = study ]; then
     --out out/learned_vs_bugs --quiet 2>&1 | tail -n 15
   echo "== sweep rc ${PIPESTATUS[0]} wall $(( $(date +%s) - s )) s"
   timeout 80 python3 -m bugjax report out/learned_vs_bugs --out out/learned_vs_bugs/report 2>&1 | tail -n 5
+  python3 experiments/lab/learned_summary.py out/learned_vs_bugs --checkpoint $run/policy.npz | tail -n 40
   mkdir -p out/learned_vs_bugs/training && cp $run/log.csv $run/train.json $run/learning_curve.png $run/policy.npz out/learned_vs_bugs/training/
   tar czf $OUT/study.tgz -C out learned_vs_bugs
 fi
