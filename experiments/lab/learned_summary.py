@@ -39,7 +39,7 @@ def main() -> None:
     lines = ["# Learned policy against the bugs", "", f"{len(t)} episodes, {t.arena_seed.nunique()} arenas", "",
              "## Success (%) by odometry sigma and distance noise", "", markdown(table), "",
              "## Success (%) by odometry sigma (both distance-noise levels)", "", markdown(by_sigma), ""]
-    if "policy" in by_sigma.index:
+    if "policy" in by_sigma.index and {0.0, 0.2} <= set(by_sigma.columns) and "ibug" in by_sigma.index:
         bugs = by_sigma.drop(index="policy")
         p0, p2 = by_sigma.loc["policy"].get(0.0), by_sigma.loc["policy"].get(0.2)
         lines += ["## Targets", "",
@@ -47,12 +47,13 @@ def main() -> None:
                   f"{'met' if p0 is not None and p0 >= bugs.loc['ibug'].get(0.0) else 'NOT met'}",
                   f"- sigma 0.2: policy {p2} % vs best bug {bugs[0.2].max()} % ({bugs[0.2].idxmax()}): "
                   f"{'met' if p2 is not None and p2 > bugs[0.2].max() else 'NOT met'}", ""]
+    if "policy" in by_sigma.index:
         fails = t[(t.algorithm == "policy") & ~t.success].sort_values(["odometry_sigma", "distance_sigma", "arena_seed"])
         lines += [f"## Policy failures: {len(fails)} (first {args.failures})", ""]
         for _, r in fails.head(args.failures).iterrows():
             lines.append(f"- arena {r.arena_seed}, sigma {r.odometry_sigma}, distance noise {r.distance_sigma}: "
                          f"final distance {r.final_distance:.2f} m, path {r.path_length:.1f} m; replay: "
-                         f"`bugjax episode --seed {r.arena_seed} --episode-seed {r.seed} --algorithm policy --set "
+                         f"`bugjax episode --seed {r.arena_seed} --episode-seed {r.seed} --algorithm policy --backend mjx --set "
                          f"policy.checkpoint={args.checkpoint} --odometry-sigma {r.odometry_sigma} --distance-sigma "
                          f"{r.distance_sigma} --time-limit 300 --out replay_{r.arena_seed}_{r.odometry_sigma}_"
                          f"{r.distance_sigma}`")
