@@ -132,3 +132,39 @@ def test_contradicted_only_where_the_study_code_shows_it():
         assert key in keys
         test = evidence.rsplit("::", 1)[1]
         assert test in globals(), test  # the evidence names a test of this module
+
+
+def _odometry_rows(seed, com_rate, wf_rate, n=50):
+    """Synthetic odometry-study rows of one episode seed: com and WF at sigma 0 and 0.1."""
+    import pandas as pd
+
+    from bugjax._src.report import paper
+
+    frames = []
+    for algorithm, rate in (("com", com_rate), ("wf", wf_rate)):
+        for level in (0.0, 0.1):
+            k = int(round(rate * n))
+            frame = {"algorithm": algorithm, "odometry_sigma": level, "seed": seed, "arena_index": np.arange(n),
+                     "success": np.r_[np.ones(k, bool), np.zeros(n - k, bool)], "normalised_length": 2.0,
+                     "sweep": "s", "config_hash": "h"}
+            frames.append(pd.DataFrame({**frame, **{a: 0.0 for a in paper.NOISE_AXES if a != "odometry_sigma"}}))
+    return frames
+
+
+def test_findings_are_judged_on_every_episode_seed():
+    import pandas as pd
+
+    from bugjax._src.report import analysis, findings, paper
+
+    df = pd.concat([f for s, com in ((0, 0.62), (1, 0.44), (2, 0.58)) for f in _odometry_rows(s, com, 0.06)],
+                   ignore_index=True)
+    best = {"odometry": analysis.analyse_study(df, paper.STUDIES["odometry"])}
+    seeds = analysis.split_seeds(best)
+    assert sorted(seeds) == [0, 1, 2]
+    verdicts = {v.key: v for v in findings.evaluate(best, seeds)}
+    assert verdicts["com-60"].status == findings.SEED_DEPENDENT  # 62 %, 44 %, 58 %: two of three within 10 points
+    assert verdicts["com-60"].evidence.startswith("holds in 2 of 3 episode seeds")
+    assert verdicts["wf-never"].status == findings.CONTRADICTED  # 6 % in every seed
+    assert verdicts["fp-alg1-more"].status == findings.NOT_TESTED
+    pooled = {v.key: v for v in findings.evaluate(best)}  # one draw of the pooled rows: 55 %, within
+    assert pooled["com-60"].status == findings.REPRODUCED

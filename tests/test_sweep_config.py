@@ -24,14 +24,14 @@ def _parse(text, **kw):
 
 def test_study_configs_expand_to_the_papers_grids():
     fig11 = toml_config.load("fig11_odometry")
-    assert fig11.n_episodes == 200 * 6 * 5
+    assert fig11.n_episodes == 200 * 6 * 5 * 3 and fig11.seeds == (0, 1, 2)  # three episode seeds per arena
     assert [p.odometry_sigma for p in fig11.noise] == [0.0, 0.05, 0.10, 0.15, 0.20]
     fig13 = toml_config.load("fig13_recognition.toml")
     pts = [(p.p_fp, p.p_fn) for p in fig13.noise]
     # union of the p_FP sweep at p_FN = 0 and the p_FN sweep at p_FP = 0; (0, 0) once
     assert pts == [(fp, 0.0) for fp in (0.0, 0.005, 0.01, 0.015, 0.02, 0.025)] + [
         (0.0, fn) for fn in (0.2, 0.4, 0.6, 0.8, 1.0)]
-    assert fig13.n_episodes == 100 * 2 * 11
+    assert fig13.n_episodes == 100 * 2 * 11 * 3
     fig14 = toml_config.load("fig14_distance")
     assert [p.distance_sigma for p in fig14.noise] == [0, 1, 2, 3, 4, 5, 6] and fig14.algorithms == ("com1", "alg2")
     quick = toml_config.load("quick")
@@ -91,7 +91,7 @@ def test_fp_model_in_noise_grids_and_points():
     assert [(p.p_fp, p.fp_model) for p in c.noise] == [(0.0, "paper"), (0.01, "paper"), (0.01, "tick"), (0.02, "paper")]
     assert [p.fp_model for p in _parse(BASE + "[noise]\np_fp = 0.01\n").noise] == ["tick"]
     paper = toml_config.load("fig13_fp_paper")
-    assert paper.algorithms == ("alg1", "alg2") and paper.n_episodes == 100 * 2 * 6
+    assert paper.algorithms == ("alg1", "alg2") and paper.n_episodes == 100 * 2 * 6 * 3
     assert [(p.p_fp, p.p_fn, p.fp_model) for p in paper.noise] == [
         (fp, 0.0, "paper") for fp in (0.0, 0.005, 0.01, 0.015, 0.02, 0.025)]
 

@@ -158,6 +158,25 @@ def analyse(df: pd.DataFrame, n_resamples: int = stats.N_RESAMPLES, seed: int = 
     return results
 
 
+def split_seeds(best: dict[str, StudyResult], n_resamples: int = stats.N_RESAMPLES,
+                seed: int = 0) -> dict[int, dict[str, StudyResult]]:
+    """Each study of ``best`` analysed again on each of its episode seeds alone: episode seed ->
+    study key -> result (each a study-sized draw of the same arenas); empty when no study holds
+    more than one seed. The findings are judged on every draw (``findings.evaluate``)."""
+    seeds = sorted({int(s) for r in best.values() for s in r.rows["seed"].unique()})
+    if len(seeds) < 2:
+        return {}
+    out: dict[int, dict[str, StudyResult]] = {}
+    for s in seeds:
+        out[s] = {}
+        for key, r in best.items():
+            found = analyse_study(r.rows[r.rows["seed"] == s], r.study, n_resamples=n_resamples, seed=seed)
+            if found is not None:
+                found.odometry_model, found.fp_model, found.sweep = r.odometry_model, r.fp_model, r.sweep
+                out[s][key] = found
+    return out
+
+
 def best_by_study(results: list[StudyResult]) -> dict[str, StudyResult]:
     """For each study key, the result with the most episodes (the full study over a quick one);
     zoo studies are not the paper's and never count. A result at the study's design (200 arenas,

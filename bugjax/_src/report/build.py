@@ -116,7 +116,8 @@ def build_report(
     sized, furnished = world.has_size_study(df), world.has_obstacle_study(df)
     if not results and not wheel.has_study(df) and not sized and not furnished and not sensor.has_any(df):
         raise BugjaxError("the sweeps vary no noise axis with the others at zero, so there is no study to report")
-    verdicts = findings.evaluate(analysis.best_by_study(results))
+    best = analysis.best_by_study(results)
+    verdicts = findings.evaluate(best, analysis.split_seeds(best, n_resamples=n_resamples, seed=seed))
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:

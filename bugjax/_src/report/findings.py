@@ -7,6 +7,11 @@ finding whose data are missing (its study was not run) is "not tested", never pa
 that fails here where the study's own code does what the claim says it never does (shown on a
 hand-made arena by the test ``CONTRADICTED_BY_CODE`` names) is "contradicted by the study's code",
 which is not "reproduced" either.
+
+With several episode seeds per arena (the chaos of float32 physics over 3,000 ticks moves success
+by a few points from seed to seed), every finding is judged on each seed's draw alone, at the
+study's design: "reproduced" only where it holds in every seed, "seed-dependent" where it holds in
+some, else as with one seed; the evidence lists each seed's numbers.
 Findings read the default models' studies (``analysis.best_by_study``); the one about the
 ``paper`` false-positive model reads ``"false_positive/paper"``.
 """
@@ -23,7 +28,8 @@ from bugjax._src.report.analysis import StudyResult
 
 REPRODUCED, NOT_REPRODUCED, NOT_TESTED = "reproduced", "not reproduced", "not tested"
 CONTRADICTED = "contradicted by the study's code"
-STATUSES = (REPRODUCED, NOT_REPRODUCED, CONTRADICTED, NOT_TESTED)
+SEED_DEPENDENT = "seed-dependent"
+STATUSES = (REPRODUCED, SEED_DEPENDENT, NOT_REPRODUCED, CONTRADICTED, NOT_TESTED)
 
 # Findings whose claim the study's own rules break, with the evidence (rules in
 # experiments/results/study_code_diff.md; each shown by the hand-made-arena test named).
@@ -300,16 +306,33 @@ def status_of(key: str, holds: bool) -> str:
     return CONTRADICTED if key in CONTRADICTED_BY_CODE else NOT_REPRODUCED
 
 
-def evaluate(best: dict[str, StudyResult]) -> list[Verdict]:
-    """Every finding's verdict, in the order of the paper."""
+def _judge(check, best) -> tuple[bool | None, str]:
+    """(holds, evidence) of one check, holds None where its data are missing."""
+    try:
+        return check(best)
+    except _Missing as exc:
+        return None, str(exc)
+
+
+def evaluate(best: dict[str, StudyResult], seeds: dict[int, dict[str, StudyResult]] | None = None) -> list[Verdict]:
+    """Every finding's verdict, in the order of the paper: on ``best``, or, given the per-seed
+    results (``analysis.split_seeds``; empty or None: one seed), on each seed's draw."""
     out = []
     for key, section, claim, criterion, check in FINDINGS:
-        try:
-            holds, evidence = check(best)
-            status = status_of(key, holds)
-            if status == CONTRADICTED:
-                evidence = f"{evidence}; {CONTRADICTED_BY_CODE[key]}"
-        except _Missing as exc:
-            status, evidence = NOT_TESTED, str(exc)
+        if seeds:
+            judged = {s: _judge(check, by_key) for s, by_key in seeds.items()}
+            tested = {s: (h, ev) for s, (h, ev) in judged.items() if h is not None}
+            held = sum(bool(h) for h, _ in tested.values())
+            parts = " | ".join(f"seed {s}: {ev}" for s, (_, ev) in judged.items())
+            if not tested:
+                status, evidence = NOT_TESTED, parts
+            else:
+                status = (SEED_DEPENDENT if 0 < held < len(tested) else status_of(key, held == len(tested)))
+                evidence = f"holds in {held} of {len(tested)} episode seeds: {parts}"
+        else:
+            holds, evidence = _judge(check, best)
+            status = NOT_TESTED if holds is None else status_of(key, holds)
+        if status == CONTRADICTED:
+            evidence = f"{evidence}; {CONTRADICTED_BY_CODE[key]}"
         out.append(Verdict(key, section, claim, criterion, status, evidence))
     return out
