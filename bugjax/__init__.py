@@ -8,7 +8,8 @@ The public API (everything else lives in ``bugjax._src`` and is private):
   and :func:`report`;
 - plug-ins: :class:`AlgorithmSpec`, its declared :class:`Param`, and the controller's
   :class:`ControlParams`;
-- :data:`ALGORITHMS`: the built-in algorithm names.
+- :data:`ALGORITHMS`: the built-in algorithm names;
+- :mod:`bugjax.env`: the functional environment of the learned navigators (``bugjax train``).
 """
 
 from bugjax._src.gl import check_backend
@@ -31,6 +32,7 @@ from bugjax._src.api import (  # noqa: E402
 from bugjax._src.control import ALGORITHM_NAMES as ALGORITHMS  # noqa: E402
 from bugjax._src.control import AlgorithmSpec, ControlParams  # noqa: E402
 from bugjax._src.control.spec import Param  # noqa: E402
+from bugjax import env  # noqa: E402
 
 __all__ = [
     "ALGORITHMS",
@@ -41,6 +43,7 @@ __all__ = [
     "Param",
     "SweepResult",
     "__version__",
+    "env",
     "generate_arena",
     "load_arena",
     "load_config",
