@@ -155,3 +155,16 @@ def test_served_files_stay_inside_the_sweep(catalog, tmp_path):
         assert b"not served" not in response.data, path
     assert client.get("/files/0/link.txt").status_code == 404
     assert ex.resolve(0, "../secret.txt") is None and ex.resolve(0, str(secret)) is None
+
+
+def test_html_export_is_one_self_contained_file(catalog, tmp_path):
+    from bugjax._src.explore import export
+
+    path = export.write(catalog, tmp_path / "overview.html")
+    text = path.read_text()
+    assert text.count("<h2>") == 3 and "hand #2" in text and "c0ffee" in text  # sweeps, figures, findings
+    assert text.count("Success against odometry_sigma") == 1 and "Normalised path length" in text
+    assert "<script src=" not in text and text.count("plotly.js v") >= 1  # plotly.js inlined, nothing fetched
+    with pytest.raises(BugjaxError, match="exists"):
+        export.write(catalog, path)
+    assert path.read_text() == text

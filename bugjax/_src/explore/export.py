@@ -59,6 +59,9 @@ def write(catalog: Catalog, path, force: bool = False) -> Path:
         raise BugjaxError(f"folder {path.parent} does not exist; create it or choose another --html file")
     text = document(catalog)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.fchmod(fd, 0o666 & ~umask)  # an ordinary file to share, not mkstemp's private mode
     try:
         with os.fdopen(fd, "w") as f:
             f.write(text)
