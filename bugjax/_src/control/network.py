@@ -36,7 +36,6 @@ N_INPUTS = robot.N_RAYS + 5  # ranges, sin and cos of the bearing, distance, pre
 OBS_SPEC = {"version": 1, "ranges": robot.N_RAYS, "range_scale": robot.RANGE_MAX, "bearing": "sin_cos",
             "distance_scale": DISTANCE_SCALE, "previous_command": 2, "v_max": robot.FORWARD_SPEED,
             "omega_max": robot.TURN_RATE}
-_LAYERS = {"mlp": ("w1", "b1", "w2", "b2", "w_out", "b_out"), "gru": ("w_x", "w_h", "b", "w_out", "b_out")}
 
 
 def observation(ranges, bearing, distance, previous):
@@ -110,12 +109,3 @@ def command(action):
     """``(v, omega)`` of an action in [-1, 1]^2: v in [0, c_v], omega in [-c_omega, c_omega]."""
     v = 0.5 * (action[0] + 1.0) * robot.FORWARD_SPEED
     return jnp.asarray(v, jnp.float32), jnp.asarray(action[1] * robot.TURN_RATE, jnp.float32)
-
-
-def zeros(architecture: str = "mlp", hidden: int = 8) -> dict:
-    """All-zero weights: a policy driving straight at half speed (``command`` of a zero action)."""
-    return {k: jnp.zeros(s, jnp.float32) for k, s in shapes(architecture, hidden).items()}
-
-
-def layer_names(architecture: str) -> tuple[str, ...]:
-    return _LAYERS[architecture]

@@ -9,27 +9,27 @@ GRU's hidden units and the previous command.
 The weights come from a checkpoint (``bugjax._src.control.checkpoint``), named in a config as
 ``[control.policy] checkpoint = "file"`` or on the CLI as ``--set policy.checkpoint=file``; they
 ride in ``ControlParams.algo["policy"]`` as arrays (one copy per episode in a batch), so policies
-with different weights and the bugs run side by side in one compiled sweep program. Without
-weights (a hook traced outside a run) it uses all-zero weights: straight ahead at half speed.
+with different weights and the bugs run side by side in one compiled sweep program. A sweep or
+an episode of it without a checkpoint is refused; a hook traced without weights (the contract
+check, tests over every algorithm) runs an untrained GRU of 8 units from a fixed seed.
 """
 
+import jax
 import jax.numpy as jnp
 
 from bugjax._src.control import checkpoint, network
 from bugjax._src.control.spec import AlgorithmSpec, always, never
 
 NAME = "policy"
+UNTRAINED = ("gru", 8)  # the network of a policy without weights (module docstring)
 
 
 def weights(p) -> dict:
-    """The network weights ``p`` carries for this algorithm (all-zero ones when it has none)."""
-    carried = {k: v for k, v in p.algo.get(NAME, {}).items() if k in network.shapes(*_arch(p))}
-    return carried if carried else network.zeros()
-
-
-def _arch(p):
+    """The network weights ``p`` carries for this algorithm (the untrained ones when it has none)."""
     carried = p.algo.get(NAME, {})
-    return network.describe(carried) if "w_out" in carried else ("mlp", 8)
+    if "w_out" not in carried:
+        return network.init(jax.random.PRNGKey(0), *UNTRAINED)
+    return {k: v for k, v in carried.items() if k in network.shapes(*network.describe(carried))}
 
 
 def init_extra(start, target):
