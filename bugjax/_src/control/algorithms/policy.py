@@ -54,7 +54,7 @@ def load(files: dict) -> dict:
 
 
 SPEC = AlgorithmSpec(
-    name=NAME, label="Policy", color="#17becf", leave=never, hit=never, watch_turn=never,
+    name=NAME, label="Policy", color="#e6194b", leave=never, hit=never, watch_turn=never,
     skip_first_turn=always, motion_to_goal=motion_to_goal,
     extra={"h": ((network.HIDDEN_MAX,), "float32"), "command": ((2,), "float32")},
     init_extra=init_extra, track=track, files=("checkpoint",), load=load,
