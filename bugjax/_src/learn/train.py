@@ -141,7 +141,8 @@ def train(config: TrainConfig, out, resume: bool = False, force: bool = False, p
         with open(log_path, newline="") as fh:
             rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
         saved = checkpoint.load(out / "policy.npz").training
-        if saved != config.to_dict():
+        if {k: v for k, v in saved.items() if k != "source"} != {k: v for k, v in config.to_dict().items()
+                                                                 if k != "source"}:
             raise BugjaxError(f"--resume: {out} was trained with another config; start a new folder")
     elif force:
         for p in (log_path, state_path, out / "policy.npz"):
