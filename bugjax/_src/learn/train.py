@@ -183,7 +183,8 @@ def _save(out: Path, config: TrainConfig, es, state, rows, serialization) -> Non
     """Checkpoint: the mean as the policy, the strategy's state, the log (each written whole, then renamed)."""
     mean = jax.tree.map(np.asarray, es.get_mean(state))
     checkpoint.save(out / "policy.npz", mean, config.to_dict(),
-                    {"generation": int(rows[-1]["generation"]), "fitness": rows[-1]["policy"]})
+                    {"generation": int(rows[-1]["generation"]), "fitness": rows[-1]["policy"],
+                     "code_version": version.code_version()})
     _write(out / "strategy.msgpack", serialization.to_bytes(state))
     tmp = out / "log.csv.tmp"
     with open(tmp, "w", newline="") as fh:
