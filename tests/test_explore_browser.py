@@ -68,24 +68,27 @@ def sweep(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def server(sweep):
+def server(sweep, tmp_path_factory):
     port = _free_port()
     exe = Path(sys.executable).with_name("bugjax")
+    log = open(tmp_path_factory.mktemp("server") / "stderr.txt", "w+")  # a file: a full pipe would block it
     # a checkout edited while the test runs changes the code version; the page still opens
     proc = subprocess.Popen([str(exe), "explore", str(sweep), "--no-browser", "--port", str(port),
-                             "--allow-other-versions"], stderr=subprocess.PIPE, text=True)
+                             "--allow-other-versions"], stderr=log, text=True)
     url = f"http://127.0.0.1:{port}/"
-    for _ in range(240):
+    for _ in range(1200):  # the first import of jax and dash takes minutes on a busy 2-core machine
         try:
             urllib.request.urlopen(url, timeout=2)
             break
         except OSError:
             if proc.poll() is not None:
-                raise AssertionError(proc.stderr.read())
+                log.seek(0)
+                raise AssertionError(log.read())
             time.sleep(0.5)
     yield url
     proc.terminate()
     proc.wait(timeout=30)
+    log.close()
 
 
 @pytest.fixture(scope="module")

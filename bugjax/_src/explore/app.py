@@ -103,6 +103,8 @@ class Explorer:
     def layout(self):
         c = self.catalog
         algorithms = c.algorithms()
+        # the paired view opens on the paper's M-line pair where both ran, else the first and last
+        a, b = ("alg1", "bug2") if {"alg1", "bug2"} <= set(algorithms) else (algorithms[0], algorithms[-1])
         axes = c.axes() or ["odometry_sigma"]
         sweeps = [{"label": s.label, "value": i} for i, s in enumerate(c.sweeps)]
         overview_tab = html.Div([
@@ -117,9 +119,9 @@ class Explorer:
         pair_columns = ("sweep", "arena_index", "arena_seed", *NOISE_AXES, "seed", "episode_a", "episode_b",
                         "time_a", "final_distance_b", "length_a", "length_b", "hits_a", "hits_b")
         paired_tab = html.Div([
-            html.Div([html.Label("A succeeded: "), dcc.Dropdown(algorithms, algorithms[0], id="paired-a",
+            html.Div([html.Label("A succeeded: "), dcc.Dropdown(algorithms, a, id="paired-a",
                                                                clearable=False, style={"width": "160px"}),
-                      html.Label(" B failed: "), dcc.Dropdown(algorithms, algorithms[-1], id="paired-b",
+                      html.Label(" B failed: "), dcc.Dropdown(algorithms, b, id="paired-b",
                                                              clearable=False, style={"width": "160px"})],
                      style={"display": "flex", "gap": "8px", "alignItems": "center"}),
             html.Div(id="paired-count"), _grid("paired-grid", pair_columns)])

@@ -5,6 +5,7 @@ otherwise; any other host gets a warning that the page can be reached from elsew
 from __future__ import annotations
 
 import errno
+import logging
 import socket
 import sys
 import webbrowser
@@ -37,6 +38,7 @@ def serve(server, host: str, open_browser: bool = True) -> None:
         print(f"warning: serving on {host}: the page (and the sweep files it serves) can be reached from other "
               "machines", file=sys.stderr)
     print(f"bugjax explore: serving on {url} (Ctrl-C to stop)", file=sys.stderr, flush=True)
+    logging.getLogger("werkzeug").setLevel(logging.WARNING)  # no line per request; errors still show
     if open_browser:
         webbrowser.open(url)
     try:
