@@ -6,6 +6,7 @@ config names the checkpoint in ``[control.policy]`` (or ``--set``), its hash fol
 file's content, and ``bugjax sweep`` runs the policy and Com in one program into one table.
 """
 
+import dataclasses
 import json
 
 import jax
@@ -85,10 +86,12 @@ def test_not_a_checkpoint(tmp_path):
 
 def test_config_names_the_checkpoint_and_its_content_enters_the_hash(tmp_path, ckpt):
     hashed = toml_config.load(_config(tmp_path))
-    before = hashed.hash  # reads the weights: this config runs them from here on
+    before = hashed.hash
+    np.testing.assert_array_equal(hashed.control_params().algo["policy"]["w_out"], np.asarray(ckpt[1]["w_out"]))
     new = network.init(jax.random.PRNGKey(2), "gru", 6)
     checkpoint.save(ckpt[0], new, TRAINING)
-    np.testing.assert_array_equal(hashed.control_params().algo["policy"]["w_out"], np.asarray(ckpt[1]["w_out"]))
+    with pytest.raises(BugjaxError, match="changed since the config was read"):
+        hashed.control_params()  # what would run is not what the config hashed
     again = toml_config.load(_config(tmp_path))
     assert again.hash != before
     np.testing.assert_array_equal(again.control_params().algo["policy"]["w_out"], np.asarray(new["w_out"]))
@@ -110,3 +113,21 @@ def test_cli_runs_policy_and_com_in_one_sweep_table(tmp_path, ckpt):
     assert len(table) == 2 * 2 * 2
     manifest = json.loads((out / "manifest.json").read_text())
     assert "policy.checkpoint" in json.dumps(manifest)
+
+
+def test_an_explorer_replay_of_a_policy_row_runs_the_sweeps_checkpoint(tmp_path, ckpt):
+    from bugjax._src.explore import replay
+    from bugjax._src.sweep.config import NoisePoint
+    from bugjax._src.sweep.manifest import manifest
+
+    config = toml_config.load(_config(tmp_path))
+    man = json.loads(json.dumps(manifest(config)))  # as read back from manifest.json
+    noise = dataclasses.asdict(NoisePoint())
+    row = {"algorithm": "policy", "arena_index": 0, "arena_seed": 0, "control": json.dumps(config.control_values()),
+           "params": "{}", "seed": 0, "robot": "planar", "episode": 0, **noise}
+    got = replay.settings(man, row).control.algo["policy"]
+    for k, v in ckpt[1].items():
+        np.testing.assert_array_equal(got[k], np.asarray(v))
+    checkpoint.save(ckpt[0], network.init(jax.random.PRNGKey(5), "gru", 6), TRAINING)
+    with pytest.raises(BugjaxError, match="changed since the config was read"):
+        replay.settings(man, row)

@@ -4,8 +4,8 @@ A sweep names each file of its algorithms once (``[control.<algorithm>] name = "
 relative to the config, or ``--set <algorithm>.<name>=path``); the config keeps the rows
 ``(algorithm, name, absolute path, sha256)`` and hashes the content. ``arrays`` reads them, once
 per file version, through the algorithm's ``load`` into the arrays that ride in
-``ControlParams.algo``; a file changed since the config was read is refused, so what runs is
-what the hash names.
+``ControlParams.algo``; a file whose content no longer has the recorded hash is refused at every
+call, so what runs is what the hash names.
 """
 
 from __future__ import annotations
@@ -58,12 +58,12 @@ def arrays(specs, rows) -> dict:
     out = {}
     for alg in sorted({a for a, _, _, _ in rows}):
         mine = tuple(sorted((n, p, h) for a, n, p, h in rows if a == alg))
+        for n, p, h in mine:  # every time: a file changed on disk is refused, cached or not
+            if sha256(Path(p), f"[control.{alg}].{n}") != h:
+                raise BugjaxError(f"[control.{alg}].{n}: {p} changed since the config was read; load the "
+                                  "config again")
         key = (alg, mine)
         if key not in _LOADED:
-            for n, p, h in mine:
-                if sha256(Path(p), f"[control.{alg}].{n}") != h:
-                    raise BugjaxError(f"[control.{alg}].{n}: {p} changed since the config was read; load the "
-                                      "config again")
             _LOADED[key] = {k: np.asarray(v, np.float32) for k, v in
                             by_name[alg].load({n: Path(p) for n, p, _ in mine}).items()}
         out[alg] = _LOADED[key]

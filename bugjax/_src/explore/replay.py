@@ -3,7 +3,8 @@
 A row names its arena (seed or file, with the config's spec overrides and size), algorithm and
 declared parameters (``params``), noise point (every noise column), episode seed, robot and every
 ``ControlParams`` value (``control``, the wall side included); the manifest gives the time limit
-rule. From these :func:`settings` builds the episode the sweep ran (the arena through the sweep's
+rule, and the files of an algorithm's file settings (the policy's checkpoint, by path and hash).
+From these :func:`settings` builds the episode the sweep ran (the arena through the sweep's
 own ``sweep.arenas``, the tick limit through ``TimeLimit.ticks``) and :func:`replay` runs it with
 the episode runner of ``bugjax episode`` (``episode.run.simulate``, MuJoCo C) and checks the
 result against the row: success, ticks and path length. A sweep run on MJX may differ from its
@@ -24,6 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 from bugjax._src.control import BUILTIN, ControlParams
+from bugjax._src.control import files as algo_files
 from bugjax._src.control.spec import algo_params
 from bugjax._src.episode import run as E
 from bugjax._src.episode import table
@@ -110,7 +112,14 @@ def settings(manifest: dict, row: dict) -> Settings:
     values = {k: _number(v) for k, v in json.loads(row["control"] or "{}").items() if k in known}
     spec = BUILTIN.spec(row["algorithm"])
     params = {(row["algorithm"], k): float(v) for k, v in json.loads(row["params"] or "{}").items()}
-    control = ControlParams(**values, algo=algo_params([spec], params))
+    algo = algo_params([spec], params)
+    files = [(*key.split(".", 1), str(v["path"]), str(v["sha256"]))
+             for key, v in config.get("algorithm_files", {}).items()
+             if isinstance(v, dict) and key.split(".", 1)[0] == row["algorithm"]]
+    algo_files.missing([spec], files)  # the policy's checkpoint, as the sweep read it (refused if it changed)
+    for alg, arrays in algo_files.arrays([spec], files).items():
+        algo[alg] = {**algo.get(alg, {}), **arrays}
+    control = ControlParams(**values, algo=algo)
     spec_items = tuple(sorted(config.get("spec", {}).items()))
     arena = arena_io._arena(ref, spec_items)
     ticks = _limit(manifest).ticks(arena.optimal_length)

@@ -319,6 +319,8 @@ class SweepConfig:
         out = self.canonical()
         out["arenas"] = [a.canonical() if a.file == "" else {"file": a.file, "file_sha256": a.file_sha256}
                          for a in self.arenas]
+        if self.files:  # where each file was read, beside its hash (a replay reads it again)
+            out["algorithm_files"] = {f"{a}.{n}": {"path": p, "sha256": h} for a, n, p, h in self.files}
         t = self.trajectories
         out.update(name=self.name, description=self.description, source=self.source, chunk_size=self.chunk_size,
                    control_overrides=dict(self.control),
