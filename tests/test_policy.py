@@ -128,6 +128,11 @@ def test_an_explorer_replay_of_a_policy_row_runs_the_sweeps_checkpoint(tmp_path,
     got = replay.settings(man, row).control.algo["policy"]
     for k, v in ckpt[1].items():
         np.testing.assert_array_equal(got[k], np.asarray(v))
-    checkpoint.save(ckpt[0], network.init(jax.random.PRNGKey(5), "gru", 6), TRAINING)
+    moved = tmp_path / "sweep" / "training"
+    moved.mkdir(parents=True)
+    ckpt[0].rename(moved / ckpt[0].name)  # the sweep folder came from another machine, its checkpoint in it
+    got = replay.settings(man, row, near=(moved,)).control.algo["policy"]
+    np.testing.assert_array_equal(got["w_out"], np.asarray(ckpt[1]["w_out"]))
+    checkpoint.save(moved / ckpt[0].name, network.init(jax.random.PRNGKey(5), "gru", 6), TRAINING)
     with pytest.raises(BugjaxError, match="changed since the config was read"):
-        replay.settings(man, row)
+        replay.settings(man, row, near=(moved,))

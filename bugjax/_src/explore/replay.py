@@ -87,8 +87,17 @@ def _limit(manifest: dict) -> TimeLimit:
     return TimeLimit(hi=float(rule))
 
 
-def settings(manifest: dict, row: dict) -> Settings:
-    """The settings of ``row``'s episode in the sweep of ``manifest`` (module docstring)."""
+def _found(path: str, near) -> str:
+    """``path``, or a file of its name in one of the folders ``near`` when ``path`` is gone (a sweep
+    folder moved from the machine that ran it, its checkpoint beside it; the hash still decides)."""
+    if Path(path).is_file():
+        return path
+    return next((str(Path(d) / Path(path).name) for d in near if (Path(d) / Path(path).name).is_file()), path)
+
+
+def settings(manifest: dict, row: dict, near=()) -> Settings:
+    """The settings of ``row``'s episode in the sweep of ``manifest`` (module docstring); ``near``:
+    folders to look in for an algorithm file that is no longer at its recorded path."""
     config = manifest["config"]
     if config.get("user_algorithms"):
         raise BugjaxError(f"sweep {manifest['name']} runs plug-in algorithms, whose files the manifest does not "
@@ -113,7 +122,7 @@ def settings(manifest: dict, row: dict) -> Settings:
     spec = BUILTIN.spec(row["algorithm"])
     params = {(row["algorithm"], k): float(v) for k, v in json.loads(row["params"] or "{}").items()}
     algo = algo_params([spec], params)
-    files = [(*key.split(".", 1), str(v["path"]), str(v["sha256"]))
+    files = [(*key.split(".", 1), _found(str(v["path"]), near), str(v["sha256"]))
              for key, v in config.get("algorithm_files", {}).items()
              if isinstance(v, dict) and key.split(".", 1)[0] == row["algorithm"]]
     algo_files.missing([spec], files)  # the policy's checkpoint, as the sweep read it (refused if it changed)
@@ -159,7 +168,7 @@ def warning(row: dict, checks: list) -> str:
 
 def replay(sweep_folder: Path, manifest: dict, row: dict) -> Replay:
     """Run ``row``'s episode on MuJoCo C, write it under ``DIR/replays/`` and check it."""
-    s = settings(manifest, row)
+    s = settings(manifest, row, near=(sweep_folder, Path(sweep_folder) / "training"))
     arena = arena_io._arena(s.arena_ref, s.spec)
     outcome = E.simulate(arena, s.algorithm, "mujoco", s.noise.params(), s.seed, s.ticks, cparams=s.control,
                          side=None, robot=s.robot, registry=BUILTIN)
