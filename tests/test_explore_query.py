@@ -168,3 +168,33 @@ def test_html_export_is_one_self_contained_file(catalog, tmp_path):
     with pytest.raises(BugjaxError, match="exists"):
         export.write(catalog, path)
     assert path.read_text() == text
+
+
+def test_replay_settings_come_from_the_row_and_manifest():
+    from bugjax._src.explore import replay
+
+    manifest = {"name": "m", "config": {"arenas": [{"seed": 3, "size": 8.0}], "spec": {},
+                                        "time_limit": {"per_metre": 0.001, "min": 20.0, "max": 300.0}}}
+    noise = {"odometry_model": "heading", "fp_model": "tick", "odometry_sigma": 0.05, "p_fp": 0.0, "p_fn": 0.2,
+             "distance_sigma": 0.0, "robot": "planar", "wheel_radius_mismatch": 0.0, "wheel_base_error": 0.0,
+             "encoder_ticks": 0.0, "calibration_sigma": 0.0, "floor_friction": 1.0, "range_sigma": 0.0,
+             "range_dropout": 0.0, "range_spurious": 0.0, "nlos_bias": 0.0, "nlos_sigma": 0.0, "alias_scale": 0.1}
+    row = {**noise, "episode": 7, "arena_index": 0, "arena_seed": 3, "algorithm": "alg2", "seed": 11, "params": "{}",
+           "control": json.dumps({"wall_side": 1, "d_ref": 0.5, "front_far": "inf", "a_field_since_removed": 1.0})}
+    s = replay.settings(manifest, row)
+    assert (s.arena_ref.seed, s.arena_ref.size, s.seed, s.algorithm) == (3, 8.0, 11, "alg2")
+    assert s.ticks == 200  # the 20 s floor of the scaling limit: 0.001 s per metre is below it
+    assert (s.control.wall_side, s.control.d_ref, s.control.front_far) == (1, 0.5, float("inf"))
+    assert (s.noise.odometry_sigma, s.noise.p_fn, s.noise.encoder_ticks) == (0.05, 0.2, 0)
+    with pytest.raises(BugjaxError, match="arena index 4"):
+        replay.settings(manifest, {**row, "arena_index": 4})
+    with pytest.raises(BugjaxError, match="plug-in"):
+        replay.settings({**manifest, "config": {**manifest["config"], "user_algorithms": [{"name": "x"}]}}, row)
+    ok = replay.check(row | {"success": True, "ticks": 90, "path_length": 12.0},
+                      {"success": True, "ticks": 90, "path_length": 12.0004})
+    assert all(agree for *_, agree in ok)
+    bad = replay.check(row | {"success": True, "ticks": 90, "path_length": 12.0},
+                       {"success": False, "ticks": 200, "path_length": 12.0})
+    assert [agree for *_, agree in bad] == [False, False, True]
+    text = replay.warning(row | {"code_version": "old", "backend": "mjx"}, bad)
+    assert "success True in the table, False replayed" in text and "code version old" in text and "MJX" in text
