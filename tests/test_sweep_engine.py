@@ -141,7 +141,8 @@ def test_trajectories_equal_the_record_everything_rollout(tiny):
     assert len(got) == len(want) > 3 * 10
     pd.testing.assert_frame_equal(got, want, check_exact=True, check_dtype=False)
     metrics = jax.tree.map(lambda x: np.asarray(x)[:len(chunk)], result.metrics)
-    alone = pd.DataFrame(backend.metric_columns(summarise(metrics, PROGRAMS.arenas(config).optimal[arena_idx[:len(chunk)]])))
+    arenas, idx = PROGRAMS.arenas(config), arena_idx[:len(chunk)]
+    alone = pd.DataFrame(backend.metric_columns(summarise(metrics, arenas.optimal[idx], arenas.study_optimal[idx])))
     sweep = _episodes(root / "full").iloc[chunk.start:chunk.stop].reset_index(drop=True)
     pd.testing.assert_frame_equal(sweep[alone.columns], alone, check_exact=True, check_dtype=False)
 
