@@ -136,3 +136,14 @@ def test_an_explorer_replay_of_a_policy_row_runs_the_sweeps_checkpoint(tmp_path,
     checkpoint.save(moved / ckpt[0].name, network.init(jax.random.PRNGKey(5), "gru", 6), TRAINING)
     with pytest.raises(BugjaxError, match="changed since the config was read"):
         replay.settings(man, row, near=(moved,))
+
+
+def test_a_policy_is_never_scored_on_its_training_arenas(tmp_path):
+    w = network.init(jax.random.PRNGKey(1), "mlp", 4)
+    checkpoint.save(tmp_path / "policy.npz", w, {"train_seeds": {"start": 1, "count": 3}})
+    with pytest.raises(BugjaxError, match=r"trained on 1 of this sweep's arenas \(first seed 1\)"):
+        toml_config.load(_config(tmp_path))
+    checkpoint.save(tmp_path / "other.npz", w, {"train_seeds": [5, 9]})
+    config = toml_config.load(_config(tmp_path, ckpt="other.npz"))  # seeds 0 and 1: disjoint
+    with pytest.raises(BugjaxError, match="first seed 1"):
+        toml_config.with_params(config, {("policy", "checkpoint"): str(tmp_path / "policy.npz")})

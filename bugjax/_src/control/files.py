@@ -68,3 +68,11 @@ def arrays(specs, rows) -> dict:
                             by_name[alg].load({n: Path(p) for n, p, _ in mine}).items()}
         out[alg] = _LOADED[key]
     return out
+
+
+def check_arenas(specs, rows, seeds) -> None:
+    """Each algorithm's ``check_arenas`` on its files and the sweep's generated arena ``seeds``."""
+    for spec in specs:
+        mine = {n: Path(p) for a, n, p, _ in rows if a == spec.name}
+        if mine:
+            spec.check_arenas(mine, tuple(seeds))

@@ -101,8 +101,9 @@ def _check(spec, where: str) -> AlgorithmSpec:
         raise BugjaxError(f"{where}: files must be a tuple of identifier strings, got {spec.files!r}")
     if set(spec.files) & {q.name for q in spec.params}:
         raise BugjaxError(f"{where}: a file setting has a param's name: {sorted(set(spec.files))}")
-    if not callable(spec.load):
-        raise BugjaxError(f"{where}: load must be a function, got {type(spec.load).__name__}")
+    for hook in ("load", "check_arenas"):
+        if not callable(getattr(spec, hook)):
+            raise BugjaxError(f"{where}: {hook} must be a function, got {type(getattr(spec, hook)).__name__}")
     return spec
 
 

@@ -56,7 +56,9 @@ File settings: ``files`` names settings whose value is a file (e.g. ``policy``'s
 name = "path"``, CLI ``--set <algorithm>.<name>=path``); ``load({name: path}) -> {key: array}``
 reads them into arrays that ride in ``ControlParams.algo[<algorithm>]`` beside its parameters
 (broadcast to (B, ...) in a batch), so their content reaches the compiled program as arguments.
-The config hash covers each file by its content.
+The config hash covers each file by its content. ``check_arenas({name: path}, seeds)`` refuses,
+with a BugjaxError, generated arenas the files say the algorithm must not be scored on (the
+policy: the seeds it was trained on).
 """
 
 from __future__ import annotations
@@ -128,6 +130,10 @@ def same_recognition(p, st, obs, known, fp):
 
 def _no_files(files):
     return {}
+
+
+def _any_arenas(files, seeds):
+    return None
 
 
 def _no_extra(start, target):
@@ -221,6 +227,7 @@ class AlgorithmSpec:
     params: tuple = ()  # Param, ...: the algorithm's own tunables (module docstring)
     files: tuple = ()  # names of the algorithm's file settings (module docstring)
     load: Callable = _no_files
+    check_arenas: Callable = _any_arenas
 
     def param(self, p, name: str):
         """This algorithm's parameter ``name`` as ``p`` (ControlParams) carries it, or its

@@ -7,7 +7,8 @@ the environment ``bugjax.env`` gives a policy in training). Its state (``extra``
 GRU's hidden units and the previous command.
 
 The weights come from a checkpoint (``bugjax._src.control.checkpoint``), named in a config as
-``[control.policy] checkpoint = "file"`` or on the CLI as ``--set policy.checkpoint=file``; they
+``[control.policy] checkpoint = "file"`` or on the CLI as ``--set policy.checkpoint=file`` (a sweep
+on any arena of its training seeds is refused: ``check_arenas``); they
 ride in ``ControlParams.algo["policy"]`` as arrays (one copy per episode in a batch), so policies
 with different weights and the bugs run side by side in one compiled sweep program. A sweep or
 an episode of it without a checkpoint is refused; a hook traced without weights (the contract
@@ -19,6 +20,7 @@ import jax.numpy as jnp
 
 from bugjax._src.control import checkpoint, network
 from bugjax._src.control.spec import AlgorithmSpec, always, never
+from bugjax._src.errors import BugjaxError
 
 NAME = "policy"
 UNTRAINED = ("gru", 8)  # the network of a policy without weights (module docstring)
@@ -53,10 +55,22 @@ def load(files: dict) -> dict:
     return checkpoint.load(files["checkpoint"]).weights
 
 
+def check_arenas(files: dict, seeds) -> None:
+    """Refuse arenas the policy was trained on (its checkpoint's training seeds): never score a
+    policy on its training arenas."""
+    trained = checkpoint.load(files["checkpoint"]).training.get("train_seeds") or ()
+    if isinstance(trained, dict):
+        trained = range(int(trained["start"]), int(trained["start"]) + int(trained["count"]))
+    both = sorted(set(trained) & set(seeds))
+    if both:
+        raise BugjaxError(f"policy checkpoint {files['checkpoint']} was trained on {len(both)} of this sweep's arenas "
+                          f"(first seed {both[0]}); score it on arenas disjoint from its training seeds")
+
+
 SPEC = AlgorithmSpec(
     name=NAME, label="Policy", color="#e6194b", leave=never, hit=never, watch_turn=never,
     skip_first_turn=always, motion_to_goal=motion_to_goal,
     extra={"h": ((network.HIDDEN_MAX,), "float32"), "command": ((2,), "float32")},
-    init_extra=init_extra, track=track, files=("checkpoint",), load=load,
+    init_extra=init_extra, track=track, files=("checkpoint",), load=load, check_arenas=check_arenas,
     description="a learned navigator (MLP or GRU from a checkpoint, trained by bugjax train)",
 )
