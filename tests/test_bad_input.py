@@ -25,6 +25,7 @@ import pytest
 
 from bugjax._src.cli import main
 from bugjax._src.cli import episode as episode_cli
+from bugjax._src.control import network
 from bugjax._src.sweep import storage
 
 DATA = Path(__file__).parent / "data"
@@ -222,6 +223,8 @@ CASES = [
     C("train-generations-zero", "--generations", "train", "{tmp}/train_ok.toml", "--out", "{tmp}/tr",
       "--generations", "0"),
     C("sweep-policy-without-checkpoint", "needs its checkpoint", "sweep", "{tmp}/policy.toml", *SW),
+    C("sweep-policy-on-its-training-arenas", "trained on 1 of this sweep's arenas", "sweep", "{tmp}/policy.toml",
+      "--set", "policy.checkpoint={tmp}/trained_on_0.npz", *SW),
     C("episode-policy-without-checkpoint", "needs its checkpoint", *EP, "--algorithm", "policy"),
     C("episode-policy-checkpoint-missing", "none.npz", *EP, "--algorithm", "policy", "--set",
       "policy.checkpoint={tmp}/none.npz"),
@@ -305,6 +308,9 @@ def _materials(tmp: Path) -> None:
     _toml(tmp, "test_study.toml", 'name = "s"\nalgorithms = ["com"]\n[arenas]\nseeds = { start = 102, count = 3 }\n')
     _toml(tmp, "train_overlap.toml", 'test_config = "test_study.toml"\n' + train)
     _toml(tmp, "policy.toml", base.replace('["com"]', '["com", "policy"]'))
+    np.savez(tmp / "trained_on_0.npz", **{k: np.zeros(v, np.float32) for k, v in network.shapes("mlp", 4).items()},
+             meta=np.asarray(json.dumps({"format": "bugjax-policy/1", "architecture": "mlp", "hidden": 4,
+                                         "observation": network.OBS_SPEC, "training": {"train_seeds": [0]}})))
     # sweep folders for `report`
     t = _sweep_folder(tmp / "truncated")
     chunk = storage.chunk_path(t, 1)
