@@ -6,6 +6,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import jax
+import jax.numpy as jnp
+import numpy as np
 import pytest
 
 from bugjax._src import compile_cache
@@ -69,3 +72,45 @@ def test_a_second_process_loads_the_first_ones_programs(arena, tmp_path):
     assert int(out.split("hits")[-1]) >= 1
     assert advance() == written and written[0].stat().st_mtime_ns == stamp  # loaded, not written again
     assert Path(tmp_path / "e2" / "summary.json").read_text() == Path(tmp_path / "e1" / "summary.json").read_text()
+
+
+def test_a_kept_export_is_loaded_instead_of_traced(tmp_path):
+    """``compile_program`` keeps the exported lowering: a second compile under the same key loads
+    it without tracing the function again and gives the same outputs (as a pytree); a damaged file
+    is exported again; another key or the cache off does not load it."""
+    traces = []
+
+    @jax.jit
+    def program(x, params):
+        traces.append(1)
+        return {"sum": x.sum(axis=1) * params["scale"], "steps": (x.max(axis=1), jnp.cumsum(x, axis=1))}
+
+    args = (np.arange(12, dtype=np.float32).reshape(3, 4), {"scale": np.float32(2.0)})
+    direct = jax.tree.map(np.asarray, program(*args))
+    jax.clear_caches()
+    traces.clear()
+    with compile_cache.using(tmp_path / "c"):
+        first = compile_cache.compile_program(program, args, key="program-a")
+        kept = sorted(p.name for p in (tmp_path / "c" / "exported").iterdir())
+        assert len(kept) == 2 and {Path(k).suffix for k in kept} == {".stablehlo", ".tree"}
+        assert len(traces) == 1
+        jax.clear_caches()
+        second = compile_cache.compile_program(program, args, key="program-a")
+        assert len(traces) == 1  # loaded, not traced
+        for out in (first(*args), second(*args)):
+            jax.tree.map(np.testing.assert_array_equal, jax.tree.map(np.asarray, out), direct)
+        (tmp_path / "c" / "exported" / kept[0]).write_bytes(b"not a program")
+        jax.clear_caches()
+        again = compile_cache.compile_program(program, args, key="program-a")
+        assert len(traces) == 2  # the damaged file was exported anew
+        jax.tree.map(np.testing.assert_array_equal, jax.tree.map(np.asarray, again(*args)), direct)
+        jax.clear_caches()
+        compile_cache.compile_program(program, args, key="program-b")
+        assert len(traces) == 3 and len(list((tmp_path / "c" / "exported").iterdir())) == 4
+    compile_cache.disable()
+    jax.clear_caches()
+    try:
+        compile_cache.compile_program(program, args, key="program-a")
+        assert len(traces) == 4  # cache off: compiled directly
+    finally:
+        compile_cache.enable(Path(os.environ[compile_cache.ENV]))

@@ -7,15 +7,28 @@ in a user cache folder: ``$BUGJAX_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bug
 also exports ``JAX_COMPILATION_CACHE_DIR``, so worker processes (the MuJoCo C pool) share it;
 :func:`disable` clears both. JAX keys entries by the program, its compile options, the JAX
 version and the device, so a stale entry is never loaded; deleting the folder is always safe.
+
+A warm compile from JAX's cache still traces and lowers the program first, seconds for a sweep
+program. :func:`compile` skips both: it keeps the program's lowering, exported with
+``jax.export`` (StableHLO), in ``exported/`` beside JAX's entries, under a digest of the caller's
+key (what the program is built from: for a sweep, its program key and the code version), the
+JAX version and the arguments' shapes, dtypes and shardings. A later process deserialises it
+and compiles that, which JAX's cache answers; the exported module is the one compiled the first
+time too, so both runs compile the same module.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import pickle
 import sys
+import uuid
 from contextlib import contextmanager
 from pathlib import Path
 
+import jax
+import jaxlib
 from jax.experimental.compilation_cache import compilation_cache as jax_cache
 
 from bugjax._src.errors import BugjaxError
@@ -66,6 +79,86 @@ def using(path: Path):
             enable(Path(before))
         else:
             disable()
+
+
+def active() -> Path | None:
+    """The cache folder this process compiles into, or None when the cache is off."""
+    value = jax.config.jax_compilation_cache_dir
+    return Path(value) if value else None
+
+
+class Executable:
+    """A compiled exported program called like the jitted function it came from: pytree
+    arguments in, pytree outputs out (``out_tree``); ``memory_analysis`` as ``jax.stages.Compiled``'s."""
+
+    def __init__(self, compiled, out_tree):
+        self.compiled, self.out_tree = compiled, out_tree
+
+    def __call__(self, *args):
+        return jax.tree.unflatten(self.out_tree, self.compiled(*jax.tree.leaves(args)))
+
+    def memory_analysis(self):
+        return self.compiled.memory_analysis()
+
+
+def _digest(key: str, leaves) -> str:
+    h = hashlib.sha256(key.encode())
+    h.update(f"{jax.__version__} {jaxlib.__version__} x64={jax.config.jax_enable_x64}".encode())
+    for x in leaves:
+        h.update(f"{x.shape} {x.dtype} {getattr(x, 'sharding', None)}".encode())
+    return h.hexdigest()[:32]
+
+
+def _load(path: Path):
+    """``(Exported, out_tree)`` stored at ``path``, or None when absent or unreadable (then removed)."""
+    try:
+        blob = path.with_suffix(".stablehlo").read_bytes()
+        out_tree = pickle.loads(path.with_suffix(".tree").read_bytes())
+        return jax.export.deserialize(bytearray(blob)), out_tree
+    except FileNotFoundError:
+        return None
+    except Exception:  # written by another JAX or cut short: export it again
+        for suffix in (".stablehlo", ".tree"):
+            path.with_suffix(suffix).unlink(missing_ok=True)
+        return None
+
+
+def _store(path: Path, exported, out_tree) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    for suffix, data in ((".tree", pickle.dumps(out_tree)), (".stablehlo", exported.serialize())):
+        tmp = path.with_suffix(f".{uuid.uuid4().hex}.tmp")
+        tmp.write_bytes(data)
+        os.replace(tmp, path.with_suffix(suffix))
+
+
+def compile_program(jitted, args: tuple, key: str):
+    """``jitted`` compiled for ``args``: through its exported lowering kept under ``key`` in the
+    cache folder when the cache is on (see the module docstring), else ``lower(...).compile()``.
+    A program ``jax.export`` cannot serialise is compiled directly."""
+    folder = active()
+    if folder is None:
+        return jitted.lower(*args).compile()
+    leaves, in_tree = jax.tree.flatten(args)
+    path = folder / "exported" / _digest(key, leaves)
+    found = _load(path)
+    if found is None:
+        trees = []
+
+        def flat(*xs):
+            out = jitted(*jax.tree.unflatten(in_tree, xs))
+            trees.append(jax.tree.structure(out))
+            return jax.tree.leaves(out)
+
+        try:
+            exported = jax.export.export(jax.jit(flat))(*leaves)
+            found = exported, trees[-1]
+            _store(path, *found)
+        except (ValueError, NotImplementedError, TypeError, ImportError):  # not exportable: compile it as it is
+            return jitted.lower(*args).compile()
+        except OSError:
+            pass  # a read-only cache: compile the export without keeping it
+    exported, out_tree = found
+    return Executable(jax.jit(exported.call).lower(*leaves).compile(), out_tree)
 
 
 def _set(value: str | None) -> None:

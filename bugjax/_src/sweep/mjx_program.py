@@ -22,15 +22,16 @@ import json
 import time
 
 import jax
+import mujoco
 import numpy as np
 
-from bugjax._src import limits
+from bugjax._src import compile_cache, limits
 from bugjax._src.control.state import HIT_CAPACITY
 from bugjax._src.metrics import summarise
 from bugjax._src.rollout import mjx as R
 from bugjax._src.sweep import arenas as arena_io
 from bugjax._src.sweep import plan as P
-from bugjax._src.sweep import shard, sizing
+from bugjax._src.sweep import shard, sizing, version
 from bugjax._src.sweep.backend import (
     LocalBackend,
     joined,
@@ -116,7 +117,9 @@ class MjxBackend(LocalBackend):
         """The compiled program (compiled here on first use, timed in ``compile_s``)."""
         if self.compiled is None:
             t0 = time.perf_counter()
-            self.compiled = self.jitted.lower(*args).compile()
+            key = json.dumps([self.key, self.record, self.nlos, version.program_version(), mujoco.__version__],
+                             default=str)
+            self.compiled = compile_cache.compile_program(self.jitted, args, key)
             self.compile_s += time.perf_counter() - t0
         return self.compiled
 

@@ -69,6 +69,15 @@ def code_version() -> str:
     return digest({rel: path.read_bytes() for rel, path in source_files().items()})
 
 
+@lru_cache(maxsize=1)
+def program_version() -> str:
+    """A digest of the source a compiled sweep program is built from (the results version's, the
+    sweep package's and the compile cache's): what a kept exported program
+    (``compile_cache.compile_program``) must have been made by."""
+    names = (*VERSIONED, "bugjax._src.sweep", "bugjax._src.compile_cache")
+    return digest({rel: path.read_bytes() for rel, path in source_files(names).items()})
+
+
 def mismatch(what: str, old: str, new: str) -> str:
     """One line naming two code versions, e.g. for a refused resume."""
     return f"{what} code version {old}, this code is version {new}"
