@@ -151,7 +151,7 @@ def test_the_phases_of_a_run_add_up_to_its_time(tiny):
     """Each step of the full run is timed once, in order, and the steps hold what they name: the
     main compile inside ``compile``, the chunks' run inside ``chunks``, all within the call."""
     _, _, run = tiny
-    assert list(run.phases) == ["setup", "arenas", "program", "compile", "chunks", "trajectories"]
+    assert list(run.phases) == ["setup", "arenas", "program", "compile", "chunks", "write", "trajectories"]
     assert set(run.phases) <= set(engine.PHASES) and min(run.phases.values()) >= 0
     assert run.phases["compile"] >= COMPILED[3] and run.phases["chunks"] >= run.wall_s
     assert sum(run.phases.values()) <= ELAPSED[0]
@@ -169,7 +169,9 @@ def test_trajectories_left_after_the_chunks_run_alone_alike(tiny, compile_log):
     with compile_log() as events:
         again = engine.run(config, folder, progress=False, programs=PROGRAMS)
     assert (again.ran_chunks, again.compile_s, events) == ([], 0.0, [("run", 3, 3)])
-    assert list(again.phases) == ["setup", "arenas", "program", "trajectories"]
+    # one launch of the cached program: its run is "chunks" though no chunk is written
+    assert list(again.phases) == ["setup", "arenas", "program", "compile", "chunks", "write", "trajectories"]
+    assert again.phases["write"] == 0.0
     assert {p.name: p.read_bytes() for p in (folder / storage.EPISODES).iterdir()} == chunks
     pd.testing.assert_frame_equal(_trajectories(folder), _trajectories(root / "full"), check_exact=True)
 

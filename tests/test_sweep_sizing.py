@@ -125,11 +125,32 @@ def test_bad_chunk_sizes_are_one_line_errors(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "env").exists()
 
 
-def test_the_scale_sweep_sizes_its_chunks():
-    scale = toml_config.load("scale")
-    assert scale.auto_chunk and scale.n_episodes == 600_000
-    assert engine.manifest(scale)["chunk_size"] == "auto" and engine.manifest(scale)["n_chunks"] is None
+def test_auto_sizes_a_config_before_its_chunk_size_is_known():
+    auto = toml_config.load(DATA / "a.toml", chunk_size="auto")
+    assert auto.auto_chunk and engine.manifest(auto)["chunk_size"] == "auto" and engine.manifest(auto)["n_chunks"] is None
     with pytest.raises(ValueError, match="chunk_size is still auto"):
-        scale.n_chunks
-    # The others keep theirs.
+        auto.n_chunks
+    # The shipped studies keep theirs: the launch, not the chunk, is sized to the device.
     assert toml_config.load("fig11_odometry").chunk_size == 1000 and toml_config.load("quick").chunk_size == 120
+    assert toml_config.load("scale").chunk_size == 10_000 and toml_config.load("scale").n_episodes == 600_000
+
+
+def test_a_launch_holds_the_fewest_equal_batches_of_at_most_most(monkeypatch):
+    """600,000 episodes at most 131,072 a launch: 5 launches of 120,000, the first probe the one that
+    runs when it fits; when it does not, the line through two probes picks the largest that fits."""
+    monkeypatch.setenv(sizing.ENV, str(10 ** 12))
+    devices = shard.local_devices()
+    measured = []
+
+    def measure(batch):
+        measured.append(batch)
+        return 1_000_000 + 20_000 * batch
+
+    chosen = sizing.choose(measure, 600_000, devices, most=sizing.LAUNCH_MOST)
+    assert chosen.chunk_size == 120_000 and measured == [120_000]
+    measured.clear()
+    limit = int((1_000_000 + 20_000 * 50_000) / sizing.SAFETY)
+    monkeypatch.setenv(sizing.ENV, str(limit))
+    chosen = sizing.choose(measure, 600_000, devices, most=sizing.LAUNCH_MOST)
+    assert measured[0] == 120_000 and 49_990 <= chosen.chunk_size <= 50_000 and chosen.fixed == 1_000_000
+    assert dict(chosen.probes)[chosen.chunk_size] <= sizing.SAFETY * limit

@@ -85,7 +85,7 @@ def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep
     assert "b: ran 4 episodes in 2 chunks in the union; 0 chunks resumed, 0 left" in err
     steps = re.search(r"union of a, b: [\d.]+ s in the engine: (.*)", err).group(1)
     assert [step.rsplit(" ", 2)[0] for step in steps.split(", ")] == [
-        "setup", "arenas", "program", "compile", "chunks", "trajectories"]
+        "setup", "arenas", "program", "compile", "chunks", "write", "trajectories"]
     for name, chunks in (("a", [5, 5, 5, 1]), ("b", [3, 1])):
         folder = tmp_path / name
         files = sorted(p.name for p in (folder / storage.EPISODES).iterdir())

@@ -18,7 +18,7 @@ from bugjax._src.cli.options import add_run_options
 from bugjax._src.cli.sweep import check_devices, header, phases_line, run_sweep
 from bugjax._src.errors import BugjaxError
 from bugjax._src.report.build import build_report
-from bugjax._src.sweep import engine, shard, toml_config, union
+from bugjax._src.sweep import engine, toml_config, union
 from bugjax._src.sweep.mjx_program import Programs
 from bugjax._src.sweep.toml_config import parse_chunk_size
 
@@ -50,7 +50,7 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
               chunk_size=None, batch=None, programs=None):
     """Validate every config first, run them into ``out/<name>`` (as one program where they can
     share one, ``bugjax._src.sweep.union``), then write ``out/report``. ``batch``: the union's batch
-    (None: :func:`default_batch`); ``programs``: an ``mjx_program.Programs`` to take compiled programs
+    (None: ``union.default_batch``); ``programs``: an ``mjx_program.Programs`` to take compiled programs
     from and keep them in."""
 
     # All checked before any compute.
@@ -71,8 +71,9 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
             run_sweep(c, out / c.name, devices=devices, force=force, progress=progress, programs=programs)
         else:
             run_union([configs[i] for i in group], out, devices, force, progress, batch, programs)
+    t0 = time.perf_counter()
     report = build_report([out / c.name for c in configs], out / "report", force=True, n_resamples=resamples)
-    print(f"wrote {report / 'report.md'}", file=sys.stderr)
+    print(f"wrote {report / 'report.md'} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return report
 
 
@@ -83,7 +84,6 @@ def run_union(configs, out, devices, force, progress, batch, programs):
     for c in configs:
         print(header(c, out / c.name), file=sys.stderr)
     names = ", ".join(c.name for c in configs)
-    batch = default_batch(configs, devices) if batch is None else batch
     t0 = time.perf_counter()
     u = union.run(configs, [out / c.name for c in configs], devices=devices, force=force, progress=progress,
                   batch=batch, programs=programs)
@@ -98,11 +98,3 @@ def run_union(configs, out, devices, force, progress, batch, programs):
         print(f"{c.name}: ran {r.ran_episodes} episodes in {len(r.ran_chunks)} chunks in the union; "
               f"{len(r.skipped_chunks)} chunks resumed, {left} left", file=sys.stderr)
     return u
-
-
-def default_batch(configs, devices=None):
-    """The union's batch when none is given: ``"auto"`` on an accelerator; on a CPU the studies'
-    largest chunk size (throughput stops growing with the batch long before memory runs out)."""
-
-    sizes = [c.chunk_size for c in configs if not c.auto_chunk]
-    return max(sizes) if sizes and shard.local_devices(devices)[0].platform == "cpu" else "auto"

@@ -5,10 +5,13 @@ different config unless ``force``), builds the arenas, then runs the chunks not 
 through a backend (``bugjax._src.sweep.backend``):
 
 * ``mjx``: the sweep's compiled MJX program, sharded over the local devices, recording the
-  ``[trajectories]`` episodes with their chunks (``bugjax._src.sweep.mjx_program``). It is compiled
-  (timed separately) and checked against the device's memory before the folder is written;
-  ``chunk_size = "auto"`` is sized to that memory first (``bugjax._src.sweep.sizing``). Several sweeps
-  run as one program in ``bugjax._src.sweep.union``, written through this module's ``chunk_columns``.
+  ``[trajectories]`` episodes with their chunks (``bugjax._src.sweep.mjx_program``), run as a
+  union of one sweep (``bugjax._src.sweep.union``): a launch of the program holds as many chunks'
+  episodes as the device's memory allows (``batch``: on an accelerator sized from the compiled
+  program, which is the one that runs; on a CPU one chunk), and each chunk is written when its
+  last episode is back. The chunk stays the unit written and resumed; the launch is the device
+  batch. It is compiled (timed separately) and checked against the device's memory before the
+  folder is written; ``chunk_size = "auto"`` makes the chunk the launch.
 * ``mujoco``: MuJoCo C in a pool of single-threaded CPU worker processes (``workers``, default
   one per core; ``bugjax._src.sweep.mujoco_pool``); its trajectory episodes run once more, with
   records, after the last chunk.
@@ -24,11 +27,8 @@ program: K at a time), their chunk files left as they are.
 
 from __future__ import annotations
 
-import json
 import os
-import time
 import uuid
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -38,67 +38,24 @@ from bugjax._src import __version__
 from bugjax._src.errors import BugjaxError
 from bugjax._src.sweep import arenas as arena_io
 from bugjax._src.sweep import plan as P
-from bugjax._src.sweep import resolve, shard, storage
+from bugjax._src.sweep import resolve, shard, storage, union
 from bugjax._src.sweep.backend import Backend, joined
 from bugjax._src.sweep.config import SweepConfig
 from bugjax._src.sweep.manifest import manifest
 from bugjax._src.sweep.mjx_program import Programs, records_per_chunk
 from bugjax._src.sweep.mujoco_pool import MujocoBackend
-
-
-@dataclass
-class SweepRun:
-    """What one call of :func:`run` did (times in seconds, compile excluded from ``wall_s``).
-    ``compile_s``: the program's compile (one program; the trajectories are recorded in it).
-    ``phases``: the seconds of each :data:`PHASES` step this call took (those it did not take are
-    absent), the profile of an end-to-end run."""
-
-    out: Path
-    n_episodes: int
-    ran_chunks: list[int]
-    skipped_chunks: list[int]
-    ran_episodes: int = 0
-    wall_s: float = 0.0
-    compile_s: float = 0.0
-    device: str = ""
-    chunk_size: int = 0
-    sizing: object = None  # bugjax._src.sweep.sizing.Sizing when chunk_size auto was sized in this call
-    phases: dict = field(default_factory=dict)
-
-    @property
-    def n_chunks(self) -> int:
-        return -(-self.n_episodes // self.chunk_size)
-
-    @property
-    def episodes_per_s(self) -> float:
-        return self.ran_episodes / self.wall_s if self.wall_s > 0 else float("nan")
-
-
-PHASES = {
-    "setup": "the folder's check, the plan, what is done",
-    "arenas": "building and checking the arenas",
-    "sizing": "chunk_size auto: the probe compiles",
-    "program": "the batched model and the program (or its worker pool)",
-    "compile": "the main program's compile (and the memory check)",
-    "chunks": "running and writing the chunks",
-    "trajectories": "the trajectory table: running the episodes not recorded with their chunks, writing it",
-}
-
-
-class Clock:
-    """Adds the seconds since the last :meth:`lap` to ``phases[name]``."""
-
-    def __init__(self, phases: dict):
-        self.phases, self.t = phases, time.perf_counter()
-
-    def lap(self, name: str) -> None:
-        now = time.perf_counter()
-        self.phases[name] = self.phases.get(name, 0.0) + now - self.t
-        self.t = now
+from bugjax._src.sweep.result import (  # noqa: F401
+    PHASES,
+    Clock,
+    SweepRun,
+    chunk_columns,
+    write_trajectories,
+)
 
 
 def run(config: SweepConfig, out, devices: int | None = None, force: bool = False, progress: bool = True,
-        max_chunks: int | None = None, ray: str | None = None, programs: Programs | None = None) -> SweepRun:
+        max_chunks: int | None = None, ray: str | None = None, programs: Programs | None = None,
+        batch=None) -> SweepRun:
     """Run (or resume) ``config`` into the folder ``out``; see the module docstring.
 
     ``devices``: MJX local devices to shard over (default all) or MuJoCo C worker processes
@@ -106,8 +63,14 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     on purpose, for tests and for splitting a long sweep over sessions). ``ray``: a Ray cluster
     address (or ``"auto"``) to run the chunks on instead (``bugjax._src.sweep.ray_backend``; then
     ``devices`` is the number of Ray workers). ``programs``: a ``Programs`` cache to take the MJX
-    program from and keep it in (default: one for this call).
+    program from and keep it in (default: one for this call). ``batch``: the MJX program's
+    episodes per launch (``union.default_batch`` when None).
     """
+    if ray is None and config.backend == "mjx":  # launches of several chunks: a union of one sweep
+        done = union.run([config], [out], devices=devices, force=force, progress=progress, batch=batch,
+                         programs=programs, max_chunks=max_chunks, option="--chunk-size" if batch is None else "--batch")
+        done.runs[0].phases = done.phases
+        return done.runs[0]
 
     out = Path(out)
     head = manifest(config)
@@ -186,30 +149,6 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     return result
 
 
-def chunk_columns(config: SweepConfig, head: dict, plan: P.Plan, index: int, rows: np.ndarray,
-                  metrics: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The result rows of chunk ``index`` (episodes ``rows`` of ``plan``) as ``storage.SCHEMA`` columns."""
-    n = len(rows)
-    control = json.dumps(head["control"], sort_keys=True, separators=(",", ":"))
-    return {
-        "config_hash": np.full(n, config.hash, dtype=object),
-        "code_version": np.full(n, head["code_version"], dtype=object),
-        "control": np.full(n, control, dtype=object),
-        "package_version": np.full(n, __version__, dtype=object),
-        "sweep": np.full(n, config.name, dtype=object),
-        "backend": np.full(n, config.backend, dtype=object),
-        "chunk": np.full(n, index, np.int32),
-        **P.labels(config, plan, rows),
-        **metrics,
-    }
-
-
-def write_trajectories(out: Path, config: SweepConfig, code: str, table: dict) -> None:
-    storage.write_trajectories(out, table, {"config_hash": config.hash, "code_version": code,
-                                            "trajectory_hash": config.trajectory_hash,
-                                            "every": str(config.trajectories.every)})
-
-
 def device_line(config: SweepConfig, devices: int | None = None) -> str:
     """The device ``run`` would use, in words (``bugjax._src.sweep.shard.device_line``)."""
     if config.backend == "mujoco":
@@ -232,7 +171,4 @@ def _backend(config: SweepConfig, devices: int | None, ray: str | None, programs
     """The backend ``run`` uses; an MJX program records ``record`` episodes of a chunk."""
     if ray is not None:
         return ray_module().RayBackend(config, ray, devices, record)
-    if config.backend == "mujoco":
-        return MujocoBackend(config, devices)
-
-    return programs.get(config, shard.local_devices(devices), record)
+    return MujocoBackend(config, devices)

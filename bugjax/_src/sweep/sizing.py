@@ -27,6 +27,10 @@ from bugjax._src import limits
 from bugjax._src.errors import BugjaxError
 from bugjax._src.limits import format_bytes
 
+# The most episodes one launch of a program runs: on an H100/H200 throughput stops growing at
+# about 65,536 episodes (experiments/results/bench_h200), and a launch's chunks are written only
+# when it ends, so a 600,000-episode sweep runs in launches of about 120,000, not one.
+LAUNCH_MOST = 1 << 17
 SAFETY = 0.75  # share of the device's limit a chunk's program may take (room for the next chunk's inputs)
 ENV = "BUGJAX_MEMORY_LIMIT"  # bytes one device may use, instead of what the device reports
 
@@ -74,12 +78,12 @@ class Sizing:
                 "bytes_per_episode": round(self.per_episode, 1),
                 "fixed_bytes": None if self.fixed is None else round(self.fixed)}
 
-    def line(self, name: str) -> str:
-        """One stderr line saying the choice and the measurement."""
+    def line(self, name: str, what: str = "chunk size") -> str:
+        """One stderr line saying the choice (of ``what``) and the measurement."""
         chosen = dict(self.probes)[self.chunk_size]
         fixed = "" if self.fixed is None else f" + {format_bytes(max(self.fixed, 0.0))} fixed"
         probes = ", ".join(f"{b}: {format_bytes(m)}" for b, m in self.probes)
-        return (f"{name}: chunk size auto -> {self.chunk_size} episodes, {format_bytes(chosen)} of "
+        return (f"{name}: {what} auto -> {self.chunk_size} episodes, {format_bytes(chosen)} of "
                 f"{self.safety:.0%} of {format_bytes(self.limit)} ({self.source}); "
                 f"{format_bytes(self.per_episode)} per episode{fixed}; compiled at {probes}")
 
@@ -88,14 +92,17 @@ def _floor(x: float, step: int) -> int:
     return max(step, int(x) // step * step)
 
 
-def choose(measure, episodes: int, devices: list, safety: float = SAFETY) -> Sizing:
+def choose(measure, episodes: int, devices: list, safety: float = SAFETY, most: int = limits.MAX_BATCH) -> Sizing:
     """The largest batch for ``episodes`` on ``devices`` whose program fits within ``safety`` of
     the first device's limit; ``measure(batch)`` compiles the program for ``batch`` episodes and
-    returns :func:`program_bytes`."""
+    returns :func:`program_bytes`. At most ``most`` episodes a batch, in batches of one size: the
+    first probe is ``episodes`` split evenly into the fewest batches of at most ``most``."""
     total, source = limit(devices[0])
     budget = safety * total
     d = len(devices)
-    top = min(-(-episodes // d) * d, limits.MAX_BATCH // d * d)
+    most = min(most, limits.MAX_BATCH)
+    even = -(-episodes // -(-episodes // most))  # the fewest batches of at most ``most``, equal
+    top = min(-(-even // d) * d, most // d * d if most >= d else d)
     probes = [(top, measure(top))]
     done = lambda b, per, fixed: Sizing(b, total, source, safety, tuple(probes), per, fixed)  # noqa: E731
     if probes[0][1] <= budget:

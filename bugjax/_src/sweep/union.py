@@ -10,7 +10,7 @@ program dispatches to every algorithm any of the sweeps runs.
 The episodes of each sweep's chunks not yet on disk are laid end to end, sweep after sweep, and
 run in batches of ``batch`` (``"auto"``: the most the device holds, ``bugjax._src.sweep.sizing``).
 Each sweep keeps its own folder: its chunk is written the way ``bugjax sweep`` writes it (rows,
-file, manifest, hashes; ``engine.chunk_columns``) once its last episode is back. An episode
+file, manifest, hashes; ``chunk_columns``) once its last episode is back. An episode
 depends on its recorded seeds only, never on the batch it ran in, so each table is the one the
 sweep alone writes. A sweep's chunk files record the union's run id, compile time, their share of
 the run time and ``union`` (the sweeps, the batch). The program records the ticks of the sweeps'
@@ -35,10 +35,12 @@ from tqdm import tqdm
 
 from bugjax._src import __version__
 from bugjax._src.sweep import arenas as arena_io
-from bugjax._src.sweep import engine, mjx_program, shard, sizing, storage
+from bugjax._src.sweep import mjx_program, shard, sizing, storage
 from bugjax._src.sweep import plan as P
 from bugjax._src.sweep.backend import joined, trajectory_table
 from bugjax._src.sweep.config import SweepConfig
+from bugjax._src.sweep.manifest import manifest
+from bugjax._src.sweep.result import Clock, SweepRun, chunk_columns, write_trajectories
 
 FIELDS = ("backend", "robot", "robot model", "user algorithms", "time limit", "ticks", "arena model sizes")
 
@@ -99,9 +101,10 @@ class Member:
     plan: P.Plan = None
     pending: np.ndarray = None  # episodes of the chunks not on disk, in order
     ranges: list = None
-    result: engine.SweepRun = None
+    result: SweepRun = None
     traj_rows: np.ndarray = None
     traj_pending: bool = False
+    completes: bool = True  # every chunk is on disk once the pending ones ran (not cut by max_chunks)
     tables: list = dataclasses.field(default_factory=list)  # trajectory tables of the episodes recorded
     buffers: dict = dataclasses.field(default_factory=dict)  # chunk -> [episodes back, wall_s, columns]
 
@@ -110,7 +113,7 @@ class Member:
 class UnionRun:
     """What :func:`run` did: each sweep's ``SweepRun`` and the union's totals (seconds);
     ``episodes``: the rows it ran (trajectory episodes run again for their records among them);
-    ``phases`` as ``engine.SweepRun``'s, for the union as a whole."""
+    ``phases`` as ``SweepRun``'s, for the union as a whole."""
 
     runs: list
     episodes: int = 0
@@ -123,15 +126,18 @@ class UnionRun:
     phases: dict = dataclasses.field(default_factory=dict)
 
 
-def _layout(m: Member) -> None:
-    """The member's chunks, what of them is done, and its pending episodes (chunk size known)."""
+def _layout(m: Member, max_chunks: int | None = None) -> None:
+    """The member's chunks, what of them is done, and its pending episodes (chunk size known):
+    those of the first ``max_chunks`` chunks not on disk (all when None)."""
     c, code = m.config, m.head["code_version"]
     m.ranges = P.chunk_ranges(c.n_episodes, c.chunk_size)
     resume = m.status == "resume"
     done = [i for i, r in enumerate(m.ranges) if resume and storage.chunk_done(m.out, i, c.hash, len(r), code)]
-    todo = [r for i, r in enumerate(m.ranges) if i not in set(done)]
+    left = [r for i, r in enumerate(m.ranges) if i not in set(done)]
+    todo = left[:max_chunks]
+    m.completes = len(todo) == len(left)
     m.pending = np.concatenate([np.arange(r.start, r.stop) for r in todo]) if todo else np.zeros(0, np.int64)
-    m.result = engine.SweepRun(m.out, c.n_episodes, [], done, chunk_size=c.chunk_size)
+    m.result = SweepRun(m.out, c.n_episodes, [], done, chunk_size=c.chunk_size)
 
 
 def _traced(m: Member) -> None:
@@ -157,25 +163,61 @@ def _args(members: list[Member], who: np.ndarray, episodes: np.ndarray, size: in
     return jax.tree.map(lambda x: shard.pad(x, size), joined)
 
 
+def _rows(members: list[Member]):
+    """``(who, episodes, kept, traced)`` of the rows the program runs: every pending episode
+    (kept), then the pending trajectory episodes whose chunks are on disk (run for their records
+    alone); ``traced``: the rows whose ticks are recorded."""
+    again = [np.setdiff1d(m.traj_rows, m.pending) if m.traj_pending and m.completes else m.pending[:0]
+             for m in members]
+    who = np.concatenate([np.full(len(m.pending), k) for k, m in enumerate(members)]
+                         + [np.full(len(r), k) for k, r in enumerate(again)]).astype(np.int64)
+    episodes = np.concatenate([m.pending for m in members] + again).astype(np.int64)
+    kept = np.arange(len(episodes)) < sum(len(m.pending) for m in members)
+    traced = np.zeros(len(episodes), bool)
+    for k, m in enumerate(members):
+        if m.traj_pending:  # recorded where they run; kept only when the member completes
+            traced |= (who == k) & np.isin(episodes, m.traj_rows)
+    return who, episodes, kept, traced
+
+
+def _records(members: list[Member], traced: np.ndarray, batch: int) -> int:
+    """K of the program: the most recorded rows a batch holds, here or in the members' fresh layout
+    (every episode in order), so a resumed or interrupted run takes the fresh run's program."""
+    fresh = np.concatenate([np.isin(np.arange(m.config.n_episodes), m.traj_rows) if m.traj_pending
+                            else np.zeros(m.config.n_episodes, bool) for m in members])
+    return max(records_per_batch(traced, batch), records_per_batch(fresh, batch))
+
+
+def default_batch(configs: list[SweepConfig], devices=None):
+    """The batch when none is given: ``"auto"`` on an accelerator; on a CPU the sweeps' largest
+    chunk size (throughput stops growing with the batch long before memory runs out)."""
+    sizes = [c.chunk_size for c in configs if not c.auto_chunk]
+    return max(sizes) if sizes and shard.local_devices(devices)[0].platform == "cpu" else "auto"
+
+
 def run(configs: list[SweepConfig], outs: list, devices: int | None = None, force: bool = False,
-        progress: bool = True, batch="auto", programs: mjx_program.Programs | None = None) -> UnionRun:
+        progress: bool = True, batch=None, programs: mjx_program.Programs | None = None,
+        max_chunks: int | None = None, option: str = "--batch") -> UnionRun:
     """Run (or resume) ``configs`` (one group of :func:`groups`) into ``outs`` as one program; see
-    the module docstring. ``batch``: episodes per compiled batch, or ``"auto"``."""
+    the module docstring. ``batch``: episodes per compiled batch, ``"auto"`` or None
+    (:func:`default_batch`); ``max_chunks``: each sweep stops after that many new chunks;
+    ``option``: what a batch too big for the device is called in the error (the user's knob)."""
 
     programs = mjx_program.Programs() if programs is None else programs
     total = UnionRun([])
-    clock = engine.Clock(total.phases)
+    clock = Clock(total.phases)
     pairs = list(dict.fromkeys((r, c.spec) for c in configs for r in c.arenas))
     where = {p: i for i, p in enumerate(pairs)}
     members = []
     for c, out in zip(configs, outs):  # every folder checked before anything runs or is written
-        head = engine.manifest(c)
+        head = manifest(c)
         status = storage.check(Path(out), head, force=force)
         if c.auto_chunk and status == "resume":
             c = c.resolved(storage.read_manifest(Path(out))["chunk_size"])
-            head = engine.manifest(c)
+            head = manifest(c)
         members.append(Member(c, Path(out), head, status, np.array([where[(r, c.spec)] for r in c.arenas]),
                               P.flatten(c)))
+    batch = default_batch([m.config for m in members], devices) if batch is None else batch  # resumed: their chunks
     clock.lap("setup")
     for c in configs:
         arena_io.arenas(c, progress=progress)
@@ -185,28 +227,18 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         if m.config.auto_chunk:  # a fresh sweep runs every episode, whatever its chunk size
             m.pending = np.arange(m.config.n_episodes)
         else:
-            _layout(m)
-    # the rows the program runs: every pending episode (kept), then the pending trajectory episodes
-    # whose chunks are on disk (run for their records alone)
-    again = [np.setdiff1d(m.traj_rows, m.pending) if m.traj_pending else m.pending[:0] for m in members]
-    who = np.concatenate([np.full(len(m.pending), k) for k, m in enumerate(members)]
-                         + [np.full(len(r), k) for k, r in enumerate(again)]).astype(np.int64)
-    episodes = np.concatenate([m.pending for m in members] + again).astype(np.int64)
-    kept = np.arange(len(episodes)) < sum(len(m.pending) for m in members)
-    traced = np.zeros(len(episodes), bool)
-    for k, m in enumerate(members):
-        if m.traj_pending:
-            traced |= (who == k) & np.isin(episodes, m.traj_rows)
+            _layout(m, max_chunks)
+    who, episodes, kept, traced = _rows(members)
     devs = shard.local_devices(devices)
     base = members[0].config
     algorithms = _algorithms(members)
     nlos = any(m.config.nlos for m in members)
-    total.episodes, total.device = len(episodes), shard.describe(devs)
+    total.device = shard.describe(devs)
     sizing_s = 0.0
     if len(episodes) and batch == "auto":
         def measure(b: int) -> int:
             nonlocal sizing_s
-            backend = programs.get(base, devs, records_per_batch(traced, b), size=b, arenas=pairs, check_memory=False,
+            backend = programs.get(base, devs, _records(members, traced, b), size=b, arenas=pairs, check_memory=False,
                                    algorithms=algorithms, nlos=nlos)
             before = backend.compile_s
             n = min(b, len(episodes))
@@ -214,37 +246,44 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
             sizing_s += backend.compile_s - before
             return sizing.program_bytes(compiled)
 
-        total.sizing = sizing.choose(measure, len(episodes), devs)
+        total.sizing = sizing.choose(measure, len(episodes), devs, most=sizing.LAUNCH_MOST)
         total.batch = total.sizing.chunk_size
-        print(total.sizing.line("union of " + ", ".join(c.name for c in configs)), file=sys.stderr)
+        alone = len(configs) == 1
+        what = "chunk size" if alone and members[0].config.auto_chunk else "batch"
+        print(total.sizing.line(configs[0].name if alone else "union of " + ", ".join(c.name for c in configs), what),
+              file=sys.stderr)
         clock.lap("sizing")
-    elif len(episodes):
-        total.batch = shard.padded(min(int(batch), len(episodes)), len(devs))
+    elif len(episodes):  # the program of the whole sweeps, whatever is left of them: resumes compile nothing new
+        total.batch = shard.padded(min(int(batch), sum(m.config.n_episodes for m in members)), len(devs))
     for m in members:
         if m.config.auto_chunk:
             m.config = m.config.resolved(min(max(total.batch, 1), m.config.n_episodes))
             record = {"union": [c.name for c in configs], "batch": total.batch}
-            m.head = {**engine.manifest(m.config), "chunk_sizing": {
+            m.head = {**manifest(m.config), "chunk_sizing": {
                 **(total.sizing.record() if total.sizing else {}), **record}}
-            _layout(m)
+            _layout(m, max_chunks)
         m.result.device = total.device
         m.result.sizing = total.sizing
+    if max_chunks is not None and any(c.auto_chunk for c in configs):
+        who, episodes, kept, traced = _rows(members)  # the chunks just laid out: the first max_chunks
+    total.episodes = len(episodes)
     if not len(episodes):
         total.runs = [m.result for m in members]
         return total
     # compiled (and checked against the device) before any folder is written
-    backend = programs.get(base, devs, records_per_batch(traced, total.batch), size=total.batch, arenas=pairs,
+    backend = programs.get(base, devs, _records(members, traced, total.batch), size=total.batch, arenas=pairs,
                            check_memory=batch != "auto", algorithms=algorithms, nlos=nlos)
     clock.lap("program")
     start = backend.compile_s - sizing_s
     first = _args(members, who[:total.batch], episodes[:total.batch], total.batch)
-    sizing.check(backend.compile(backend.place(backend.indexed(first))), backend.size, devs, "--batch")
+    sizing.check(backend.compile(backend.place(backend.indexed(first))), backend.size, devs, option)
     backend.checked = True
     clock.lap("compile")
     for m in members:
         if m.status != "resume":
             storage.create(m.out, m.head, replace=m.status == "replace")
     run_id = uuid.uuid4().hex[:8]
+    writing = 0.0  # seconds of chunk writes, apart from the chunks' run
     names = "+".join(c.name for c in configs)
     bar = tqdm(total=len(episodes), unit="ep", desc=names, disable=not progress, dynamic_ncols=True)
     try:
@@ -261,21 +300,27 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
             total.wall_s += wall
             compile_s = backend.compile_s - start
             info = {"run_id": run_id, "device": total.device, "compile_s": f"{compile_s:.3f}",
-                    "union": json.dumps({"sweeps": [c.name for c in configs], "batch": total.batch})}
+                    "batch": str(total.batch),
+                    **({"union": json.dumps({"sweeps": [c.name for c in configs], "batch": total.batch})}
+                       if len(configs) > 1 else {})}
+            t0 = time.perf_counter()
             for k in dict.fromkeys(w[keep].tolist()):
                 mine = keep & (w == k)
                 _collect(members[k], e[mine], {n: v[mine] for n, v in columns.items()}, wall * np.mean(mine), info)
+            writing += time.perf_counter() - t0
             for k in dict.fromkeys(w[rec].tolist()):
                 mine = w[rec] == k
                 members[k].tables.append(trajectory_table(
                     members[k].config, e[rec][mine], _take(records, mine)))
             bar.update(len(e))
         clock.lap("chunks")
+        total.phases["chunks"] -= writing
+        total.phases["write"] = writing
         total.compile_s = backend.compile_s - start
         for m in members:
-            if m.traj_pending:  # every episode of the member is on disk now
-                engine.write_trajectories(m.out, m.config, m.head["code_version"], joined(m.tables))
-        if any(m.traj_pending for m in members):
+            if m.traj_pending and m.completes:  # every episode of the member is on disk now
+                write_trajectories(m.out, m.config, m.head["code_version"], joined(m.tables))
+        if any(m.traj_pending and m.completes for m in members):
             clock.lap("trajectories")
     finally:
         bar.close()
@@ -309,7 +354,7 @@ def _collect(m: Member, episodes: np.ndarray, columns: dict, wall: float, info: 
         back[1] += wall * mine.sum() / len(episodes)
         if back[0] == len(r):
             rows = np.arange(r.start, r.stop)
-            storage.write_chunk(m.out, int(i), engine.chunk_columns(c, m.head, m.plan, int(i), rows, back[2]), {
+            storage.write_chunk(m.out, int(i), chunk_columns(c, m.head, m.plan, int(i), rows, back[2]), {
                 "config_hash": c.hash, "code_version": m.head["code_version"], "wall_s": f"{back[1]:.3f}",
                 "package_version": __version__, **info})
             del m.buffers[int(i)]
