@@ -21,7 +21,7 @@ import jax
 import mujoco
 
 from bugjax._src import compile_cache, limits
-from bugjax._src.bench import host
+from bugjax._src.bench import commands, host
 from bugjax._src.bench import physics as B
 from bugjax._src.bench import targets as bench_targets
 from bugjax._src.bench.host import BATCHES, CPU_MAX_BATCH
@@ -119,6 +119,21 @@ def _timestep(args) -> dict:
     return {"rows": rows}
 
 
+def _commands_arguments(p):
+    p.add_argument("--commands", metavar="LIST",
+                   help=f"comma-separated, from {','.join(commands.COMMANDS)} (default fig11,reproduce; on a CPU demo)")
+    p.add_argument("--work", metavar="DIR", help="keep the runs' folders and caches here (default: a temporary one)")
+
+
+def _commands(args) -> dict:
+    default = "demo" if jax.default_backend() == "cpu" else "fig11,reproduce"
+    names = [lookup(commands.COMMANDS, n.strip(), "command") and n.strip()
+             for n in (args.commands or default).split(",") if n.strip()]
+    if not names:
+        raise BugjaxError(f"--commands needs at least one of {', '.join(commands.COMMANDS)}")
+    return {"device": host.device_name(), "rows": commands.run(names, Path(args.work) if args.work else None)}
+
+
 TARGETS: dict[str, Target] = {
     "physics": Target("MJX steps/s and ticks/s per batch size, and MuJoCo C's rate", _physics_arguments, _physics),
     "timestep": Target("penetration, tunnelling and drift per physics timestep", _timestep_arguments, _timestep),
@@ -128,6 +143,8 @@ TARGETS: dict[str, Target] = {
                       bench_targets.run_scaling),
     "parts": Target("cost of each part of a control tick (the profile), and of physics levers",
                     bench_targets.parts_arguments, bench_targets.run_parts),
+    "targets": Target("each shipped command end to end (fresh processes), cold and warm, beside its targets",
+                      _commands_arguments, _commands),
 }
 
 
