@@ -1,15 +1,19 @@
 #!/usr/bin/env bash
-# Device job: the 600,000-episode scale sweep (experiments/scale.toml) in chunks of 65,536 into
-# /tmp/scale. It resumes: a second call on the same warm machine runs the chunks left. The wall
-# time of each call goes to $OUT/scale.txt with the sweep's summary (episodes/s, peak device
-# memory); when every chunk is done, the folder is tarred to $OUT/scale.tgz.
+# Device job: the 600,000-episode scale sweep (experiments/scale.toml, as shipped: chunks of 10,000,
+# launches sized to the card) into /tmp/scale. It resumes: a second call on the same warm machine
+# runs the chunks left. The wall time of each call goes to $OUT/scale.txt with the sweep's summary
+# (episodes/s, peak device memory); when every chunk is done, the folder is tarred to $OUT/scale.tgz.
 # usage: scale.sh DEADLINE
 t0=$(date +%s); total=$1
 source tools/device/setup.sh || exit 1
 s=$(date +%s.%N)
-timeout $(( total - 30 - ($(date +%s) - t0) )) python3 -m bugjax sweep experiments/scale.toml --out /tmp/scale \
-  --chunk-size 65536 > $OUT/scale.log 2>&1; rc=$?
+# Whole launches only (12 chunks, about 120 s each on an H100/H200) in the time left, so the call
+# ends between launches rather than killing one.
+left=$(( total - 30 - ($(date +%s) - t0) )); most=$(( (left - 50) / 140 * 12 ))
+[ $most -ge 12 ] && limit="--max-chunks $most" || limit=""
+timeout $left python3 -m bugjax sweep scale --out /tmp/scale $limit >> $OUT/scale.log 2>&1
+rc=$?
 echo "scale rc $rc wall $(python3 -c "import time; print(round(time.time()-$s, 1))") s" | tee -a $OUT/scale.txt
 tr '\r' '\n' < $OUT/scale.log | grep -v '^\s*$' | tail -n 8 | tee -a $OUT/scale.txt
 ls /tmp/scale | tail -n 3
-[ $rc -eq 0 ] && tar czf $OUT/scale.tgz -C /tmp scale && ls -la $OUT
+[ $rc -eq 0 ] && tail -n 4 $OUT/scale.log | grep -q ' 0 left' && tar czf $OUT/scale.tgz -C /tmp scale && ls -la $OUT
