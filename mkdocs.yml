@@ -19,6 +19,7 @@ nav:
       - Reproduce the study: tutorials/reproduce.md
       - Write your own bug algorithm: tutorials/own-algorithm.md
       - Debug one episode: tutorials/debug-episode.md
+      - Explore a sweep in the browser: tutorials/explore.md
       - Noise models: tutorials/noise.md
       - Arenas from your own maps: tutorials/maps.md
       - On a GPU and on Ray: tutorials/gpu-ray.md

@@ -106,13 +106,17 @@ def _tab(driver, name: str) -> None:
     driver.find_element(By.XPATH, f"//div[contains(@class, 'tab') and normalize-space()='{name}']").click()
 
 
-def _drawn_end(driver, panel: str) -> tuple[float, float, float, float]:
-    """The last point of the drawn true path and the target, read from the page's Plotly data."""
+def _drawn_end(driver, panel: str):
+    """The last point of the drawn true path and the target, read from the traces Plotly drew
+    (``_fullData``: arrays decoded from their base64 form; None while the panel has none)."""
     data = driver.execute_script(
-        f"return document.querySelector('#replay-{panel}-graph .js-plotly-plot').data"
-        ".map(t => ({meta: t.meta || '', x: Array.from(t.x || []), y: Array.from(t.y || []), text: t.text || ''}))")
-    path = next(t for t in data if t["meta"] == "true-path-all")
-    marks = next(t for t in data if list(t["text"]) == ["S", "T"])
+        f"const g = document.querySelector('#replay-{panel}-graph .js-plotly-plot'); if (!g || !g._fullData) return [];"
+        "return g._fullData.map(t => ({meta: t.meta || '', x: Array.from(t.x || []), y: Array.from(t.y || []),"
+        " text: t.text || ''}))")
+    path = next((t for t in data if t["meta"] == "true-path-all"), None)
+    marks = next((t for t in data if list(t["text"]) == ["S", "T"]), None)
+    if path is None or marks is None or not path["x"]:
+        return None
     return path["x"][-1], path["y"][-1], marks["x"][1], marks["y"][1]
 
 
@@ -137,14 +141,12 @@ def test_filter_pair_replay(server, sweep, browser, tmp_path):
     slow = WebDriverWait(browser, 900)
     for panel in ("a", "b"):
         slow.until(lambda d: d.find_element(By.ID, f"replay-{panel}-success").text in ("success", "failed"))
-    slow.until(lambda d: d.execute_script("return document.querySelectorAll('.js-plotly-plot').length") >= 4)
     title = browser.find_element(By.ID, "replay-a-title").text
     episodes = {"a": int(joined.iloc[0]["episode_a"]), "b": int(joined.iloc[0]["episode_b"])}
     assert f"episode {episodes['a']}:" in title
     for panel, episode in episodes.items():
         row = rows.loc[episode]
-        slow.until(lambda d: _drawn_end(d, panel))
-        x, y, tx, ty = _drawn_end(browser, panel)
+        x, y, tx, ty = slow.until(lambda d: _drawn_end(d, panel))
         assert math.isclose(math.hypot(x - tx, y - ty), row["final_distance"], abs_tol=0.02)
         label = browser.find_element(By.ID, f"replay-{panel}-success").text
         assert label == ("success" if row["success"] else "failed")
