@@ -198,3 +198,29 @@ def test_replay_settings_come_from_the_row_and_manifest():
     assert [agree for *_, agree in bad] == [False, False, True]
     text = replay.warning(row | {"code_version": "old", "backend": "mjx"}, bad)
     assert "success True in the table, False replayed" in text and "code version old" in text and "MJX" in text
+
+
+class _Server:
+    """What ``server.serve`` needs of a bound Werkzeug server, returning at once."""
+
+    server_port = 8050
+
+    def serve_forever(self):
+        self.served = True
+
+    def server_close(self):
+        pass
+
+
+def test_only_a_non_local_host_is_warned(capsys):
+    from bugjax._src.cli import build_parser
+    from bugjax._src.explore import server
+
+    args = build_parser(["explore", "x"]).parse_args(["explore", "x"])
+    assert (args.host, args.port) == ("127.0.0.1", 8050)
+    for host, warned in (("127.0.0.1", False), ("0.0.0.0", True)):
+        s = _Server()
+        server.serve(s, host, open_browser=False)
+        err = capsys.readouterr().err
+        assert s.served and ("can be reached from other machines" in err) == warned
+        assert "http://127.0.0.1:8050/" in err
