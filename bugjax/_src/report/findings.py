@@ -323,9 +323,10 @@ def evaluate(best: dict[str, StudyResult], seeds: dict[int, dict[str, StudyResul
             judged = {s: _judge(check, by_key) for s, by_key in seeds.items()}
             tested = {s: (h, ev) for s, (h, ev) in judged.items() if h is not None}
             held = sum(bool(h) for h, _ in tested.values())
-            parts = " | ".join(f"seed {s}: {ev}" for s, (_, ev) in judged.items())
-            if not tested:
-                status, evidence = NOT_TESTED, parts
+            parts = " · ".join(f"seed {s}: {ev}" for s, (_, ev) in judged.items())
+            if not tested:  # the same reason in every seed is given once
+                reasons = {ev for _, ev in judged.values()}
+                status, evidence = NOT_TESTED, reasons.pop() if len(reasons) == 1 else parts
             else:
                 status = (SEED_DEPENDENT if 0 < held < len(tested) else status_of(key, held == len(tested)))
                 evidence = f"holds in {held} of {len(tested)} episode seeds: {parts}"
