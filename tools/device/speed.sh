@@ -27,6 +27,8 @@ timed fig11_old_cold 120 /tmp/old env BUGJAX_CACHE_DIR=/tmp/s/cache_old python3 
 timed fig11_old_warm 100 /tmp/old env BUGJAX_CACHE_DIR=/tmp/s/cache_old python3 -m bugjax sweep fig11_odometry --out /tmp/s/old_warm --quiet
 timed compare 20 $new python3 experiments/lab/compare_sweeps.py /tmp/s/tn/fig11-cold /tmp/s/old_cold --json $OUT/compare_old_new.json
 cp /tmp/s/*.log $OUT/ 2>/dev/null
+# the cold runs' folders (the studies' tables and report), without the caches
+tar czf $OUT/sweeps.tgz -C /tmp/s/tn --exclude 'cache-*' fig11-cold reproduce-cold 2>/dev/null
 [ -n "$SCALE" ] && [ $(left) -gt 120 ] && bash tools/device/scale.sh $(left)
 timed fig11_nocmdbuf 40 $new env BUGJAX_CACHE_DIR=/tmp/s/tn/cache-fig11 XLA_FLAGS=--xla_gpu_enable_command_buffer= python3 -m bugjax sweep fig11_odometry --out /tmp/s/nocmd --quiet
 timed profile 150 $new python3 experiments/lab/compile_profile.py fig11_odometry --batch 6000 --variants all one-alg --json $OUT/compile_profile.json
