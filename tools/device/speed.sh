@@ -22,9 +22,11 @@ timed() {  # timed NAME NEED DIR CMD...: CMD run in tree DIR if NEED s are left;
 }
 (cd /tmp/old && ln -sfn ../experiments bugjax/experiments && ln -sfn ../models bugjax/models)
 new=$PWD
-timed targets_new 200 $new python3 -m bugjax bench targets --commands fig11,reproduce --work /tmp/s/tn --json $OUT/targets_new.json
-timed fig11_old_cold 120 /tmp/old env BUGJAX_CACHE_DIR=/tmp/s/cache_old python3 -m bugjax sweep fig11_odometry --out /tmp/s/old_cold --quiet
-timed fig11_old_warm 100 /tmp/old env BUGJAX_CACHE_DIR=/tmp/s/cache_old python3 -m bugjax sweep fig11_odometry --out /tmp/s/old_warm --quiet
+timed targets_new 300 $new python3 -m bugjax bench targets --commands fig11,reproduce --work /tmp/s/tn --json $OUT/targets_new.json
+# the old code runs fig11's first 6 of its 18 chunks (6,000 episodes; a chunk per launch): its
+# compile and per-chunk rate, and the episodes it shares with the new run compared
+timed fig11_old_cold 120 /tmp/old env BUGJAX_CACHE_DIR=/tmp/s/cache_old python3 -m bugjax sweep fig11_odometry --out /tmp/s/old_cold --max-chunks 6
+timed fig11_old_warm 100 /tmp/old env BUGJAX_CACHE_DIR=/tmp/s/cache_old python3 -m bugjax sweep fig11_odometry --out /tmp/s/old_warm --max-chunks 6
 timed compare 20 $new python3 experiments/lab/compare_sweeps.py /tmp/s/tn/fig11-cold /tmp/s/old_cold --json $OUT/compare_old_new.json
 cp /tmp/s/*.log $OUT/ 2>/dev/null
 # the cold runs' folders (the studies' tables and report), without the caches
