@@ -157,7 +157,7 @@ class Explorer:
             html.Div(id=f"replay-{p}-success", style={"fontWeight": "bold"}),
             html.Div(id=f"replay-{p}-warning", style={"color": "#b00", "fontWeight": "bold"}),
             html.Div(id=f"replay-{p}-checks"),
-            dcc.Graph(id=f"replay-{p}-graph", figure={}),
+            dcc.Graph(id=f"replay-{p}-graph", figure={}, config={"responsive": True}, style={"height": "560px"}),
             dcc.Slider(id=f"replay-{p}-tick", min=0, max=1, step=1, value=0, marks=None,
                        tooltip={"placement": "bottom"}),
             html.Div([html.A("CSV", id=f"replay-{p}-csv", href="", download=""), " ",
