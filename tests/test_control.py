@@ -314,12 +314,15 @@ def test_one_program_runs_every_algorithm():
     for a, b in zip(new, back[::-1]):
         for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
             np.testing.assert_array_equal(x, y)  # NaN where NaN
+    bug = np.array([name != "policy" for name in ALGORITHMS])  # the learned policy drives by its weights
     assert all(int(n.mode) == S.FORWARD and int(n.event) == S.EVENTS.index("heading toward target")
-               for n in open_new)
-    np.testing.assert_allclose(open_cmd, np.tile([P.c_v, 0.0], (len(items), 1)))
+               for n, b in zip(open_new, bug) if b)
+    np.testing.assert_allclose(open_cmd[bug], np.tile([P.c_v, 0.0], (bug.sum(), 1)))
     blocked = {name for name, n in zip(ALGORITHMS, new) if int(n.event) == S.EV_BLOCKED}
     assert blocked == {"com", "com1", "ibug"}
     for name, n, c in zip(ALGORITHMS, new, cmd):
+        if name == "policy":
+            continue
         if name in blocked:
             assert int(n.mode) == S.WALL_FOLLOWING and c[0] == 0.0 and c[1] > 0.5, name
         else:
