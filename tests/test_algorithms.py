@@ -40,7 +40,7 @@ def test_readme_example_is_the_tested_file():
 
 
 LABELS = ("WF", "Com", "Com1", "Bug2", "Alg1", "Alg2", "Bug1", "DistBug", "Rev1", "Rev2", "Fused", "TangentBug",
-          "I-Bug")
+          "I-Bug", "Policy")
 
 
 def test_a_study_figure_shows_every_algorithm_in_id_order_with_its_label_and_one_colour(tmp_path):

@@ -104,7 +104,13 @@ def _name(page: Path) -> str:
     return str(page.relative_to(ROOT))
 
 
-@pytest.mark.parametrize("page", PAGES, ids=_name)
+# Pages whose code runs sweeps and episodes for a minute or more on 2 cores: run with -m slow (.ci/run
+# runs them), so the default suite stays within its time.
+SLOW_PAGES = ("README.md", "own-algorithm.md", "reproduce.md", "debug-episode.md")
+
+
+@pytest.mark.parametrize("page", [pytest.param(p, marks=pytest.mark.slow) if p.name in SLOW_PAGES else p
+                                  for p in PAGES], ids=_name)
 def test_page_code_runs(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")

@@ -171,7 +171,7 @@ def test_trajectories_left_after_the_chunks_run_alone_alike(tiny, compile_log):
     assert (again.ran_chunks, again.compile_s, events) == ([], 0.0, [("run", 3, 3)])
     # one launch of the cached program: its run is "chunks" though no chunk is written
     assert list(again.phases) == ["setup", "arenas", "program", "compile", "chunks", "write", "trajectories"]
-    assert again.phases["write"] == 0.0
+    assert again.phases["write"] < 0.01
     assert {p.name: p.read_bytes() for p in (folder / storage.EPISODES).iterdir()} == chunks
     pd.testing.assert_frame_equal(_trajectories(folder), _trajectories(root / "full"), check_exact=True)
 

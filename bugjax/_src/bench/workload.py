@@ -174,9 +174,9 @@ def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, de
                  sample: int | None) -> dict:
     """Compile the MJX program of :func:`run_mjx` for these options once more, in this process.
 
-    Run in a fresh process whose compilation cache another run filled, it times a warm compile
-    (tracing, lowering and the load from the cache): ``{"compile_s", "cache_hits"}``, the hits
-    counted from JAX's monitoring events, so a miss shows as 0.
+    Run in a fresh process whose compilation cache another run filled, it times a warm compile as
+    a sweep does it (``MjxBackend.compile``: the kept exported program, compiled from JAX's cache):
+    ``{"compile_s", "cache_hits"}``, the hits counted from JAX's monitoring events, so a miss shows as 0.
     """
 
     hits = []
@@ -188,8 +188,8 @@ def warm_compile(config_name: str, ticks: int | None, chunk_size: int | None, de
     with jax.default_device(devs[0]):
         backend = mjx_program.MjxBackend(config, devs, size=min(chunk_size or config.chunk_size, len(plan)))
         args = backend.inputs(plan.take(np.arange(min(len(plan), backend.size))))
-        _, seconds = host.compiled(backend.jitted, args)
-    return {"compile_s": seconds, "cache_hits": len(hits)}
+        backend.compile(args)
+    return {"compile_s": backend.compile_s, "cache_hits": len(hits)}
 
 
 def warm_compile_in_subprocess(**options) -> dict:
