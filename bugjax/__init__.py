@@ -65,4 +65,7 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_PUBLIC))
 
 
-__all__ = ["__version__", *_PUBLIC]
+__all__ = [  # _PUBLIC's names, spelled out for tools that read it statically
+    "ALGORITHMS", "AlgorithmSpec", "ControlParams", "Episode", "Noise", "Param", "SweepResult", "__version__", "env",
+    "generate_arena", "load_arena", "load_config", "load_sweep", "report", "run_episode", "sweep",
+]
