@@ -114,3 +114,16 @@ def test_a_kept_export_is_loaded_instead_of_traced(tmp_path):
         assert len(traces) == 4  # cache off: compiled directly
     finally:
         compile_cache.enable(Path(os.environ[compile_cache.ENV]))
+
+
+def test_a_program_export_refuses_is_compiled_directly_and_nothing_is_kept(tmp_path):
+    """A host callback cannot be serialised by ``jax.export``: ``compile_program`` compiles the
+    function as it is (the right outputs, JAX's own executable) and keeps no exported file."""
+    program = jax.jit(lambda x: jax.pure_callback(lambda a: np.asarray(a) * 2, jax.ShapeDtypeStruct(x.shape, x.dtype),
+                                                  x) + 1)
+    x = np.arange(3.0, dtype=np.float32)
+    with compile_cache.using(tmp_path / "c"):
+        compiled = compile_cache.compile_program(program, (x,), key="callback")
+        np.testing.assert_array_equal(compiled(x), [1.0, 3.0, 5.0])
+        assert not isinstance(compiled, compile_cache.Executable)
+        assert not (tmp_path / "c" / "exported").exists()
