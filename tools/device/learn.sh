@@ -8,7 +8,8 @@
 #                                             900 s of training wall time (the 15 min)
 #   bash tools/device/learn.sh study BUDGET   the study learned_vs_bugs with the trained policy,
 #                                             then its report and experiments/lab/learned_summary.py
-#                                             (table, targets, failures to replay), to $OUT/study.tgz
+#                                             (table, targets, failures to replay), to $OUT/study.tgz;
+#                                             a study of an earlier checkpoint there is replaced
 source tools/device/setup.sh || exit 1
 [ -d /tmp/site/evosax ] || tar xJf .gpubundle/learn.tar.xz -C /tmp/site || exit 1
 mode=$1; budget=$2
@@ -30,9 +31,9 @@ if [ "$mode" = train ]; then
 elif [ "$mode" = study ]; then
   s=$(date +%s)
   timeout $(( budget - 90 )) python3 -m bugjax sweep learned_vs_bugs --set policy.checkpoint=$run/policy.npz \
-    --out out/learned_vs_bugs --quiet 2>&1 | tail -n 15
+    --out out/learned_vs_bugs --force --quiet 2>&1 | tail -n 15
   echo "== sweep rc ${PIPESTATUS[0]} wall $(( $(date +%s) - s )) s"
-  timeout 80 python3 -m bugjax report out/learned_vs_bugs --out out/learned_vs_bugs/report 2>&1 | tail -n 5
+  timeout 80 python3 -m bugjax report out/learned_vs_bugs --out out/learned_vs_bugs/report --force 2>&1 | tail -n 5
   python3 experiments/lab/learned_summary.py out/learned_vs_bugs --checkpoint $run/policy.npz | tail -n 40
   mkdir -p out/learned_vs_bugs/training && cp $run/log.csv $run/train.json $run/learning_curve.png $run/policy.npz out/learned_vs_bugs/training/
   tar czf $OUT/study.tgz -C out learned_vs_bugs

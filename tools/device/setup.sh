@@ -3,7 +3,7 @@
 # make package data importable from the source tree, print the machine and versions.
 export PYTHONUNBUFFERED=1
 [ -d /tmp/site/mujoco ] || { mkdir -p /tmp/site && tar xJf .gpubundle/site.tar.xz -C /tmp/site; } || return 1
-for w in .gpubundle/*.whl; do [ -f "$w" ] && unzip -q -n "$w" -d /tmp/site; done  # wheels carried beside the bundle
+for w in .gpubundle/*.whl; do [ -f "$w" ] && python3 -m zipfile -e "$w" /tmp/site; done  # wheels carried beside the bundle (no unzip there)
 # etils wants importlib_resources, absent there: the shim maps it to the standard library's.
 export PYTHONPATH=/tmp/site:$PWD/tools/device/shim:$PWD
 ln -sfn ../experiments bugjax/experiments; ln -sfn ../models bugjax/models
