@@ -128,6 +128,10 @@ def test_an_explorer_replay_of_a_policy_row_runs_the_sweeps_checkpoint(tmp_path,
     got = replay.settings(man, row).control.algo["policy"]
     for k, v in ckpt[1].items():
         np.testing.assert_array_equal(got[k], np.asarray(v))
+    record = json.loads(json.dumps(replay.settings(man, row).record()))  # summary.json: the file, not its arrays
+    assert record["files"]["policy.checkpoint"]["path"] == str(ckpt[0])
+    assert len(record["files"]["policy.checkpoint"]["sha256"]) == 64
+    assert all(isinstance(v, float) for v in record["params"].values())
     moved = tmp_path / "sweep" / "training"
     moved.mkdir(parents=True)
     ckpt[0].rename(moved / ckpt[0].name)  # the sweep folder came from another machine, its checkpoint in it

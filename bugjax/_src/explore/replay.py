@@ -22,6 +22,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from bugjax._src.control import BUILTIN, ControlParams
@@ -50,12 +51,16 @@ class Settings:
     ticks: int
     control: ControlParams
     robot: str
+    files: tuple = ()  # (algorithm, setting, path, sha256) of the algorithm's file settings
 
     def record(self) -> dict:
-        """What ``summary.json`` records about the episode's settings."""
-        return dict(arena_seed=self.arena_ref.seed, arena_file=self.arena_ref.file, episode_seed=self.seed,
-                    ticks=self.ticks, robot=self.robot, noise=dataclasses.asdict(self.noise),
-                    params=json.loads(json.dumps(self.control.algo.get(self.algorithm, {}), default=float)))
+        """What ``summary.json`` records about the episode's settings: its scalar parameters, and
+        the file settings (a policy's checkpoint) by path and hash rather than by their arrays."""
+        own = self.control.algo.get(self.algorithm, {})
+        return {"arena_seed": self.arena_ref.seed, "arena_file": self.arena_ref.file, "episode_seed": self.seed,
+                "ticks": self.ticks, "robot": self.robot, "noise": dataclasses.asdict(self.noise),
+                "params": {k: float(v) for k, v in own.items() if np.ndim(v) == 0},
+                "files": {f"{alg}.{key}": {"path": path, "sha256": sha} for alg, key, path, sha in self.files}}
 
 
 @dataclasses.dataclass
@@ -132,7 +137,8 @@ def settings(manifest: dict, row: dict, near=()) -> Settings:
     spec_items = tuple(sorted(config.get("spec", {}).items()))
     arena = arena_io._arena(ref, spec_items)
     ticks = _limit(manifest).ticks(arena.optimal_length)
-    return Settings(ref, spec_items, row["algorithm"], noise, int(row["seed"]), ticks, control, str(row["robot"]))
+    return Settings(ref, spec_items, row["algorithm"], noise, int(row["seed"]), ticks, control, str(row["robot"]),
+                    tuple(files))
 
 
 def folder(sweep_folder: Path, episode: int) -> Path:
