@@ -4,8 +4,8 @@ the issue's two targets, and replay commands for a few of the policy's failures.
     python experiments/lab/learned_summary.py out/learned_vs_bugs --checkpoint out/train/navigator/policy.npz
 
 Targets (on the test arenas): at odometry sigma 0 the policy succeeds at least as often as I-Bug
-(averaged over the distance-noise levels, and at distance noise 0), and at sigma 0.2 more often
-than every bug. Failures are listed by arena and noise, each with the ``bugjax episode`` line
+and at sigma 0.2 more often than every bug, each judged at distance noise 0 (the noise-free
+comparison of Butterworth et al.) and pooled over the distance-noise levels, with Wilson intervals. Failures are listed by arena and noise, each with the ``bugjax episode`` line
 that replays it (the same episode: arena seed, episode seed and noise), for its plot and
 transition log. Writes ``learned_summary.md`` into the folder.
 """
@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 import pyarrow.parquet as pq
+from statsmodels.stats.proportion import proportion_confint
 
 
 def markdown(df: pd.DataFrame) -> str:
@@ -25,6 +26,29 @@ def markdown(df: pd.DataFrame) -> str:
     rows = ["| " + " | ".join([str(df.index.name or "")] + cols) + " |", "|" + "---|" * (len(cols) + 1)]
     rows += ["| " + " | ".join([str(i)] + [f"{v:g}" for v in r]) + " |" for i, r in zip(df.index, df.to_numpy())]
     return "\n".join(rows)
+
+
+def _rate(t: pd.DataFrame) -> str:
+    k, n = int(t.success.sum()), len(t)
+    lo, hi = proportion_confint(k, n, method="wilson")
+    return f"{100 * k / n:.1f} % ({k}/{n}, {100 * lo:.1f}-{100 * hi:.1f})"
+
+
+def targets(t: pd.DataFrame) -> list:
+    """The two targets, judged on the point estimates at each distance-noise level and pooled."""
+    lines = []
+    levels = [("distance noise 0", t.distance_sigma == 0.0), ("both distance-noise levels", t.distance_sigma >= 0.0)]
+    for label, keep in levels:
+        for sigma, rival in ((0.0, "ibug"), (0.2, None)):
+            s = t[keep & (t.odometry_sigma == sigma)]
+            rates = s.groupby("algorithm").success.mean()
+            bugs = rates.drop(index="policy")
+            best = rival or bugs.idxmax()
+            ok = rates["policy"] >= bugs[best] if rival else rates["policy"] > bugs[best]
+            lines.append(f"- sigma {sigma:g}, {label}: policy {_rate(s[s.algorithm == 'policy'])} vs "
+                         f"{'I-Bug' if rival else 'best bug ' + best} {_rate(s[s.algorithm == best])}: "
+                         f"{'met' if ok else 'NOT met'}")
+    return lines
 
 
 def main() -> None:
@@ -40,13 +64,7 @@ def main() -> None:
              "## Success (%) by odometry sigma and distance noise", "", markdown(table), "",
              "## Success (%) by odometry sigma (both distance-noise levels)", "", markdown(by_sigma), ""]
     if "policy" in by_sigma.index and {0.0, 0.2} <= set(by_sigma.columns) and "ibug" in by_sigma.index:
-        bugs = by_sigma.drop(index="policy")
-        p0, p2 = by_sigma.loc["policy"].get(0.0), by_sigma.loc["policy"].get(0.2)
-        lines += ["## Targets", "",
-                  f"- sigma 0: policy {p0} % vs I-Bug {bugs.loc['ibug'].get(0.0)} %: "
-                  f"{'met' if p0 is not None and p0 >= bugs.loc['ibug'].get(0.0) else 'NOT met'}",
-                  f"- sigma 0.2: policy {p2} % vs best bug {bugs[0.2].max()} % ({bugs[0.2].idxmax()}): "
-                  f"{'met' if p2 is not None and p2 > bugs[0.2].max() else 'NOT met'}", ""]
+        lines += ["## Targets (success, 95 % Wilson interval)", ""] + targets(t) + [""]
     if "policy" in by_sigma.index:
         fails = t[(t.algorithm == "policy") & ~t.success].sort_values(["odometry_sigma", "distance_sigma", "arena_seed"])
         lines += [f"## Policy failures: {len(fails)} (first {args.failures})", ""]
