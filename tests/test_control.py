@@ -29,6 +29,7 @@ from bugjax._src.errors import BugjaxError
 
 P = ControlParams()
 STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))  # one compile per batch size, shared
+PAD = 16  # run() pads every batch to a multiple of this: one compile for the module, not one per test
 START, TARGET = np.array([0.0, 0.0]), np.array([10.0, 0.0])
 
 
@@ -54,9 +55,10 @@ def batch(items):
 
 
 def run(items, params=P):
-    st, ob, k = batch(items)
+    n = len(items)
+    st, ob, k = batch(list(items) + [items[-1]] * (-n % PAD))
     new, cmd = STEP(params, st, ob, k)
-    return [jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))], np.asarray(cmd)
+    return [jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(n)], np.asarray(cmd)[:n]
 
 
 def obs_at(ranges, xy=(0.0, 0.0), yaw=0.0, target=TARGET, noise=None):
