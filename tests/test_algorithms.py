@@ -223,13 +223,14 @@ def test_extra_state_is_declared_tracked_and_its_events_get_codes():
     own = len(BUILTIN.specs)
     assert reg.events[-1] == "closest left" and reg.leave_event(own) == len(BUILTIN.events)
 
-    st = init_state(own, START, TARGET, registry=reg)
+    two = reg.only(["com", "closest_bug"])  # steps dispatching to two algorithms (eager, so few branches)
+    st = init_state(own, START, TARGET, registry=two)
     ranges = jnp.full(22, robot.RANGE_MAX, jnp.float32)
     for d in (7.0, 5.0, 6.0):
-        st, _ = step(ControlParams(), st, make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), d), KEY, reg)
+        st, _ = step(ControlParams(), st, make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), d), KEY, two)
     assert float(st.extra["closest_bug"]["closest"]) == 5.0
-    com, _ = step(ControlParams(), init_state(1, START, TARGET, registry=reg),
-                  make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), 4.0), KEY, reg)
+    com, _ = step(ControlParams(), init_state(1, START, TARGET, registry=two),
+                  make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), 4.0), KEY, two)
     assert float(com.extra["closest_bug"]["closest"]) == np.inf  # only its own algorithm tracks it
 
 
