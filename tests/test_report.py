@@ -324,3 +324,25 @@ def test_a_zoo_sweep_has_its_own_section_and_never_decides_a_finding(sweeps, rep
     zoo_part = text[text.index("## Zoo: every algorithm under odometry drift"):]
     assert "| bug1 | 97.0 (n=300)" in zoo_part.lower() or "97.0 (n=300)" in zoo_part
     assert json.loads((out / "findings.json").read_text()) == report[1]
+
+
+def test_a_failing_finding_carries_its_diagnosis(report):
+    """A finding that is not reproduced carries its recorded diagnosis in findings.json and under the
+    report's findings table; one without a diagnosis is listed as undiagnosed; a reproduced one has none."""
+    from bugjax._src.report import findings
+    from bugjax._src.report.explanations import EXPLANATIONS
+
+    out, verdicts = report
+    keys = {key for key, *_ in findings.FINDINGS}
+    assert set(EXPLANATIONS) <= keys and not set(EXPLANATIONS) & set(findings.CONTRADICTED_BY_CODE)
+    assert verdicts["all-worse"]["status"] == "not reproduced"
+    assert verdicts["all-worse"]["explanation"] == EXPLANATIONS["all-worse"]
+    assert verdicts["table-d3"]["explanation"] == EXPLANATIONS["table-d3"]
+    assert "explanation" not in verdicts["com-best"]  # reproduced here: no diagnosis shown
+    text = (out / "report.md").read_text()
+    why = text.split("### Why these findings are not reproduced")[1].split("\n## ")[0]
+    assert f"- **all-worse** (not reproduced): {EXPLANATIONS['all-worse']}" in why
+    # alg2-vs-com1 fails in this synthetic data and has no diagnosis recorded
+    assert "alg2-vs-com1" not in EXPLANATIONS
+    assert "- **alg2-vs-com1** (not reproduced): no diagnosis recorded" in why
+    assert "**com-best**" not in why

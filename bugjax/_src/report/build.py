@@ -96,7 +96,8 @@ def load(folders: list[Path], allow_mixed_versions: bool = False) -> tuple[pd.Da
 
 
 def _ours(verdicts) -> dict:
-    return {v.key: {"status": v.status, "evidence": v.evidence} for v in verdicts}
+    return {v.key: {"status": v.status, "evidence": v.evidence, **({"explanation": v.explanation} if v.explanation else {})}
+            for v in verdicts}
 
 
 def build_report(

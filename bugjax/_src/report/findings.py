@@ -13,7 +13,9 @@ by a few points from seed to seed), every finding is judged on each seed's draw 
 study's design: "reproduced" only where it holds in every seed, "seed-dependent" where it holds in
 some, else as with one seed; the evidence lists each seed's numbers.
 Findings read the default models' studies (``analysis.best_by_study``); the one about the
-``paper`` false-positive model reads ``"false_positive/paper"``.
+``paper`` false-positive model reads ``"false_positive/paper"``. A finding that is not reproduced
+(or only in some seeds) carries its diagnosis, where one was made, from ``explanations.EXPLANATIONS``:
+the episodes, the study's rule and the reason the difference is kept.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 
 from bugjax._src.report import paper, stats
 from bugjax._src.report.analysis import StudyResult
+from bugjax._src.report.explanations import EXPLANATIONS
 
 REPRODUCED, NOT_REPRODUCED, NOT_TESTED = "reproduced", "not reproduced", "not tested"
 CONTRADICTED = "contradicted by the study's code"
@@ -49,6 +52,8 @@ class Verdict:
     criterion: str
     status: str
     evidence: str
+    explanation: str = ""  # why it is not reproduced (``EXPLANATIONS``), for those that are not
+
 
 
 class _Missing(Exception):
@@ -335,5 +340,6 @@ def evaluate(best: dict[str, StudyResult], seeds: dict[int, dict[str, StudyResul
             status = NOT_TESTED if holds is None else status_of(key, holds)
         if status == CONTRADICTED:
             evidence = f"{evidence}; {CONTRADICTED_BY_CODE[key]}"
-        out.append(Verdict(key, section, claim, criterion, status, evidence))
+        explanation = EXPLANATIONS.get(key, "") if status in (NOT_REPRODUCED, SEED_DEPENDENT) else ""
+        out.append(Verdict(key, section, claim, criterion, status, evidence, explanation))
     return out

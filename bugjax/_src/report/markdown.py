@@ -6,7 +6,12 @@ import numpy as np
 
 from bugjax._src.report import paper, stats
 from bugjax._src.report.analysis import StudyResult
-from bugjax._src.report.findings import STATUSES, Verdict
+from bugjax._src.report.findings import (
+    NOT_REPRODUCED,
+    SEED_DEPENDENT,
+    STATUSES,
+    Verdict,
+)
 
 
 def table(header: list[str], rows: list[list]) -> str:
@@ -165,12 +170,27 @@ def study_section(r: StudyResult, figures: list[str]) -> str:
             f"### Table {name}: bootstrap similarity of the {what} at sigma 0",
             "",
             f"1 = same distribution kept at alpha {stats.ALPHA} ({stats.N_RESAMPLES} resamples of the pooled "
-            "sample, difference of means); the paper's value in parentheses, disagreements in bold.",
+            "sample, difference of means); the paper's value in parentheses, disagreements in bold."
+            + (f" On each arena's first episode seed (the study ran each arena once; these rows hold "
+               f"{r.bootstrap_seeds} seeds per arena)." if r.bootstrap_seeds > 1 else ""),
             "",
             bootstrap_table(r, name),
             "",
         ]
     return "\n".join(parts)
+
+
+def explained_section(verdicts: list[Verdict]) -> list[str]:
+    """Each finding that is not reproduced (or only in some seeds), with its diagnosis or the note
+    that none is recorded."""
+    failing = [v for v in verdicts if v.status in (NOT_REPRODUCED, SEED_DEPENDENT)]
+    if not failing:
+        return []
+    lines = ["### Why these findings are not reproduced", ""]
+    for v in failing:
+        why = v.explanation or "no diagnosis recorded (`bugjax._src.report.explanations`)"
+        lines.append(f"- **{v.key}** ({v.status}): {why}")
+    return lines + [""]
 
 
 def findings_section(verdicts: list[Verdict]) -> str:
@@ -180,6 +200,7 @@ def findings_section(verdicts: list[Verdict]) -> str:
     return "\n".join([
         "## The paper's findings", "", f"{summary}.", "",
         table(["section", "finding", "criterion", "verdict", "our numbers"], rows), "",
+        *explained_section(verdicts),
     ])
 
 
