@@ -19,7 +19,7 @@ import pandas as pd
 
 from bugjax._src.metrics import LENGTH_METRICS
 from bugjax._src.report import paper, stats
-from bugjax._src.report.design import exceeds
+from bugjax._src.report.design import exceeds, first_seed, seeds_per_cell
 from bugjax._src.sweep.config import DEFAULT_FP_MODEL
 
 # How a report names a false-positive model other than the default (bugjax._src.noise.FP_MODELS).
@@ -48,6 +48,7 @@ class StudyResult:
     zoo: bool = False  # an odometry study with algorithms beyond the study's six
     length_metric: str = "bugjax"  # what normalised_length is (bugjax._src.metrics.LENGTH_METRICS)
     other_lengths: dict[str, pd.DataFrame] = field(default_factory=dict)  # metric -> algorithm x level medians
+    bootstrap_seeds: int = 1  # episode seeds per cell of the rows; Tables D.2/D.3 read the first only
 
     @property
     def variant(self) -> str:
@@ -129,7 +130,11 @@ def analyse_study(
         result.linear[a] = stats.linear_regression(x, sub["normalised_length"].to_numpy())
         result.logistic[a] = stats.logistic_regression(x, sub["success"].to_numpy())
     if study.key == "odometry" and not result.zoo:
+        # The pooled-resample test takes its values as independent: with several episode seeds per
+        # arena (copies of one another at sigma 0) it reads the study's one run per arena.
         zero = rows[rows[study.axis] == 0.0]
+        result.bootstrap_seeds = seeds_per_cell(zero, study.axis)
+        zero = first_seed(zero, study.axis)
         present = [a for a in paper.BOOTSTRAP_ORDER if a in set(zero["algorithm"])]
         if len(present) >= 2:
             for table, metric in paper.BOOTSTRAP_METRIC.items():

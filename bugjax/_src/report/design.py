@@ -27,8 +27,12 @@ def exceeds(rows: pd.DataFrame, axis: str) -> bool:
     return rows["arena_index"].nunique() > STUDY_ARENAS or seeds_per_cell(rows, axis) > STUDY_SEEDS
 
 
+def first_seed(rows: pd.DataFrame, axis: str) -> pd.DataFrame:
+    """Each (arena, algorithm, level) cell's smallest episode seed: the study's one run per arena."""
+    return rows[rows["seed"] == rows.groupby(cells(axis))["seed"].transform("min")]
+
+
 def study_subset(rows: pd.DataFrame, axis: str) -> pd.DataFrame:
     """The study-sized part of ``rows``: the first 200 arena indices, each cell's smallest seed."""
     first = np.sort(rows["arena_index"].unique())[:STUDY_ARENAS]
-    rows = rows[rows["arena_index"].isin(first)]
-    return rows[rows["seed"] == rows.groupby(cells(axis))["seed"].transform("min")]
+    return first_seed(rows[rows["arena_index"].isin(first)], axis)
