@@ -89,10 +89,10 @@ def tables(sweeps: dict[str, Path], resamples: int = 10_000) -> str:
         for a in ALGORITHMS:
             if (a, levels[0]) in c.index:
                 out.append(f"| {a} | " + " | ".join(_cell(c.loc[(a, lv)]) for lv in levels) + " |")
-    out += ["", "Alg1 against Bug2 at sigma 0, paired by arena (first episode seed; *seeds equal*: whether the "
-            "other seeds' sigma-0 episodes are the same):", "",
-            "| sweep | arenas | seeds equal | Alg1 fails, Bug2 succeeds | Bug2 fails, Alg1 succeeds | same path length | "
-            "arenas (Alg1 only fails) | arenas (Bug2 only fails) |", "|---|---|---|---|---|---|---|---|"]
+    out += ["", ("Alg1 against Bug2 at sigma 0, paired by arena (first episode seed; *seeds equal*: whether the "
+                 "other seeds' sigma-0 episodes are the same):"), "",
+            ("| sweep | arenas | seeds equal | Alg1 fails, Bug2 succeeds | Bug2 fails, Alg1 succeeds | same path length | "
+             "arenas (Alg1 only fails) | arenas (Bug2 only fails) |"), "|---|---|---|---|---|---|---|---|"]
     for n in names:
         p = paired(data[n])
         out.append(f"| {n} | {p['pairs']} | {'yes' if p['identical_seeds'] else 'no'} | {p['alg1_fails_bug2_succeeds']} | {p['bug2_fails_alg1_succeeds']} | "
