@@ -30,18 +30,22 @@ WALL = A.from_boxes(BORDER + [(0.0, 0.0, 0.05, 3.0)], (-3.0, 0.0), (4.0, 0.0), h
 PERIOD = 3
 
 
-# (arena, algorithm, control_period, pose_delay) of the batch, in order
-RUNS = [(OPEN, "com", 1, 0), (WALL, "com", 1, 0), (WALL, "com", 1, 1), (WALL, "com", PERIOD, 0), (OPEN, "wf", 1, 0)]
+# (arena, algorithm, control_period, pose_delay, corner_extra) of the batch, in order
+EXTRA = ControlParams().corner_extra
+RUNS = [(OPEN, "com", 1, 0, EXTRA), (WALL, "com", 1, 0, EXTRA), (WALL, "com", 1, 1, EXTRA),
+        (WALL, "com", PERIOD, 0, EXTRA), (OPEN, "wf", 1, 0, EXTRA), (WALL, "wf", 1, 0, EXTRA),
+        (WALL, "wf", 1, 0, 0.25)]
 
 
 @pytest.fixture(scope="module")
 def runs():
     """com in the open arena, then at the wall with the default timing, a pose delay and a period of
-    3; WF in the open arena."""
+    3; WF in the open arena; WF round the wall's end with the default corner arc and with 0.25."""
     from bugjax._src.rollout.mujoco import run_episodes
 
-    arenas, algorithms, period, delay = zip(*RUNS)
-    cparams = dataclasses.replace(ControlParams(), control_period=np.array(period), pose_delay=np.array(delay))
+    arenas, algorithms, period, delay, extra = zip(*RUNS)
+    cparams = dataclasses.replace(ControlParams(), control_period=np.array(period), pose_delay=np.array(delay),
+                                  corner_extra=np.array(extra, np.float32))
     return run_episodes(list(arenas), list(algorithms), episode_seeds=[0] * len(RUNS), ticks=480,
                         cparams=cparams, records=True)
 
@@ -121,6 +125,28 @@ def test_study_wf_reaches_the_target_on_a_free_line(runs):
     assert s["path_length"] < float(np.linalg.norm(OPEN.target - OPEN.start))
 
 
+def _corner_arc(result):
+    """(radius of the first corner arc from its commands v / |omega|, the side ray's reading on the
+    tick before the front ray lost the wall)."""
+    wf = np.asarray(result.records.wf_mode)
+    lost = int(np.flatnonzero((wf[1:] == S.WF_CORNER) & (wf[:-1] != S.WF_CORNER))[0]) + 1
+    command = np.asarray(result.records.command)[lost:]
+    arc = command[(np.asarray(result.records.wf_mode)[lost:] == S.WF_CORNER) & (np.abs(command[:, 1]) > 1e-6)]
+    return float(np.median(arc[:, 0] / np.abs(arc[:, 1]))), float(np.asarray(result.records.ranges)[lost - 1, robot.LEFT])
+
+
+def test_corner_arc_radius_is_the_study_codes(runs):
+    """Round a wall's end the study's robot arcs with radius side reading before the loss + 0.3 m
+    (``wall_following.py`` ROTATE_AROUND_CORNER, ``twistTurnAroundCorner(last_range_side_before_lost
+    + 0.3)`` from ``bc4fee7``, the code of every result file of the paper; 0.25 before it)."""
+    assert ControlParams().corner_extra == pytest.approx(0.3)
+    (study_r, study_side), (old_r, old_side) = _corner_arc(runs[5]), _corner_arc(runs[6])
+    assert study_side == pytest.approx(old_side, abs=1e-6)  # the same wall following up to the loss
+    assert study_r - old_r == pytest.approx(0.05, abs=1e-4)
+    assert 0.3 < study_r - 0.3 - robot.BODY_RADIUS < 0.5  # a side reading within the band d_ref +- 0.1
+    assert study_r == pytest.approx(study_side + robot.BODY_RADIUS + 0.3, abs=1e-4)
+
+
 def test_contradicted_only_where_the_study_code_shows_it():
     from bugjax._src.report import findings
 
@@ -168,3 +194,37 @@ def test_findings_are_judged_on_every_episode_seed():
     assert verdicts["fp-alg1-more"].status == findings.NOT_TESTED
     pooled = {v.key: v for v in findings.evaluate(best)}  # one draw of the pooled rows: 55 %, within
     assert pooled["com-60"].status == findings.REPRODUCED
+
+
+def test_tables_d2_d3_read_one_run_per_arena():
+    """At sigma 0 an episode does not depend on its seed, so three seeds are three copies; the
+    pooled-resample test of Tables D.2/D.3 would count them as three arenas each. It reads each
+    arena's first seed: the same table as the one-seed study."""
+    import pandas as pd
+
+    from bugjax._src.report import analysis, paper
+
+    rng = np.random.default_rng(3)
+    n, frames = 60, []
+    for algorithm, rate in zip(paper.BOOTSTRAP_ORDER, (0.55, 0.93, 0.88, 0.80, 0.91)):
+        success = rng.random(n) < rate
+        length = np.where(success, 1.5, 6.0) + rng.normal(0, 0.3, n)
+        for level in (0.0, 0.1):
+            frames.append(pd.DataFrame({"algorithm": algorithm, "odometry_sigma": level, "arena_index": np.arange(n),
+                                        "success": success, "normalised_length": length, "sweep": "s",
+                                        "config_hash": "h",
+                                        **{a: 0.0 for a in paper.NOISE_AXES if a != "odometry_sigma"}}))
+    one = pd.concat(frames, ignore_index=True).assign(seed=0)
+    three = pd.concat([one.assign(seed=s) for s in (0, 1, 2)], ignore_index=True)
+    study = paper.STUDIES["odometry"]
+    a, b = (analysis.analyse_study(df, study, n_resamples=2000) for df in (one, three))
+    assert (a.bootstrap_seeds, b.bootstrap_seeds) == (1, 3)
+    for table in ("D.2", "D.3"):
+        pd.testing.assert_frame_equal(a.bootstrap[table][1], b.bootstrap[table][1])
+    # pooled over the copies, a pair's p-value shrinks: three copies count as three arenas
+    from bugjax._src.report import stats
+
+    rows = three[three["odometry_sigma"] == 0.0]
+    pooled = stats.bootstrap_pvalue(rows.loc[rows.algorithm == "alg1", "success"],
+                                    rows.loc[rows.algorithm == "bug2", "success"], n_resamples=2000)
+    assert pooled < a.bootstrap["D.3"][1].loc["alg1", "bug2"]

@@ -45,7 +45,9 @@ class ControlParams:
                      distance, then an arc of a fixed radius; 1 ours: track the lost wall end E and
                      drive until it is abeam, then arc (``corner_radius``, ``corner_reach``)
       corner_straight  straight part after the front ray lost the wall (0.805 m = 2.3 x 0.35)
-      corner_extra   arc radius = side reading before the loss + this (0.25, study)
+      corner_extra   arc radius = side reading before the loss + this (0.3: the study's
+                     ``wall_following.py`` from ``bc4fee7``, which ran every result of the paper;
+                     0.25 before it)
       corner_turn_max  the corner ends aligned only within this turn of the heading before the
                      loss (1.5 rad, study; large = any)
       corner_radius, corner_clear, corner_reach   corner_model 1 only (ours): arc radius (d_ref),
@@ -127,7 +129,7 @@ class ControlParams:
     align_tol: float = 0.1
     corner_model: int = 0
     corner_straight: float = 2.3 * robot.FORWARD_SPEED
-    corner_extra: float = 0.25
+    corner_extra: float = 0.3
     corner_turn_max: float = 1.5
     corner_radius: float = 0.4
     corner_clear: float = 0.35
