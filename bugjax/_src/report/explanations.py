@@ -57,25 +57,26 @@ EXPLANATIONS: dict[str, str] = {
         "std is 1.74 at p_FN 0 and 1.69 at 1, while the std of its successes rises 1.35 -> 1.38. The std of "
         "all runs is set by the time-outs (about 6x the optimum each), and p_FN 1, which switches off the "
         "recognition of stored hit points, makes Alg2 succeed more here (88 -> 91 % on arenas 0-99: it "
-        "rescues arenas 27, 61, 68, 79, 80, 95 and loses 30, 41, 88). In arena 27 (episode seed 0, p_FN 0) "
-        "Alg2 meets its stored hit point and reverses (alg_2_controller.py at 2d7ed26 lines 135-141: "
-        "checkHitPoints within the 0.5 m box -> ROTATE_180; study_code_diff rows 19-20), goes back the way "
-        "it came and runs out of time; with p_FN 1 it follows on and arrives. The reversal is the study's "
-        "rule; it costs here because the generated arenas' loops close late (study_code_diff, arena 14). "
-        "Kept."),
+        "rescues arenas 27, 61, 68, 79, 80, 95 and loses 30, 41, 88). Arena 27 (episode seed 0, replayed on "
+        "the CPU, same path as the sweep's): the runs at p_FN 0 and 1 are the same until tick 1866, 139 s "
+        "after the third hit, where Alg2 meets a stored hit point and reverses (alg_2_controller.py at "
+        "2d7ed26 lines 135-141: checkHitPoints within the 0.5 m box -> ROTATE_180; study_code_diff rows "
+        "19-20), goes back the way it came with 113 s left and runs out of time; with p_FN 1 it follows on, "
+        "leaves at tick 2194 and arrives at 232 s. The reversal is the study's rule; it costs here because "
+        "the generated arenas' loops close late (study_code_diff, arena 14). Kept."),
     "all-worse": (
         f"Diagnosis on {RUN}: every algorithm loses success under drift and distance noise, but Alg2 gains "
         "under recognition failures: 88 -> 96 % at p_FP 0.025 (95-97 % in each seed) and 88 -> 91 % at "
         "p_FN 1. Both follow from its reversal at a stored hit point, which on these arenas costs more than "
         "it rescues (fn-alg2-variance): p_FN 1 switches it off, and a false positive drawn every "
-        "wall-following tick (alg_2_controller.py at 2d7ed26 line 135, rand_FP < p_fp) reverses Alg2 within "
+        "wall-following tick (alg_2_controller.py at 2d7ed26 lines 135-136, rand_FP < p_fp) reverses Alg2 within "
         "seconds of each hit, once per hit (rotated_half_once), which rescues arenas 21, 27, 54, 68, 73, 78, "
         "79, 80, 95 and loses 11 (seed 0). Both are the study's rules. Kept."),
     "table-d2": (
         f"Diagnosis on {RUN}: 6 of 10 pairs agree in every seed; the four that do not are Com's. Com's mean "
         "length at sigma 0 under the study's metric (3.03) equals Bug2's and Alg1's (3.03, 3.07) and exceeds "
         "Com1's and Alg2's (2.59, 2.48), the reverse of the paper's grouping. A mean over all runs is set by "
-        "the time-outs (45 % of Com's runs at sigma 0, each about 6x the optimum), so the test reads Com's "
+        "the time-outs (45.5 % of Com's runs at sigma 0, median 5.4x the optimum), so the test reads Com's "
         "success (54.5 %; the study on its maps 61.5 %), not a rule of its path. Kept."),
     "table-d3": (
         f"Diagnosis on {RUN}: 6 of 10 pairs agree; Com1-Alg1, Com1-Alg2, Bug2-Alg2 and Alg1-Alg2 do not. "
@@ -89,6 +90,6 @@ EXPLANATIONS: dict[str, str] = {
         "target) that Alg1's 0.02 slope window misses between two ticks (line 135), in 21 an orbit round a "
         "small wall piece (wall_following.py ROTATE_AROUND_CORNER, line 115: back to following only aligned "
         "and within 1.5 rad), in 139 a route 0.1 m farther out that passes the target just outside 1 m, in "
-        "146 a route with no M-line tick closer than the hit point where Bug2's has one (tick 2667); 151 "
-        "replays the other way round on the CPU (float32 chaos). All are the study's rules. Kept."),
+        "146 a route with no M-line tick closer than the hit point in 300 s (Bug2's and 151's CPU replays "
+        "part from the GPU runs late: float32 chaos). All are the study's rules. Kept."),
 }
