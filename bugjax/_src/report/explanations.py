@@ -25,7 +25,12 @@ EXPLANATIONS: dict[str, str] = {
         "is the estimate's, as in bugjax: study_code_diff rows 18, 27), and a drift of N(0, 0.05) m per tick "
         "is 1 m after 400 ticks, far wider than either window. Alg2 and Com1 leave on the estimated range and "
         "a free front (alg_2_controller.py line 133, i_bug_controller.py line 113), which the drift bends "
-        "less; Alg2's one extra rule, the reversal at a stored hit point, matches within a 0.5 m box. No rule "
+        "less; Alg2's one extra rule, the reversal at a stored hit point, matches within a 0.5 m box. Arena 45 "
+        "(episode seed 0; Bug2 replayed on the CPU at sigma 0 and 0.05, Alg2 succeeds at every level in "
+        "about 440 ticks): both Bug2 runs hit at tick 297; at tick 370 the true pose is on the M-line where "
+        "the noise-free run leaves, but the estimate is 1.76 m off (slope 1.49, outside the 0.1 window), "
+        "so the drifted run follows on, leaves at tick 817 at the wrong place, hits again and times out. "
+        "The rule acts as the study's would on the same estimate. No rule "
         "of the study's code makes Alg2 lean on the estimate more than Com1; the paper's ranking is read off "
         "its Fig. 11(a) curves (the text gives no numbers). Kept."),
     "com-best": (
