@@ -184,15 +184,33 @@ def test_metrics_equal_the_single_episode_runner(tiny):
 
     config, root, _ = tiny
     df = _episodes(root / "full")
+    traj = _trajectories(root / "full")
     for _, row in df.iterrows():
         noise = make_noise(row["odometry_sigma"], row["odometry_model"], row["p_fp"], row["p_fn"],
                            row["distance_sigma"], row["fp_model"])
-        ref = run_episode(arenas.arena(config, row["arena_index"]), row["algorithm"], noise=noise,
-                          episode_seed=int(row["seed"]), ticks=config.ticks).summary
+        res = run_episode(arenas.arena(config, row["arena_index"]), row["algorithm"], noise=noise,
+                          episode_seed=int(row["seed"]), ticks=config.ticks)
+        ref = res.summary
         for key in ("success", "hit_count", "collision_count", "ticks", "unstable"):
             assert row[key] == ref[key], (row["episode"], key)
-        assert row["path_length"] == pytest.approx(ref["path_length"], rel=1e-3), row["episode"]
-        assert row["final_distance"] == pytest.approx(ref["final_distance"], abs=1e-2), row["episode"]
+        if row["path_length"] == pytest.approx(ref["path_length"], rel=1e-3):
+            assert row["final_distance"] == pytest.approx(ref["final_distance"], abs=1e-2), row["episode"]
+            continue
+        _branch_flip_at_a_threshold(traj[traj.episode == row["episode"]], res.records, row["episode"])
+
+
+def _branch_flip_at_a_threshold(mjx, c, episode):
+    """Paths that part by more than the bound are allowed only where the two controllers took
+    different branches at one tick while both robots stood within 1 mm of each other (a reading on
+    a threshold, float32 against float64), shown by the episode's recorded trajectory."""
+    assert len(mjx), f"episode {episode}: paths differ and no trajectory was recorded to show where"
+    modes = np.stack([np.asarray(c.mode), np.asarray(c.wf_mode)], 1)[: len(mjx)]
+    differ = np.nonzero((mjx[["mode", "wf_mode"]].to_numpy() != modes).any(1))[0]
+    assert len(differ), f"episode {episode}: paths differ though every tick took the same branch"
+    tick = differ[0]
+    apart = np.hypot(mjx.x.to_numpy()[tick - 1] - np.asarray(c.pose)[tick - 1, 0],
+                     mjx.y.to_numpy()[tick - 1] - np.asarray(c.pose)[tick - 1, 1])
+    assert apart < 1e-3, (episode, tick, apart)
 
 
 def test_fp_model_flows_into_the_noise_params_and_the_rows(tiny):
