@@ -127,3 +127,26 @@ def test_a_program_export_refuses_is_compiled_directly_and_nothing_is_kept(tmp_p
         np.testing.assert_array_equal(compiled(x), [1.0, 3.0, 5.0])
         assert not isinstance(compiled, compile_cache.Executable)
         assert not (tmp_path / "c" / "exported").exists()
+
+
+def test_an_export_that_cannot_be_written_is_compiled_without_a_second_trace(tmp_path, monkeypatch):
+    """No ``flatbuffers`` (or a read-only folder): the export is compiled as it is, traced once, with
+    the right outputs, and nothing is kept."""
+    traces = []
+
+    @jax.jit
+    def program(x):
+        traces.append(1)
+        return x * 3 + 1
+
+    def unwritable(*_):
+        raise ImportError("no module named flatbuffers")
+
+    monkeypatch.setattr(compile_cache, "_store", unwritable)
+    x = np.arange(4.0, dtype=np.float32)
+    jax.clear_caches()
+    with compile_cache.using(tmp_path / "c"):
+        compiled = compile_cache.compile_program(program, (x,), key="unwritable")
+        np.testing.assert_array_equal(compiled(x), [1.0, 4.0, 7.0, 10.0])
+        assert isinstance(compiled, compile_cache.Executable) and len(traces) == 1
+        assert not (tmp_path / "c" / "exported").exists()

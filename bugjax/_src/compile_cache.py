@@ -134,7 +134,8 @@ def _store(path: Path, exported, out_tree) -> None:
 def compile_program(jitted, args: tuple, key: str):
     """``jitted`` compiled for ``args``: through its exported lowering kept under ``key`` in the
     cache folder when the cache is on (see the module docstring), else ``lower(...).compile()``.
-    A program ``jax.export`` cannot serialise is compiled directly."""
+    A program ``jax.export`` cannot serialise is compiled directly; one it exports but cannot
+    write (a read-only folder, no ``flatbuffers``) is compiled from that export, not traced again."""
     folder = active()
     if folder is None:
         return jitted.lower(*args).compile()
@@ -153,10 +154,11 @@ def compile_program(jitted, args: tuple, key: str):
             exported = jax.export.export(jax.jit(flat))(*leaves)
             found = exported, trees[-1]
             _store(path, *found)
-        except (ValueError, NotImplementedError, TypeError, ImportError):  # not exportable: compile it as it is
+        except (ValueError, NotImplementedError, TypeError):  # not exportable: compile it as it is
             return jitted.lower(*args).compile()
-        except OSError:
-            pass  # a read-only cache: compile the export without keeping it
+        except (OSError, ImportError):  # a read-only cache, or no flatbuffers to serialise with: the
+            if found is None:  # export compiled without keeping it (traced once, not again)
+                return jitted.lower(*args).compile()
     exported, out_tree = found
     return Executable(jax.jit(exported.call).lower(*leaves).compile(), out_tree)
 
