@@ -55,6 +55,8 @@ def test_auto_takes_every_episode_when_the_device_holds_them(reference, tmp_path
     record = manifest["chunk_sizing"]
     assert record["probes"][0][0] == 16 and record["limit_source"] == "physical memory"
     assert "a: chunk size auto -> 16 episodes, " in capsys.readouterr().err
+    # the probe is the program that runs: its compile is the run's compile, not the sizing's
+    assert run.phases["compile"] >= run.compile_s > 0 and run.phases["program"] > 0
     pd.testing.assert_frame_equal(_table(tmp_path / "auto"), _table(root / "ref"), check_exact=True)
 
 

@@ -2,10 +2,12 @@
 
 Every run is a fresh ``python -m bugjax`` process timed from its start (the user's wall time):
 *cold* with an empty compilation cache, *warm* with the cache the cold run filled and a new output
-folder. The phases come from the lines the commands print (``engine.PHASES``: arenas, sizing,
-compile, chunks, write, trajectories; the report's time from ``reproduce``), the import from a
-process that imports the command's module and exits. What is left of the wall time is the
-process's start and exit. The GPU targets are those of the engine-speed work; on a CPU they are
+folder. The phases come from the lines the commands print (``engine.PHASES``: arenas, program,
+sizing, compile, chunks, write, trajectories, summed over the sweeps and unions of the process and
+``reproduce``'s line of what it does before them; the report's time from ``reproduce``), the
+import from a process that imports the command's module and exits. The table's *chunks* holds the
+trajectories too; its *other*, the engine's setup and what is left of the wall time: the process's
+start and exit, the device's start, the configs' loading. The GPU targets are those of the engine-speed work; on a CPU they are
 printed for reference only.
 """
 
@@ -37,7 +39,7 @@ COMMANDS = {
     "demo": Command(("demo", "--out", "{out}"), "bugjax._src.cli.demo", None, None),
     "scale": Command(("sweep", "scale", "--out", "{out}", "--quiet"), "bugjax._src.cli.sweep", 480.0, None),
 }
-PHASE_LINE = re.compile(r"^(?P<name>.+?): (?P<total>[\d.]+) s in the engine: (?P<phases>.*)$")
+PHASE_LINE = re.compile(r"^(?P<name>.+?): (?P<total>[\d.]+) s (in the engine|before the sweeps): (?P<phases>.*)$")
 REPORT_LINE = re.compile(r"^wrote .*report\.md in (?P<s>[\d.]+) s$")
 
 
@@ -92,8 +94,8 @@ def run(names: list[str], work: Path | None = None, show=print) -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="bugjax-targets-") as tmp:
         folder = Path(work) if work is not None else Path(tmp)
         folder.mkdir(parents=True, exist_ok=True)
-        show(f"{'command':<10} {'run':<5} {'wall s':>7} {'target':>7} {'import':>6} {'arenas':>6} {'sizing':>6} "
-             f"{'compile':>7} {'chunks':>6} {'write':>5} {'report':>6} {'other':>6}")
+        show(f"{'command':<10} {'run':<5} {'wall s':>7} {'target':>7} {'import':>6} {'arenas':>6} {'program':>7} "
+             f"{'sizing':>6} {'compile':>7} {'chunks':>6} {'write':>5} {'report':>6} {'other':>6}")
         for name in names:
             row = measure(name, folder)
             rows.append(row)
@@ -101,10 +103,10 @@ def run(names: list[str], work: Path | None = None, show=print) -> list[dict]:
                 r = row[run_]
                 p = r["phases"]
                 target = row[f"target_{run_}_s"]
-                cells = [p.get(k, 0.0) for k in ("arenas", "sizing", "compile")]
-                chunks = p.get("chunks", 0.0) + p.get("trajectories", 0.0) + p.get("setup", 0.0) + p.get("program", 0.0)
+                chunks = p.get("chunks", 0.0) + p.get("trajectories", 0.0)
+                other = r["outside_s"] + p.get("setup", 0.0)
                 show(f"{name:<10} {run_:<5} {r['wall_s']:>7.1f} {'-' if target is None else f'{target:.0f}':>7} "
-                     f"{row['import_s']:>6.1f} " + " ".join(f"{c:>6.1f}" for c in cells[:2]) + f" {cells[2]:>7.1f} "
-                     f"{chunks:>6.1f} {p.get('write', 0.0):>5.1f} {p.get('report', 0.0):>6.1f} {r['outside_s']:>6.1f}",
-                     flush=True)
+                     f"{row['import_s']:>6.1f} {p.get('arenas', 0.0):>6.1f} {p.get('program', 0.0):>7.1f} "
+                     f"{p.get('sizing', 0.0):>6.1f} {p.get('compile', 0.0):>7.1f} {chunks:>6.1f} "
+                     f"{p.get('write', 0.0):>5.1f} {p.get('report', 0.0):>6.1f} {other:>6.1f}", flush=True)
     return rows

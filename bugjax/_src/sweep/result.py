@@ -50,9 +50,10 @@ class SweepRun:
 PHASES = {
     "setup": "the folder's check, the plan, what is done",
     "arenas": "building and checking the arenas",
-    "sizing": "chunk_size auto: the probe compiles",
-    "program": "the batched model and the program (or its worker pool)",
-    "compile": "the main program's compile (and the memory check)",
+    "sizing": "chunk_size auto: the probes' inputs and memory analysis (their programs and compiles are "
+              "counted in program and compile)",
+    "program": "the batched model and the program (or its worker pool), the sizing probes' among them",
+    "compile": "the main program's compile (and the memory check), the sizing probes' among them",
     "chunks": "running the chunks (MJX: the program's launches)",
     "write": "writing the chunks' Parquet files (MJX)",
     "trajectories": "the trajectory table: running the episodes not recorded with their chunks, writing it",

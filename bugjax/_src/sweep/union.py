@@ -197,11 +197,13 @@ def default_batch(configs: list[SweepConfig], devices=None):
 
 def run(configs: list[SweepConfig], outs: list, devices: int | None = None, force: bool = False,
         progress: bool = True, batch=None, programs: mjx_program.Programs | None = None,
-        max_chunks: int | None = None, option: str = "--batch") -> UnionRun:
+        max_chunks: int | None = None, option: str = "--batch", on_launch=None) -> UnionRun:
     """Run (or resume) ``configs`` (one group of :func:`groups`) into ``outs`` as one program; see
     the module docstring. ``batch``: episodes per compiled batch, ``"auto"`` or None
     (:func:`default_batch`); ``max_chunks``: each sweep stops after that many new chunks;
-    ``option``: what a batch too big for the device is called in the error (the user's knob)."""
+    ``option``: what a batch too big for the device is called in the error (the user's knob);
+    ``on_launch``: called once, with no arguments, as the first launch starts (the device runs it,
+    the host waits), for work to overlap it."""
 
     programs = mjx_program.Programs() if programs is None else programs
     total = UnionRun([])
@@ -235,15 +237,19 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     nlos = any(m.config.nlos for m in members)
     total.device = shard.describe(devs)
     sizing_s = 0.0
+    spent = {"program": 0.0, "compile": 0.0}  # of the probes: told apart from the sizing itself
     if len(episodes) and batch == "auto":
         def measure(b: int) -> int:
             nonlocal sizing_s
+            t0 = time.perf_counter()
             backend = programs.get(base, devs, _records(members, traced, b), size=b, arenas=pairs, check_memory=False,
                                    algorithms=algorithms, nlos=nlos)
+            spent["program"] += time.perf_counter() - t0
             before = backend.compile_s
             n = min(b, len(episodes))
             compiled = backend.compile(backend.place(backend.indexed(_args(members, who[:n], episodes[:n], b))))
             sizing_s += backend.compile_s - before
+            spent["compile"] += backend.compile_s - before
             return sizing.program_bytes(compiled)
 
         total.sizing = sizing.choose(measure, len(episodes), devs, most=sizing.LAUNCH_MOST)
@@ -253,6 +259,9 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
         print(total.sizing.line(configs[0].name if alone else "union of " + ", ".join(c.name for c in configs), what),
               file=sys.stderr)
         clock.lap("sizing")
+        for name, seconds in spent.items():  # the probe that runs is the program and its compile
+            total.phases["sizing"] -= seconds
+            total.phases[name] = total.phases.get(name, 0.0) + seconds
     elif len(episodes):  # the program of the whole sweeps, whatever is left of them: resumes compile nothing new
         total.batch = shard.padded(min(int(batch), sum(m.config.n_episodes for m in members)), len(devs))
     for m in members:
@@ -292,6 +301,8 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
             w, e, keep, rec = who[part], episodes[part], kept[part], np.flatnonzero(traced[part])
             args = _args(members, w, e, total.batch)
             before = backend.compile_s
+            if on_launch is not None and lo == 0:  # nothing left to import here: the launch only waits
+                on_launch()
             t0 = time.perf_counter()
             final, records = backend.execute(backend.indexed(args, rec), len(e), len(rec))
             wall = time.perf_counter() - t0 - (backend.compile_s - before)
