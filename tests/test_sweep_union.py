@@ -86,6 +86,8 @@ def test_union_writes_each_sweep_as_it_runs_alone(alone, tmp_path, capsys, sweep
     steps = re.search(r"union of a, b: [\d.]+ s in the engine: (.*)", err).group(1)
     assert [step.rsplit(" ", 2)[0] for step in steps.split(", ")] == [
         "setup", "arenas", "program", "compile", "chunks", "write", "trajectories"]
+    before = re.search(r"reproduce: [\d.]+ s before the sweeps: (.*)", err).group(1)  # the arenas, the grouping
+    assert [step.rsplit(" ", 2)[0] for step in before.split(", ")] == ["arenas", "program"]
     for name, chunks in (("a", [5, 5, 5, 1]), ("b", [3, 1])):
         folder = tmp_path / name
         files = sorted(p.name for p in (folder / storage.EPISODES).iterdir())

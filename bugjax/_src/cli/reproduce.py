@@ -9,7 +9,9 @@ Then the report is written to DIR/report (regenerated from the sweeps each time)
 
 from __future__ import annotations
 
+import importlib
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -17,12 +19,14 @@ from bugjax._src import compile_cache
 from bugjax._src.cli.options import add_run_options
 from bugjax._src.cli.sweep import check_devices, header, phases_line, run_sweep
 from bugjax._src.errors import BugjaxError
-from bugjax._src.report.build import build_report
+from bugjax._src.sweep import arenas as arena_io
 from bugjax._src.sweep import engine, toml_config, union
 from bugjax._src.sweep.mjx_program import Programs
+from bugjax._src.sweep.result import Clock
 from bugjax._src.sweep.toml_config import parse_chunk_size
 
 STUDIES = ("fig11_odometry", "fig13_recognition", "fig14_distance")
+REPORT = "bugjax._src.report.build"  # the report's module: statsmodels, matplotlib (seconds to import)
 
 
 def register(p):
@@ -62,23 +66,60 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
         raise BugjaxError(f"two studies share the name {next(n for n in names if names.count(n) > 1)!r}; "
                           "give each config its own name")
     programs = Programs() if programs is None else programs  # a program the studies share compiles once
-    groups, notes = union.groups(configs, programs)
+    report = Prefetch(REPORT)  # imported while the first launch runs (seconds of statsmodels, matplotlib)
+    t0, before = time.perf_counter(), {}
+    clock = Clock(before)
+    for c in configs:  # every arena built (and checked) before anything runs; once per process
+        arena_io.arenas(c, progress=progress)
+    clock.lap("arenas")
+    groups, notes = union.groups(configs, programs)  # prepares the batched arenas it compares
+    clock.lap("program")
+    print(phases_line("reproduce", time.perf_counter() - t0, before, "before the sweeps"), file=sys.stderr)
     for note in notes:
         print(note, file=sys.stderr)
     for group in groups:
         if len(group) == 1:
             c = configs[group[0]]
-            run_sweep(c, out / c.name, devices=devices, force=force, progress=progress, programs=programs)
+            run_sweep(c, out / c.name, devices=devices, force=force, progress=progress, programs=programs,
+                      on_launch=report.start)
         else:
-            run_union([configs[i] for i in group], out, devices, force, progress, batch, programs)
+            run_union([configs[i] for i in group], out, devices, force, progress, batch, programs, report.start)
     t0 = time.perf_counter()
-    report = build_report([out / c.name for c in configs], out / "report", force=True, n_resamples=resamples)
-    print(f"wrote {report / 'report.md'} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    return report
+    written = report.module().build_report([out / c.name for c in configs], out / "report", force=True,
+                                           n_resamples=resamples)
+    print(f"wrote {written / 'report.md'} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return written
 
 
-def run_union(configs, out, devices, force, progress, batch, programs):
-    """Run ``configs`` as one program (``bugjax._src.sweep.union.run``) and print what each did."""
+class Prefetch:
+    """Module ``name``, imported in a background thread from :meth:`start` (called when the first
+    launch is on the device: the interpreter waits then, and imports nothing else) until
+    :meth:`module` needs it. Never started: imported there. An import that failed in the thread is
+    imported again where it is needed, and its error raised there."""
+
+    def __init__(self, name: str):
+        self.name, self.thread = name, None
+
+    def start(self) -> None:
+        if self.thread is None:
+            self.thread = threading.Thread(target=self._import, name=f"import {self.name}", daemon=True)
+            self.thread.start()
+
+    def _import(self) -> None:
+        try:
+            importlib.import_module(self.name)
+        except Exception:  # noqa: BLE001, S110 (raised again by module())
+            pass
+
+    def module(self):
+        if self.thread is not None:
+            self.thread.join()
+        return importlib.import_module(self.name)
+
+
+def run_union(configs, out, devices, force, progress, batch, programs, on_launch=None):
+    """Run ``configs`` as one program (``bugjax._src.sweep.union.run``; ``on_launch`` as its) and
+    print what each did."""
 
     print(f"device: {engine.device_line(configs[0], devices)}", file=sys.stderr)
     for c in configs:
@@ -86,7 +127,7 @@ def run_union(configs, out, devices, force, progress, batch, programs):
     names = ", ".join(c.name for c in configs)
     t0 = time.perf_counter()
     u = union.run(configs, [out / c.name for c in configs], devices=devices, force=force, progress=progress,
-                  batch=batch, programs=programs)
+                  batch=batch, programs=programs, on_launch=on_launch)
     rate = u.episodes / u.wall_s if u.wall_s > 0 else float("nan")
     print(f"union of {names}: {u.episodes} episodes as one program in {u.batches} batches of {u.batch}, "
           f"{u.wall_s:.1f} s (+ compile {u.compile_s:.1f} s), {rate:.2f} episodes/s on {u.device}; "

@@ -58,15 +58,17 @@ def check_devices(devices, backend: str) -> None:
     limits.bound(devices, "--devices", hi, what="worker processes: 2 per core" if backend == "mujoco" else "")
 
 
-def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None, ray=None, programs=None):
+def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=None, ray=None, programs=None,
+              on_launch=None):
     """Run one sweep and print a one-line summary; returns the engine's ``SweepRun``. ``programs``:
-    an ``mjx_program.Programs`` shared with other sweeps of this process (one compile per program)."""
+    an ``mjx_program.Programs`` shared with other sweeps of this process (one compile per program);
+    ``on_launch`` as ``engine.run``'s."""
 
     print(f"device: {engine.device_line(config, devices)}", file=sys.stderr)
     print(header(config, out), file=sys.stderr)
     t0 = time.perf_counter()
     r = engine.run(config, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks, ray=ray,
-                   programs=programs)
+                   programs=programs, on_launch=on_launch)
     elapsed = time.perf_counter() - t0
     if not r.ran_chunks:
         print(f"{config.name}: all {len(r.skipped_chunks)} chunks already in {out}; nothing to run", file=sys.stderr)
@@ -85,9 +87,10 @@ def run_sweep(config, out, devices=None, force=False, progress=True, max_chunks=
     return r
 
 
-def phases_line(name: str, elapsed: float, phases: dict) -> str:
-    """``'fig11: 40.2 s in the engine: setup 0.0 s, arenas 1.9 s, ...'`` (``engine.PHASES``)."""
-    return f"{name}: {elapsed:.1f} s in the engine: " + ", ".join(f"{k} {v:.1f} s" for k, v in phases.items())
+def phases_line(name: str, elapsed: float, phases: dict, where: str = "in the engine") -> str:
+    """``'fig11: 40.2 s in the engine: setup 0.0 s, arenas 1.9 s, ...'`` (``engine.PHASES``); ``where``
+    says what the phases are of (read back by ``bugjax bench targets``)."""
+    return f"{name}: {elapsed:.1f} s {where}: " + ", ".join(f"{k} {v:.1f} s" for k, v in phases.items())
 
 
 def _peak(config) -> str:

@@ -55,7 +55,7 @@ from bugjax._src.sweep.result import (  # noqa: F401
 
 def run(config: SweepConfig, out, devices: int | None = None, force: bool = False, progress: bool = True,
         max_chunks: int | None = None, ray: str | None = None, programs: Programs | None = None,
-        batch=None) -> SweepRun:
+        batch=None, on_launch=None) -> SweepRun:
     """Run (or resume) ``config`` into the folder ``out``; see the module docstring.
 
     ``devices``: MJX local devices to shard over (default all) or MuJoCo C worker processes
@@ -64,11 +64,13 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     address (or ``"auto"``) to run the chunks on instead (``bugjax._src.sweep.ray_backend``; then
     ``devices`` is the number of Ray workers). ``programs``: a ``Programs`` cache to take the MJX
     program from and keep it in (default: one for this call). ``batch``: the MJX program's
-    episodes per launch (``union.default_batch`` when None).
+    episodes per launch (``union.default_batch`` when None). ``on_launch``: called once, with no
+    arguments, when the first launch (MJX) or chunk is under way, for work to overlap it.
     """
     if ray is None and config.backend == "mjx":  # launches of several chunks: a union of one sweep
         done = union.run([config], [out], devices=devices, force=force, progress=progress, batch=batch,
-                         programs=programs, max_chunks=max_chunks, option="--chunk-size" if batch is None else "--batch")
+                         programs=programs, max_chunks=max_chunks, option="--chunk-size" if batch is None else "--batch",
+                         on_launch=on_launch)
         done.runs[0].phases = done.phases
         return done.runs[0]
 
@@ -119,6 +121,8 @@ def run(config: SweepConfig, out, devices: int | None = None, force: bool = Fals
     bar = tqdm(total=len(plan), initial=sum(len(ranges[i]) for i in done), unit="ep", desc=config.name,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
     tables, recorded = [], []
+    if on_launch is not None and todo:
+        on_launch()
     try:
         for i, metrics, wall, table in backend.run_chunks(plan, ranges, todo, traced):
             rows = np.arange(ranges[i].start, ranges[i].stop)
