@@ -2,7 +2,8 @@
 # Device job: the 600,000-episode scale sweep (experiments/scale.toml, as shipped: chunks of 10,000,
 # launches sized to the card) into /tmp/scale. It resumes: a second call on the same warm machine
 # runs the chunks left. The wall time of each call goes to $OUT/scale.txt with the sweep's summary
-# (episodes/s, peak device memory); when every chunk is done, the folder is tarred to $OUT/scale.tgz.
+# (episodes/s, peak device memory); when every chunk is done, its report is written (timed) and the
+# folder and report are tarred to $OUT/scale.tgz.
 # usage: scale.sh DEADLINE
 t0=$(date +%s); total=$1
 source tools/device/setup.sh || exit 1
@@ -16,4 +17,10 @@ rc=$?
 echo "scale rc $rc wall $(python3 -c "import time; print(round(time.time()-$s, 1))") s" | tee -a $OUT/scale.txt
 tr '\r' '\n' < $OUT/scale.log | grep -v '^\s*$' | tail -n 8 | tee -a $OUT/scale.txt
 ls /tmp/scale | tail -n 3
-[ $rc -eq 0 ] && tail -n 4 $OUT/scale.log | grep -q ' 0 left' && tar czf $OUT/scale.tgz -C /tmp scale && ls -la $OUT
+# every chunk done: the report of the 600k (timed; its own line in scale.txt), then the folder
+if [ $rc -eq 0 ] && tail -n 4 $OUT/scale.log | grep -q ' 0 left'; then
+  r=$(date +%s.%N)
+  timeout $(( total - 20 - ($(date +%s) - t0) )) python3 -m bugjax report /tmp/scale --out /tmp/scale_report > $OUT/scale_report.log 2>&1
+  echo "scale report rc $? wall $(python3 -c "import time; print(round(time.time()-$r, 1))") s" | tee -a $OUT/scale.txt
+  tar czf $OUT/scale.tgz -C /tmp scale scale_report && ls -la $OUT
+fi
