@@ -20,7 +20,7 @@ from bugjax._src.cli.options import add_run_options
 from bugjax._src.cli.sweep import check_devices, header, phases_line, run_sweep
 from bugjax._src.errors import BugjaxError
 from bugjax._src.sweep import arenas as arena_io
-from bugjax._src.sweep import engine, toml_config, union
+from bugjax._src.sweep import engine, shard, toml_config, union
 from bugjax._src.sweep.mjx_program import Programs
 from bugjax._src.sweep.result import Clock
 from bugjax._src.sweep.toml_config import parse_chunk_size
@@ -66,7 +66,10 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
         raise BugjaxError(f"two studies share the name {next(n for n in names if names.count(n) > 1)!r}; "
                           "give each config its own name")
     programs = Programs() if programs is None else programs  # a program the studies share compiles once
-    report = Prefetch(REPORT)  # imported while the first launch runs (seconds of statsmodels, matplotlib)
+    report = Prefetch(REPORT)  # imported while the first launch runs (seconds of statsmodels, matplotlib) ...
+    accelerated = any(c.backend == "mjx" for c in configs) and shard.local_devices()[0].platform != "cpu"
+    overlap = report.start if accelerated else None  # ... on an accelerator: a CPU's launch computes on the
+    # cores that import would take from it
     t0, before = time.perf_counter(), {}
     clock = Clock(before)
     for c in configs:  # every arena built (and checked) before anything runs; once per process
@@ -81,9 +84,9 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
         if len(group) == 1:
             c = configs[group[0]]
             run_sweep(c, out / c.name, devices=devices, force=force, progress=progress, programs=programs,
-                      on_launch=report.start)
+                      on_launch=overlap)
         else:
-            run_union([configs[i] for i in group], out, devices, force, progress, batch, programs, report.start)
+            run_union([configs[i] for i in group], out, devices, force, progress, batch, programs, overlap)
     t0 = time.perf_counter()
     written = report.module().build_report([out / c.name for c in configs], out / "report", force=True,
                                            n_resamples=resamples)
@@ -93,7 +96,7 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
 
 class Prefetch:
     """Module ``name``, imported in a background thread from :meth:`start` (called when the first
-    launch is on the device: the interpreter waits then, and imports nothing else) until
+    launch is on the accelerator: the interpreter waits then, and imports nothing else) until
     :meth:`module` needs it. Never started: imported there. An import that failed in the thread is
     imported again where it is needed, and its error raised there."""
 
