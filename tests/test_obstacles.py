@@ -71,6 +71,7 @@ def test_turned_boxes_and_pillars_read_as_in_mujocos_rangefinder(furnished_room)
     assert shorter > len(poses) // 2
 
 
+@pytest.mark.slow  # a long parity run; .ci/run runs it with -m slow
 def test_mjx_collides_with_turned_boxes_and_pillars_as_mujoco_c(furnished_room):
     # Drive at full speed into the pillar at (0.9, -1.3) and the turned box at (1.2, 0.4).
     commands = np.tile([[robot.MAX_WHEEL_SPEED * robot.WHEEL_RADIUS, 0.0]], (30, 1))

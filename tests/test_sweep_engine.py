@@ -111,6 +111,7 @@ def test_one_program_runs_the_chunks_and_records_the_trajectories(tiny):
     assert sorted(COMPILED) == [3] and run.compile_s == pytest.approx(COMPILED[3])
 
 
+@pytest.mark.slow  # a long parity run; .ci/run runs it with -m slow
 def test_trajectories_equal_the_record_everything_rollout(tiny):
     """The sweep's table, row for row, against ``make_rollout(..., trajectories=True)`` (every
     episode recorded, none picked) on the batch of chunk 2 as the sweep lays it out (episodes 14-17,
@@ -292,6 +293,7 @@ def test_sharded_equals_unsharded_bit_for_bit(tiny):
     pd.testing.assert_frame_equal(_trajectories(root / "sharded"), _trajectories(root / "full"), check_exact=True)
 
 
+@pytest.mark.slow  # a long parity run; .ci/run runs it with -m slow
 def test_mujoco_backend_matches_the_runner_and_mjx(tiny):
     config, root, _ = tiny
     mj = toml_config.load(root / "tiny.toml", backend="mujoco")

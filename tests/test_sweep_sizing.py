@@ -60,6 +60,7 @@ def test_auto_takes_every_episode_when_the_device_holds_them(reference, tmp_path
     pd.testing.assert_frame_equal(_table(tmp_path / "auto"), _table(root / "ref"), check_exact=True)
 
 
+@pytest.mark.slow  # compiles the program at a second size; .ci/run runs it with -m slow
 def test_auto_under_a_small_memory_limit_takes_a_smaller_chunk(reference, tmp_path, monkeypatch, sweep_programs):
     config, root, five = reference
     limit = math.ceil(five / sizing.SAFETY) + 1  # 5 episodes fit within the safety share

@@ -310,6 +310,7 @@ def test_new_algorithms_run_on_the_wheeled_robot_with_encoder_odometry(wheeled, 
 
 # --- names, colours, CLI and sweeps read the registry --------------------------------------------
 
+@pytest.mark.slow  # a CLI episode and a sweep, each compiled; .ci/run runs it with -m slow
 def test_cli_episode_and_sweep_configs_take_the_new_algorithms(tmp_path):
     import json
 
