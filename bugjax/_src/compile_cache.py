@@ -24,7 +24,7 @@ import os
 import pickle
 import sys
 import uuid
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 import jax
@@ -152,13 +152,14 @@ def compile_program(jitted, args: tuple, key: str):
 
         try:
             exported = jax.export.export(jax.jit(flat))(*leaves)
-            found = exported, trees[-1]
-            _store(path, *found)
-        except (ValueError, NotImplementedError, TypeError):  # not exportable: compile it as it is
+        except (ValueError, NotImplementedError, TypeError, ImportError):
+            # jax.export's refusals (host callbacks, custom calls outside its stable list, no
+            # serialisation support): such a program is compiled directly and nothing is kept
             return jitted.lower(*args).compile()
-        except (OSError, ImportError):  # a read-only cache, or no flatbuffers to serialise with: the
-            if found is None:  # export compiled without keeping it (traced once, not again)
-                return jitted.lower(*args).compile()
+        found = exported, trees[-1]
+        # a read-only folder, or no flatbuffers to write it with: the export runs without being kept
+        with suppress(OSError, ImportError):
+            _store(path, *found)
     exported, out_tree = found
     return Executable(jax.jit(exported.call).lower(*leaves).compile(), out_tree)
 
