@@ -97,11 +97,11 @@ def reproduce(studies, out, backend=None, devices=None, force=False, progress=Tr
 class Prefetch:
     """Module ``name``, imported in a background thread from :meth:`start` (called when the first
     launch is on the accelerator: the interpreter waits then, and imports nothing else) until
-    :meth:`module` needs it. Never started: imported there. An import that failed in the thread is
-    imported again where it is needed, and its error raised there."""
+    :meth:`module` needs it. Never started: imported there. An import that failed in the thread raises
+    its error where the module is needed."""
 
     def __init__(self, name: str):
-        self.name, self.thread = name, None
+        self.name, self.thread, self.error = name, None, None
 
     def start(self) -> None:
         if self.thread is None:
@@ -111,12 +111,14 @@ class Prefetch:
     def _import(self) -> None:
         try:
             importlib.import_module(self.name)
-        except Exception:  # noqa: BLE001, S110 (raised again by module())
-            pass
+        except Exception as error:  # noqa: BLE001 (kept for module() to raise in the caller's thread)
+            self.error = error
 
     def module(self):
         if self.thread is not None:
             self.thread.join()
+        if self.error is not None:
+            raise self.error
         return importlib.import_module(self.name)
 
 

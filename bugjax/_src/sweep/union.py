@@ -236,11 +236,9 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     algorithms = _algorithms(members)
     nlos = any(m.config.nlos for m in members)
     total.device = shard.describe(devs)
-    sizing_s = 0.0
     spent = {"program": 0.0, "compile": 0.0}  # of the probes: told apart from the sizing itself
     if len(episodes) and batch == "auto":
         def measure(b: int) -> int:
-            nonlocal sizing_s
             t0 = time.perf_counter()
             backend = programs.get(base, devs, _records(members, traced, b), size=b, arenas=pairs, check_memory=False,
                                    algorithms=algorithms, nlos=nlos)
@@ -248,7 +246,6 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
             before = backend.compile_s
             n = min(b, len(episodes))
             compiled = backend.compile(backend.place(backend.indexed(_args(members, who[:n], episodes[:n], b))))
-            sizing_s += backend.compile_s - before
             spent["compile"] += backend.compile_s - before
             return sizing.program_bytes(compiled)
 
@@ -283,7 +280,7 @@ def run(configs: list[SweepConfig], outs: list, devices: int | None = None, forc
     backend = programs.get(base, devs, _records(members, traced, total.batch), size=total.batch, arenas=pairs,
                            check_memory=batch != "auto", algorithms=algorithms, nlos=nlos)
     clock.lap("program")
-    start = backend.compile_s - sizing_s
+    start = backend.compile_s - spent["compile"]
     first = _args(members, who[:total.batch], episodes[:total.batch], total.batch)
     sizing.check(backend.compile(backend.place(backend.indexed(first))), backend.size, devs, option)
     backend.checked = True
