@@ -55,7 +55,6 @@ class Verdict:
     explanation: str = ""  # why it is not reproduced (``EXPLANATIONS``), for those that are not
 
 
-
 class _Missing(Exception):
     """The data a finding needs are not in the results."""
 

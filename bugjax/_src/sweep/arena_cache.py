@@ -6,8 +6,8 @@ after the config's overrides and size) and the seed, yet building one takes tens
 many pays seconds to start. So a generated arena, once built, is written as one ``.npz`` file
 (no pickle) into ``arenas/`` of the compilation cache folder (``bugjax._src.compile_cache``:
 ``$BUGJAX_CACHE_DIR``), named by a digest of :func:`generator_version`, the spec's every field,
-the size and the seed; the file repeats that key, and a file whose key differs, or that cannot
-be read, is a miss (and is removed). The cache is on whenever the compilation cache is
+the size and the seed; the file repeats that key. A file whose key differs is a miss (and left
+alone); one that cannot be read is a miss and is removed. The cache is on whenever the compilation cache is
 (``compile_cache.enable`` exports ``JAX_COMPILATION_CACHE_DIR``, which worker processes inherit;
 ``--no-compile-cache`` turns both off). Arenas read from files are not kept. A read-only folder
 keeps nothing and fails nothing. Deleting the folder is always safe.
