@@ -54,7 +54,7 @@ def _row(prepared, config, plan, ticks: int, min_seconds: float, arena_index=Non
 def batch_rows(config, batches, ticks: int, min_seconds: float = 1.0, report=None) -> list[dict]:
     """Throughput of the sweep program per batch size (config's arenas, default wall slots)."""
 
-    arenas = R.prepare(arena_io.arenas(config))
+    arenas = R.prepare(arena_io.arenas(config), physics=config.physics)
     rows = []
     for b in sorted(batches):
         rows.append(_row(arenas, config, W.spread(config, b), ticks, min_seconds,

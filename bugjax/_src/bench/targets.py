@@ -162,6 +162,7 @@ def scaling_arguments(p):
     p.add_argument("--slot-batch", type=int, default=64, metavar="N", help="batch of the wall-slot rows (default 64)")
     p.add_argument("--ticks", type=int, default=100, metavar="T", help="control ticks per episode (default 100)")
     p.add_argument("--axis", choices=("both", "batch", "slots"), default="both", help="which table(s) (default both)")
+    p.add_argument("--physics", choices=("jax", "warp"), help="MJX's implementation (default: the config's)")
 
 
 def _scaling_row(row: dict) -> None:
@@ -177,13 +178,13 @@ def run_scaling(args) -> dict:
     batches = int_list(args.batch, "--batch", hi=limits.MAX_BATCH) if args.batch else None
     slots = int_list(args.slots, "--slots", hi=limits.MAX_WALL_SLOTS) if args.slots else None
 
-    config = workload.load(args.config)
+    config = workload.load(args.config, physics=args.physics)
     batches, cap = host.cpu_capped(batches or list(host.BATCHES), args.max_batch, batches is not None)
     if cap is not None and args.max_batch is None:
         print(f"(cpu device: batch sizes above {cap} skipped; pass --max-batch to change)")
     result = host.describe()
     _header(result)
-    print(f"workload {config.name}, {args.ticks} ticks per episode, default device only")
+    print(f"workload {config.name}, {args.ticks} ticks per episode, physics {config.physics}, default device only")
     print(f"{'axis':<10} {'batch':>6} {'slots':>5} {'compile s':>9} {'run s':>8} {'episodes/s':>11} {'ticks/s':>11} "
           f"{'steps/s':>13} {'us/ep-tick':>9}  peak memory")
     rows = []

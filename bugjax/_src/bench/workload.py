@@ -53,13 +53,15 @@ EXACT = ("success", "ticks", "hit_count", "collision_count")  # compared exactly
 MJX_CPU_PER_DEVICE = 32  # episodes per host CPU device of the mjx-cpu row
 
 
-def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None = None, robot_name: str | None = None):
+def load(name: str = WORKLOAD, ticks: int | None = None, chunk_size: int | None = None, robot_name: str | None = None,
+         physics: str | None = None):
     """The sweep config ``name`` (file or built-in) on the MJX backend, ``ticks`` overriding its
-    time limit, ``robot_name`` its robot (``bugjax._src.robot.ROBOTS``). A ``chunk_size = "auto"``
+    time limit, ``robot_name`` its robot (``bugjax._src.robot.ROBOTS``), ``physics`` its MJX
+    implementation. A ``chunk_size = "auto"``
     config is benched at the default chunk (``--chunk-size`` chooses another), as a bench times
     the batches it is given rather than sizing them."""
 
-    config = toml_config.load(name, backend="mjx", chunk_size=chunk_size)
+    config = toml_config.load(name, backend="mjx", chunk_size=chunk_size, physics=physics)
     if config.auto_chunk:
         config = config.resolved(DEFAULT_CHUNK)
     if robot_name is not None:

@@ -8,13 +8,15 @@ from bugjax._src.errors import BugjaxError
 
 
 def add_run_options(p, chunk_help: str) -> None:
-    """``--backend``, ``--devices``, ``--chunk-size``, ``--force``, ``--quiet`` and
+    """``--backend``, ``--devices``, ``--chunk-size``, ``--physics``, ``--force``, ``--quiet`` and
     ``--no-compile-cache``, as ``sweep``, ``reproduce`` and ``demo`` share them."""
     p.add_argument("--backend", choices=("mjx", "mujoco"), help="override the config's backend")
     p.add_argument("--devices", type=int, metavar="N",
                    help="mjx: local JAX devices to shard over (default all); mujoco: worker processes "
                         "(default one per core)")
     p.add_argument("--chunk-size", metavar="K|auto", help=chunk_help)
+    p.add_argument("--physics", choices=("jax", "warp"),
+                   help="MJX's implementation (default: the config's, else jax); warp needs bugjax[warp] and a GPU")
     p.add_argument("--force", action="store_true", help="replace results of a different config in the folder")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     compile_cache.add_flag(p)

@@ -46,19 +46,19 @@ def run(args) -> int:
     batch = None if args.batch is None else parse_chunk_size(args.batch, "--batch")
     compile_cache.apply(args)
     reproduce(args.studies, Path(args.out), backend=args.backend, devices=args.devices, force=args.force,
-              progress=not args.quiet, chunk_size=args.chunk_size, batch=batch)
+              progress=not args.quiet, chunk_size=args.chunk_size, batch=batch, physics=args.physics)
     return 0
 
 
 def reproduce(studies, out, backend=None, devices=None, force=False, progress=True, resamples=10_000,
-              chunk_size=None, batch=None, programs=None):
+              chunk_size=None, batch=None, programs=None, physics=None):
     """Validate every config first, run them into ``out/<name>`` (as one program where they can
     share one, ``bugjax._src.sweep.union``), then write ``out/report``. ``batch``: the union's batch
     (None: ``union.default_batch``); ``programs``: an ``mjx_program.Programs`` to take compiled programs
-    from and keep them in."""
+    from and keep them in; ``physics``: MJX's implementation for every study (None: each config's)."""
 
     # All checked before any compute.
-    configs = [toml_config.load(s, backend=backend, chunk_size=chunk_size) for s in studies]
+    configs = [toml_config.load(s, backend=backend, chunk_size=chunk_size, physics=physics) for s in studies]
     for c in configs:
         check_devices(devices, c.backend)
     names = [c.name for c in configs]

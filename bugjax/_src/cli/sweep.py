@@ -37,7 +37,7 @@ def register(p):
 
 def run(args) -> int:
     limits.bound(args.max_chunks, "--max-chunks", limits.MAX_EPISODES)
-    config = toml_config.load(args.config, backend=args.backend, chunk_size=args.chunk_size)
+    config = toml_config.load(args.config, backend=args.backend, chunk_size=args.chunk_size, physics=args.physics)
     if args.set:
         files = [(a, n) for a in config.algorithms for n in config.registry.spec(a).files]
         config = toml_config.with_params(config, parse_sets(args.set, files))

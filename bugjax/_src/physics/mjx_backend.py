@@ -60,6 +60,13 @@ to the wheels with the true radius and base; ``tick(..., friction=mu)`` writes t
 friction into the floor geom (ignored by the planar robot, which has no floor contact). The wall
 handling, rays and pose are the same for both.
 
+Implementations. ``physics="jax"`` (default) steps MJX's JAX implementation; ``"warp"`` steps
+MuJoCo Warp's kernels (``mjx.put_model(..., impl="warp")``, the ``bugjax[warp]`` extra). Warp
+computes a world-body geom's pose once, when its data is made, so ``tick`` writes the nearest walls'
+poses into the data (``geom_xpos``/``geom_xmat``) as well as into the model, and its contact buffer
+is shared by the batch (``for_batch``). The two agree to 1e-5 m over 300 ticks of contact
+(tests/test_physics_warp.py).
+
 State. ``data.qpos[:3]`` is the world pose (x, y, yaw unwrapped), so a pose can be set with
 ``data.replace(qpos=data.qpos.at[:3].set(pose))``. Precision: in float32 (JAX's default) MJX
 drifts ~2e-5 m from MuJoCo C (float64) over 300 ticks; with ``jax.enable_x64`` the two agree
@@ -89,6 +96,9 @@ from bugjax._src.physics import walls as wallslots
 from bugjax._src.robot import BODY_RADIUS, ROBOTS
 
 RAY_METHODS = {"cast": "cast", "mjx": "mjx"}
+# MJX's implementations: "jax" (the default) or "warp" (MuJoCo Warp kernels through XLA's FFI;
+# the extra ``bugjax[warp]``, a CUDA device for speed: on a CPU Warp runs but slowly).
+PHYSICS = {"jax": "jax", "warp": "warp"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,7 +114,8 @@ class ArenaModel:
     and ``slot_ids`` (geom ids of the wall slots in ``physics`` / ``sensor``), ``qpos_ids`` (x, y,
     yaw), ``actuator_ids`` (forward, lateral, yaw; or left, right wheel), ``sensor_ids`` (22
     sensordata addresses), ``robot`` (``"planar"`` / ``"wheeled"``), ``wheel_ids`` (qpos of the
-    left, right wheel hinges; empty for planar), ``floor_id`` (floor geom, -1 for planar).
+    left, right wheel hinges; empty for planar), ``floor_id`` (floor geom, -1 for planar), ``impl``
+    (MJX's implementation, ``PHYSICS``) and ``warp`` (a Warp model's :class:`WarpData`, else None).
     """
 
     physics: mjx.Model
@@ -131,6 +142,8 @@ class ArenaModel:
     rotated: bool = dataclasses.field(default=False, metadata=dict(static=True))
     pillar_ids: tuple = dataclasses.field(default=(), metadata=dict(static=True))
     unroll: int = dataclasses.field(default=1, metadata=dict(static=True))
+    impl: str = dataclasses.field(default="jax", metadata=dict(static=True))
+    warp: "WarpData | None" = dataclasses.field(default=None, metadata=dict(static=True))
 
     @property
     def num_arenas(self) -> int:
@@ -142,6 +155,19 @@ class ArenaModel:
 
 
 jax.tree_util.register_dataclass(ArenaModel)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class WarpData:
+    """What MuJoCo Warp's ``mjx.Data`` is made from besides the ``mjx.Model``: the ``MjModel``
+    (Warp makes its data from that alone), the contacts one world may hold (``contacts``), its
+    constraint rows (``njmax``) and the worlds of the batch (``worlds``): Warp keeps one contact
+    buffer for all worlds, so its size is the batch's (``for_batch``). Compared by identity."""
+
+    mj: mujoco.MjModel
+    contacts: int
+    njmax: int
+    worlds: int = 1
 
 _PER_ARENA = ("wall_pos", "wall_size", "start", "wall_yaw", "pillar_pos", "pillar_size")
 
@@ -155,6 +181,7 @@ def build(
     robot_xml: str | None = None,
     robot: str = "planar",
     unroll: int = 1,
+    physics: str = "jax",
 ) -> ArenaModel:
     """Batched :class:`ArenaModel` of ``arenas`` (objects with ``walls`` (N, 4), ``wall_height``,
     ``start`` (2,), ``heading``, e.g. ``envgen.arena.Arena``); host-side numpy work, no compile.
@@ -166,8 +193,12 @@ def build(
     ``robot`` names a ``bugjax._src.robot.ROBOTS`` model; ``robot_xml`` (MJCF text) overrides it (its
     ``<option>`` decides timestep, integrator and solver: ``model.with_options``). ``unroll``
     substeps of a tick are fused per iteration of the substep loop (``lax.scan(unroll=)``), 1 to
-    the substep count: the same arithmetic, another schedule."""
+    the substep count: the same arithmetic, another schedule. ``physics``: MJX's implementation
+    (``PHYSICS``); a ``"warp"`` model steps a batch only after ``for_batch``."""
     rays = lookup(RAY_METHODS, rays, "ray method")
+    impl = lookup(PHYSICS, physics, "physics implementation")
+    if impl == "warp":
+        require_warp()
     arenas = list(arenas)
     if not arenas:
         raise BugjaxError("no arenas given; pass at least one arena")
@@ -214,8 +245,13 @@ def build(
         sensor_mj = robot_model.with_wall_slots(xml, wall_slots)
         sensor = mjx.put_model(sensor_mj)
         slot_ids = tuple(int(i) for i in robot_model.layout(sensor_mj).slots)
+    warp = None
+    if impl == "warp":  # a contact per pair of geoms, four times over (boxes and cylinders on a plane)
+        warp = WarpData(physics_mj, contacts=4 * physics_mj.ngeom, njmax=16 * physics_mj.ngeom)
     return ArenaModel(
-        physics=mjx.put_model(physics_mj),
+        physics=mjx.put_model(physics_mj, impl=impl),
+        impl=impl,
+        warp=warp,
         sensor=sensor,
         wall_pos=jnp.asarray(np.stack(pos)),
         wall_size=jnp.asarray(np.stack(size)),
@@ -254,9 +290,39 @@ def in_axes(batch: ArenaModel) -> ArenaModel:
     return batch.replace(**axes)
 
 
+def require_warp() -> None:
+    """Raise a one-line ``BugjaxError`` unless MuJoCo Warp's runtime (``warp-lang``) imports."""
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            import warp
+    except ImportError as e:
+        raise BugjaxError(f'physics "warp" needs warp-lang (pip install "bugjax[warp]"): {e}') from None
+    warp.config.quiet = True  # no banner on stdout when Warp starts
+
+
+def for_batch(model: ArenaModel, worlds: int) -> ArenaModel:
+    """``model`` ready to step ``worlds`` episodes at once: a Warp model's contact buffer, which
+    serves the whole batch, sized for them (the JAX implementation's model is returned as it is)."""
+    if model.impl != "warp":
+        return model
+    return model.replace(warp=dataclasses.replace(model.warp, worlds=int(worlds)))
+
+
+def _warp_data(spec: WarpData) -> mjx.Data:
+    """Warp's ``mjx.Data`` for one world of a batch of ``spec.worlds``; its all-zero arrays are
+    made in the program (``jnp.zeros``), not carried into it as constants of the contact buffer's size."""
+    data = mjx.make_data(spec.mj, impl="warp", naconmax=spec.contacts * spec.worlds, njmax=spec.njmax)
+    def made_here(x):
+        if isinstance(x, jax.core.Tracer) or np.any(np.asarray(x)):
+            return x
+        return jnp.zeros(x.shape, x.dtype)
+
+    return jax.tree.map(made_here, data)
+
+
 def reset(model: ArenaModel) -> mjx.Data:
     """MJX data with the robot at rest at the arena's start pose."""
-    data = mjx.make_data(model.physics)
+    data = _warp_data(model.warp) if model.impl == "warp" else mjx.make_data(model.physics)
     qpos = data.qpos.at[jnp.array(model.qpos_ids)].set(model.start.astype(data.qpos.dtype))
     return data.replace(qpos=qpos)
 
@@ -302,7 +368,7 @@ def _with_walls(m: mjx.Model, ids: tuple, pos, size, yaw=None) -> mjx.Model:
     """``m`` with the boxes ``pos``/``size`` (n, 3) (turned by ``yaw`` (n,) about z when given)
     written into geom slots ``ids`` (n,)."""
     ids = np.array(ids)
-    aabb = jnp.concatenate([jnp.zeros_like(size), size], axis=-1)
+    aabb = jnp.concatenate([jnp.zeros_like(size), size], axis=-1).reshape((-1,) + m.geom_aabb.shape[1:])
     m = m.replace(
         geom_pos=m.geom_pos.at[ids].set(pos),
         geom_size=m.geom_size.at[ids].set(size),
@@ -321,6 +387,7 @@ def _with_pillars(m: mjx.Model, ids: tuple, pos, size) -> mjx.Model:
     ids = np.array(ids)
     r, h = size[:, 0], size[:, 1]
     aabb = jnp.concatenate([jnp.zeros_like(size), jnp.stack([r, r, h], axis=-1)], axis=-1)
+    aabb = aabb.reshape((-1,) + m.geom_aabb.shape[1:])
     return m.replace(
         geom_pos=m.geom_pos.at[ids].set(pos),
         geom_size=m.geom_size.at[ids].set(size),
@@ -354,11 +421,26 @@ def tick(model: ArenaModel, data: mjx.Data, command, friction=None) -> mjx.Data:
         mu = jnp.asarray(friction, physics.geom_friction.dtype)
         physics = physics.replace(geom_friction=physics.geom_friction.at[model.floor_id, 0].set(mu))
 
+    if model.impl == "warp":  # Warp places static geoms once, when its data is made: place them here
+        data = _placed(physics, data, model.active_ids + model.pillar_ids)
+
     def substep(d, _):
         return mjx.step(physics, d), None
 
     data, _ = jax.lax.scan(substep, data, None, length=model.substeps, unroll=model.unroll)
     return data
+
+
+def _placed(m: mjx.Model, data: mjx.Data, ids: tuple) -> mjx.Data:
+    """``data`` with the world-body geoms ``ids`` at the model's ``geom_pos`` and ``geom_quat``
+    (turns about z only, as ``_with_walls`` writes them)."""
+    ids = np.array(ids)
+    quat = m.geom_quat[ids]
+    yaw = 2.0 * jnp.arctan2(quat[:, 3], quat[:, 0])
+    c, s, zero, one = jnp.cos(yaw), jnp.sin(yaw), jnp.zeros_like(yaw), jnp.ones_like(yaw)
+    mat = jnp.stack([c, -s, zero, s, c, zero, zero, zero, one], axis=-1).reshape(-1, 3, 3)
+    return data.replace(geom_xpos=data.geom_xpos.at[ids].set(m.geom_pos[ids]),
+                        geom_xmat=data.geom_xmat.at[ids].set(mat.astype(data.geom_xmat.dtype)))
 
 
 def wheels(model: ArenaModel, data: mjx.Data) -> jax.Array:

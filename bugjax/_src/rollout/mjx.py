@@ -128,7 +128,7 @@ def step(arenas: Arenas, idx, noise: N.NoiseParams, cparams: ControlParams, carr
         record = dataclasses.replace(record, done=record.done | over)
         frozen = frozen | over
     moved = P.tick(model, carry.data, command, noise.floor_friction)
-    data = jax.tree.map(lambda a, b: jnp.where(frozen, b, a), moved, carry.data)
+    data = moved.where(frozen, carry.data)  # Warp's contact buffer is the batch's: not per episode
     return Carry(data, nxt), record
 
 
@@ -185,10 +185,11 @@ def program(arenas: Arenas, ticks: int, *, trajectories: bool = False, record: i
     """
     if trajectories and record:
         raise ValueError("record every episode (trajectories) or K of them (record), not both")
-    begin_all = jax.vmap(lambda i, a, s, w: begin(arenas, i, a, s, w, capacity, registry))
-    step_all = jax.vmap(lambda i, n, c, carry: step(arenas, i, n, c, carry, registry, nlos))
-
     def batched(idx, algorithm, noise, episode_seed, side, cparams, *rec):
+        sized = dataclasses.replace(arenas, model=P.for_batch(arenas.model, idx.shape[0]))
+        begin_all = jax.vmap(lambda i, a, s, w: begin(sized, i, a, s, w, capacity, registry))
+        step_all = jax.vmap(lambda i, n, c, carry: step(sized, i, n, c, carry, registry, nlos))
+
         def body(carry, _):
             carry, ticked = step_all(idx, noise, cparams, carry)
             if trajectories:

@@ -177,6 +177,7 @@ class SweepConfig:
     length_metric: str = "bugjax"  # what normalised_length is: bugjax._src.metrics.LENGTH_METRICS
     # The algorithms' file settings (``AlgorithmSpec.files``): (algorithm, name, path, sha256), sorted.
     files: tuple[tuple[str, str, str, str], ...] = ()
+    physics: str = "jax"  # MJX's implementation: bugjax._src.physics.mjx_backend.PHYSICS
 
     @property
     def limit(self) -> TimeLimit:
@@ -299,6 +300,7 @@ class SweepConfig:
             # Left out when empty, so configs of built-ins only keep their hashes.
             **({"algorithm_params": {f"{a}.{n}": list(v) for a, n, v in self.algo}} if self.algo else {}),
             **({"length_metric": self.length_metric} if self.length_metric != "bugjax" else {}),
+            **({"physics": self.physics} if self.physics != "jax" else {}),
             **({"user_algorithms": [{"name": n, "file_sha256": h} for n, _, h in self.user_algorithms]}
                if self.user_algorithms else {}),
             **({"algorithm_files": {f"{a}.{n}": h for a, n, _, h in self.files}} if self.files else {}),

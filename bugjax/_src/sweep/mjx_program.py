@@ -194,6 +194,7 @@ def prepare(config: SweepConfig, arenas=None, **build_kwargs):
     if config.scaling is not None:
         limit = [config.limit.ticks(a.optimal_length) for a in arenas]
     build_kwargs.setdefault("robot", config.robot)
+    build_kwargs.setdefault("physics", config.physics)
     return R.prepare(arenas, limit=limit, **build_kwargs)
 
 
@@ -217,7 +218,7 @@ def program_key(config: SweepConfig, arenas=None, algorithms=None, nlos: bool | 
     argument)."""
     c = config.canonical()
     pairs = [(r, config.spec) for r in config.arenas] if arenas is None else arenas
-    fixed = {k: c.get(k) for k in ("robot", "robot_model_sha256", "user_algorithms", "time_limit")}
+    fixed = {k: c.get(k) for k in ("robot", "robot_model_sha256", "user_algorithms", "time_limit", "physics")}
     fixed["arenas"] = [[r.canonical(), dict(spec)] for r, spec in pairs]
     registry = program_registry(config, algorithms)
     dispatched = tuple(registry.names[i] for i in registry.dispatched)

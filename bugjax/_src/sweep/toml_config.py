@@ -16,6 +16,8 @@ Format (every key optional unless marked; units SI)::
     # time_limit = { per_metre = 16.0, min = 60.0, max = 1200.0 }
     backend = "mjx"                         # "mjx" (batched JAX) or "mujoco" (MuJoCo C, a process pool)
     robot = "planar"                        # or "wheeled" (bugjax._src.robot.ROBOTS; "encoders" odometry)
+    physics = "jax"                         # MJX's implementation for backend "mjx": "jax", or "warp"
+                                            #   (MuJoCo Warp, the bugjax[warp] extra; a CUDA GPU)
     length_metric = "bugjax"                # what normalised_length is: "bugjax" (padded optimum), "study"
                                             #   or "study_path" (the study's analysis scripts; needs its
                                             #   140 x 140 grid): bugjax._src.metrics.LENGTH_METRICS
@@ -69,6 +71,7 @@ from bugjax._src.control import files as algo_files
 from bugjax._src.control.params import INT_VALUES
 from bugjax._src.errors import BugjaxError, closest, lookup
 from bugjax._src.metrics import LENGTH_METRICS
+from bugjax._src.physics.mjx_backend import PHYSICS
 from bugjax._src.robot import ROBOTS
 from bugjax._src.sweep import builtin, checks
 from bugjax._src.sweep.config import (
@@ -87,7 +90,8 @@ from envgen import ArenaError, ArenaSpec
 from envgen.paths import STUDY_GRID_SHAPE, STUDY_RESOLUTION
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
-        "episodes", "trajectories", "control", "robot", "length_metric")
+        "episodes", "trajectories", "control", "robot", "length_metric",
+        "physics")
 _ARENAS = ("seeds", "files", "spec", "sizes")
 _TIME_LIMIT = ("per_metre", "min", "max")
 _EPISODES = ("seeds",)
@@ -210,8 +214,8 @@ def _trajectories(table, n_arenas: int, algorithms, where: str = "trajectories")
 
 
 def parse(data: dict, source: str = "<config>", base: Path | None = None, backend: str | None = None,
-          chunk_size: int | str | None = None) -> SweepConfig:
-    """Validate a parsed TOML table; ``backend``/``chunk_size`` override the config's (CLI flags)."""
+          chunk_size: int | str | None = None, physics: str | None = None) -> SweepConfig:
+    """Validate a parsed TOML table; ``backend``/``chunk_size``/``physics`` override the config's (CLI flags)."""
     base = Path(base) if base is not None else Path.cwd()
     checks.keys(data, _TOP, source)
     name = data.get("name", Path(source).stem)
@@ -245,8 +249,11 @@ def parse(data: dict, source: str = "<config>", base: Path | None = None, backen
     if not isinstance(length_metric, str) or length_metric not in LENGTH_METRICS:
         checks.fail(f"{source}: length_metric", f"unknown length metric {length_metric!r}"
                     f"{closest(str(length_metric), LENGTH_METRICS)}; known: {', '.join(LENGTH_METRICS)}")
+    impl = _physics(physics if physics is not None else data.get("physics", "jax"), chosen,
+                    "--physics" if physics is not None else f"{source}: physics")
     config = SweepConfig(name, description, algorithms, arenas, spec, noise, seeds, time_limit, chosen, chunk,
-                         traj, source, control, robot, users, scaling, algo, length_metric, files=files)
+                         traj, source, control, robot, users, scaling, algo, length_metric, files=files,
+                         physics=impl)
     _study_grid(config, f"{source}: length_metric")
     algo_files.check_arenas([config.registry.spec(a) for a in config.algorithms], files, generated_seeds(config))
     if config.n_episodes > MAX_EPISODES:
@@ -283,6 +290,15 @@ def parse_chunk_size(value, where: str) -> int | str:
     if isinstance(value, bool) or not isinstance(value, int):
         checks.fail(where, f'must be an integer in [1, {limits.MAX_BATCH}] or "auto", got {value!r}')
     return checks.integer(value, where, 1, limits.MAX_BATCH)
+
+
+def _physics(value, backend: str, where: str) -> str:
+    """``physics``: an ``mjx_backend.PHYSICS`` name, other than "jax" only for the MJX backend."""
+    if not isinstance(value, str) or value not in PHYSICS:
+        checks.fail(where, f"unknown physics {value!r}{closest(str(value), PHYSICS)}; known: {', '.join(PHYSICS)}")
+    if value != "jax" and backend != "mjx":
+        checks.fail(where, f'physics "{value}" is an MJX implementation; the {backend} backend runs MuJoCo C')
+    return value
 
 
 def _robot(value, noise, where: str) -> str:
@@ -358,12 +374,13 @@ def _algorithm_params(spec, table: dict, where: str) -> list:
     return rows
 
 
-def load(path, backend: str | None = None, chunk_size: int | str | None = None) -> SweepConfig:
+def load(path, backend: str | None = None, chunk_size: int | str | None = None,
+         physics: str | None = None) -> SweepConfig:
     """Read and validate the TOML config at ``path``, or a built-in one by name (``quick``)."""
 
     text, source, base = builtin.resolve(path)
     data = read_toml(source, "config", f"give a TOML file or a built-in name: {', '.join(builtin.names())}", text)
-    return parse(data, source=source, base=base, backend=backend, chunk_size=chunk_size)
+    return parse(data, source=source, base=base, backend=backend, chunk_size=chunk_size, physics=physics)
 
 
 def read_toml(source, what: str, hint: str = "", text: str | None = None) -> dict:
