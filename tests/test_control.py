@@ -396,6 +396,23 @@ def test_study_corner_realigns_only_within_its_heading_window():
     assert [n.wf_mode for n in new] == [S.WF_FOLLOW, S.WF_FOLLOW]
 
 
+def test_study_corner_window_does_not_wrap_across_the_seam():
+    """The study's window compares its two headings in [-pi, pi] as they are (``wall_following.py``
+    line 115 at ``bc4fee7``): a 0.38 rad turn across the seam at heading west reads as 5.9 rad and
+    the arc goes on; the wrapped difference (``corner_wrap`` 1) ends it. An unwrapped encoder
+    heading away from the seam counts as its wrapped value under both."""
+    base = dict(mode=S.WALL_FOLLOWING, wf_mode=S.WF_CORNER, side=-1)
+    aligned = wall_ranges([(np.pi / 2, 0.4)])
+    cases = [(3.0, -2.9), (-2.9, 3.0), (0.0, 0.5 + 2 * np.pi)]  # (heading before the loss, now)
+    items = [(state("wf", man=[0.8, 0.65, before], **base), obs_at(aligned, yaw=now), KEY) for before, now in cases]
+    assert P.corner_wrap == 0
+    study, _ = run(items)
+    ours, _ = run(items, dataclasses.replace(P, corner_wrap=1))
+    assert [n.wf_mode for n in study] == [S.WF_CORNER, S.WF_CORNER, S.WF_FOLLOW]
+    assert [n.wf_mode for n in ours] == [S.WF_FOLLOW, S.WF_FOLLOW, S.WF_FOLLOW]
+    assert [int(n.event) for n in ours] == [S.EV_ALIGNED] * 3
+
+
 def test_leave_manoeuvre_per_algorithm():
     side = -1
     lost = np.full(22, 2.0)

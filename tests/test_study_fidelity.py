@@ -24,28 +24,43 @@ from envgen import arena as A
 from envgen import paths
 
 BORDER = [(0, 6.95, 7, 0.05), (0, -6.95, 7, 0.05), (6.95, 0, 0.05, 7), (-6.95, 0, 0.05, 7)]
-# Five walls in both arenas, so the batch shares one MuJoCo C tick program.
+# Five walls in every arena, so the batch shares one MuJoCo C tick program.
 OPEN = A.from_boxes(BORDER + [(5.5, -5.5, 0.3, 0.3)], (-5.5, -5.5), (4.0, 4.0), heading=math.pi / 4)
 WALL = A.from_boxes(BORDER + [(0.0, 0.0, 0.05, 3.0)], (-3.0, 0.0), (4.0, 0.0), heading=0.0)
 PERIOD = 3
 
 
-# (arena, algorithm, control_period, pose_delay, corner_extra) of the batch, in order
+def _seam_arena():
+    """A box turned by -0.2 rad whose north face WF follows westward (heading pi - 0.2), and a
+    second box on from its north-west corner: an outer corner of 45 degrees whose turn crosses the
+    +-pi seam after 0.2 rad."""
+    face = -0.2
+    corner = np.array([-2 * math.cos(face) - math.sin(face), -2 * math.sin(face) + math.cos(face)])
+    on = face + math.pi / 4
+    centre = corner - np.array([math.cos(on), math.sin(on)]) - 0.5 * np.array([-math.sin(on), math.cos(on)])
+    return A.from_boxes(BORDER + [(5.5, -5.5, 0.3, 0.3)], (1.0, 2.8), (1.0, -4.0), heading=-math.pi / 2,
+                        obstacles=[(0.0, 0.0, 2.0, 1.0, face), (*centre, 1.0, 0.5, on)])
+
+
+SEAM = _seam_arena()
+
+# (arena, algorithm, control_period, pose_delay, corner_extra, corner_wrap) of the batch, in order
 EXTRA = ControlParams().corner_extra
-RUNS = [(OPEN, "com", 1, 0, EXTRA), (WALL, "com", 1, 0, EXTRA), (WALL, "com", 1, 1, EXTRA),
-        (WALL, "com", PERIOD, 0, EXTRA), (OPEN, "wf", 1, 0, EXTRA), (WALL, "wf", 1, 0, EXTRA),
-        (WALL, "wf", 1, 0, 0.25)]
+RUNS = [(OPEN, "com", 1, 0, EXTRA, 0), (WALL, "com", 1, 0, EXTRA, 0), (WALL, "com", 1, 1, EXTRA, 0),
+        (WALL, "com", PERIOD, 0, EXTRA, 0), (OPEN, "wf", 1, 0, EXTRA, 0), (WALL, "wf", 1, 0, EXTRA, 0),
+        (WALL, "wf", 1, 0, 0.25, 0), (SEAM, "wf", 1, 0, EXTRA, 0), (SEAM, "wf", 1, 0, EXTRA, 1)]
 
 
 @pytest.fixture(scope="module")
 def runs():
     """com in the open arena, then at the wall with the default timing, a pose delay and a period of
-    3; WF in the open arena; WF round the wall's end with the default corner arc and with 0.25."""
+    3; WF in the open arena; WF round the wall's end with the default corner arc and with 0.25;
+    WF round the seam corner with the study's corner window and with the wrapped one."""
     from bugjax._src.rollout.mujoco import run_episodes
 
-    arenas, algorithms, period, delay, extra = zip(*RUNS)
+    arenas, algorithms, period, delay, extra, wrap = zip(*RUNS)
     cparams = dataclasses.replace(ControlParams(), control_period=np.array(period), pose_delay=np.array(delay),
-                                  corner_extra=np.array(extra, np.float32))
+                                  corner_extra=np.array(extra, np.float32), corner_wrap=np.array(wrap))
     return run_episodes(list(arenas), list(algorithms), episode_seeds=[0] * len(RUNS), ticks=480,
                         cparams=cparams, records=True)
 
@@ -145,6 +160,34 @@ def test_corner_arc_radius_is_the_study_codes(runs):
     assert study_r - old_r == pytest.approx(0.05, abs=1e-4)
     assert 0.3 < study_r - 0.3 - robot.BODY_RADIUS < 0.5  # a side reading within the band d_ref +- 0.1
     assert study_r == pytest.approx(study_side + robot.BODY_RADIUS + 0.3, abs=1e-4)
+
+
+def _first_corner(result):
+    """(heading on the tick before the first corner, the tick the corner ends, the sub-mode and
+    event it ends with, the heading then)."""
+    wf, event = np.asarray(result.records.wf_mode), np.asarray(result.records.event)
+    yaw = np.asarray(result.records.pose)[:, 2]
+    start = int(np.flatnonzero((wf[1:] == S.WF_CORNER) & (wf[:-1] != S.WF_CORNER))[0]) + 1
+    end = start + int(np.flatnonzero(wf[start:] != S.WF_CORNER)[0])
+    return float(yaw[start - 1]), end, int(wf[end]), int(event[end]), float(yaw[end])
+
+
+def test_corner_window_across_the_seam_is_the_study_codes(runs):
+    """The study ends the corner arc aligned only while ``logicIsCloseTo(last_heading_before_lost,
+    current_heading, 1.50)`` (``wall_following.py`` line 115 at ``bc4fee7``) on headings in
+    [-pi, pi], unwrapped: round a corner heading west the turn crosses the seam, the window stays
+    shut and the arc goes on until a wall is ahead; with the wrapped difference (``corner_wrap``
+    1) it ends aligned at the next face."""
+    assert ControlParams().corner_wrap == 0
+    (before, end, mode, event, after), (before1, end1, mode1, event1, after1) = map(_first_corner, runs[7:9])
+    assert before == before1 and math.pi - 0.5 < before < math.pi  # heading west, the seam ahead
+    # ours: aligned at the next face after a turn of about 45 degrees, across the seam
+    assert (mode1, event1) == (S.WF_FOLLOW, S.EV_ALIGNED)
+    assert after1 < 0 and 0.3 < (after1 - before1) % (2 * math.pi) < 1.2
+    # the study's: still on the arc there, then a wall ahead ends it, after a larger turn
+    assert end > end1 and int(np.asarray(runs[7].records.wf_mode)[end1]) == S.WF_CORNER
+    assert (mode, event) == (S.WF_ALIGN, S.EV_INNER_CORNER)
+    assert (after - before) % (2 * math.pi) > (after1 - before1) % (2 * math.pi) + 0.3
 
 
 def test_contradicted_only_where_the_study_code_shows_it():

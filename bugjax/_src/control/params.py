@@ -50,6 +50,12 @@ class ControlParams:
                      0.25 before it)
       corner_turn_max  the corner ends aligned only within this turn of the heading before the
                      loss (1.5 rad, study; large = any)
+      corner_wrap    how that turn is measured (int): 0 the study's, the plain difference of the
+                     two headings each in [-pi, pi) (``wall_following.py`` line 115 at ``bc4fee7``,
+                     ``logicIsCloseTo`` on the ARGoS yaw; both frames have x east and yaw
+                     counter-clockwise from it, so the seam is heading west in both): a small turn
+                     across it reads as nearly 2 pi and the arc goes on until a wall is ahead;
+                     1 ours, the difference wrapped
       corner_radius, corner_clear, corner_reach   corner_model 1 only (ours): arc radius (d_ref),
                      turn away first while E is closer than this to the side, straight only to an
                      E this close
@@ -131,6 +137,7 @@ class ControlParams:
     corner_straight: float = 2.3 * robot.FORWARD_SPEED
     corner_extra: float = 0.3
     corner_turn_max: float = 1.5
+    corner_wrap: int = 0
     corner_radius: float = 0.4
     corner_clear: float = 0.35
     corner_reach: float = math.inf
@@ -177,6 +184,7 @@ class ControlParams:
 INT_VALUES: dict[str, tuple[int, ...]] = {
     "wall_side": (-1, 1),
     "corner_model": (0, 1),
+    "corner_wrap": (0, 1),
     "hit_model": (0, 1),
     "first_turn": (0, 1),
     "wf_start": (0, 1),

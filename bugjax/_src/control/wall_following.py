@@ -17,7 +17,9 @@ Three sub-modes on side ``s`` (+1 wall on the right, -1 on the left; omega CCW p
   study's shorter estimate of the distance to the edge, side reading less 0.2 m times
   sin(1.5 rad - 0.52 rad - the last tick's turn)), then the arc toward the wall of radius side
   reading before the loss + ``corner_extra``; it ends aligned only within ``corner_turn_max`` of
-  the heading before the loss, otherwise it circles on until a wall is ahead. With
+  the heading before the loss (``corner_wrap`` 0, the study's: the plain difference of the two
+  headings in [-pi, pi), so a small turn across the seam at heading west is out of it; 1 the
+  wrapped one), otherwise it circles on until a wall is ahead. With
   ``corner_model`` 1 (ours): the wall's end E is the last wall-side front hit, carried in the
   robot frame by the robot's own commands (``track_corner``); turn away in place while E is
   closer than ``corner_clear`` to the side, straight until E is abeam (or at once past
@@ -81,7 +83,9 @@ def transition(params: ControlParams, st: S.ControlState, f: Features, yaw) -> S
     """Sub-mode change of Algorithm C.1 for this tick's features (``event`` set when it changes)."""
     ahead_blocked = f.front_min < params.d_ref + params.corner_margin
     mode = st.wf_mode
-    in_window = jnp.abs(wrap(yaw - st.man[2])) < params.corner_turn_max
+    # The study compares its two headings (each in [-pi, pi]) unwrapped; an encoder yaw is unwrapped.
+    turn = jnp.where(params.corner_wrap == 0, wrap(yaw) - wrap(st.man[2]), wrap(yaw - st.man[2]))
+    in_window = jnp.abs(turn) < params.corner_turn_max
     to_follow = f.aligned & ~ahead_blocked & ((params.corner_model != 0) | in_window)
     # The wall is only ahead on the wall side (a corner hit): the side ray cannot align yet, so
     # drive on and let the distance steering bring the side ray onto it.
