@@ -22,7 +22,7 @@ from envgen.arena import from_boxes
 from envgen.generate import generate
 
 pytest.importorskip("warp")
-pytestmark = pytest.mark.warp
+pytestmark = [pytest.mark.warp, pytest.mark.slow]
 
 
 def _yaw_error(a, b):

@@ -293,3 +293,16 @@ def test_time_limit_scales_with_the_optimal_path():
 def test_bad_scaling_time_limits_fail_in_one_line(value, message):
     with pytest.raises(BugjaxError, match=message):
         _parse(BASE.replace("[arenas]", f"time_limit = {value}\n[arenas]"))
+
+
+def test_physics_implementation_is_named_checked_and_hashed():
+    jax_impl = _parse(BASE)
+    warp = _parse('physics = "warp"\n' + BASE)
+    assert (jax_impl.physics, warp.physics) == ("jax", "warp")
+    assert _parse('physics = "jax"\n' + BASE).hash == jax_impl.hash  # the default keeps every hash
+    assert warp.hash != jax_impl.hash and warp.canonical()["physics"] == "warp"
+    assert _parse(BASE, physics="warp").hash == warp.hash  # --physics is the same setting
+    with pytest.raises(BugjaxError, match="unknown physics 'wrap'.*warp"):
+        _parse('physics = "wrap"\n' + BASE)
+    with pytest.raises(BugjaxError, match="MJX implementation.*mujoco backend"):
+        _parse('physics = "warp"\nbackend = "mujoco"\n' + BASE)
