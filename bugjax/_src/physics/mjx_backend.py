@@ -197,8 +197,7 @@ def build(
     (``PHYSICS``); a ``"warp"`` model steps a batch only after ``for_batch``."""
     rays = lookup(RAY_METHODS, rays, "ray method")
     impl = lookup(PHYSICS, physics, "physics implementation")
-    if impl == "warp":
-        require_warp()
+    mjw = require_warp() if impl == "warp" else None
     arenas = list(arenas)
     if not arenas:
         raise BugjaxError("no arenas given; pass at least one arena")
@@ -248,8 +247,9 @@ def build(
     warp = None
     if impl == "warp":  # a contact per pair of geoms, four times over (boxes and cylinders on a plane)
         warp = WarpData(physics_mj, contacts=4 * physics_mj.ngeom, njmax=16 * physics_mj.ngeom)
+    physics_mjx = mjx.put_model(physics_mj, impl=impl)
     return ArenaModel(
-        physics=mjx.put_model(physics_mj, impl=impl),
+        physics=_quiet_solver_limits(physics_mjx, mjw.OverflowType) if impl == "warp" else physics_mjx,
         impl=impl,
         warp=warp,
         sensor=sensor,
@@ -290,14 +290,27 @@ def in_axes(batch: ArenaModel) -> ArenaModel:
     return batch.replace(**axes)
 
 
-def require_warp() -> None:
-    """Raise a one-line ``BugjaxError`` unless MuJoCo Warp's runtime (``warp-lang``) imports."""
+def require_warp():
+    """MuJoCo Warp (the module MJX ships), its runtime ``warp-lang`` told not to print a banner
+    when it starts; a one-line ``BugjaxError`` when ``warp-lang`` is not installed. The one place
+    bugjax imports the optional extra."""
     try:
         with contextlib.redirect_stdout(io.StringIO()):
+            import mujoco.mjx.third_party.mujoco_warp as mjw
             import warp
     except ImportError as e:
         raise BugjaxError(f'physics "warp" needs warp-lang (pip install "bugjax[warp]"): {e}') from None
-    warp.config.quiet = True  # no banner on stdout when Warp starts
+    warp.config.log_level = warp.LOG_WARNING  # no banner, no line per kernel module it loads
+    return mjw
+
+
+def _quiet_solver_limits(m: mjx.Model, overflow) -> mjx.Model:
+    """A Warp model that does not print when its solver stops at the model's iteration limits
+    (footbot.xml's ``iterations``/``ls_iterations``, which MuJoCo C and MJX's JAX implementation
+    run to silently); Warp's warnings of a full contact or constraint buffer stay on. ``overflow``:
+    MuJoCo Warp's ``OverflowType`` flags."""
+    limits = int(overflow.ITERATIONS | overflow.LS_ITERATIONS)
+    return m.replace(opt=m.opt.replace(_impl=m.opt._impl.replace(warn_overflow=m.opt._impl.warn_overflow & ~limits)))
 
 
 def for_batch(model: ArenaModel, worlds: int) -> ArenaModel:

@@ -27,6 +27,7 @@ import numpy as np
 
 from bugjax._src import compile_cache, limits
 from bugjax._src.control.state import HIT_CAPACITY
+from bugjax._src.errors import BugjaxError
 from bugjax._src.metrics import summarise
 from bugjax._src.rollout import mjx as R
 from bugjax._src.sweep import arenas as arena_io
@@ -59,6 +60,8 @@ class MjxBackend(LocalBackend):
 
         self.config = config
         self.devices = devices
+        if config.physics == "warp" and len(devices) > 1:  # its contact buffer is one for the whole batch
+            raise BugjaxError(f'physics "warp" runs on one device; got {len(devices)}: pass --devices 1')
         self.sharding = shard.sharding(devices)
         self.arenas = prepare(config) if arenas is None else arenas
         self.size = shard.padded(size or min(config.chunk_size, config.n_episodes), len(devices))
