@@ -160,6 +160,7 @@ def test_near_com_leaves_only_within_three_metres_in_the_same_program_as_com():
     assert int(new.event[2]) == S.EV_LEAVE_FREE
 
 
+@pytest.mark.slow  # compiles the narrowed and the full program; .ci/run runs it with -m slow
 def test_a_program_narrowed_to_its_algorithms_steps_them_as_the_full_one_and_refuses_the_others(step_batch):
     narrow = BUILTIN.only(["distbug", "com", "alg2"])
     assert narrow.dispatched == tuple(sorted(BUILTIN.id(a) for a in ("com", "alg2", "distbug")))

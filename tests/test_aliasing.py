@@ -91,23 +91,22 @@ def test_aliasing_needs_a_stored_point():
     assert float(hitpoints.similarity(st.sigs, jnp.int32(1), aligned(), 0.1)) == pytest.approx(1.0)
 
 
-def test_signature_is_the_first_aligned_reading_and_is_stored_at_the_leave():
+def test_signature_is_the_first_aligned_reading_and_is_stored_at_the_leave(step_batch):
     params = ControlParams()
     alg2 = ALGORITHMS["alg2"]
     st = init_state(alg2, jnp.zeros(2), TARGET, side=-1)
     st = dataclasses.replace(st, mode=jnp.int32(S.FORWARD), first_turn=jnp.asarray(False))
-    key = jax.random.PRNGKey(0)
-    st, _ = step(params, st, obs(wall_ahead()), key)
+    (st,), _ = step_batch([(st, obs(wall_ahead()))], params)
     assert int(st.mode) == S.WALL_FOLLOWING and int(st.event) == S.EV_HIT
     assert bool(st.sig_pending)
     np.testing.assert_array_equal(st.hit_sig, wall_ahead())
-    st, _ = step(params, st, obs(aligned(0.3), xy=(0.0, 0.05), distance=9.9), key)
+    (st,), _ = step_batch([(st, obs(aligned(0.3), xy=(0.0, 0.05), distance=9.9))], params)
     assert int(st.wf_mode) == S.WF_FOLLOW and not bool(st.sig_pending)
     np.testing.assert_array_equal(st.hit_sig, aligned(0.3))
-    st, _ = step(params, st, obs(aligned(0.32), xy=(0.3, 0.05), distance=9.7), key)
+    (st,), _ = step_batch([(st, obs(aligned(0.32), xy=(0.3, 0.05), distance=9.7))], params)
     np.testing.assert_array_equal(st.hit_sig, aligned(0.3))  # only the first aligned reading
     lost = aligned(0.3).at[robot.FRONT_LEFT].set(robot.RANGE_MAX)
-    st, _ = step(params, st, obs(lost, xy=(1.0, 0.05), distance=9.0), key)
+    (st,), _ = step_batch([(st, obs(lost, xy=(1.0, 0.05), distance=9.0))], params)
     assert int(st.event) == S.EV_LEAVE_FREE and int(st.n_hits) == 1
     np.testing.assert_array_equal(st.sigs[0], aligned(0.3))
     np.testing.assert_array_equal(st.hits[0], np.zeros(2))

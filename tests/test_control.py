@@ -470,6 +470,7 @@ def test_alg1_reversal_wins_over_a_leave_and_alg2_leave_wins_over_a_reversal():
     assert alg2.mode == S.ROTATE_TO_TARGET and alg2.n_hits == 2
 
 
+@pytest.mark.slow  # two 800-tick MuJoCo C episodes; .ci/run runs it with -m slow
 def test_wall_following_stays_on_the_wall_with_the_study_corner():
     """Arena seed 10 of the earlier generator (``envgen.spec.BUGJAX_V1``): with the shipped
     controller before the study-code pass (ours: the tracked corner, wall on the right, forward

@@ -92,10 +92,12 @@ def com_env(arenas):
 
 
 @pytest.mark.parametrize("field", ["success", "ticks", "path_length", "final_distance", "collisions"])
+@pytest.mark.slow  # a parity run of two programs; .ci/run runs it with -m slow
 def test_com_through_the_env_equals_the_sweep_program(com_sweep, com_env, field):
     np.testing.assert_array_equal(getattr(com_env, field), getattr(com_sweep, field))
 
 
+@pytest.mark.slow
 def test_the_parity_episodes_include_successes_and_failures(com_sweep):
     assert com_sweep.success.any() and not com_sweep.success.all()
 

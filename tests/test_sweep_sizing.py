@@ -44,6 +44,7 @@ def _table(folder):
     return storage.read_episodes(folder).drop(columns=["chunk"])
 
 
+@pytest.mark.slow  # a sizing probe's compile; .ci/run runs it with -m slow
 def test_auto_takes_every_episode_when_the_device_holds_them(reference, tmp_path, capsys, sweep_programs):
     config, root, _ = reference
     auto = toml_config.load(DATA / "a.toml", chunk_size="auto")
