@@ -64,8 +64,9 @@ Implementations. ``physics="jax"`` (default) steps MJX's JAX implementation; ``"
 MuJoCo Warp's kernels (``mjx.put_model(..., impl="warp")``, the ``bugjax[warp]`` extra). Warp
 computes a world-body geom's pose once, when its data is made, so ``tick`` writes the nearest walls'
 poses into the data (``geom_xpos``/``geom_xmat``) as well as into the model, and its contact buffer
-is shared by the batch (``for_batch``). The two agree to 1e-5 m over 300 ticks of contact
-(tests/test_physics_warp.py).
+is shared by the batch (``for_batch``). The two agree within the parity tests' bounds
+(tests/test_physics_warp.py: 1e-4 m on the scripted room; 8 arenas over 300 ticks of contact
+measured 7.5e-6 m apart on a CPU).
 
 State. ``data.qpos[:3]`` is the world pose (x, y, yaw unwrapped), so a pose can be set with
 ``data.replace(qpos=data.qpos.at[:3].set(pose))``. Precision: in float32 (JAX's default) MJX
@@ -325,6 +326,7 @@ def _warp_data(spec: WarpData) -> mjx.Data:
     """Warp's ``mjx.Data`` for one world of a batch of ``spec.worlds``; its all-zero arrays are
     made in the program (``jnp.zeros``), not carried into it as constants of the contact buffer's size."""
     data = mjx.make_data(spec.mj, impl="warp", naconmax=spec.contacts * spec.worlds, njmax=spec.njmax)
+
     def made_here(x):
         if isinstance(x, jax.core.Tracer) or np.any(np.asarray(x)):
             return x
