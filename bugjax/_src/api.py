@@ -179,16 +179,17 @@ def load_config(config) -> SweepConfig:
 
 def sweep(config, out, *, backend: str | None = None, chunk_size=None, devices: int | None = None,
           force: bool = False, progress: bool = True, max_chunks: int | None = None,
-          ray: str | None = None) -> SweepResult:
+          ray: str | None = None, physics: str | None = None) -> SweepResult:
     """Run (or resume) the sweep ``config`` into the folder ``out``: the engine ``bugjax sweep``
-    runs. A folder holding another config's or another code version's results is refused
-    unless ``force``."""
+    runs. ``physics`` ("jax" or "warp", as ``--physics``) overrides the config's MJX implementation.
+    A folder holding another config's or another code version's results is refused unless ``force``."""
     if isinstance(config, SweepConfig):
-        if backend is not None or chunk_size is not None:
-            raise BugjaxError("backend and chunk_size override a config read from TOML; set them on the SweepConfig")
+        if backend is not None or chunk_size is not None or physics is not None:
+            raise BugjaxError("backend, chunk_size and physics override a config read from TOML; "
+                              "set them on the SweepConfig")
         cfg = config
     else:
-        cfg = toml_config.load(config, backend=backend, chunk_size=chunk_size)
+        cfg = toml_config.load(config, backend=backend, chunk_size=chunk_size, physics=physics)
     if max_chunks is not None:
         limits.bound(max_chunks, "max_chunks", limits.MAX_EPISODES)
     done = engine.run(cfg, out, devices=devices, force=force, progress=progress, max_chunks=max_chunks, ray=ray)
