@@ -103,7 +103,9 @@ def browser(tmp_path_factory):
 
 
 def _tab(driver, name: str) -> None:
-    driver.find_element(By.XPATH, f"//div[contains(@class, 'tab') and normalize-space()='{name}']").click()
+    """Click the tab ``name`` once Dash has drawn it (the page renders in the browser, after load)."""
+    xpath = f"//div[contains(@class, 'tab') and normalize-space()='{name}']"
+    WebDriverWait(driver, 60).until(lambda d: d.find_element(By.XPATH, xpath)).click()
 
 
 def _drawn_end(driver, panel: str):
