@@ -90,8 +90,14 @@ EXPLANATIONS: dict[str, str] = {
         "from there orbits a small wall piece 1.3-3.4 m from the target for the remaining 257 s, a corner arc, a "
         "wall ahead, a short align and the next arc, never back to following (wall_following.py "
         "ROTATE_AROUND_CORNER, line 115: back to following only aligned and within 1.5 rad). 10, 120 and 143 "
-        "were not replayed; the 40-arena CPU run of corner_extra 0.3 (study_code_diff row 29) has the same "
-        "Alg1-only failures 10 and 37 and Bug2-only 1. "
+        "replayed the same way (Alg1 hits at tick 104, Bug2 at 108 in each): in 10 and 143 Alg1 steps over "
+        "its 0.02 slope window on the crossing where Bug2 leaves (slope difference +0.035 to -0.032 at ticks "
+        "2539-2540, 1.05 m from the target; +0.0203 to -0.0205 at 593-594, 1.5 m from it), then follows away "
+        "from the target for the last 46 s (10) or round the whole obstacle for 240 s (143); in 120 a corner "
+        "arc 0.04 m wider (side reading + 0.3, wall_following.py line 155) misses the aligned window at tick "
+        "1826 and a later corner takes it on a detour, 154 ticks behind Bug2 on the same route and 1.91 m "
+        "from the target at 300 s. The 40-arena CPU run of corner_extra 0.3 (study_code_diff row 29) has "
+        "the same Alg1-only failures 10 and 37 and Bug2-only 1. "
         "The two differ by the study's rules: Alg1 hits at d + 0.1 (alg_1_controller.py line 119; Bug2 at d, "
         "bug_2_controller.py line 106) and leaves on a 0.02 slope window (line 135; Bug2 0.1, line 115). Kept."),
 }
