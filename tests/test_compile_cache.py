@@ -127,6 +127,7 @@ def test_a_program_export_refuses_is_compiled_directly_and_nothing_is_kept(tmp_p
         np.testing.assert_array_equal(compiled(x), [1.0, 3.0, 5.0])
         assert not isinstance(compiled, compile_cache.Executable)
         assert not (tmp_path / "c" / "exported").exists()
+    assert "host_callbacks" in compile_cache.REFUSED["callback"]
 
 
 def test_an_export_that_cannot_be_written_is_compiled_without_a_second_trace(tmp_path, monkeypatch):

@@ -36,6 +36,8 @@ from bugjax._src.errors import BugjaxError
 ENV = "BUGJAX_CACHE_DIR"
 JAX_ENV = "JAX_COMPILATION_CACHE_DIR"
 HITS_EVENT = "/jax/compilation_cache/cache_hits"  # jax.monitoring event of a program loaded from the cache
+# Programs jax.export refused this process, by key: the first line of its reason (compiled directly).
+REFUSED: dict[str, str] = {}
 
 
 def folder() -> Path:
@@ -134,8 +136,10 @@ def _store(path: Path, exported, out_tree) -> None:
 def compile_program(jitted, args: tuple, key: str):
     """``jitted`` compiled for ``args``: through its exported lowering kept under ``key`` in the
     cache folder when the cache is on (see the module docstring), else ``lower(...).compile()``.
-    A program ``jax.export`` cannot serialise is compiled directly; one it exports but cannot
-    write (a read-only folder, no ``flatbuffers``) is compiled from that export, not traced again."""
+    A program ``jax.export`` refuses is compiled directly, with the reason kept in ``REFUSED``:
+    host callbacks (``NotImplementedError``) and custom calls without its compatibility guarantee
+    (``ValueError``), such as MuJoCo Warp's FFI call (``physics = "warp"``). One it exports but
+    cannot write (a read-only folder, no ``flatbuffers``) is compiled from that export, not traced again."""
     folder = active()
     if folder is None:
         return jitted.lower(*args).compile()
@@ -152,9 +156,8 @@ def compile_program(jitted, args: tuple, key: str):
 
         try:
             exported = jax.export.export(jax.jit(flat))(*leaves)
-        except (ValueError, NotImplementedError, TypeError, ImportError):
-            # jax.export's refusals (host callbacks, custom calls outside its stable list, no
-            # serialisation support): such a program is compiled directly and nothing is kept
+        except (ValueError, NotImplementedError) as refusal:
+            REFUSED[key] = str(refusal).splitlines()[0]
             return jitted.lower(*args).compile()
         found = exported, trees[-1]
         # a read-only folder, or no flatbuffers to write it with: the export runs without being kept
