@@ -90,8 +90,7 @@ from envgen import ArenaError, ArenaSpec
 from envgen.paths import STUDY_GRID_SHAPE, STUDY_RESOLUTION
 
 _TOP = ("name", "description", "algorithms", "time_limit", "backend", "chunk_size", "arenas", "noise",
-        "episodes", "trajectories", "control", "robot", "length_metric",
-        "physics")
+        "episodes", "trajectories", "control", "robot", "length_metric", "physics")
 _ARENAS = ("seeds", "files", "spec", "sizes")
 _TIME_LIMIT = ("per_metre", "min", "max")
 _EPISODES = ("seeds",)
