@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import atexit
 import multiprocessing
 import os
 import warnings
@@ -31,9 +32,13 @@ from statsmodels.tools.sm_exceptions import (
 
 N_RESAMPLES = 10_000
 ALPHA = 0.05
-# Draws (pooled values x resamples, summed over pairs) above which the pairs run in processes:
-# the fig11 study (1,000 episodes per algorithm) stays in one, ten times its data does not.
-PARALLEL_DRAWS = 500_000_000
+# Draws (pooled values x resamples, summed over pairs) above which the pairs run in processes
+# (about 1 s of draws in one process): the fig11 study (1,000 episodes per algorithm, 2e8) and its
+# per-seed splits do, a hand-made test's handful of episodes does not. The processes are started
+# once and kept for every later table of the report (``_workers``), so their start-up (an import
+# of this module, 1-3 s) is paid once.
+PARALLEL_DRAWS = 100_000_000
+_POOL: dict[int, ProcessPoolExecutor] = {}  # by its number of processes
 
 
 def _clean(values) -> np.ndarray:
@@ -95,9 +100,7 @@ def bootstrap_similarity(
     draws = sum((len(a) + len(b)) * n_resamples for a, b, _, _ in jobs)
     workers = min(len(jobs), os.cpu_count() or 1) if workers is None else min(workers, len(jobs))
     if workers > 1 and draws >= PARALLEL_DRAWS:
-        ctx = multiprocessing.get_context("spawn")  # never fork a process that runs JAX threads
-        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            values = list(pool.map(_pvalue, jobs))
+        values = list(_workers(workers).map(_pvalue, jobs))
     else:
         values = [_pvalue(job) for job in jobs]
     for (i, j), value in zip(pairs, values):
@@ -105,6 +108,19 @@ def bootstrap_similarity(
     similar = (p >= alpha).astype(int)
     similar[p.isna()] = -1
     return similar, p
+
+
+def _workers(n: int) -> ProcessPoolExecutor:
+    """The report's bootstrap processes: ``n`` of them, started at the first large table and kept
+    (shut down at exit) so that the next tables reuse them."""
+    if n not in _POOL:
+        for old in _POOL.values():
+            old.shutdown()
+        _POOL.clear()
+        ctx = multiprocessing.get_context("spawn")  # never fork a process that runs JAX threads
+        _POOL[n] = ProcessPoolExecutor(n, mp_context=ctx)
+        atexit.register(_POOL[n].shutdown)
+    return _POOL[n]
 
 
 @dataclass(frozen=True)
