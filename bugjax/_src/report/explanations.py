@@ -13,6 +13,8 @@ findings"; the measurements are ``experiments/results/study_h100_corner/README.m
 
 from __future__ import annotations
 
+SCALE = ("the scale sweep (engine_h100/scale_600k: 2,000 arenas x 10 episode seeds, H100, code 0abc1fdad6eeabc3; "
+         "differences in points, 95 % percentile bootstrap over arenas of the per-arena mean over seeds, 2,000 resamples)")
 RUN = "study_h100_corner (H100, code 8656dedc2b7c61b9, 3 episode seeds per arena, corner_extra 0.3, corner_wrap 0)"
 
 EXPLANATIONS: dict[str, str] = {
@@ -34,7 +36,8 @@ EXPLANATIONS: dict[str, str] = {
         "and leaves at tick 579), hits again at 274, leaves again at 463 on the estimate, hits "
         "a third time at 595 and times out (87.98 m). The rule acts as the study's would on the same estimate. "
         "No rule of the study's code makes Alg2 lean on the estimate more than Com1; the paper's ranking is "
-        "read off its Fig. 11(a) curves (the text gives no numbers). Kept."),
+        "read off its Fig. 11(a) curves (the text gives no numbers). "
+        f"On {SCALE} the order holds firmly: drops 0 -> 0.05 Alg1 36.9 [35.4, 38.2], Bug2 30.2 [28.9, 31.5], Com1 25.1 [24.1, 26.2], Alg2 23.7 [22.6, 24.7], Com 4.4 [3.7, 5.2]; Alg2's is 6.6 [5.0, 8.0] below Bug2's. Kept."),
     "com-best": (
         f"Diagnosis on {RUN}: Com is separably the best only at 0.2 (Com - Alg2 5.3 [0.8, 9.7], Com - Com1 "
         "7.3 [3.2, 11.3] points). At 0.1 (Com - Alg2 -2.0 [-7.7, 3.7], Com - Com1 1.5 [-3.7, 6.7]) and 0.15 "
@@ -42,11 +45,13 @@ EXPLANATIONS: dict[str, str] = {
         "seeds, and Alg2 is 0.5-3 points above Com at 0.1 in every seed; Com is above both M-line Bugs "
         "at 0.1-0.2 (by 9.2-15.7 points, intervals clear of 0). The criterion (Com highest at every level) "
         "fails on a difference the data cannot resolve, not on a rule: Com's drift loss is the smallest "
-        "(com-gradual, reproduced) and its start is 54.5 % (com-60, reproduced). Kept."),
+        "(com-gradual, reproduced) and its start is 54.5 % (com-60, reproduced). "
+        f"On {SCALE}: Com is separably the best at 0.15 (Com - Alg2 3.9 [2.8, 5.0], Com - Com1 5.0 [3.9, 6.0]) and 0.2 (5.5 [4.5, 6.5], 6.5 [5.5, 7.5]), and level with both at 0.1 (-0.8 [-2.1, 0.5], 0.7 [-0.5, 1.9]): the finding holds above 0.1, and at 0.1 the three Angle-Bugs are within 2 points of each other. Kept."),
     "worst-to-best": (
         f"Diagnosis on {RUN}: Com is the worst at sigma 0 (54.5 % against 86.0-93.5 %) in every seed; at 0.1 "
         "it is level with Alg2 (Com - Alg2 -2.0 [-7.7, 3.7] points) and Com1 (1.5 [-3.7, 6.7]), so 'the best "
-        "at 0.1' fails as com-best does there: a difference inside the interval. Kept."),
+        "at 0.1' fails as com-best does there: a difference inside the interval. "
+        f"On {SCALE} Com is the worst at 0 (61 % against 86-94 %) and level with Alg2 and Com1 at 0.1 (-0.8 [-2.1, 0.5], 0.7 [-0.5, 1.9]); it is the best, separably, from 0.15. Kept."),
     "stagnate": (
         f"Diagnosis on {RUN}: from 0.15 to 0.2 Alg2 still loses success (pooled -5.0 [-8.2, -1.8] points) "
         "and Alg1 is flat within its interval (-2.5 [-5.7, 0.7]); the criterion allows 5 points, which Alg2 "
@@ -54,7 +59,8 @@ EXPLANATIONS: dict[str, str] = {
         "decline is the drift's (N(0, sigma) m per tick on every move, "
         "the study's get_odometry_from_commands, row 27), the same for every algorithm; the controller "
         "variant that flattens the curves (a controller period of 2 ticks, study_timing/README.md) is not "
-        "the study's timing (row 26). Kept."),
+        "the study's timing (row 26). "
+        f"On {SCALE} both still decline from 0.15 to 0.2: Alg1 -4.2 [-4.7, -3.6], Alg2 -6.7 [-7.3, -6.1] points; the stagnation is not there at 2,000 arenas either. Kept."),
     "com-40": (
         f"Diagnosis on {RUN}: Com at 0.2 is 30.7 [26.2, 35.3] % pooled (31.5, 31.5, 29.0 % per seed): the "
         "interval straddles the criterion's edge (30 %) and excludes the paper's 40 %. Com's drift loss is "
