@@ -10,6 +10,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import pytest
+
 from bugjax._src import compile_cache
 
 # Made once by the xdist controller (or the only process) and inherited by the workers it starts.
@@ -41,14 +43,39 @@ def pytest_configure(config):
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 
 
+# xdist work units (``--dist loadgroup``): each module is one unit, except modules that build the
+# same compiled programs, which run together on one worker so that its in-process caches (the
+# session fixtures, ``jax.jit``'s) serve all of them: the lockstep MuJoCo C tick program of
+# ``lockstep`` (the batch of 16, planar) and the sweep program of tests/data/union/a.toml in
+# ``sweep_programs``. Two workers compiling one program at the same time both miss the persistent
+# cache, so sharing it through that cache alone depends on timing.
+GROUPS = {
+    "lockstep": ("test_rollout.py", "test_zoo_noise.py", "test_zoo.py", "test_tangentbug.py", "test_golden.py"),
+    "sweep-a": ("test_sweep_sizing.py", "test_sweep_union.py"),
+}
+_GROUP_OF = {module: group for group, modules in GROUPS.items() for module in modules}
+# Seconds of the longest units on 2 cores (measured; rough). With ``--no-loadscope-reorder`` the
+# units are handed out in collection order, which this file sorts longest first, so that the
+# workers finish together instead of one running a long module last while the other idles.
+COST = {"lockstep": 130, "sweep-a": 80, "test_docs.py": 50, "test_sweep_engine.py": 42, "test_control.py": 39,
+        "test_algorithm_params.py": 26, "test_algorithms.py": 24, "test_ibug.py": 22, "test_study_fidelity.py": 22,
+        "test_sensor_noise.py": 21, "test_obstacles.py": 18, "test_physics_batch.py": 18, "test_report.py": 16,
+        "test_physics_parity.py": 13, "test_literature.py": 13, "test_noise.py": 11, "test_episode.py": 11,
+        "test_aliasing.py": 10, "test_envgen.py": 10, "test_physics_options.py": 10}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(_GROUP_OF.get(item.path.name, item.path.name)))
+    unit = lambda item: _GROUP_OF.get(item.path.name, item.path.name)  # noqa: E731
+    items.sort(key=lambda item: -COST.get(unit(item), 0))  # stable: a module's own order is kept
+
+
 def pytest_unconfigure(config):
     if not hasattr(config, "workerinput"):  # the controller, after its workers
         shutil.rmtree(_FOLDER, ignore_errors=True)
         shutil.rmtree(_TESTS_FOLDER, ignore_errors=True)
         os.environ.pop(_SHARED, None)
-
-
-import pytest  # noqa: E402
 
 
 @pytest.fixture(scope="session")
