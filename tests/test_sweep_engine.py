@@ -177,20 +177,20 @@ def test_trajectories_left_after_the_chunks_run_alone_alike(tiny, compile_log):
     pd.testing.assert_frame_equal(_trajectories(folder), _trajectories(root / "full"), check_exact=True)
 
 
-def test_metrics_equal_the_single_episode_runner(tiny):
-    """MJX sweep rows against bugjax._src.rollout.run_episode (MuJoCo C physics) on the same episodes."""
+def test_metrics_equal_the_single_episode_runner(tiny, lockstep):
+    """MJX sweep rows against the MuJoCo C runner (``bugjax._src.rollout.run_episodes``, each
+    episode as run alone, in conftest's lockstep batches) on the same episodes."""
     from bugjax._src.noise import make_noise
-    from bugjax._src.rollout import run_episode
     from bugjax._src.sweep import arenas
 
     config, root, _ = tiny
     df = _episodes(root / "full")
     traj = _trajectories(root / "full")
-    for _, row in df.iterrows():
-        noise = make_noise(row["odometry_sigma"], row["odometry_model"], row["p_fp"], row["p_fn"],
-                           row["distance_sigma"], row["fp_model"])
-        res = run_episode(arenas.arena(config, row["arena_index"]), row["algorithm"], noise=noise,
-                          episode_seed=int(row["seed"]), ticks=config.ticks)
+    items = [(arenas.arena(config, row["arena_index"]), row["algorithm"],
+              make_noise(row["odometry_sigma"], row["odometry_model"], row["p_fp"], row["p_fn"],
+                         row["distance_sigma"], row["fp_model"]), int(row["seed"])) for _, row in df.iterrows()]
+    runs = lockstep(items, ticks=config.ticks)
+    for (_, row), res in zip(df.iterrows(), runs):
         ref = res.summary
         for key in ("success", "hit_count", "collision_count", "ticks", "unstable"):
             assert row[key] == ref[key], (row["episode"], key)
