@@ -45,23 +45,25 @@ def pytest_configure(config):
 
 # xdist work units (``--dist loadgroup``): each module is one unit, except modules that build the
 # same compiled programs, which run together on one worker so that its in-process caches (the
-# session fixtures, ``jax.jit``'s) serve all of them: the lockstep MuJoCo C tick program of
-# ``lockstep`` (the batch of 16, planar) and the sweep program of tests/data/union/a.toml in
-# ``sweep_programs``. Two workers compiling one program at the same time both miss the persistent
-# cache, so sharing it through that cache alone depends on timing.
+# session fixtures, ``jax.jit``'s) serve all of them: the controller programs (``lockstep``'s tick of
+# 16 planar episodes, ``step_batch``'s step of 16 and test_control.py's, the single-episode tick of
+# TangentBug and I-Bug) and the sweep program of tests/data/union/a.toml in ``sweep_programs``. Two
+# workers compiling one program at the same time both miss the persistent cache, so sharing it
+# through that cache alone depends on timing.
 GROUPS = {
-    "lockstep": ("test_rollout.py", "test_zoo_noise.py", "test_zoo.py", "test_tangentbug.py", "test_golden.py"),
+    "controller": ("test_golden.py", "test_rollout.py", "test_tangentbug.py", "test_zoo.py", "test_zoo_noise.py",
+                   "test_ibug.py", "test_control.py", "test_algorithms.py", "test_sweep_engine.py"),
     "sweep-a": ("test_sweep_sizing.py", "test_sweep_union.py"),
 }
 _GROUP_OF = {module: group for group, modules in GROUPS.items() for module in modules}
 # Seconds of the longest units on 2 cores (measured; rough). With ``--no-loadscope-reorder`` the
 # units are handed out in collection order, which this file sorts longest first, so that the
 # workers finish together instead of one running a long module last while the other idles.
-COST = {"lockstep": 130, "sweep-a": 80, "test_docs.py": 50, "test_sweep_engine.py": 42, "test_control.py": 39,
-        "test_algorithm_params.py": 26, "test_algorithms.py": 24, "test_ibug.py": 22, "test_study_fidelity.py": 22,
-        "test_sensor_noise.py": 21, "test_obstacles.py": 18, "test_physics_batch.py": 18, "test_report.py": 16,
-        "test_physics_parity.py": 13, "test_literature.py": 13, "test_noise.py": 11, "test_episode.py": 11,
-        "test_aliasing.py": 10, "test_envgen.py": 10, "test_physics_options.py": 10}
+COST = {"controller": 220, "sweep-a": 75, "test_docs.py": 50,
+        "test_algorithm_params.py": 24, "test_study_fidelity.py": 21, "test_sensor_noise.py": 21,
+        "test_obstacles.py": 18, "test_physics_batch.py": 18, "test_report.py": 16, "test_literature.py": 16,
+        "test_physics_parity.py": 13, "test_envgen.py": 12, "test_aliasing.py": 12, "test_noise.py": 11,
+        "test_episode.py": 10, "test_physics_options.py": 10}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -81,7 +83,8 @@ def pytest_unconfigure(config):
 @pytest.fixture(scope="session")
 def step_batch():
     """``run(items, params)``: one vmapped, jitted controller step over ``(state, obs)`` pairs,
-    padded to a fixed batch of 6 (one compile shared by every test that uses it); returns the
+    padded to a fixed batch of 16 (one compile shared by every test that uses it, and the
+    batch of tests/test_control.py's own calls of the same program); returns the
     new states (numpy, one per item) and the commands (n, 2)."""
     import jax
     import jax.numpy as jnp
@@ -90,7 +93,7 @@ def step_batch():
     from bugjax._src.control import ControlParams, step
 
     batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
-    size = 6
+    size = 16
 
     def run(items, params=None):
         items = list(items)
