@@ -45,24 +45,24 @@ def pytest_configure(config):
 
 # xdist work units (``--dist loadgroup``): each module is one unit, except modules that build the
 # same compiled programs, which run together on one worker so that its in-process caches (the
-# session fixtures, ``jax.jit``'s) serve all of them: the controller programs (``lockstep``'s tick of
-# 16 planar episodes, ``step_batch``'s step of 16 and test_control.py's, the single-episode tick of
-# TangentBug and I-Bug) and the sweep program of tests/data/union/a.toml in ``sweep_programs``. Two
-# workers compiling one program at the same time both miss the persistent cache, so sharing it
-# through that cache alone depends on timing.
+# session fixtures, ``jax.jit``'s) serve all of them: ``lockstep``'s MuJoCo C tick of 16 planar
+# episodes (and the single-episode tick of TangentBug and I-Bug), ``step_batch``'s controller step of
+# 16 (test_control.py's own batch), and the sweep program of tests/data/union/a.toml in
+# ``sweep_programs``. Two workers compiling one program at the same time both miss the persistent
+# cache, so sharing it through that cache alone depends on timing.
 GROUPS = {
-    "controller": ("test_golden.py", "test_rollout.py", "test_tangentbug.py", "test_zoo.py", "test_zoo_noise.py",
-                   "test_ibug.py", "test_control.py", "test_algorithms.py", "test_sweep_engine.py"),
+    "lockstep": ("test_golden.py", "test_rollout.py", "test_zoo.py", "test_zoo_noise.py", "test_ibug.py",
+                 "test_study_fidelity.py", "test_sweep_engine.py"),
+    "step": ("test_control.py", "test_algorithms.py", "test_aliasing.py", "test_tangentbug.py"),
     "sweep-a": ("test_sweep_sizing.py", "test_sweep_union.py"),
 }
 _GROUP_OF = {module: group for group, modules in GROUPS.items() for module in modules}
 # Seconds of the longest units on 2 cores (measured; rough). With ``--no-loadscope-reorder`` the
 # units are handed out in collection order, which this file sorts longest first, so that the
 # workers finish together instead of one running a long module last while the other idles.
-COST = {"controller": 220, "sweep-a": 75, "test_docs.py": 50,
-        "test_algorithm_params.py": 24, "test_study_fidelity.py": 21, "test_sensor_noise.py": 21,
-        "test_obstacles.py": 18, "test_physics_batch.py": 18, "test_report.py": 16, "test_literature.py": 16,
-        "test_physics_parity.py": 13, "test_envgen.py": 12, "test_aliasing.py": 12, "test_noise.py": 11,
+COST = {"lockstep": 190, "sweep-a": 75, "step": 60, "test_docs.py": 50, "test_algorithm_params.py": 24,
+        "test_sensor_noise.py": 21, "test_obstacles.py": 18, "test_physics_batch.py": 18, "test_report.py": 16,
+        "test_literature.py": 16, "test_physics_parity.py": 13, "test_envgen.py": 12, "test_noise.py": 11,
         "test_episode.py": 10, "test_physics_options.py": 10}
 
 
@@ -107,7 +107,7 @@ def step_batch():
         return ([jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))],
                 np.asarray(cmd)[: len(items)])
 
-    run.jitted = batched
+    run.jitted, run.size = batched, size
     return run
 
 

@@ -19,7 +19,6 @@ from bugjax._src.control import (
     hitpoints,
     init_state,
     make_obs,
-    step,
 )
 from bugjax._src.control import state as S
 
@@ -57,12 +56,22 @@ def following(signature, algorithm="alg2"):
 
 
 @pytest.fixture(scope="module")
-def stepped():
-    return jax.jit(jax.vmap(step, in_axes=(None, None, None, 0)))
+def stepped(step_batch):
+    """``(params, state, obs, keys)``: the new states (numpy, stacked) of one (state, obs) stepped once
+    per key, through ``step_batch``'s compiled step, its batch of keys a call."""
+    size = step_batch.size
+
+    def run(params, st, ob, keys):
+        assert len(keys) % size == 0
+        st, ob = (jax.tree.map(lambda x: jnp.broadcast_to(x, (size, *jnp.shape(x))), t) for t in (st, ob))
+        news = [step_batch.jitted(params, st, ob, keys[i:i + size])[0] for i in range(0, len(keys), size)]
+        return jax.tree.map(lambda *xs: np.concatenate([np.asarray(x) for x in xs]), *news)
+
+    return run
 
 
 def fp_reversals(stepped, noise, st, ranges):
-    new, _ = stepped(ControlParams(), st, obs(ranges, noise=noise), KEYS)
+    new = stepped(ControlParams(), st, obs(ranges, noise=noise), KEYS)
     return np.asarray(new.event) == S.EV_REVERSE_FP, new
 
 

@@ -23,6 +23,8 @@ from bugjax._src.sweep import toml_config
 from envgen import arena as A
 from envgen import paths
 
+from conftest import LOCKSTEP
+
 BORDER = [(0, 6.95, 7, 0.05), (0, -6.95, 7, 0.05), (6.95, 0, 0.05, 7), (-6.95, 0, 0.05, 7)]
 # Five walls in every arena, so the batch shares one MuJoCo C tick program.
 OPEN = A.from_boxes(BORDER + [(5.5, -5.5, 0.3, 0.3)], (-5.5, -5.5), (4.0, 4.0), heading=math.pi / 4)
@@ -58,11 +60,13 @@ def runs():
     WF round the seam corner with the study's corner window and with the wrapped one."""
     from bugjax._src.rollout.mujoco import run_episodes
 
-    arenas, algorithms, period, delay, extra, wrap = zip(*RUNS)
+    # padded with the last run to the lockstep batch: the MuJoCo C tick program of conftest's lockstep
+    padded = RUNS + [RUNS[-1]] * (LOCKSTEP - len(RUNS))
+    arenas, algorithms, period, delay, extra, wrap = zip(*padded)
     cparams = dataclasses.replace(ControlParams(), control_period=np.array(period), pose_delay=np.array(delay),
                                   corner_extra=np.array(extra, np.float32), corner_wrap=np.array(wrap))
-    return run_episodes(list(arenas), list(algorithms), episode_seeds=[0] * len(RUNS), ticks=480,
-                        cparams=cparams, records=True)
+    return run_episodes(list(arenas), list(algorithms), episode_seeds=[0] * len(padded), ticks=480,
+                        cparams=cparams, records=True)[:len(RUNS)]
 
 
 def test_straight_run_gives_the_study_metric(runs):
