@@ -52,15 +52,15 @@ def pytest_configure(config):
 # cache, so sharing it through that cache alone depends on timing.
 GROUPS = {
     "lockstep": ("test_golden.py", "test_rollout.py", "test_zoo.py", "test_zoo_noise.py", "test_ibug.py",
-                 "test_study_fidelity.py", "test_sweep_engine.py"),
-    "step": ("test_control.py", "test_algorithms.py", "test_aliasing.py", "test_tangentbug.py"),
+                 "test_study_fidelity.py", "test_sweep_engine.py", "test_tangentbug.py"),
+    "step": ("test_control.py", "test_algorithms.py", "test_aliasing.py"),
     "sweep-a": ("test_sweep_sizing.py", "test_sweep_union.py"),
 }
 _GROUP_OF = {module: group for group, modules in GROUPS.items() for module in modules}
 # Seconds of the longest units on 2 cores (measured; rough). With ``--no-loadscope-reorder`` the
 # units are handed out in collection order, which this file sorts longest first, so that the
 # workers finish together instead of one running a long module last while the other idles.
-COST = {"lockstep": 190, "sweep-a": 75, "step": 60, "test_docs.py": 50, "test_algorithm_params.py": 24,
+COST = {"lockstep": 200, "sweep-a": 75, "step": 55, "test_docs.py": 50, "test_algorithm_params.py": 24,
         "test_sensor_noise.py": 21, "test_obstacles.py": 18, "test_physics_batch.py": 18, "test_report.py": 16,
         "test_literature.py": 16, "test_physics_parity.py": 13, "test_envgen.py": 12, "test_noise.py": 11,
         "test_episode.py": 10, "test_physics_options.py": 10}
@@ -80,6 +80,9 @@ def pytest_unconfigure(config):
         os.environ.pop(_SHARED, None)
 
 
+STEP_BATCH = 16  # the batch of every ``step_batch`` call, and of the controller tests' own step calls
+
+
 @pytest.fixture(scope="session")
 def step_batch():
     """``run(items, params)``: one vmapped, jitted controller step over ``(state, obs)`` pairs,
@@ -93,7 +96,7 @@ def step_batch():
     from bugjax._src.control import ControlParams, step
 
     batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
-    size = 16
+    size = STEP_BATCH
 
     def run(items, params=None):
         items = list(items)

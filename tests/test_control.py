@@ -27,9 +27,12 @@ from bugjax._src.control import state as S
 from bugjax._src.control.obs import features
 from bugjax._src.errors import BugjaxError
 
+from conftest import STEP_BATCH
+
 P = ControlParams()
 STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))  # one compile per batch size, shared
-PAD = 16  # run() pads every batch to a multiple of this: one compile for the module, not one per test
+PAD = STEP_BATCH  # run() pads every batch to a multiple of this: one compile for the module, not one per test
+# (conftest's step_batch runs the same program)
 START, TARGET = np.array([0.0, 0.0]), np.array([10.0, 0.0])
 
 

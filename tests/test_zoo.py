@@ -30,6 +30,8 @@ from bugjax._src.control import state as S
 from bugjax._src.rollout import mjx as R
 from envgen.arena import from_boxes
 
+from conftest import STEP_BATCH
+
 P = ControlParams()
 NEW = ("bug1", "distbug", "rev1", "rev2", "fused")
 TARGET = np.array([10.0, 0.0])
@@ -159,12 +161,14 @@ def _obs(ranges, xy=(0.0, 0.0), yaw=0.0, distance=None, noise=None):
 
 
 def _step(items, params=P):
-    """One vmapped step of (state, obs) pairs, padded to a fixed batch of 6 (one compile)."""
-    items = list(items) + [items[0]] * (6 - len(items))
+    """One vmapped step of (state, obs) pairs, padded to conftest's ``STEP_BATCH`` (one compile, the
+    program of ``step_batch``)."""
+    n = len(items)
+    items = list(items) + [items[0]] * (STEP_BATCH - n)
     st = jax.tree.map(lambda *xs: jnp.stack(xs), *[s for s, _ in items])
     ob = jax.tree.map(lambda *xs: jnp.stack(xs), *[o for _, o in items])
     new, _ = STEP(params, st, ob, jnp.stack([KEY] * len(items)))
-    return [jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))]
+    return [jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(n)]
 
 
 def _wall(normal, dist):
