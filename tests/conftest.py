@@ -83,6 +83,16 @@ def pytest_unconfigure(config):
 STEP_BATCH = 16  # the batch of every ``step_batch`` call, and of the controller tests' own step calls
 
 
+def stacked(trees):
+    """Pytrees stacked leaf by leaf into numpy arrays: a batch whose leaves carry no JAX weak type,
+    so that every module's batch of the same pytree has the same abstract values, and so one
+    compiled program whoever built it (a Python float and a float32 array trace alike)."""
+    import jax
+    import numpy as np
+
+    return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *trees)
+
+
 @pytest.fixture(scope="session")
 def step_batch():
     """``run(items, params)``: one vmapped, jitted controller step over ``(state, obs)`` pairs,
@@ -102,9 +112,7 @@ def step_batch():
         items = list(items)
         assert 0 < len(items) <= size
         padded = items + [items[-1]] * (size - len(items))
-        stack = lambda *xs: jnp.stack(xs)  # noqa: E731
-        states = jax.tree.map(stack, *[s for s, _ in padded])
-        obs = jax.tree.map(stack, *[o for _, o in padded])
+        states, obs = stacked([s for s, _ in padded]), stacked([o for _, o in padded])
         keys = jnp.stack([jax.random.PRNGKey(0)] * size)
         new, cmd = batched(ControlParams() if params is None else params, states, obs, keys)
         return ([jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))],

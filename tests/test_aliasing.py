@@ -22,6 +22,8 @@ from bugjax._src.control import (
 )
 from bugjax._src.control import state as S
 
+from conftest import stacked
+
 TARGET = jnp.array([10.0, 0.0])
 KEYS = jax.random.split(jax.random.PRNGKey(11), 4000)
 
@@ -63,7 +65,7 @@ def stepped(step_batch):
 
     def run(params, st, ob, keys):
         assert len(keys) % size == 0
-        st, ob = (jax.tree.map(lambda x: jnp.broadcast_to(x, (size, *jnp.shape(x))), t) for t in (st, ob))
+        st, ob = stacked([st] * size), stacked([ob] * size)
         news = [step_batch.jitted(params, st, ob, keys[i:i + size])[0] for i in range(0, len(keys), size)]
         return jax.tree.map(lambda *xs: np.concatenate([np.asarray(x) for x in xs]), *news)
 

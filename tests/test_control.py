@@ -27,7 +27,7 @@ from bugjax._src.control import state as S
 from bugjax._src.control.obs import features
 from bugjax._src.errors import BugjaxError
 
-from conftest import STEP_BATCH
+from conftest import STEP_BATCH, stacked
 
 P = ControlParams()
 STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))  # one compile per batch size, shared
@@ -53,8 +53,7 @@ def wall_ranges(walls):
 def batch(items):
     """Stack (state, obs, key) triples into the vmapped step's arguments."""
     states, obs, keys = zip(*items)
-    stack = lambda *xs: jnp.stack(xs)  # noqa: E731
-    return jax.tree.map(stack, *states), jax.tree.map(stack, *obs), jnp.stack(keys)
+    return stacked(states), stacked(obs), jnp.stack(keys)
 
 
 def run(items, params=P):

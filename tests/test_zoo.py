@@ -30,7 +30,7 @@ from bugjax._src.control import state as S
 from bugjax._src.rollout import mjx as R
 from envgen.arena import from_boxes
 
-from conftest import STEP_BATCH
+from conftest import STEP_BATCH, stacked
 
 P = ControlParams()
 NEW = ("bug1", "distbug", "rev1", "rev2", "fused")
@@ -165,8 +165,7 @@ def _step(items, params=P):
     program of ``step_batch``)."""
     n = len(items)
     items = list(items) + [items[0]] * (STEP_BATCH - n)
-    st = jax.tree.map(lambda *xs: jnp.stack(xs), *[s for s, _ in items])
-    ob = jax.tree.map(lambda *xs: jnp.stack(xs), *[o for _, o in items])
+    st, ob = stacked([s for s, _ in items]), stacked([o for _, o in items])
     new, _ = STEP(params, st, ob, jnp.stack([KEY] * len(items)))
     return [jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(n)]
 
