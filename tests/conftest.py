@@ -3,6 +3,7 @@ temporary folder, never to the user's cache (``bugjax._src.compile_cache``); the
 themselves (the xdist workers) share one more temporary cache, so a program that several modules
 build (the same code and static sizes) compiles once per session, not once per module and worker."""
 
+import functools
 import importlib.util
 import os
 import shutil
@@ -83,6 +84,18 @@ def pytest_unconfigure(config):
 STEP_BATCH = 16  # the batch of every ``step_batch`` call, and of the controller tests' own step calls
 
 
+@functools.cache
+def step_program():
+    """The process's one jitted controller step, vmapped over ``(state, obs, key)`` with the params
+    shared: ``step_batch``, test_control.py and test_zoo.py call this one object, so it traces once
+    a process, not once a module."""
+    import jax
+
+    from bugjax._src.control import step
+
+    return jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
+
+
 def stacked(trees):
     """Pytrees stacked leaf by leaf into numpy arrays: a batch whose leaves carry no JAX weak type,
     so that every module's batch of the same pytree has the same abstract values, and so one
@@ -103,9 +116,9 @@ def step_batch():
     import jax.numpy as jnp
     import numpy as np
 
-    from bugjax._src.control import ControlParams, step
+    from bugjax._src.control import ControlParams
 
-    batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
+    batched = step_program()
     size = STEP_BATCH
 
     def run(items, params=None):

@@ -21,16 +21,15 @@ from bugjax._src.control import (
     hitpoints,
     init_state,
     make_obs,
-    step,
 )
 from bugjax._src.control import state as S
 from bugjax._src.control.obs import features
 from bugjax._src.errors import BugjaxError
 
-from conftest import STEP_BATCH, stacked
+from conftest import STEP_BATCH, stacked, step_program
 
 P = ControlParams()
-STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))  # one compile per batch size, shared
+STEP = step_program()  # conftest's one jitted step: one compile per batch size, shared
 PAD = STEP_BATCH  # run() pads every batch to a multiple of this: one compile for the module, not one per test
 # (conftest's step_batch runs the same program)
 START, TARGET = np.array([0.0, 0.0]), np.array([10.0, 0.0])

@@ -25,18 +25,18 @@ import pytest
 from bugjax._src import metrics as M
 from bugjax._src import noise as N
 from bugjax._src import robot
-from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs, step
+from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs
 from bugjax._src.control import state as S
 from bugjax._src.rollout import mjx as R
 from envgen.arena import from_boxes
 
-from conftest import STEP_BATCH, stacked
+from conftest import STEP_BATCH, stacked, step_program
 
 P = ControlParams()
 NEW = ("bug1", "distbug", "rev1", "rev2", "fused")
 TARGET = np.array([10.0, 0.0])
 KEY = jax.random.PRNGKey(0)
-STEP = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
+STEP = step_program()
 EV = {name: code for code, name in enumerate(BUILTIN.events)}
 
 
