@@ -53,7 +53,11 @@ def test_with_options_refuses_text_that_is_not_xml():
         robot_model.with_options("<mujoco><option", {"timestep": 0.02})
 
 
+@pytest.mark.slow  # an MJX compile of the scripted episode at 5 substeps; run with -m slow
 def test_overridden_timestep_keeps_backend_parity_through_a_wall_hit(room, scripted):
+    """A parity run: the default suite's test_with_options_sets_timestep_and_integrator_on_both_backends
+    checks that the override reaches both backends' models (timestep, substeps, integrator), and
+    tests/test_physics_parity.py the two backends' parity at the shipped timestep."""
     # Both backends at 0.02 s x 5: if either ignored the override, the robot's 10 ms velocity lag
     # and the softer contact would separate them by millimetres at the wall.
     xml = robot_model.with_options(robot_model.robot_xml(), {"timestep": "0.02"})
