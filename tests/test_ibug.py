@@ -15,10 +15,13 @@ import pytest
 from bugjax._src import noise as N
 from bugjax._src import robot
 from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs
+from bugjax._src.control import params as CP
 from bugjax._src.control import state as S
 from bugjax._src.rollout import core
-from bugjax._src.rollout.mujoco import run_episode
+from bugjax._src.rollout.mujoco import _tick, run_episode
 from envgen.arena import from_boxes
+
+from conftest import stacked
 
 P = ControlParams()
 IB = BUILTIN.id("ibug")
@@ -40,7 +43,7 @@ def test_intensity_falls_with_the_true_distance_with_the_distance_noise():
     assert 1.0 > near > far > 0.0
 
 
-ADVANCE = jax.jit(core.advance, static_argnames=("registry",))
+ADVANCE = _tick(BUILTIN)  # the MuJoCo C runner's compiled tick (core.advance, vmapped)
 
 
 def test_the_rollout_reads_the_beacon_at_the_true_position_not_the_estimate():
@@ -49,9 +52,13 @@ def test_the_rollout_reads_the_beacon_at_the_true_position_not_the_estimate():
     def tick(odo_err, noise, seed=0):
         es = core.begin(IB, (0.0, 0.0), (4.0, 0.0), N.episode_key(0, seed), -1, registry=BUILTIN)
         es = dataclasses.replace(es, tick=jnp.int32(5), odo_err=jnp.asarray(odo_err, jnp.float32))
-        # one compiled tick of the episode core, as both runners call it
-        nxt, _, rec = ADVANCE(P, noise, es, np.zeros(3), np.full(22, 2.0), 1.0, np.zeros(2), registry=BUILTIN)
-        return float(rec.distance), float(nxt.ctrl.extra["ibug"]["prev"])
+        # one compiled tick of the episode core, as both runners call it: the MuJoCo C runner's own
+        # (batch of one, its arguments laid out as run_episode lays them out)
+        noise = N.NoiseParams(**{f.name: np.broadcast_to(np.asarray(getattr(noise, f.name)), (1,))
+                                 for f in dataclasses.fields(N.NoiseParams)})
+        nxt, _, rec = ADVANCE(CP.batched(P, 1), noise, stacked([es]), np.zeros((1, 3)), np.full((1, 22), 2.0),
+                              np.ones(1), np.zeros((1, 2)), crossed=np.zeros(1, np.int32))
+        return float(rec.distance[0]), float(nxt.ctrl.extra["ibug"]["prev"][0])
 
     exact = N.make_noise()
     d0, i0 = tick((0.0, 0.0), exact)
