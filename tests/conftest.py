@@ -3,12 +3,15 @@ temporary folder, never to the user's cache (``bugjax._src.compile_cache``); the
 themselves (the xdist workers) share one more temporary cache, so a program that several modules
 build (the same code and static sizes) compiles once per session, not once per module and worker."""
 
+import functools
 import importlib.util
 import os
 import shutil
 import sys
 import tempfile
 from pathlib import Path
+
+import pytest
 
 from bugjax._src import compile_cache
 
@@ -41,6 +44,36 @@ def pytest_configure(config):
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 
 
+# xdist work units (``--dist loadgroup``): each module is one unit, except modules that build the
+# same compiled programs, which run together on one worker so that its in-process caches (the
+# session fixtures, ``jax.jit``'s) serve all of them: ``lockstep``'s MuJoCo C tick of 16 planar
+# episodes (and the single-episode tick of TangentBug and I-Bug), ``step_batch``'s controller step of
+# 16 (test_control.py's own batch), and the sweep program of tests/data/union/a.toml in
+# ``sweep_programs``. Two workers compiling one program at the same time both miss the persistent
+# cache, so sharing it through that cache alone depends on timing.
+GROUPS = {
+    "lockstep": ("test_golden.py", "test_rollout.py", "test_zoo.py", "test_zoo_noise.py", "test_ibug.py",
+                 "test_study_fidelity.py", "test_sweep_engine.py", "test_tangentbug.py"),
+    "step": ("test_control.py", "test_algorithms.py", "test_aliasing.py"),
+    "sweep-a": ("test_sweep_sizing.py", "test_sweep_union.py"),
+}
+_GROUP_OF = {module: group for group, modules in GROUPS.items() for module in modules}
+# Seconds of the longest units on 2 cores (measured; rough). With ``--no-loadscope-reorder`` the
+# units are handed out in collection order, which this file sorts longest first, so that the
+# workers finish together instead of one running a long module last while the other idles.
+COST = {"lockstep": 200, "sweep-a": 75, "step": 55, "test_docs.py": 50, "test_algorithm_params.py": 24,
+        "test_sensor_noise.py": 21, "test_obstacles.py": 18, "test_physics_batch.py": 18, "test_report.py": 16,
+        "test_literature.py": 16, "test_physics_parity.py": 13, "test_envgen.py": 12, "test_noise.py": 11,
+        "test_episode.py": 10, "test_physics_options.py": 10}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(_GROUP_OF.get(item.path.name, item.path.name)))
+    unit = lambda item: _GROUP_OF.get(item.path.name, item.path.name)  # noqa: E731
+    items.sort(key=lambda item: -COST.get(unit(item), 0))  # stable: a module's own order is kept
+
+
 def pytest_unconfigure(config):
     if not hasattr(config, "workerinput"):  # the controller, after its workers
         shutil.rmtree(_FOLDER, ignore_errors=True)
@@ -48,36 +81,57 @@ def pytest_unconfigure(config):
         os.environ.pop(_SHARED, None)
 
 
-import pytest  # noqa: E402
+STEP_BATCH = 16  # the batch of every ``step_batch`` call, and of the controller tests' own step calls
+
+
+@functools.cache
+def step_program():
+    """The process's one jitted controller step, vmapped over ``(state, obs, key)`` with the params
+    shared: ``step_batch``, test_control.py and test_zoo.py call this one object, so it traces once
+    a process, not once a module."""
+    import jax
+
+    from bugjax._src.control import step
+
+    return jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
+
+
+def stacked(trees):
+    """Pytrees stacked leaf by leaf into numpy arrays: a batch whose leaves carry no JAX weak type,
+    so that every module's batch of the same pytree has the same abstract values, and so one
+    compiled program whoever built it (a Python float and a float32 array trace alike)."""
+    import jax
+    import numpy as np
+
+    return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *trees)
 
 
 @pytest.fixture(scope="session")
 def step_batch():
     """``run(items, params)``: one vmapped, jitted controller step over ``(state, obs)`` pairs,
-    padded to a fixed batch of 6 (one compile shared by every test that uses it); returns the
+    padded to a fixed batch of 16 (one compile shared by every test that uses it, and the
+    batch of tests/test_control.py's own calls of the same program); returns the
     new states (numpy, one per item) and the commands (n, 2)."""
     import jax
     import jax.numpy as jnp
     import numpy as np
 
-    from bugjax._src.control import ControlParams, step
+    from bugjax._src.control import ControlParams
 
-    batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0)))
-    size = 6
+    batched = step_program()
+    size = STEP_BATCH
 
     def run(items, params=None):
         items = list(items)
         assert 0 < len(items) <= size
         padded = items + [items[-1]] * (size - len(items))
-        stack = lambda *xs: jnp.stack(xs)  # noqa: E731
-        states = jax.tree.map(stack, *[s for s, _ in padded])
-        obs = jax.tree.map(stack, *[o for _, o in padded])
+        states, obs = stacked([s for s, _ in padded]), stacked([o for _, o in padded])
         keys = jnp.stack([jax.random.PRNGKey(0)] * size)
         new, cmd = batched(ControlParams() if params is None else params, states, obs, keys)
         return ([jax.tree.map(lambda x: np.asarray(x[i]), new) for i in range(len(items))],
                 np.asarray(cmd)[: len(items)])
 
-    run.jitted = batched
+    run.jitted, run.size = batched, size
     return run
 
 
