@@ -1,5 +1,7 @@
 """The Appendix D statistics recover known answers from synthetic data."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.special import expit
@@ -111,3 +113,14 @@ def test_logistic_regression_of_constant_outcome_is_reported_not_fitted():
     assert np.isnan(fit.slope) and "failed" in fit.note
     separated = stats.logistic_regression(x, x < 0.05)
     assert np.isnan(separated.slope) and "no finite fit" in separated.note
+
+
+def test_a_length_that_never_changes_fits_flat_without_a_warning():
+    """Every episode of the same length: the fit is exact (slope 0, the intercept that length), its
+    undefined R2 and p-value are NaN with a note, and no numpy warning reaches the user's screen."""
+    x = np.repeat([0.0, 0.05, 0.1], 4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fit = stats.linear_regression(x, np.full(x.shape, 1.25))
+    assert abs(fit.slope) < 1e-9 and abs(fit.intercept - 1.25) < 1e-9
+    assert np.isnan(fit.r2) and np.isnan(fit.p_value) and fit.note

@@ -165,6 +165,9 @@ def linear_regression(x, y) -> Regression:
     x, y = _xy(x, y)
     if len(x) < 3 or np.ptp(x) == 0:
         return Regression.failed("linear", len(x), "needs at least two noise levels")
+    if np.ptp(y) == 0:  # an exact flat fit; R2 and the slope's p-value are 0/0
+        nan = float("nan")
+        return Regression("linear", len(x), 0.0, float(y[0]), nan, nan, 0.0, 0.0, note="every episode has the same value")
     res = sm.OLS(y, sm.add_constant(x, has_constant="add")).fit()
     lo, hi = res.conf_int()[1]
     return Regression(
