@@ -38,6 +38,9 @@ JAX_ENV = "JAX_COMPILATION_CACHE_DIR"
 HITS_EVENT = "/jax/compilation_cache/cache_hits"  # jax.monitoring event of a program loaded from the cache
 # Programs jax.export refused this process, by key: the first line of its reason (compiled directly).
 REFUSED: dict[str, str] = {}
+# What jax.export raises when it refuses a program (not a fault of ours): a host callback it cannot
+# serialise, and a custom call outside its compatibility guarantee (MuJoCo Warp's FFI call).
+EXPORT_REFUSALS = (NotImplementedError, ValueError)
 
 
 def folder() -> Path:
@@ -136,9 +139,9 @@ def _store(path: Path, exported, out_tree) -> None:
 def compile_program(jitted, args: tuple, key: str):
     """``jitted`` compiled for ``args``: through its exported lowering kept under ``key`` in the
     cache folder when the cache is on (see the module docstring), else ``lower(...).compile()``.
-    A program ``jax.export`` refuses is compiled directly, with the reason kept in ``REFUSED``:
-    host callbacks (``NotImplementedError``) and custom calls without its compatibility guarantee
-    (``ValueError``), such as MuJoCo Warp's FFI call (``physics = "warp"``). One it exports but
+    A program ``jax.export`` refuses (``EXPORT_REFUSALS``: a host callback, or a custom call such as
+    MuJoCo Warp's FFI call under ``physics = "warp"``) is compiled directly, with the reason kept in
+    ``REFUSED``. One it exports but
     cannot write (a read-only folder, no ``flatbuffers``) is compiled from that export, not traced again."""
     folder = active()
     if folder is None:
@@ -156,7 +159,7 @@ def compile_program(jitted, args: tuple, key: str):
 
         try:
             exported = jax.export.export(jax.jit(flat))(*leaves)
-        except (ValueError, NotImplementedError) as refusal:
+        except EXPORT_REFUSALS as refusal:
             REFUSED[key] = str(refusal).splitlines()[0]
             return jitted.lower(*args).compile()
         found = exported, trees[-1]
