@@ -106,6 +106,19 @@ def stacked(trees):
     return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *trees)
 
 
+def per_key(params, state, obs, keys):
+    """The new states (numpy, stacked over ``keys``) of one ``(state, obs)`` pair stepped once per
+    key, ``STEP_BATCH`` keys a call through ``step_program()``: one compiled program whatever
+    ``len(keys)`` (a multiple of ``STEP_BATCH``), for the rate statistics of the recognition draws."""
+    import jax
+    import numpy as np
+
+    assert len(keys) % STEP_BATCH == 0
+    st, ob = stacked([state] * STEP_BATCH), stacked([obs] * STEP_BATCH)
+    news = [step_program()(params, st, ob, keys[i:i + STEP_BATCH])[0] for i in range(0, len(keys), STEP_BATCH)]
+    return jax.tree.map(lambda *xs: np.concatenate([np.asarray(x) for x in xs]), *news)
+
+
 @pytest.fixture(scope="session")
 def step_batch():
     """``run(items, params)``: one vmapped, jitted controller step over ``(state, obs)`` pairs,

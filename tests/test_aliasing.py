@@ -22,7 +22,7 @@ from bugjax._src.control import (
 )
 from bugjax._src.control import state as S
 
-from conftest import stacked
+from conftest import per_key
 
 TARGET = jnp.array([10.0, 0.0])
 KEYS = jax.random.split(jax.random.PRNGKey(11), 4000)
@@ -57,41 +57,27 @@ def following(signature, algorithm="alg2"):
         hits=st.hits.at[0].set(jnp.array([5.0, 5.0])), sigs=st.sigs.at[0].set(signature), n_hits=jnp.int32(1))
 
 
-@pytest.fixture(scope="module")
-def stepped(step_batch):
-    """``(params, state, obs, keys)``: the new states (numpy, stacked) of one (state, obs) stepped once
-    per key, through ``step_batch``'s compiled step, its batch of keys a call."""
-    size = step_batch.size
-
-    def run(params, st, ob, keys):
-        assert len(keys) % size == 0
-        st, ob = stacked([st] * size), stacked([ob] * size)
-        news = [step_batch.jitted(params, st, ob, keys[i:i + size])[0] for i in range(0, len(keys), size)]
-        return jax.tree.map(lambda *xs: np.concatenate([np.asarray(x) for x in xs]), *news)
-
-    return run
-
-
-def fp_reversals(stepped, noise, st, ranges):
-    new = stepped(ControlParams(), st, obs(ranges, noise=noise), KEYS)
+def fp_reversals(noise, st, ranges):
+    """FP reversals of ``st`` stepped once per key (``conftest.per_key``) and the new states."""
+    new = per_key(ControlParams(), st, obs(ranges, noise=noise), KEYS)
     return np.asarray(new.event) == S.EV_REVERSE_FP, new
 
 
 @pytest.mark.parametrize("algorithm", ["alg1", "alg2"])
-def test_fp_rate_scales_with_the_similarity_to_a_stored_signature(stepped, algorithm):
+def test_fp_rate_scales_with_the_similarity_to_a_stored_signature(algorithm):
     p, scale = 0.5, 0.1
     here = aligned()
     params = N.make_noise(p_fp=p, fp_model="aliasing", alias_scale=scale)
     n = len(KEYS)
     for offset, sim in ((0.0, 1.0), (scale, np.exp(-1.0))):  # rms difference 0 and one scale
-        rev, new = fp_reversals(stepped, params, following(here + offset, algorithm), here)
+        rev, new = fp_reversals(params, following(here + offset, algorithm), here)
         assert abs(rev.sum() - n * p * sim) < 4.5 * np.sqrt(n * p * sim * (1 - p * sim)), (offset, rev.sum())
         np.testing.assert_allclose(np.asarray(new.fp_mass), p * sim, rtol=1e-5)  # the measured rate
         assert np.all(np.asarray(new.wf_ticks) == 1)
-    rev, _ = fp_reversals(stepped, params, following(here + 1.0, algorithm), here)
+    rev, _ = fp_reversals(params, following(here + 1.0, algorithm), here)
     assert rev.sum() <= 2  # nothing alike (similarity e^-10): almost never
     flat = N.make_noise(p_fp=p, fp_model="tick")
-    rev, new = fp_reversals(stepped, flat, following(here + 1.0, algorithm), here)
+    rev, new = fp_reversals(flat, following(here + 1.0, algorithm), here)
     assert abs(rev.sum() - n * p) < 4.5 * np.sqrt(n * p * (1 - p))  # the flat model ignores signatures
     np.testing.assert_allclose(np.asarray(new.fp_mass), p)
 

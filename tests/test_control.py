@@ -26,7 +26,7 @@ from bugjax._src.control import state as S
 from bugjax._src.control.obs import features
 from bugjax._src.errors import BugjaxError
 
-from conftest import STEP_BATCH, stacked, step_program
+from conftest import STEP_BATCH, per_key, stacked, step_program
 
 P = ControlParams()
 STEP = step_program()  # conftest's one jitted step: one compile per batch size, shared
@@ -210,35 +210,22 @@ def test_hit_at_stored_point_reverses_direction_at_once():
     assert com1.event == S.EV_HIT and com1.side == 1
 
 
-def _draws(st, ob, keys):
-    """The new states' ``fn`` and ``event`` of one (state, obs) pair (batches of one) stepped once
-    per key, ``PAD`` keys a call: the module's one compiled program, not one for ``len(keys)``."""
-    assert len(keys) % PAD == 0
-    rep = lambda x: jnp.repeat(x, PAD, axis=0)  # noqa: E731
-    st, ob = jax.tree.map(rep, st), jax.tree.map(rep, ob)
-    news = [STEP(P, st, ob, keys[i:i + PAD])[0] for i in range(0, len(keys), PAD)]
-    return (np.concatenate([np.asarray(new.fn) for new in news]),
-            np.concatenate([np.asarray(new.event) for new in news]))
-
-
 def test_recognition_errors_follow_their_rates():
     n = 4000
     keys = jax.random.split(jax.random.PRNGKey(7), n)
     wall = wall_ranges([(0.0, 0.45)])
     noise = N.make_noise(p_fn=0.3, p_fp=0.02)
     st = state("alg2", mode=S.FORWARD)
-    many_st, many_obs, _ = batch([(st, obs_at(wall, noise=noise), KEY)])
-    fn, _ = _draws(many_st, many_obs, keys)
+    fn = per_key(P, st, obs_at(wall, noise=noise), keys).fn
     assert abs(float(np.mean(fn)) - 0.3) < 0.03  # one FN draw per encounter
     follow = state("alg2", mode=S.WALL_FOLLOWING, wf_mode=S.WF_FOLLOW, hit_xy=[-5.0, 0.0])
-    f_st, f_obs, _ = batch([(follow, obs_at(wall_ranges([(-np.pi / 2, 0.4)]), (1.0, 0.0), noise=noise), KEY)])
-    _, event = _draws(f_st, f_obs, keys)
+    event = per_key(P, follow, obs_at(wall_ranges([(-np.pi / 2, 0.4)]), (1.0, 0.0), noise=noise), keys).event
     rate = float(np.mean(event == S.EV_REVERSE_FP))
     assert abs(rate - 0.02) < 0.008  # a fresh FP draw every wall-following tick
     paper = N.make_noise(p_fn=0.3, p_fp=0.02, fp_model="paper")
-    _, p_obs, _ = batch([(follow, obs_at(wall_ranges([(-np.pi / 2, 0.4)]), (1.0, 0.0), noise=paper), KEY)])
+    p_obs = obs_at(wall_ranges([(-np.pi / 2, 0.4)]), (1.0, 0.0), noise=paper)
     for tick, expected in ((40, 0.02), (41, 0.0)):  # paper model: a draw on every 10th tick only
-        _, event = _draws(dataclasses.replace(f_st, tick=jnp.full((1,), tick, jnp.int32)), p_obs, keys)
+        event = per_key(P, dataclasses.replace(follow, tick=jnp.asarray(tick, jnp.int32)), p_obs, keys).event
         rate = float(np.mean(event == S.EV_REVERSE_FP))
         assert abs(rate - expected) < 0.008, (tick, rate)
 

@@ -18,7 +18,7 @@ from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs
 from bugjax._src.control import params as CP
 from bugjax._src.control import state as S
 from bugjax._src.rollout import core
-from bugjax._src.rollout.mujoco import _tick, run_episode
+from bugjax._src.rollout.mujoco import _tick, noise_batch, run_episode
 from envgen.arena import from_boxes
 
 from conftest import stacked
@@ -54,9 +54,7 @@ def test_the_rollout_reads_the_beacon_at_the_true_position_not_the_estimate():
         es = dataclasses.replace(es, tick=jnp.int32(5), odo_err=jnp.asarray(odo_err, jnp.float32))
         # one compiled tick of the episode core, as both runners call it: the MuJoCo C runner's own
         # (batch of one, its arguments laid out as run_episode lays them out)
-        noise = N.NoiseParams(**{f.name: np.broadcast_to(np.asarray(getattr(noise, f.name)), (1,))
-                                 for f in dataclasses.fields(N.NoiseParams)})
-        nxt, _, rec = ADVANCE(CP.batched(P, 1), noise, stacked([es]), np.zeros((1, 3)), np.full((1, 22), 2.0),
+        nxt, _, rec = ADVANCE(CP.batched(P, 1), noise_batch(noise, 1), stacked([es]), np.zeros((1, 3)), np.full((1, 22), 2.0),
                               np.ones(1), np.zeros((1, 2)), crossed=np.zeros(1, np.int32))
         return float(rec.distance[0]), float(nxt.ctrl.extra["ibug"]["prev"][0])
 

@@ -49,6 +49,12 @@ class EpisodeResult:
     episode: P.Episode
 
 
+def noise_batch(noise: N.NoiseParams, b: int) -> N.NoiseParams:
+    """``noise`` with every leaf broadcast to (b,) (numpy), as the runner's compiled tick takes it."""
+    return N.NoiseParams(**{f.name: np.broadcast_to(np.asarray(getattr(noise, f.name)), (b,))
+                            for f in dataclasses.fields(N.NoiseParams)})
+
+
 @lru_cache(maxsize=8)
 def _tick(registry: Registry):
     """``core.advance`` over a batch of episodes, compiled once per batch size."""
@@ -117,8 +123,7 @@ def run_episodes(arenas, algorithms, noise: N.NoiseParams | None = None, episode
     side = np.broadcast_to(np.asarray(cparams.wall_side if side is None else side, np.int32), (b,))
     seeds = np.zeros(b, np.int64) if episode_seeds is None else np.asarray(episode_seeds, np.int64)
     noise = N.make_noise() if noise is None else noise
-    noise = N.NoiseParams(**{f.name: np.broadcast_to(np.asarray(getattr(noise, f.name)), (b,))
-                             for f in dataclasses.fields(N.NoiseParams)})
+    noise = noise_batch(noise, b)
     sims = [P.Episode.from_arena(a, robot) for a in arenas]
     for sim, mu in zip(sims, noise.floor_friction):
         sim.set_floor_friction(float(mu))
