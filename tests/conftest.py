@@ -1,7 +1,10 @@
-"""Test-session setup: the persistent compilation cache of the commands the tests run goes to a
-temporary folder, never to the user's cache (``bugjax._src.compile_cache``); the test processes
-themselves (the xdist workers) share one more temporary cache, so a program that several modules
-build (the same code and static sizes) compiles once per session, not once per module and worker."""
+"""Test-session setup: one temporary persistent compilation cache for the whole session, never the
+user's cache (``bugjax._src.compile_cache``). The test processes (the xdist workers) and the
+commands they run, in process or as subprocesses, all compile into it, so a program that several
+modules build (the same code and static sizes) compiles once per session, not once per module
+and worker. It must be one folder: a command run in process points its process's JAX at
+``$BUGJAX_CACHE_DIR`` for good (``compile_cache.apply``), so a second folder for the test
+processes would split the workers between two caches."""
 
 import functools
 import importlib.util
@@ -16,11 +19,10 @@ import pytest
 from bugjax._src import compile_cache
 
 # Made once by the xdist controller (or the only process) and inherited by the workers it starts.
-_SHARED = "BUGJAX_TEST_SESSION_CACHES"
+_SHARED = "BUGJAX_TEST_SESSION_CACHE"
 if not os.environ.get(_SHARED):
-    os.environ[_SHARED] = os.pathsep.join([tempfile.mkdtemp(prefix="bugjax-test-cache-"),
-                                           tempfile.mkdtemp(prefix="bugjax-test-jax-cache-")])
-_FOLDER, _TESTS_FOLDER = os.environ[_SHARED].split(os.pathsep)
+    os.environ[_SHARED] = tempfile.mkdtemp(prefix="bugjax-test-cache-")
+_FOLDER = os.environ[_SHARED]
 LAB = Path(__file__).resolve().parent.parent / "experiments" / "lab"
 
 
@@ -35,25 +37,25 @@ def lab(name: str):
 
 
 def pytest_configure(config):
-    os.environ[compile_cache.ENV] = _FOLDER
-    os.environ.pop(compile_cache.JAX_ENV, None)  # the commands the tests start: their own folder
+    os.environ[compile_cache.ENV] = _FOLDER  # the commands: compile_cache.enable() points them here
+    os.environ.pop(compile_cache.JAX_ENV, None)
     if os.environ.get("BUGJAX_TEST_JAX_CACHE", "1") != "0":  # =0: every test process compiles on its own
         import jax
 
-        jax.config.update("jax_compilation_cache_dir", _TESTS_FOLDER)  # this process only, not its children
+        jax.config.update("jax_compilation_cache_dir", _FOLDER)
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 
 
 # xdist work units (``--dist loadgroup``): each module is one unit, except modules that build the
 # same compiled programs, which run together on one worker so that its in-process caches (the
 # session fixtures, ``jax.jit``'s) serve all of them: ``lockstep``'s MuJoCo C tick of 16 planar
-# episodes (and the single-episode tick of TangentBug and I-Bug), ``step_batch``'s controller step of
+# episodes (which I-Bug's tick test calls too), ``step_batch``'s controller step of
 # 16 (test_control.py's own batch), and the sweep program of tests/data/union/a.toml in
 # ``sweep_programs``. Two workers compiling one program at the same time both miss the persistent
 # cache, so sharing it through that cache alone depends on timing.
 GROUPS = {
     "lockstep": ("test_golden.py", "test_rollout.py", "test_zoo.py", "test_zoo_noise.py", "test_ibug.py",
-                 "test_study_fidelity.py", "test_sweep_engine.py", "test_tangentbug.py"),
+                 "test_study_fidelity.py", "test_sweep_engine.py", "test_tangentbug.py", "test_literature.py"),
     "step": ("test_control.py", "test_algorithms.py", "test_aliasing.py"),
     "sweep-a": ("test_sweep_sizing.py", "test_sweep_union.py"),
 }
@@ -61,10 +63,9 @@ _GROUP_OF = {module: group for group, modules in GROUPS.items() for module in mo
 # Seconds of the longest units on 2 cores (measured; rough). With ``--no-loadscope-reorder`` the
 # units are handed out in collection order, which this file sorts longest first, so that the
 # workers finish together instead of one running a long module last while the other idles.
-COST = {"lockstep": 200, "sweep-a": 75, "step": 55, "test_docs.py": 50, "test_algorithm_params.py": 24,
-        "test_sensor_noise.py": 21, "test_obstacles.py": 18, "test_physics_batch.py": 18, "test_report.py": 16,
-        "test_literature.py": 16, "test_physics_parity.py": 13, "test_envgen.py": 12, "test_noise.py": 11,
-        "test_episode.py": 10, "test_physics_options.py": 10}
+COST = {"lockstep": 180, "sweep-a": 100, "test_docs.py": 75, "step": 37, "test_algorithm_params.py": 33,
+        "test_report.py": 30, "test_sensor_noise.py": 28, "test_obstacles.py": 25, "test_physics_parity.py": 20,
+        "test_envgen.py": 14, "test_noise.py": 14, "test_episode.py": 10, "test_physics_options.py": 10}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -77,7 +78,6 @@ def pytest_collection_modifyitems(config, items):
 def pytest_unconfigure(config):
     if not hasattr(config, "workerinput"):  # the controller, after its workers
         shutil.rmtree(_FOLDER, ignore_errors=True)
-        shutil.rmtree(_TESTS_FOLDER, ignore_errors=True)
         os.environ.pop(_SHARED, None)
 
 
@@ -198,7 +198,8 @@ def lockstep():
     """``run(items, ticks, robot="planar")``: MuJoCo C episodes ``(arena, algorithm, noise,
     episode_seed)`` run together (``rollout.mujoco.run_episodes``, which ends each as run alone),
     in batches padded to ``LOCKSTEP``; returns their ``EpisodeResult`` (records kept) in order.
-    One batched controller call per tick instead of one per episode and tick."""
+    One batched controller call per tick instead of one per episode and tick. A padding slot
+    (a copy of the batch's first episode) has a limit of one tick, so its physics stops at once."""
     import dataclasses
 
     import numpy as np
@@ -211,11 +212,12 @@ def lockstep():
         for start in range(0, len(items), LOCKSTEP):
             part = items[start:start + LOCKSTEP]
             padded = part + [part[0]] * (LOCKSTEP - len(part))
+            limits = [ticks] * len(part) + [1] * (LOCKSTEP - len(part))
             noises = [N.make_noise() if n is None else n for _, _, n, _ in padded]
             noise = N.NoiseParams(**{f.name: np.stack([np.asarray(getattr(n, f.name)) for n in noises])
                                      for f in dataclasses.fields(N.NoiseParams)})
             got = run_episodes([a for a, *_ in padded], [g for _, g, *_ in padded], noise,
-                               [s for *_, s in padded], ticks=ticks, robot=robot, records=True)
+                               [s for *_, s in padded], ticks=np.array(limits), robot=robot, records=True)
             out += got[:len(part)]
         return out
 
