@@ -140,6 +140,7 @@ def test_user_ids_come_after_the_builtins_and_loading_twice_gives_one_spec():
 
 def test_near_com_leaves_only_within_three_metres_in_the_same_program_as_com():
     reg, _ = user.registry_for([f"{EXAMPLE}:NearCom"])
+    reg = reg.only(["com", "near_com"])  # one program, dispatching to the two
     batched = jax.jit(jax.vmap(step, in_axes=(None, 0, 0, 0, None)), static_argnums=4)
     lost = np.full(22, 2.0)
     lost[robot.RIGHT] = 0.4 - robot.BODY_RADIUS  # wall beside, front ray lost: the way is free
@@ -224,14 +225,15 @@ def test_extra_state_is_declared_tracked_and_its_events_get_codes():
     own = len(BUILTIN.specs)
     assert reg.events[-1] == "closest left" and reg.leave_event(own) == len(BUILTIN.events)
 
-    two = reg.only(["com", "closest_bug"])  # steps dispatching to two algorithms (eager, so few branches)
+    two = reg.only(["com", "closest_bug"])  # one compiled step dispatching to the two algorithms
+    stepped = jax.jit(step, static_argnums=4)
     st = init_state(own, START, TARGET, registry=two)
     ranges = jnp.full(22, robot.RANGE_MAX, jnp.float32)
     for d in (7.0, 5.0, 6.0):
-        st, _ = step(ControlParams(), st, make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), d), KEY, two)
+        st, _ = stepped(ControlParams(), st, make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), d), KEY, two)
     assert float(st.extra["closest_bug"]["closest"]) == 5.0
-    com, _ = step(ControlParams(), init_state(1, START, TARGET, registry=two),
-                  make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), 4.0), KEY, two)
+    com, _ = stepped(ControlParams(), init_state(1, START, TARGET, registry=two),
+                     make_obs(ranges, jnp.zeros(2), 0.0, jnp.asarray(TARGET), 4.0), KEY, two)
     assert float(com.extra["closest_bug"]["closest"]) == np.inf  # only its own algorithm tracks it
 
 

@@ -18,10 +18,10 @@ from bugjax._src.control import BUILTIN, ControlParams, init_state, make_obs
 from bugjax._src.control import params as CP
 from bugjax._src.control import state as S
 from bugjax._src.rollout import core
-from bugjax._src.rollout.mujoco import _tick, noise_batch, run_episode
+from bugjax._src.rollout.mujoco import _tick, noise_batch
 from envgen.arena import from_boxes
 
-from conftest import stacked
+from conftest import LOCKSTEP, stacked
 
 P = ControlParams()
 IB = BUILTIN.id("ibug")
@@ -43,7 +43,7 @@ def test_intensity_falls_with_the_true_distance_with_the_distance_noise():
     assert 1.0 > near > far > 0.0
 
 
-ADVANCE = _tick(BUILTIN)  # the MuJoCo C runner's compiled tick (core.advance, vmapped)
+ADVANCE = _tick(BUILTIN)  # the MuJoCo C runner's compiled tick (core.advance, vmapped), conftest.lockstep's
 
 
 def test_the_rollout_reads_the_beacon_at_the_true_position_not_the_estimate():
@@ -52,10 +52,11 @@ def test_the_rollout_reads_the_beacon_at_the_true_position_not_the_estimate():
     def tick(odo_err, noise, seed=0):
         es = core.begin(IB, (0.0, 0.0), (4.0, 0.0), N.episode_key(0, seed), -1, registry=BUILTIN)
         es = dataclasses.replace(es, tick=jnp.int32(5), odo_err=jnp.asarray(odo_err, jnp.float32))
-        # one compiled tick of the episode core, as both runners call it: the MuJoCo C runner's own
-        # (batch of one, its arguments laid out as run_episode lays them out)
-        nxt, _, rec = ADVANCE(CP.batched(P, 1), noise_batch(noise, 1), stacked([es]), np.zeros((1, 3)), np.full((1, 22), 2.0),
-                              np.ones(1), np.zeros((1, 2)), crossed=np.zeros(1, np.int32))
+        # one compiled tick of the episode core, as both runners call it: the MuJoCo C runner's own,
+        # its arguments laid out as run_episodes lays them out (the lockstep batch, this episode in each)
+        b = LOCKSTEP
+        nxt, _, rec = ADVANCE(CP.batched(P, b), noise_batch(noise, b), stacked([es] * b), np.zeros((b, 3)),
+                              np.full((b, 22), 2.0), np.ones(b), np.zeros((b, 2)), crossed=np.zeros(b, np.int32))
         return float(rec.distance[0]), float(nxt.ctrl.extra["ibug"]["prev"][0])
 
     exact = N.make_noise()
@@ -107,12 +108,12 @@ def border(size, t=0.1):
     return [[0, h - t / 2, h, t / 2], [0, -h + t / 2, h, t / 2], [h - t / 2, 0, t / 2, h], [-h + t / 2, 0, t / 2, h]]
 
 
-def test_leaves_a_box_where_its_boundary_is_nearest_the_beacon():
+def test_leaves_a_box_where_its_boundary_is_nearest_the_beacon(lockstep):
     """Start and beacon on a line 0.3 m above a 2 x 2 m box's centre: I-Bug follows the left face
     down (wall on the left), the bottom and up the right face, and leaves for good where the
     right face is nearest the beacon (y = 0.3); every leave is closer than the hit point."""
     arena = from_boxes(border(10.0) + [[0.0, 0.0, 1.0, 1.0]], [-4.0, 0.3], [4.0, 0.3], size=10.0)
-    r = run_episode(arena, "ibug", ticks=1000)
+    [r] = lockstep([(arena, "ibug", None, 0)], ticks=1000)
     assert r.summary["success"]
     pose, ev = r.records.pose, r.records.event
     dist = np.hypot(*(pose[:, :2] - np.array([4.0, 0.3])).T)

@@ -23,7 +23,7 @@ import pytest
 
 from bugjax._src import metrics as M
 from bugjax._src import noise as N
-from bugjax._src.control import ALGORITHMS, ControlParams
+from bugjax._src.control import ALGORITHMS, BUILTIN, ControlParams
 from bugjax._src.control import state as S
 from bugjax._src.rollout import mjx as R
 from bugjax._src.rollout.mujoco import run_episode, run_episodes
@@ -60,6 +60,8 @@ ARENAS = {
 }
 NAMES = list(ARENAS)
 LEAVING = ("com", "com1", "bug2", "alg1", "alg2")
+# The module's MJX program dispatches to the six study algorithms it runs (ids stay the registry's).
+STUDY = BUILTIN.only(("wf",) + LEAVING)
 
 # (arena, algorithm, p_fn) of the behaviour batch: several algorithms and noise levels at once.
 EPISODES = (
@@ -96,7 +98,7 @@ RECORDED = {
 @pytest.fixture(scope="module")
 def rollout():
     arenas = R.prepare([ARENAS[n] for n in NAMES], wall_slots=12)
-    return arenas, R.make_rollout(arenas, TICKS, trajectories=True)
+    return arenas, R.make_rollout(arenas, TICKS, trajectories=True, registry=STUDY)
 
 
 @pytest.fixture(scope="module")
@@ -130,7 +132,7 @@ def test_the_batched_program_is_the_single_episode_program_vmapped(rollout):
     seeds = np.arange(BATCH, dtype=np.int32)
     side = np.full(BATCH, ControlParams().wall_side, np.int32)
     got = run(idx, alg, noise, seeds, side)
-    want = jax.jit(jax.vmap(R.episode_fn(arenas, TICKS, True, S.HIT_CAPACITY)))(
+    want = jax.jit(jax.vmap(R.episode_fn(arenas, TICKS, True, S.HIT_CAPACITY, STUDY)))(
         idx, alg, noise, seeds, side, CP.batched(ControlParams(), BATCH, np))
     assert np.asarray(got.metrics.hit_count).sum() > 0  # the episodes meet walls, not only open floor
     for name, a, b in [("final", got.final, want[0]), ("records", got.records, want[1])]:

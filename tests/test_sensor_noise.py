@@ -21,9 +21,12 @@ KEYS = jax.random.split(jax.random.PRNGKey(7), 4000)
 RAYS = robot.N_RAYS
 
 
+_READ = jax.jit(jax.vmap(N.noisy_ranges, in_axes=(None, 0, None)))  # one program: noise and ranges are arguments
+
+
 def readings(noise, ranges):
     """(len(KEYS), 22) noisy readings of the same true ``ranges``."""
-    return np.asarray(jax.jit(jax.vmap(lambda k: N.noisy_ranges(noise, k, ranges)))(KEYS))
+    return np.asarray(_READ(noise, KEYS, jnp.asarray(ranges, jnp.float32)))
 
 
 def binomial_ok(hits: int, n: int, p: float) -> bool:

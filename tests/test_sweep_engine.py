@@ -21,11 +21,14 @@ from bugjax._src.cli import main
 from bugjax._src.errors import BugjaxError
 from bugjax._src.sweep import backend, engine, mjx_program, storage, toml_config
 
+# The program of tests/data/union/a.toml (the same arenas, algorithms, time limit, chunk size and
+# episodes recorded per chunk: what a program is built from), which the session compiles once;
+# noise values are arguments of the program, so its noise points are its own.
 TINY = """
 name = "tiny"
-algorithms = ["com", "bug2", "alg2"]
-time_limit = 30.0
-chunk_size = 7
+algorithms = ["com", "alg2"]
+time_limit = 10.0
+chunk_size = 5
 
 [arenas]
 seeds = [0, 1]
@@ -39,7 +42,7 @@ distance_sigma = 1.0
 
 [trajectories]
 arenas = [1]
-algorithms = ["alg2"]
+algorithms = ["com"]
 every = 1
 """
 
@@ -77,15 +80,15 @@ def test_full_run_writes_every_episode_once(tiny):
     config, root, run = tiny
     df = _episodes(root / "full")
     assert run.ran_chunks == [0, 1, 2] and run.skipped_chunks == []
-    assert len(df) == config.n_episodes == 2 * 3 * 3
-    assert df["episode"].tolist() == list(range(18)) and df["chunk"].tolist() == [0] * 7 + [1] * 7 + [2] * 4
+    assert len(df) == config.n_episodes == 2 * 2 * 3
+    assert df["episode"].tolist() == list(range(12)) and df["chunk"].tolist() == [0] * 5 + [1] * 5 + [2] * 2
     assert (df["config_hash"] == config.hash).all()
     # (arena, algorithm, noise, seed) row-major; the explicit point is the third noise point
     assert df.loc[4, ["arena_seed", "algorithm", "odometry_sigma", "p_fp", "distance_sigma"]].tolist() == [
-        0, "bug2", 0.1, 0.0, 0.0]
-    assert df.loc[8, ["algorithm", "p_fp", "distance_sigma"]].tolist() == ["alg2", 0.05, 1.0]
+        0, "alg2", 0.1, 0.0, 0.0]
+    assert df.loc[5, ["algorithm", "p_fp", "distance_sigma"]].tolist() == ["alg2", 0.05, 1.0]
     assert np.allclose(df["normalised_length"], df["path_length"] / df["optimal_length"])
-    assert (df["path_length"] > 1.0).all() and (df["ticks"] <= 300).all()
+    assert (df["path_length"] > 1.0).all() and (df["ticks"] <= 100).all()
     manifest = json.loads((root / "full" / storage.MANIFEST).read_text())
     assert manifest["config_hash"] == config.hash and manifest["config"]["algorithms"] == list(config.algorithms)
 
@@ -93,7 +96,7 @@ def test_full_run_writes_every_episode_once(tiny):
 def test_trajectories_agree_with_the_metrics(tiny):
     _, root, _ = tiny
     df, traj = _episodes(root / "full"), _trajectories(root / "full")
-    expected = df[(df["arena_index"] == 1) & (df["algorithm"] == "alg2")]
+    expected = df[(df["arena_index"] == 1) & (df["algorithm"] == "com")]
     assert sorted(traj["episode"].unique()) == expected["episode"].tolist()
     for _, row in expected.iterrows():
         t = traj[traj["episode"] == row["episode"]].sort_values("tick")
@@ -105,18 +108,17 @@ def test_trajectories_agree_with_the_metrics(tiny):
 
 def test_one_program_runs_the_chunks_and_records_the_trajectories(tiny):
     """The full run compiles one program, recording K = 3 episodes of a chunk (the trajectory
-    episodes 15-17, all in chunk 2), and asks for records only from the chunk that holds them."""
+    episodes 6-8, all in chunk 1), and asks for records only from the chunk that holds them."""
     _, _, run = tiny
-    assert EVENTS == [("compiled", 3), ("run", 3, 0), ("run", 3, 0), ("run", 3, 3)]
+    assert EVENTS == [("compiled", 3), ("run", 3, 0), ("run", 3, 3), ("run", 3, 0)]
     assert sorted(COMPILED) == [3] and run.compile_s == pytest.approx(COMPILED[3])
 
 
 @pytest.mark.slow  # a long parity run; .ci/run runs it with -m slow
 def test_trajectories_equal_the_record_everything_rollout(tiny):
     """The sweep's table, row for row, against ``make_rollout(..., trajectories=True)`` (every
-    episode recorded, none picked) on the batch of chunk 2 as the sweep lays it out (episodes 14-17,
-    padded to 7 by repeating the last; the same layout, as XLA may round the last bit of a float
-    differently at another batch size); its metrics equal the sweep's rows of the chunk. The sweep
+    episode recorded, none picked) on the batch of chunk 1 as the sweep lays it out (episodes 5-9;
+    the same layout, as XLA may round the last bit of a float differently at another batch size); its metrics equal the sweep's rows of the chunk. The sweep
     has no NLOS noise, so its program skips the NLOS wall count that the rollout makes."""
     import jax
 
@@ -128,9 +130,9 @@ def test_trajectories_equal_the_record_everything_rollout(tiny):
     config, root, _ = tiny
     assert not config.nlos
     plan = P.flatten(config)
-    chunk = P.chunk_ranges(len(plan), config.chunk_size)[2]
+    chunk = P.chunk_ranges(len(plan), config.chunk_size)[1]
     traced = P.trajectory_rows(config, plan)
-    assert traced.tolist() == [15, 16, 17] and set(traced) <= set(chunk)
+    assert traced.tolist() == [6, 7, 8] and set(traced) <= set(chunk)
     rows = shard.pad(np.arange(chunk.start, chunk.stop), config.chunk_size)
     arena_idx, algorithm, noise, seed, side, cparams = mjx_program.program_args(config, plan.take(rows))
     rollout = R.make_rollout(PROGRAMS.arenas(config), config.ticks, trajectories=True,
@@ -268,15 +270,15 @@ def test_changed_config_is_refused_and_force_replaces(tiny, tmp_path):
 
 def test_resume_with_another_chunk_size_is_refused(tiny):
     config, root, _ = tiny
-    other = toml_config.load(root / "tiny.toml", chunk_size=5)
+    other = toml_config.load(root / "tiny.toml", chunk_size=7)
     assert other.hash == config.hash
-    with pytest.raises(BugjaxError, match="was run with chunk_size 7, this run asks for 5; pass --chunk-size 7"):
+    with pytest.raises(BugjaxError, match="was run with chunk_size 5, this run asks for 7; pass --chunk-size 5"):
         engine.run(other, root / "full", progress=False)
 
 
 @pytest.mark.slow  # minutes of CPU compile; run with -m slow
 def test_sharded_equals_unsharded_bit_for_bit(tiny):
-    """Four forced host devices (padding 7 -> 8 episodes per chunk) against the one-device run,
+    """Four forced host devices (padding 5 -> 8 episodes per chunk) against the one-device run,
     the trajectory episodes' records gathered across the devices (one program)."""
     config, root, _ = tiny
     script = textwrap.dedent(f"""
@@ -299,8 +301,8 @@ def test_mujoco_backend_matches_the_runner_and_mjx(tiny):
     mj = toml_config.load(root / "tiny.toml", backend="mujoco")
     assert mj.hash != config.hash  # results of different backends never mix
     engine.run(mj, root / "mujoco", devices=2, progress=False, max_chunks=1)
-    ours, ref = _episodes(root / "mujoco"), _episodes(root / "full").iloc[:7]
-    assert (ours["backend"] == "mujoco").all() and len(ours) == 7
+    ours, ref = _episodes(root / "mujoco"), _episodes(root / "full").iloc[:5]
+    assert (ours["backend"] == "mujoco").all() and len(ours) == 5
     assert ours["success"].tolist() == ref["success"].tolist()
     assert ours["hit_count"].tolist() == ref["hit_count"].tolist()
     assert np.allclose(ours["path_length"], ref["path_length"], rtol=1e-3)
@@ -355,7 +357,7 @@ def test_report_of_a_real_sweep(tiny, tmp_path):
     odo = df[(df["p_fp"] == 0) & (df["distance_sigma"] == 0)]
     for alg, rows in odo.groupby("algorithm"):
         rate = 100 * rows.loc[rows["odometry_sigma"] == 0.1, "success"].mean()
-        name = {"com": "Com", "bug2": "Bug2", "alg2": "Alg2"}[alg]
+        name = {"com": "Com", "alg2": "Alg2"}[alg]
         assert f"| {name} | " in text and f" | {rate:.1f} (n=2)" in text.split(f"| {name} | ", 1)[1].split("\n")[0]
     assert (out / "figures" / "tiny_odometry.png").exists()
     assert main(["report", str(root / "full"), "--out", str(out)]) == 2  # exists: refused without --force

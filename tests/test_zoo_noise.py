@@ -13,7 +13,6 @@ from bugjax._src import metrics as M
 from bugjax._src import noise as N
 from bugjax._src.robot import RANGE_MAX
 from bugjax._src.control import BUILTIN
-from bugjax._src.rollout.mujoco import run_episode
 from envgen.arena import from_boxes
 
 TICKS = 250
@@ -52,14 +51,22 @@ def planar(lockstep):
     return {key: r.records for key, r in zip(PLANAR, runs)}
 
 
+# The wheeled robot's episodes, in a lockstep batch of their own.
+WHEELED = [(a, n, 1) for a in NEW for n in ("exact_encoders", "encoders")]
+
+
 @pytest.fixture(scope="module")
-def episode(planar):
+def wheeled(lockstep):
+    runs = lockstep([(BOX, a, MODELS[n], seed) for a, n, seed in WHEELED], ticks=TICKS, robot="wheeled")
+    return {key: r.records for key, r in zip(WHEELED, runs)}
+
+
+@pytest.fixture(scope="module")
+def episode(planar, wheeled):
     """``episode(alg, noise, seed=1, robot="planar")``: the records of one MuJoCo C episode in BOX,
-    ``noise`` a name of ``MODELS``; the planar ones from the module's lockstep batch."""
+    ``noise`` a name of ``MODELS``, from the module's lockstep batches."""
     def get(alg, noise, seed=1, robot="planar"):
-        if robot == "planar":
-            return planar[(alg, noise, seed)]
-        return run_episode(BOX, alg, noise=MODELS[noise], episode_seed=seed, ticks=TICKS, robot=robot).records
+        return (planar if robot == "planar" else wheeled)[(alg, noise, seed)]
 
     return get
 
@@ -106,10 +113,11 @@ def test_every_algorithm_under_all_noise_at_once_drifts_reads_noisy_and_goes_els
 
 
 @pytest.mark.parametrize("alg", NEW)
-def test_new_algorithms_are_reproducible_and_moved_by_each_noise(episode, alg):
+def test_new_algorithms_are_reproducible_and_moved_by_each_noise(episode, lockstep, alg):
     base = episode(alg, "exact")
     again = episode(alg, "all")
-    other = run_episode(BOX, alg, noise=ALL, episode_seed=1, ticks=TICKS).records  # again, alone
+    [other] = lockstep([(BOX, alg, ALL, 1)], ticks=TICKS)  # again, alone in its batch
+    other = other.records
     assert np.array_equal(again.pose, other.pose) and np.array_equal(again.event, other.event)
     assert not np.array_equal(episode(alg, "all", seed=2).pose, again.pose)  # another seed, other draws
     n = len(base.tick)
