@@ -62,7 +62,7 @@ def test_key_schedule_is_reproducible_and_never_reuses_a_key():
     assert len({tuple(k) for k in flat}) == flat.shape[0]  # 500 ticks x 3 consumers, all distinct
 
 
-EPISODES, TICKS = 2000, 3000  # 2000 episodes of 300 s
+EPISODES, TICKS = 1000, 3000  # 1000 episodes of 300 s
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bugjax._src import robot
 from bugjax._src.bench.physics import command_script
 from bugjax._src.errors import BugjaxError
 from bugjax._src.physics import mjx_backend as mb
@@ -71,19 +70,24 @@ def test_every_arena_is_different_and_gets_wall_contact(arenas, c_runs):
     assert len({tuple(np.round(e, 2)) for e in ends}) > N_ARENAS // 2  # the walls steer them apart
 
 
-def test_batched_poses_match_mujoco_per_arena(c_runs, mjx_runs):
-    for i, (poses, _) in enumerate(c_runs):
+@pytest.mark.slow  # a long parity run (its own batched physics program); .ci/run runs it with -m slow
+def test_batched_poses_and_ranges_match_mujoco_per_arena(c_runs, mjx_runs):
+    """Each arena's scripted run, stepped by MJX in the batch, against MuJoCo C's: the pose every
+    tick, and the readings each backend takes on its own trajectory. By default the batched
+    geometry is checked at MuJoCo C's states (below) and the batched physics by test_rollout's
+    backend parity over five arenas in one program."""
+    for i, (poses, ranges) in enumerate(c_runs):
         assert np.abs(mjx_runs[0][i, :, :2] - poses[:, :2]).max() < 1e-3, f"arena {i}"
+        assert np.abs(mjx_runs[1][i] - ranges).max() < 1e-3, f"arena {i}"
 
 
-def test_batched_ranges_match_mujoco_per_arena(batch, c_runs, mjx_runs, sense_at):
+def test_batched_ranges_match_mujoco_per_arena(batch, c_runs, sense_at):
     ticks = len(SCRIPT) + 1
     index = np.repeat(np.arange(N_ARENAS), ticks)
     poses = np.concatenate([p for p, _ in c_runs])
     got = np.asarray(sense_at(jnp.asarray(index), jnp.asarray(poses, dtype=jnp.float32)))
     want = np.concatenate([r for _, r in c_runs])
     assert np.abs(got - want).max() < 1e-4  # same state: the batched geometry is right
-    assert np.abs(mjx_runs[1].reshape(-1, robot.N_RAYS) - want).max() < 1e-3  # own trajectories
     # The in_axes form (batch passed through vmap, no gather) reads the same at each arena's
     # state after 150 ticks.
     data0 = mb.reset(mb.select_arena(batch, 0))
