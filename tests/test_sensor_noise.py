@@ -199,19 +199,22 @@ def test_wall_count_on_a_hand_made_arena_and_the_mjx_slots():
     assert count([0.0, 0.0], [6.5, 0.0]) == 2
 
 
+_CROSSED = jax.jit(crossings.walls_crossed)  # one program: every case below packs 16 box and 8 pillar slots
+
+
 def crossed(a, b, walls, obstacles=(), pillars=(), extra=None) -> int:
     """The count on slots packed as the backends pack them: walls then turned boxes, parked slots
-    after them, pillars in 8 cylinder slots; ``extra`` (pos, size) box slots appended as given."""
+    after them (16 box slots in all), pillars in 8 cylinder slots; ``extra`` (pos, size) box slots
+    appended as given."""
     rows = [list(w) + [0.0] for w in walls] + [list(o) for o in obstacles]
-    slots = len(rows) + 7
+    slots = 16 - (0 if extra is None else len(extra[0]))
     pos, size = W.pack(rows, 0.5, slots)
     yaw = W.pack_yaw(rows, slots)
     if extra is not None:
         pos, size = np.concatenate([pos, extra[0]]), np.concatenate([size, extra[1]])
         yaw = np.concatenate([yaw, np.zeros(len(extra[0]))])
     p_pos, p_size = W.pack_pillars(pillars, 0.5, 8)
-    return int(crossings.walls_crossed(jnp.array(a, jnp.float32), jnp.array(b, jnp.float32), pos, size, 0.25,
-                                       yaw, p_pos, p_size))
+    return int(_CROSSED(jnp.array(a, jnp.float32), jnp.array(b, jnp.float32), pos, size, 0.25, yaw, p_pos, p_size))
 
 
 BAR = [1.0, 0.0, 1.0, 0.05]  # x in [0, 2], y in [-0.05, 0.05]
