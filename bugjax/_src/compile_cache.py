@@ -38,8 +38,10 @@ JAX_ENV = "JAX_COMPILATION_CACHE_DIR"
 HITS_EVENT = "/jax/compilation_cache/cache_hits"  # jax.monitoring event of a program loaded from the cache
 # Programs jax.export refused this process, by key: the first line of its reason (compiled directly).
 REFUSED: dict[str, str] = {}
-# What jax.export raises when it refuses a program (not a fault of ours): a host callback it cannot
-# serialise, and a custom call outside its compatibility guarantee (MuJoCo Warp's FFI call).
+# The errors jax.export itself raises for a program it will not serialise, which then compiles
+# directly: NotImplementedError("serialization of host_callbacks is not yet implemented") for a
+# host callback (tests/test_compile_cache.py), ValueError for a custom call outside its
+# compatibility guarantee (MuJoCo Warp's FFI call under physics = "warp").
 EXPORT_REFUSALS = (NotImplementedError, ValueError)
 
 
