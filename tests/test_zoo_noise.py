@@ -116,8 +116,7 @@ def test_every_algorithm_under_all_noise_at_once_drifts_reads_noisy_and_goes_els
 def test_new_algorithms_are_reproducible_and_moved_by_each_noise(episode, lockstep, alg):
     base = episode(alg, "exact")
     again = episode(alg, "all")
-    [other] = lockstep([(BOX, alg, ALL, 1)], ticks=TICKS)  # again, alone in its batch
-    other = other.records
+    other = lockstep([(BOX, alg, ALL, 1)], ticks=TICKS)[0].records  # again, alone in its batch
     assert np.array_equal(again.pose, other.pose) and np.array_equal(again.event, other.event)
     assert not np.array_equal(episode(alg, "all", seed=2).pose, again.pose)  # another seed, other draws
     n = len(base.tick)
